@@ -1,0 +1,164 @@
+"""Parameters of the AC map and of mode selection, in one place.
+
+Every number here comes from the paper (Sections III-A, III-C, IV-A) or from DESIGN.md
+"Decisions where the paper is silent"; the policy configuration nests `ACMapConfig` and
+never re-declares these defaults. Two presets exist: `sim` (DynaNav settings) and `real`
+(the paper's Vision60 deployment).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+__all__ = ["ACMapConfig", "BEVConfig", "CameraConfig", "SelectionConfig"]
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Pinhole camera rigidly mounted on the robot, looking forward and pitched down.
+
+    Body frame: x forward, y left, z up, origin on the ground below the robot's base.
+    Camera frame (OpenCV): x right, y down, z along the optical axis.
+    """
+
+    width: int = 224
+    """Image width in pixels (the AC map components share this size)."""
+    height: int = 224
+    """Image height in pixels."""
+    hfov_deg: float = 90.0
+    """Horizontal field of view; fx = (width / 2) / tan(hfov / 2). Square pixels."""
+    mount_height: float = 0.55
+    """Height of the optical centre above the ground, metres."""
+    mount_x: float = 0.30
+    """Forward offset of the optical centre from the body origin, metres."""
+    pitch_deg: float = 20.0
+    """Downward pitch of the optical axis, degrees (positive looks at the ground)."""
+
+    @property
+    def fx(self) -> float:
+        return (self.width / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
+
+    @property
+    def fy(self) -> float:
+        return self.fx
+
+    @property
+    def cx(self) -> float:
+        return self.width / 2.0
+
+    @property
+    def cy(self) -> float:
+        return self.height / 2.0
+
+
+@dataclass(frozen=True)
+class BEVConfig:
+    """Metric bird's-eye-view grid in the body frame (DESIGN.md "BEV and coverage").
+
+    Array layout is (nx, ny): row i grows with x (forward), column j grows with y (left).
+    """
+
+    x_min: float = -2.0
+    x_max: float = 10.0
+    y_min: float = -5.0
+    y_max: float = 5.0
+    resolution: float = 0.05
+    """Cell size in metres (paper: 0.05 m)."""
+    max_range: float = 10.0
+    """Cells farther than this from the camera are not covered (ground-plane error grows)."""
+
+    @property
+    def nx(self) -> int:
+        return round((self.x_max - self.x_min) / self.resolution)
+
+    @property
+    def ny(self) -> int:
+        return round((self.y_max - self.y_min) / self.resolution)
+
+
+@dataclass(frozen=True)
+class SelectionConfig:
+    """Mode selection and safety veto (Eq. 6-8)."""
+
+    tau: float = 0.35
+    """Safety veto threshold on r_cur (Eq. 7); 0.35 in simulation, 0.15 on the real robot."""
+    window: tuple[float, float] = (1.0, 4.0)
+    """Forward window of r_cur: Euclidean distance from the robot, metres."""
+    percentile: float = 10.0
+    """q of the q-th percentile pooling of r_cur (Eq. 8); linear interpolation."""
+    align_weight: float = 1.0
+    """w in r_align = exp(-w |dtheta| / sigma_theta) (Eq. 8)."""
+    sigma_theta_deg: float = 45.0
+    """sigma_theta of r_align, degrees."""
+    densify_spacing: float = 0.1
+    """Candidates are resampled to at most this spacing (m) before map lookup, so a thin
+    obstacle between two 0.5 m waypoints is still seen."""
+
+
+@dataclass(frozen=True)
+class ACMapConfig:
+    """Everything the AC map core needs: component shapes, composition, BEV and selection."""
+
+    gamma: float = 1.3
+    """Gap boost gamma: M^P rises from 1 to gamma inside a passable corridor (Eq. 2)."""
+    radius: float = 0.25
+    """Metric collision radius R of an obstacle hole (0.25 m sim, 0.4 m real)."""
+    robot_half_width: float = 0.25
+    """R is inflated by the robot's half-width so the hole is in robot-centre space."""
+    collision_skirt_sigma: float = 0.15
+    """Gaussian skirt (metres) outside the flat core of each hole."""
+    sigma_terrain_px: float = 3.0
+    """Gaussian smoothing of M^T (Eq. 1), in pixels."""
+    sigma_collision_px: float = 0.0
+    """Extra smoothing of M^C. 0 by default: the Gaussian skirt is its smoothing, and a blur
+    would lift the flat core below 1 - s_i, so a zero-score obstacle would no longer be cut
+    out exactly."""
+    sigma_heading_px: float = 2.0
+    """Gaussian smoothing of M^H."""
+    sigma_gap_px: float = 0.0
+    """Extra smoothing of M^P (its corridor is already Gaussian across the gap)."""
+    heading_zones: int = 7
+    """Number of vertical heading zones of the heading query."""
+    heading_max_score: float = 10.0
+    """The VLM scores zones on 0..heading_max_score; normalised to [0, 1]."""
+    unlabelled_terrain_score: float = 0.0
+    """M^T when the judge returned no surface labels at all: unknown ground counts as unsafe,
+    as the paper treats unseen ground."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    bev: BEVConfig = field(default_factory=BEVConfig)
+    selection: SelectionConfig = field(default_factory=SelectionConfig)
+    num_modes: int = 10
+    """K, the number of candidate trajectories (anchors)."""
+    horizon: int = 10
+    """H, waypoints per trajectory at Delta = 0.5 s."""
+
+    @property
+    def inflated_radius(self) -> float:
+        return self.radius + self.robot_half_width
+
+    @classmethod
+    def preset(cls, name: Literal["sim", "real"], **overrides: object) -> ACMapConfig:
+        """The `sim` (DynaNav) or `real` (Vision60 deployment) preset of DESIGN.md."""
+        if name == "sim":
+            cfg = cls()
+        elif name == "real":
+            cfg = cls(radius=0.4, selection=SelectionConfig(tau=0.15, window=(0.0, 3.0)))
+        else:
+            raise ValueError(f"unknown preset {name!r}; valid presets: 'sim', 'real'")
+        return dataclasses.replace(cfg, **overrides) if overrides else cfg
+
+    def __post_init__(self) -> None:
+        if not self.gamma >= 1.0:
+            raise ValueError(f"gamma must be >= 1, got {self.gamma}")
+        if not self.radius > 0.0:
+            raise ValueError(f"radius must be > 0, got {self.radius}")
+        if self.heading_zones < 1:
+            raise ValueError(f"heading_zones must be >= 1, got {self.heading_zones}")
+        lo, hi = self.selection.window
+        if not 0.0 <= lo < hi:
+            raise ValueError(f"selection.window must satisfy 0 <= lo < hi, got {(lo, hi)}")
+        if not 0.0 <= self.selection.percentile <= 100.0:
+            raise ValueError(f"selection.percentile must be in [0, 100], got {self.selection.percentile}")
