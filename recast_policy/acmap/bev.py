@@ -16,6 +16,7 @@ Grid layout (nx, ny): row i grows with x (forward), column j with y (left).
 from __future__ import annotations
 
 import functools
+import math
 
 import torch
 import torch.nn.functional as F
@@ -94,17 +95,23 @@ def rasterize_depth(
     cam: CameraConfig,
     bev: BEVConfig,
     *,
-    stride: int = 2,
-    shadow_samples: int = 8,
+    stride: int = 1,
+    max_samples: int = 48,
     ground_tolerance: float = 0.05,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Depth-based lifting of image-space values (B, H, W) into the BEV grid.
 
-    Every `stride`-th pixel is lifted with its metric depth (B, H, W); its value lands in the
-    cell of its ground footprint, keeping the minimum (most costly) value per cell. A point
-    more than `ground_tolerance` above the ground is an obstacle surface: its value is also
-    painted on `shadow_samples` points along its ray's ground projection out to where the ray
-    meets the ground or the maximum range, so the unseen ground behind it keeps its cost.
+    Every `stride`-th pixel is lifted with its metric depth (B, H, W) and its value is drawn
+    along its ray's ground track over the stretch of ground the pixel accounts for, keeping the
+    minimum (most costly) value per cell:
+
+    * a ground pixel covers its footprint, from where the rays through its lower and upper
+      edges meet the ground (far rows cover long stretches, so the grid has no gaps between
+      rows);
+    * a pixel more than `ground_tolerance` above the ground is an obstacle surface: it paints
+      from its footprint out to where its ray would have met the ground (or the maximum range),
+      so the unseen ground behind it keeps its cost and counts as covered.
+
     Returns `(grid (B, nx, ny), coverage (B, nx, ny))`; uncovered cells are 0.
     """
     check_shape(values, "values", 3, (cam.height, cam.width))
@@ -113,34 +120,45 @@ def rasterize_depth(
         raise ValueError(f"values and depth batch sizes differ: {values.shape[0]} vs {depth.shape[0]}")
     check_finite(values, "values")
     pts = lift_depth(depth, cam)[:, ::stride, ::stride]  # (B, h, w, 3)
-    val = values[:, ::stride, ::stride].to(torch.float32)
     b = pts.shape[0]
-    xy = pts[..., :2].reshape(b, -1, 2)
-    val = val.reshape(b, -1)
+    xy = pts[..., :2].reshape(b, -1, 2).to(torch.float32)
+    val = values[:, ::stride, ::stride].reshape(b, -1).to(torch.float32)
     high = (pts[..., 2] > ground_tolerance).reshape(b, -1)
 
-    # Shadow: from the footprint out along the ray's horizontal direction to the ground hit.
-    uv = pixel_centres(cam, depth.dtype)[::stride, ::stride].reshape(-1, 2)
-    rays = _rays_body(uv, cam)  # (P, 3)
-    horiz = rays[:, :2] / torch.linalg.norm(rays[:, :2], dim=-1, keepdim=True).clamp_min(1e-9)
-    down = rays[:, 2] < -1e-9
-    t_hit = torch.where(down, -cam.mount_height / torch.where(down, rays[:, 2], -1.0), 1e9)
-    hit_range = torch.linalg.norm(rays[:, :2] * t_hit[:, None], dim=-1).clamp(max=bev.max_range)
-    cam_xy = torch.tensor([cam.mount_x, 0.0], dtype=xy.dtype)
-    foot_range = torch.linalg.norm(xy - cam_xy, dim=-1)  # (B, P)
-    frac = torch.linspace(0.0, 1.0, shadow_samples + 1, dtype=xy.dtype)[1:]
-    ranges = foot_range[..., None] + (hit_range[None, :, None] - foot_range[..., None]).clamp_min(0) * frac
-    shadow_xy = cam_xy + horiz[None, :, None, :] * ranges[..., None]  # (B, P, S, 2)
-    shadow_ok = high[..., None].expand(-1, -1, shadow_samples)
+    uv = pixel_centres(cam, torch.float64)[::stride, ::stride].reshape(-1, 2)
+    cam_xy = torch.tensor([cam.mount_x, 0.0], dtype=torch.float32)
 
-    all_xy = torch.cat([xy, shadow_xy.reshape(b, -1, 2)], dim=1)
-    all_val = torch.cat([val, val[..., None].expand(-1, -1, shadow_samples).reshape(b, -1)], dim=1)
-    all_ok = torch.cat([torch.ones_like(high), shadow_ok.reshape(b, -1)], dim=1)
+    def ground_range(pix: torch.Tensor) -> torch.Tensor:
+        rays = _rays_body(pix, cam)
+        down = rays[:, 2] < -1e-9
+        t = torch.where(down, -cam.mount_height / torch.where(down, rays[:, 2], -1.0), 1e9)
+        return torch.linalg.norm(rays[:, :2] * t[:, None], dim=-1).clamp(max=bev.max_range).to(torch.float32)
+
+    rays = _rays_body(uv, cam)
+    horiz = (rays[:, :2] / torch.linalg.norm(rays[:, :2], dim=-1, keepdim=True).clamp_min(1e-9)).to(
+        torch.float32
+    )
+    upper = uv - torch.tensor([0.0, 0.5 * stride], dtype=torch.float64)
+    end_ground, end_shadow = ground_range(upper), ground_range(uv)
+    lower = uv + torch.tensor([0.0, 0.5 * stride], dtype=torch.float64)
+    foot = torch.linalg.norm(xy - cam_xy, dim=-1)  # (B, P)
+    start = torch.where(high, foot, torch.minimum(foot, ground_range(lower)[None]))
+    end = torch.where(high, end_shadow[None], end_ground[None])
+    length = (end - start).clamp_min(0.0)
+    n = (
+        int(min(max_samples, max(1, math.ceil(float(length.max()) / bev.resolution))))
+        if length.numel()
+        else 1
+    )
+    frac = torch.linspace(0.0, 1.0, n + 1, dtype=torch.float32)
+    ranges = start[..., None] + length[..., None] * frac  # (B, P, S)
+    all_xy = (cam_xy + horiz[None, :, None, :] * ranges[..., None]).reshape(b, -1, 2)
+    all_val = val[..., None].expand(-1, -1, n + 1).reshape(b, -1)
 
     i = torch.floor((all_xy[..., 0] - bev.x_min) / bev.resolution).long()
     j = torch.floor((all_xy[..., 1] - bev.y_min) / bev.resolution).long()
     rng = torch.linalg.norm(all_xy - cam_xy, dim=-1)
-    ok = all_ok & (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny) & (rng <= bev.max_range)
+    ok = (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny) & (rng <= bev.max_range)
     flat = (i * bev.ny + j).clamp(0, bev.nx * bev.ny - 1)
     grid = torch.full((b, bev.nx * bev.ny), float("inf"), dtype=torch.float32)
     grid.scatter_reduce_(1, flat, torch.where(ok, all_val, torch.inf), reduce="amin")

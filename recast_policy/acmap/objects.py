@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import torch
@@ -49,6 +50,29 @@ class ObjectSet:
             raise ValueError("scores must lie in [0, 1]")
         if bool((self.radius < 0).any()):
             raise ValueError("radius must be >= 0")
+
+    @classmethod
+    def single(
+        cls,
+        ground_xy: Sequence[Sequence[float]],
+        scores: Sequence[float],
+        *,
+        boxes: Sequence[Sequence[float]] | None = None,
+        obstacle: Sequence[bool] | None = None,
+        radius: Sequence[float] | None = None,
+    ) -> ObjectSet:
+        """A batch of one frame from plain lists (boxes default to empty boxes at (0, 0))."""
+        o = len(scores)
+        g = torch.tensor(ground_xy, dtype=torch.float32).reshape(1, o, 2)
+        bx = (
+            torch.zeros(1, o, 4)
+            if boxes is None
+            else torch.tensor(boxes, dtype=torch.float32).reshape(1, o, 4)
+        )
+        ob = torch.ones(1, o, dtype=torch.bool) if obstacle is None else torch.tensor(obstacle).reshape(1, o)
+        rad = torch.zeros(1, o) if radius is None else torch.tensor(radius, dtype=torch.float32).reshape(1, o)
+        sc = torch.tensor(scores, dtype=torch.float32).reshape(1, o)
+        return cls(bx, g, sc, ob.bool(), rad, torch.ones(1, o, dtype=torch.bool))
 
     @classmethod
     def empty(cls, batch: int) -> ObjectSet:

@@ -24,10 +24,12 @@ def _kernel(sigma: float) -> torch.Tensor:
 def gaussian_blur(maps: torch.Tensor, sigma: float) -> torch.Tensor:
     """Blur maps (B, H, W) with an isotropic Gaussian of `sigma` pixels (reflect padding).
 
-    The kernel is normalised, so values stay inside the input's [min, max]; `sigma <= 0`
-    returns the input unchanged.
+    The kernel is normalised, so values stay inside the input's [min, max]; `sigma < 1e-3`
+    (including 0) returns the input unchanged.
     """
-    if sigma <= 0:
+    if not math.isfinite(sigma):
+        raise ValueError(f"sigma must be finite, got {sigma}")
+    if sigma < 1e-3:  # a narrower kernel is a delta in float32
         return maps
     k = _kernel(float(sigma))
     r = (k.numel() - 1) // 2
