@@ -115,8 +115,10 @@ def main(args: Args) -> None:
     (out / "selection.json").write_text(json.dumps(table, indent=2))
     log.info("candidate  r_cur  r_pv  r_align  score  vetoed")
     for row in table["candidates"]:
+        r = row
         log.info(
-            f"  {row['k']:>2d}      {row['r_cur']:.2f}  {row['r_pv']:.2f}  {row['r_align']:.2f}     {row['score']:.3f}  {row['vetoed']}"
+            f"  {r['k']:>2d}      {r['r_cur']:.2f}  {r['r_pv']:.2f}  {r['r_align']:.2f}     "
+            f"{r['score']:.3f}  {r['vetoed']}"
         )
     log.info(f"decision: {reason}, chosen candidate {chosen}")
     log.info(f"wrote {p1}, {p2} and {out / 'selection.json'}")
