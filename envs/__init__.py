@@ -1,0 +1,26 @@
+"""PyBullet Gymnasium environments for instruction-guided navigation among pedestrians.
+
+`import envs` registers `recast_nav/Hospital-v0`, `recast_nav/Office-v0`,
+`recast_nav/Warehouse-v0` and `recast_nav/Outdoor-v0`. The environments know nothing of the
+policy: they expose observations and plain simulator data in `info`.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from envs.layout import Body, Instruction, Pedestrian, SceneLayout, TerrainPatch
+from envs.nav_env import RecastNavEnv
+
+__all__ = ["ENV_IDS", "Body", "Instruction", "Pedestrian", "RecastNavEnv", "SceneLayout", "TerrainPatch"]
+
+ENV_IDS = {
+    "hospital": "recast_nav/Hospital-v0",
+    "office": "recast_nav/Office-v0",
+    "warehouse": "recast_nav/Warehouse-v0",
+    "outdoor": "recast_nav/Outdoor-v0",
+}
+
+for _family, _id in ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point="envs.nav_env:RecastNavEnv", kwargs={"family": _family})

@@ -1,0 +1,133 @@
+"""Pedestrians: a social-force crowd (Helbing & Molnar 1995) walking purposeful routes.
+
+Each person walks its route's waypoints at a preferred speed, repelled by the other people,
+by the static footprints and, unless it ignores the robot, by the robot (which it treats as
+one more, wider pedestrian). All state is numpy; a step is deterministic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from envs.geometry import Footprints
+from envs.layout import Pedestrian
+
+__all__ = ["PEDESTRIAN_RADIUS", "Crowd", "SocialForceParams"]
+
+PEDESTRIAN_RADIUS = 0.25
+
+
+@dataclass(frozen=True)
+class SocialForceParams:
+    relaxation: float = 0.5
+    """tau: seconds to reach the preferred velocity."""
+    a_people: float = 2.0
+    b_people: float = 0.3
+    a_walls: float = 3.0
+    b_walls: float = 0.15
+    robot_radius: float = 0.45
+    """The radius people who see the robot give it."""
+    max_speed_factor: float = 1.3
+    waypoint_tolerance: float = 0.4
+    anisotropy: float = 0.4
+    """lambda: weight of forces from behind (1 = isotropic)."""
+
+
+class Crowd:
+    """State of every pedestrian of an episode."""
+
+    def __init__(
+        self, specs: tuple[Pedestrian, ...], footprints: Footprints, params: SocialForceParams | None = None
+    ):
+        self.specs = specs
+        self.fp = footprints
+        self.p = params or SocialForceParams()
+        n = len(specs)
+        self.pos = np.array([s.route[0] for s in specs], float).reshape(n, 2)
+        self.vel = np.zeros((n, 2))
+        self.target = np.ones(n, dtype=np.int64)
+        self.direction = np.ones(n, dtype=np.int64)
+        self.speed = np.array([s.speed for s in specs], float)
+        self.ignores = np.array([s.ignores_robot for s in specs], bool)
+        self.delay = np.array([s.delay for s in specs], float)
+        self.done = np.array([len(s.route) < 2 for s in specs], bool)
+        self.time = 0.0
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    @property
+    def heading(self) -> np.ndarray:
+        return np.arctan2(self.vel[:, 1], self.vel[:, 0])
+
+    def _goals(self) -> np.ndarray:
+        g = np.empty((len(self), 2))
+        for i, s in enumerate(self.specs):
+            g[i] = s.route[min(self.target[i], len(s.route) - 1)]
+        return g
+
+    def _advance_targets(self) -> None:
+        for i, s in enumerate(self.specs):
+            if self.done[i]:
+                continue
+            if np.linalg.norm(np.subtract(s.route[self.target[i]], self.pos[i])) < self.p.waypoint_tolerance:
+                nxt = self.target[i] + self.direction[i]
+                if 0 <= nxt < len(s.route):
+                    self.target[i] = nxt
+                elif s.loop:
+                    self.direction[i] *= -1
+                    self.target[i] += self.direction[i]
+                else:
+                    self.done[i] = True
+
+    def step(self, dt: float, robot_xy: np.ndarray, robot_vel: np.ndarray) -> None:
+        """Advance every person by `dt` seconds given the robot's position and velocity."""
+        self.time += dt
+        n = len(self)
+        if n == 0:
+            return
+        self._advance_targets()
+        active = (self.time >= self.delay) & ~self.done
+        to_goal = self._goals() - self.pos
+        dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
+        desired = np.where(dist > 1e-6, to_goal / np.maximum(dist, 1e-6), 0.0) * self.speed[:, None]
+        force = (desired - self.vel) / self.p.relaxation
+        e = np.where(np.linalg.norm(self.vel, axis=1, keepdims=True) > 0.05, desired, self.vel)
+        e = e / np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-6)
+
+        def repulse(
+            others: np.ndarray, radii: np.ndarray, a: float, b: float, mask: np.ndarray
+        ) -> np.ndarray:
+            d = self.pos[:, None, :] - others[None, :, :]  # (n, m, 2)
+            dn = np.linalg.norm(d, axis=2)
+            nrm = d / np.maximum(dn, 1e-6)[..., None]
+            mag = a * np.exp((radii - dn) / b)
+            cos = -(nrm * e[:, None, :]).sum(axis=2)
+            w = self.p.anisotropy + (1 - self.p.anisotropy) * (1 + cos) / 2
+            return ((mag * w * mask)[..., None] * nrm).sum(axis=1)
+
+        if n > 1:
+            not_self = ~np.eye(n, dtype=bool)
+            force += repulse(
+                self.pos, np.full(n, 2 * PEDESTRIAN_RADIUS), self.p.a_people, self.p.b_people, not_self
+            )
+        sees_robot = (~self.ignores)[:, None].astype(float)
+        force += repulse(
+            np.asarray(robot_xy, float)[None],
+            np.array([PEDESTRIAN_RADIUS + self.p.robot_radius]),
+            self.p.a_people,
+            self.p.b_people,
+            sees_robot,
+        )
+        if len(self.fp.boxes) or len(self.fp.discs):
+            d, g = self.fp.sdf_grad(self.pos)
+            force += (self.p.a_walls * np.exp((PEDESTRIAN_RADIUS - d) / self.p.b_walls))[:, None] * g
+        vel = self.vel + dt * force
+        vmax = self.p.max_speed_factor * self.speed[:, None]
+        sp = np.linalg.norm(vel, axis=1, keepdims=True)
+        vel = np.where(sp > vmax, vel / np.maximum(sp, 1e-9) * vmax, vel)
+        vel[~active] = 0.0
+        self.vel = vel
+        self.pos = self.pos + dt * vel

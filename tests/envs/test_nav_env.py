@@ -1,0 +1,127 @@
+import dataclasses
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import envs
+from envs.layout import Body, SceneLayout
+from envs.scenes import FAMILIES, generate
+
+
+@pytest.mark.parametrize("env_id", list(envs.ENV_IDS.values()))
+def test_gymnasium_checker_passes(env_id):
+    env = gym.make(env_id).unwrapped
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+def test_torchrl_spec_check_passes():
+    from torchrl.envs import GymWrapper
+    from torchrl.envs.utils import check_env_specs
+
+    for env_id in envs.ENV_IDS.values():
+        env = GymWrapper(gym.make(env_id).unwrapped)
+        check_env_specs(env, seed=3)
+        env.close()
+
+
+def rollout(env_id: str, seed: int, steps: int = 15):
+    env = gym.make(env_id).unwrapped
+    obs, info = env.reset(seed=seed)
+    frames = [obs["rgb"].copy()]
+    poses = []
+    for k in range(steps):
+        obs, _, term, trunc, info = env.step(np.array([0.6, 0.4 * math.sin(k / 3)], np.float32))
+        frames.append(obs["rgb"].copy())
+        poses.append(obs["pose"].copy())
+        if term or trunc:
+            break
+    people = [p[:2] for p in info["people"]]
+    env.close()
+    return np.stack(frames), np.stack(poses), people, env.layout.digest()
+
+
+def test_same_seed_same_episode_and_different_seed_differs():
+    a = rollout("recast_nav/Outdoor-v0", 12)
+    b = rollout("recast_nav/Outdoor-v0", 12)
+    assert a[3] == b[3]
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and np.allclose(a[2], b[2])
+    assert rollout("recast_nav/Outdoor-v0", 13)[3] != a[3]
+
+
+def test_bad_actions_are_rejected_or_clipped_without_corrupting_state():
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    env.reset(seed=1)
+    before = dataclasses.asdict(env.state)
+    for bad in (np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros(3)):
+        with pytest.raises(ValueError, match="action"):
+            env.step(bad)
+    assert dataclasses.asdict(env.state) == before
+    env.step(np.array([100.0, -100.0]))  # clipped to the box, then rate-limited
+    assert (
+        env.state.v <= env.limits.a_max * 0.1 + 1e-9 and abs(env.state.w) <= env.limits.alpha_max * 0.1 + 1e-9
+    )
+    env.close()
+
+
+def test_invalid_names_list_the_valid_ones():
+    with pytest.raises(ValueError, match="hospital, office, outdoor, warehouse"):
+        envs.RecastNavEnv(family="moon")
+    with pytest.raises(ValueError, match="valid"):
+        generate("office", 1, "dance")
+    assert set(FAMILIES) == {"hospital", "office", "warehouse", "outdoor"}
+
+
+def wall_scenario() -> SceneLayout:
+    wall = Body("wall", 3.0, 0.0, 0.0, "box", (0.2, 4.0, 2.0), name="wall_1")
+    return SceneLayout(
+        "office",
+        (-1.0, 12.0, -5.0, 5.0),
+        "carpet",
+        (0.5, 0.3, 0.3, 1),
+        (wall,),
+        (),
+        (),
+        (0.0, 0.0, 0.0),
+        (10.0, 0.0),
+    )
+
+
+def test_motion_into_an_obstacle_is_blocked_and_sustained_contact_is_a_collision():
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    env.reset(options={"layout": wall_scenario()})
+    info = {}
+    for _ in range(60):
+        _, _, term, trunc, info = env.step(np.array([1.0, 0.0], np.float32))
+    assert env.state.x < 3.0 - 0.1 - 0.45 + 0.05  # front disc stops at the wall face
+    assert info["in_contact"] and info["collision"]
+    assert not term
+    env.close()
+
+
+def test_observation_contract_and_scenario_api():
+    env = gym.make("recast_nav/Warehouse-v0", render_mode="rgb_array").unwrapped
+    obs, info = env.reset(options={"layout": wall_scenario()})
+    assert obs["rgb"].shape == (224, 224, 3) and obs["depth"].dtype == np.float32
+    assert obs["segmentation"].dtype == np.int32 and obs["goal"].tolist() == [10.0, 0.0]
+    assert {"camera", "instance_labels", "visible_objects", "people", "constraint"} <= set(info)
+    wall = [o for o in info["visible_objects"] if o["label"] == "wall"]
+    assert wall and wall[0]["pixels"] >= 30
+    # The wall is 3 m ahead: its pixels' depth along the optical axis is about 2.7 m / cos(pitch) or less.
+    seg = obs["segmentation"]
+    d = obs["depth"][seg == wall[0]["id"]]
+    assert 2.0 < float(np.median(d)) < 4.0
+    assert env.render().shape[2] == 3
+    env.close()
+
+
+def test_generated_layouts_respect_the_protocol_bounds():
+    for fam in FAMILIES:
+        lay = generate(fam, 5)
+        d0 = math.dist(lay.start[:2], lay.goal)
+        assert 8.0 <= d0 <= 16.0
+        if lay.pedestrians:
+            assert sum(p.ignores_robot for p in lay.pedestrians) >= math.ceil(0.3 * len(lay.pedestrians))
