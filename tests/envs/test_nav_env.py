@@ -95,7 +95,7 @@ def test_motion_into_an_obstacle_is_blocked_and_sustained_contact_is_a_collision
     env.reset(options={"layout": wall_scenario()})
     info = {}
     for _ in range(60):
-        _, _, term, trunc, info = env.step(np.array([1.0, 0.0], np.float32))
+        _, _, term, _, info = env.step(np.array([1.0, 0.0], np.float32))
     assert env.state.x < 3.0 - 0.1 - 0.45 + 0.05  # front disc stops at the wall face
     assert info["in_contact"] and info["collision"]
     assert not term
