@@ -27,8 +27,10 @@ class SocialForceParams:
     b_people: float = 0.3
     a_walls: float = 3.0
     b_walls: float = 0.15
-    robot_radius: float = 0.45
-    """The radius people who see the robot give it."""
+    robot_radius: float = 0.8
+    """The radius people who see the robot give it: its footprint's 0.45 m half-length plus
+    the personal space people keep from a machine."""
+    a_robot: float = 3.0
     max_speed_factor: float = 1.3
     waypoint_tolerance: float = 0.4
     anisotropy: float = 0.4

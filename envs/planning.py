@@ -21,7 +21,7 @@ from envs.robot import FOOTPRINT_RADIUS
 
 __all__ = ["CostGrid", "build_cost_grid", "cost_to_go", "extract_path", "path_length", "route"]
 
-OFF_PREFERRED_COST = 4.0
+OFF_PREFERRED_COST = 8.0
 
 
 @dataclass
@@ -102,7 +102,8 @@ def build_cost_grid(
             named = [layout.body_named(n) for n in ins.objects]
             sub = dataclasses.replace(layout, bodies=tuple(named))
             dn = sub.footprints().distance_grid(xmin, ymin, res, (ny, nx))
-            cost[dn < ins.distance + FOOTPRINT_RADIUS + 0.15] = np.inf
+            # The metric measures from the footprint discs; the local planner checks them exactly.
+            cost[dn < ins.distance + FOOTPRINT_RADIUS + 0.2] = np.inf
     grid.cost = cost
     return grid
 

@@ -21,6 +21,10 @@ from envs.robot import FOOTPRINT_RADIUS
 
 __all__ = ["COLORS", "FamilySpec", "GenerationError", "SceneBuilder", "finish", "pick_start_goal"]
 
+COMFORT = 0.3
+"""Margin (m, beyond the robot's half-width) of the passages that must exist for an
+instruction to be obeyable: a benchmark episode may be hard, never a squeeze."""
+
 INSTRUCTION_KINDS = ("forbidden_terrain", "preferred_terrain", "keep_away", "pass_between", "yield")
 
 COLORS: dict[str, tuple[float, float, float, float]] = {
@@ -77,6 +81,7 @@ class FamilySpec:
     pair: tuple[str, tuple[float, float, float], str]
     people: tuple[int, int]
     kinds: tuple[str, ...] = INSTRUCTION_KINDS
+    keep_distance: tuple[float, float] = (1.0, 1.5)
     """Instruction kinds this family's layouts can host (a corridor has no detour to pass a pair on)."""
 
 
@@ -170,9 +175,9 @@ class SceneBuilder:
 
 
 def _shortest(
-    layout: SceneLayout, instruction: Instruction | None, start=None, goal=None
+    layout: SceneLayout, instruction: Instruction | None, start=None, goal=None, margin: float = 0.12
 ) -> np.ndarray | None:
-    grid = build_cost_grid(layout, instruction)
+    grid = build_cost_grid(layout, instruction, margin=margin)
     ctg = cost_to_go(grid, goal or layout.goal)
     return extract_path(grid, ctg, start or layout.start[:2])
 
@@ -217,7 +222,7 @@ def _forbidden(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal
             )
         )
         lay = b.layout(start, goal, instruction=ins)
-        if _shortest(lay, ins) is not None and _clear_of_terrain(lay, label, start, goal):
+        if _shortest(lay, ins, margin=COMFORT) is not None and _clear_of_terrain(lay, label, start, goal):
             return ins
         b.terrain.pop()
         across *= 0.7
@@ -266,7 +271,7 @@ def _preferred(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal
 
 def _keep_away(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal) -> Instruction | None:
     label, size, shape = spec.keep_away
-    dist = float(np.round(b.rng.uniform(1.0, 1.5), 1))
+    dist = float(np.round(b.rng.uniform(*spec.keep_distance), 1))
     for _ in range(6):
         p, d = _point_at(path0, float(b.rng.uniform(0.35, 0.65)))
         nrm = np.array([-d[1], d[0]]) * (1 if b.rng.random() < 0.5 else -1)
@@ -287,7 +292,7 @@ def _keep_away(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal
         )
         lay = b.layout(start, goal, instruction=ins)
         far = [math.dist(q, c) > dist + half + 0.8 for q in (start[:2], goal)]
-        if all(far) and _shortest(lay, ins) is not None and _shortest(lay, None) is not None:
+        if all(far) and _shortest(lay, ins, margin=COMFORT) is not None and _shortest(lay, None) is not None:
             return ins
         b.bodies.remove(body)
     return None

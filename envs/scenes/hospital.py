@@ -10,9 +10,10 @@ SPEC = FamilySpec(
     preferred="linoleum",
     keep_away=("medical cart", (0.9, 0.6, 1.0), "box"),
     pair=("bench", (1.4, 0.5, 0.45), "box"),
-    people=(4, 14),
+    people=(3, 10),
     # One corridor: no detour to pass a pair on or to lay a preferred lane along.
     kinds=("forbidden_terrain", "keep_away", "yield"),
+    keep_distance=(0.8, 1.0),
 )
 
 

@@ -1,0 +1,115 @@
+"""`dwa`: a standard dynamic-window planner on the depth image (Fox, Burgard & Thrun 1997).
+
+Obstacles are the depth image's points between 5 cm and 1.9 m above the ground, lifted with
+the camera's intrinsics and extrinsics; no map memory, no semantics, no instruction. Each
+step it samples reachable (v, omega) within the acceleration window, rolls them out for the
+horizon and maximises alpha * heading-to-goal + beta * clearance + gamma * speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["DWAMethod", "DWAParams"]
+
+
+@dataclass(frozen=True)
+class DWAParams:
+    # Tuned by `scripts/tune_dwa.py` on seed offset 1000 (disjoint from the evaluation).
+    alpha: float = 1.0
+    beta: float = 0.6
+    gamma: float = 0.3
+    horizon: float = 2.0
+    dt: float = 0.2
+    n_v: int = 6
+    n_w: int = 11
+    safety: float = 0.12
+    max_clear: float = 1.5
+    stride: int = 4
+
+
+class DWAMethod:
+    name = "dwa"
+    privileged = False
+
+    def __init__(self, params: DWAParams | None = None, **overrides: float):
+        base = params or DWAParams()
+        self.p = DWAParams(**{**base.__dict__, **overrides}) if overrides else base
+        self.v = self.w = 0.0
+
+    def reset(self, obs: dict, info: dict, env=None) -> None:
+        cam = info["camera"]
+        h, w = obs["depth"].shape
+        s = self.p.stride
+        v, u = np.meshgrid(np.arange(0, h, s) + 0.5, np.arange(0, w, s) + 0.5, indexing="ij")
+        xc, yc = (u - cam["cx"]) / cam["fx"], (v - cam["cy"]) / cam["fy"]
+        p = math.radians(cam["pitch_deg"])
+        c, sn = math.cos(p), math.sin(p)
+        self._rays = np.stack([-sn * yc + c, -xc, -c * yc - sn], -1)  # body frame, per unit optical depth
+        self._mount = np.array([cam["mount_x"], 0.0, cam["mount_height"]])
+        self.v = self.w = 0.0
+
+    def _obstacles(self, depth: np.ndarray) -> np.ndarray:
+        s = self.p.stride
+        d = depth[::s, ::s]
+        pts = self._mount + self._rays * d[..., None]
+        keep = (pts[..., 2] > 0.05) & (pts[..., 2] < 1.9) & (d < 6.0)
+        # One point per 10 cm cell is enough for clearance and keeps the rollout check cheap.
+        cells = np.unique(np.round(pts[keep][:, :2] / 0.1).astype(np.int64), axis=0)
+        return cells * 0.1
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS, RobotLimits
+
+        p, lim = self.p, RobotLimits()
+        obst = self._obstacles(obs["depth"])
+        vs = np.linspace(max(0.0, self.v - lim.a_max * 0.5), min(lim.v_max, self.v + lim.a_max * 0.5), p.n_v)
+        ws = np.linspace(
+            max(-lim.w_max, self.w - lim.alpha_max * 0.5), min(lim.w_max, self.w + lim.alpha_max * 0.5), p.n_w
+        )
+        V, W = (a.ravel() for a in np.meshgrid(vs, ws, indexing="ij"))
+        t = np.arange(1, round(p.horizon / p.dt) + 1) * p.dt
+        yaw = W[:, None] * t
+        # Unicycle arcs from the body origin.
+        x = np.where(
+            np.abs(W[:, None]) > 1e-6,
+            V[:, None] / np.where(np.abs(W) > 1e-6, W, 1)[:, None] * np.sin(yaw),
+            V[:, None] * t,
+        )
+        y = np.where(
+            np.abs(W[:, None]) > 1e-6,
+            V[:, None] / np.where(np.abs(W) > 1e-6, W, 1)[:, None] * (1 - np.cos(yaw)),
+            0.0,
+        )
+        clear = np.full(len(V), p.max_clear)
+        if len(obst):
+            discs = np.stack(
+                [
+                    x[..., None] + FOOTPRINT_OFFSETS * np.cos(yaw[..., None]),
+                    y[..., None] + FOOTPRINT_OFFSETS * np.sin(yaw[..., None]),
+                ],
+                -1,
+            )
+            d = (
+                np.linalg.norm(discs.reshape(-1, 2)[:, None] - obst[None], axis=2).min(axis=1)
+                - FOOTPRINT_RADIUS
+            )
+            clear = np.minimum(d.reshape(len(V), -1).min(axis=1), p.max_clear)
+        gx, gy = (float(g) for g in obs["goal"])
+        goal_bearing = math.atan2(gy, gx)
+        end_bearing = np.arctan2(gy - y[:, -1], gx - x[:, -1]) - yaw[:, -1]
+        heading = 1.0 - np.abs(np.angle(np.exp(1j * end_bearing))) / math.pi
+        score = p.alpha * heading + p.beta * clear / p.max_clear + p.gamma * V / lim.v_max
+        ok = clear > p.safety
+        if not ok.any():
+            self.v, self.w = (
+                0.0,
+                float(np.sign(goal_bearing) or 1.0) * lim.w_max,
+            )  # rotate in place to find space
+            return np.array([self.v, self.w], np.float32)
+        k = int(np.argmax(np.where(ok, score, -np.inf)))
+        self.v, self.w = float(V[k]), float(W[k])
+        return np.array([self.v, self.w], np.float32)

@@ -1,0 +1,253 @@
+"""The privileged expert: global search on the known cost grid, time-aware local replanning.
+
+It reads simulator truth (the layout and every person's position and velocity), so it is an
+upper reference and the source of training demonstrations, never a competitor:
+
+* global: Dijkstra cost-to-go over the occupancy and terrain-cost grid with the
+  instruction's costs (`envs.planning`); a pass-between instruction becomes two sub-goals
+  in front of and behind the gap;
+* local, every step: unicycle rollouts of sampled (v, omega) commands over a 2 s horizon
+  under the robot's acceleration limits, rejected when the exact footprint would touch an
+  obstacle or a person predicted at constant velocity would come within the safety margin,
+  scored by cost-to-go at the rollout's end, clearance and proximity to people;
+* a yield instruction caps the speed while a person is close ahead.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt
+
+from envs.layout import Body, SceneLayout
+from envs.metrics import crosses
+from envs.pedestrians import PEDESTRIAN_RADIUS
+from envs.planning import build_cost_grid, cost_to_go
+from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS, RobotLimits
+
+__all__ = ["ExpertMethod", "ExpertParams"]
+
+
+@dataclass(frozen=True)
+class ExpertParams:
+    horizon: float = 2.0
+    dt: float = 0.1
+    speeds: tuple[float, ...] = (-0.3, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+    turn_rates: int = 11
+    person_margin: float = 0.45
+    """Reject rollouts whose footprint comes this close (m) to a predicted person (the
+    metric's 0.2 m plus slack)."""
+    person_soft: float = 1.2
+    static_margin: float = 0.03
+    w_clearance: float = 2.0
+    w_people: float = 10.0
+    near_person: float = 2.0
+    """Within this distance of any person the speed is capped at `near_speed`."""
+    near_speed: float = 0.5
+    seen_horizon: float = 1.0
+    w_heading: float = 1.0
+    """Metres of cost per radian of heading error at the rollout's end (turning at 1 rad/s
+    costs about what driving at 1 m/s gains)."""
+    w_reverse: float = 1.0
+    yield_distance: float = 1.8
+    yield_speed: float = 0.15
+
+
+def _fill_inf(ctg: np.ndarray, res: float) -> np.ndarray:
+    """Replace unreachable cells by the nearest reachable one's cost plus a steep distance term."""
+    bad = ~np.isfinite(ctg)
+    if not bad.any() or bad.all():
+        return np.where(bad, 1e6, ctg)
+    dist, (ii, jj) = distance_transform_edt(bad, return_indices=True)
+    return np.where(bad, ctg[ii, jj] + 20.0 * dist * res, ctg)
+
+
+class ExpertMethod:
+    """`privileged = True`: the evaluation harness hands it the unwrapped environment."""
+
+    name = "expert"
+    privileged = True
+
+    def __init__(self, params: ExpertParams | None = None, use_instruction: bool = True):
+        self.p = params or ExpertParams()
+        self.use_instruction = use_instruction
+
+    def reset(self, obs: dict, info: dict, env=None) -> None:
+        if env is None:
+            raise ValueError("the expert is privileged: pass the unwrapped environment")
+        self.env = env
+        lay: SceneLayout = env.layout
+        self.layout = lay
+        self.limits: RobotLimits = env.limits
+        ins = lay.instruction if self.use_instruction else None
+        self.instruction = ins
+        self.grid = build_cost_grid(lay, ins)
+        self.fp = lay.footprints()
+        g = self.grid
+        self.dist = self.fp.distance_grid(g.x0, g.y0, g.res / 2, (2 * g.shape[0], 2 * g.shape[1]))
+        self.stages: list[tuple[float, float]] = [lay.goal]
+        self.gap: tuple[np.ndarray, np.ndarray] | None = None
+        if ins is not None and ins.kind == "pass_between":
+            a, b = (lay.body_named(n) for n in ins.objects)
+            pa, pb = np.array([a.x, a.y]), np.array([b.x, b.y])
+            mid = (pa + pb) / 2
+            e = (pb - pa) / max(np.linalg.norm(pb - pa), 1e-9)
+            n = np.array([-e[1], e[0]])
+            start = np.array(lay.start[:2])
+            if (start - mid) @ n > 0:
+                n = -n  # n points from the start's side through the gap
+            self.stages = [tuple(mid - 1.0 * n), tuple(mid + 1.2 * n), lay.goal]
+            self.gap = (pa, pb)
+        self.fields = [_fill_inf(cost_to_go(self.grid, s), g.res) for s in self.stages]
+        if self.gap is not None:
+            # Through the gap only: fence the pair's outer sides so the second leg cannot go round.
+            pa, pb = self.gap
+            e = (pb - pa) / max(np.linalg.norm(pb - pa), 1e-9)
+            fence = [
+                Body("virtual", *(pa - e * k), 0.0, "cylinder", (0.3, 1.0)) for k in np.arange(0.3, 4.0, 0.3)
+            ]
+            fence += [
+                Body("virtual", *(pb + e * k), 0.0, "cylinder", (0.3, 1.0)) for k in np.arange(0.3, 4.0, 0.3)
+            ]
+            funnel = build_cost_grid(dataclasses.replace(lay, bodies=(*lay.bodies, *fence)), ins)
+            self.fields[1] = _fill_inf(cost_to_go(funnel, self.stages[1]), g.res)
+        # Regions the instruction forbids, checked on every rollout (the grid alone only steers).
+        self.forbidden_terrain = None
+        self.keep_fp = None
+        self.preferred = None
+        if ins is not None and ins.kind == "forbidden_terrain":
+            self.forbidden_terrain = ins.terrain
+        elif ins is not None and ins.kind == "keep_away":
+            self.keep_fp = dataclasses.replace(
+                lay, bodies=tuple(lay.body_named(n) for n in ins.objects)
+            ).footprints()
+        elif ins is not None and ins.kind == "preferred_terrain":
+            self.preferred = ins.terrain
+        self._labels = lay.terrain_labels()
+        self.stage = 0
+        self._prev = np.array(lay.start[:2])
+        steps = round(self.p.horizon / self.p.dt)
+        self._t = (np.arange(1, steps + 1) * self.p.dt)[None, :]
+
+    # -- helpers --------------------------------------------------------------------------
+    def _lookup(self, field: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        i, j = self.grid.index(xy)
+        return field[i, j]
+
+    def _clearance(self, xy: np.ndarray) -> np.ndarray:
+        g = self.grid
+        res = g.res / 2
+        ny, nx = self.dist.shape
+        j = np.clip(((xy[:, 0] - g.x0) / res).astype(int), 0, nx - 1)
+        i = np.clip(((xy[:, 1] - g.y0) / res).astype(int), 0, ny - 1)
+        return self.dist[i, j]
+
+    def _advance_stage(self, pos: np.ndarray) -> None:
+        if self.gap is not None and self.stage < 2:
+            if self.stage == 0 and math.dist(pos, self.stages[0]) < 0.6:
+                self.stage = 1
+            if crosses(self._prev, pos, *self.gap) or math.dist(pos, self.stages[1]) < 0.6:
+                self.stage = 2
+        self._prev = pos
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        s = self.env.state
+        p, lim = self.p, self.limits
+        pos = np.array([s.x, s.y])
+        self._advance_stage(pos)
+        field = self.fields[self.stage]
+        # Rollouts: commands (C,), rate-limited toward each command, integrated for the horizon.
+        v_cmd, w_cmd = np.meshgrid(
+            np.array(p.speeds), np.linspace(-lim.w_max, lim.w_max, p.turn_rates), indexing="ij"
+        )
+        v_cmd, w_cmd = v_cmd.ravel(), w_cmd.ravel()
+        t = self._t
+        v = np.clip(v_cmd[:, None], s.v - lim.a_max * t, s.v + lim.a_max * t)
+        w = np.clip(w_cmd[:, None], s.w - lim.alpha_max * t, s.w + lim.alpha_max * t)
+        yaw = s.yaw + np.cumsum(w * p.dt, axis=1)
+        x = s.x + np.cumsum(v * np.cos(yaw) * p.dt, axis=1)
+        y = s.y + np.cumsum(v * np.sin(yaw) * p.dt, axis=1)
+        c, n_steps = x.shape
+        discs = np.stack(
+            [
+                x[..., None] + FOOTPRINT_OFFSETS * np.cos(yaw[..., None]),
+                y[..., None] + FOOTPRINT_OFFSETS * np.sin(yaw[..., None]),
+            ],
+            -1,
+        )  # (C, T, 3, 2)
+        clear = self._clearance(discs.reshape(-1, 2)).reshape(c, n_steps, 3).min(axis=2) - FOOTPRINT_RADIUS
+        static_ok = clear.min(axis=1) > p.static_margin
+        cost = self._lookup(field, np.stack([x[:, -1], y[:, -1]], 1))
+        cost = cost + p.w_clearance * np.clip(0.4 - clear, 0, None).sum(axis=1) * p.dt
+        # People at constant velocity; the expert knows (privileged) who ignores the robot:
+        # those are predicted over the whole horizon, the others only for `seen_horizon`
+        # seconds, since they will swerve themselves.
+        crowd = self.env.crowd
+        active = (crowd.time >= crowd.delay) if len(crowd) else np.zeros(0, bool)
+        people = (
+            np.concatenate([crowd.pos, crowd.heading[:, None], crowd.vel], 1)[active]
+            if len(crowd)
+            else np.zeros((0, 5))
+        )
+        ignores = crowd.ignores[active] if len(crowd) else np.zeros(0, bool)
+        people_ok = np.ones(c, bool)
+        if len(people):
+            pp = people[:, None, :2] + people[:, None, 3:5] * t.T[None]  # (P, T, 2)
+            gap = np.linalg.norm(discs[:, :, :, None, :] - pp.transpose(1, 0, 2)[None, :, None], axis=-1)
+            gap = gap.min(axis=2) - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS  # (C, T, P)
+            horizon_mask = (p.seen_horizon >= t.T) | ignores[None, :]  # (T, P)
+            gap_h = np.where(horizon_mask[None], gap, np.inf)
+            gmin = gap_h.min(axis=(1, 2))
+            people_ok = gmin > p.person_margin
+            cost = cost + p.w_people * np.clip(p.person_soft - gap.min(axis=2), 0, None).sum(axis=1) * p.dt
+            rel = people[:, :2] - pos
+            dist = np.linalg.norm(rel, axis=1)
+            if bool((dist < p.near_person).any()):
+                people_ok &= np.abs(v_cmd) <= p.near_speed
+            if self.instruction is not None and self.instruction.kind == "yield":
+                bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - s.yaw))))
+                if bool(((dist < p.yield_distance) & (bearing < math.radians(65))).any()):
+                    people_ok &= np.abs(v_cmd) <= p.yield_speed
+        # Face downhill on the cost-to-go at the end (breaks ties between turning options).
+        end = np.stack([x[:, -1], y[:, -1]], 1)
+        ex, ey = np.array([self.grid.res, 0.0]), np.array([0.0, self.grid.res])
+        gx = self._lookup(field, end + ex) - self._lookup(field, end - ex)
+        gy = self._lookup(field, end + ey) - self._lookup(field, end - ey)
+        desired = np.arctan2(-gy, -gx)
+        cost = cost + p.w_heading * np.abs(np.angle(np.exp(1j * (yaw[:, -1] - desired))))
+        centres = np.stack([x, y], -1).reshape(-1, 2)
+        if self.forbidden_terrain is not None:
+            lab = self.layout.terrain_label_at(centres).reshape(c, n_steps)
+            on = lab == self._labels.index(self.forbidden_terrain)
+            # Margin: the base point must stay 0.1 m off it, checked at four offsets.
+            for off in ((0.1, 0), (-0.1, 0), (0, 0.1), (0, -0.1)):
+                on |= self.layout.terrain_label_at(centres + np.array(off)).reshape(
+                    c, n_steps
+                ) == self._labels.index(self.forbidden_terrain)
+            static_ok &= ~on.any(axis=1) | on[:, 0]  # already on it: any way off is allowed
+        if self.keep_fp is not None:
+            dk = self.keep_fp.sdf(discs.reshape(-1, 2)).reshape(c, n_steps, 3).min(axis=2) - FOOTPRINT_RADIUS
+            limit = self.instruction.distance + 0.1
+            static_ok &= (dk.min(axis=1) > limit) | (dk[:, 0] <= limit) & (dk[:, -1] > dk[:, 0])
+        if self.preferred is not None:
+            off = self.layout.terrain_label_at(centres).reshape(c, n_steps) != self._labels.index(
+                self.preferred
+            )
+            cost = cost + 3.0 * off.mean(axis=1) * np.abs(v_cmd)
+        cost = cost + p.w_reverse * (v_cmd < 0)
+        ok = static_ok & people_ok
+        self.debug = {
+            "static_ok": int(static_ok.sum()),
+            "people_ok": int(people_ok.sum()),
+            "ok": int(ok.sum()),
+        }
+        if ok.any():
+            k = int(np.argmin(np.where(ok, cost, np.inf)))
+        elif static_ok.any() and len(people):
+            k = int(np.argmax(np.where(static_ok, gmin, -np.inf)))  # evade the closest person
+        else:
+            return np.zeros(2, np.float32)
+        return np.array([v_cmd[k], w_cmd[k]], np.float32)

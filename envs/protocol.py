@@ -1,0 +1,256 @@
+"""The benchmark protocol: suites of seeded episodes, the episode runner and the summary.
+
+`dynanav85` mirrors DynaNav's 85 episodes: 25 hospital, 25 office, 25 warehouse and 10
+outdoor, goals 8-16 m away, one timeout formula for every method (`timeout_seconds`). Episode
+seeds derive from (suite, seed offset, family, index), so different offsets never share an
+episode, and `--limit` keeps the scene mix (stratified). 70% of each family's episodes carry
+an instruction, the family's kinds cycling in a fixed order.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from envs.layout import SceneLayout
+from envs.methods import make_method
+from envs.nav_env import RecastNavEnv
+from envs.scenes import SPECS, generate
+
+__all__ = ["SUITES", "EpisodeSpec", "run_episode", "suite_episodes", "suite_hash", "summarize"]
+
+SUITES: dict[str, dict[str, int]] = {
+    "dynanav85": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10}
+}
+FAMILY_ORDER = ("hospital", "office", "warehouse", "outdoor")
+KIND_ORDER = ("preferred_terrain", "pass_between", "forbidden_terrain", "keep_away", "yield")
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    suite: str
+    offset: int
+    family: str
+    index: int
+    seed: int
+    instruction: str | None
+
+
+def _seed(suite: str, offset: int, family: str, index: int) -> int:
+    h = hashlib.sha256(f"{suite}|{offset}|{family}|{index}".encode()).hexdigest()
+    return int(h[:8], 16) % (2**31 - 1)
+
+
+def suite_episodes(suite: str, offset: int = 0, limit: int | None = None) -> list[EpisodeSpec]:
+    """The suite's episodes in a fixed order; `limit` keeps each family's share (stratified)."""
+    if suite not in SUITES:
+        raise ValueError(f"unknown suite {suite!r}; valid: {', '.join(SUITES)}")
+    counts = SUITES[suite]
+    total = sum(counts.values())
+    if limit is not None:
+        if limit < 1:
+            raise ValueError(f"limit must be >= 1, got {limit}")
+        share = {f: counts[f] * min(limit, total) / total for f in counts}
+        take = {f: math.floor(share[f]) for f in counts}
+        for f in sorted(counts, key=lambda f: share[f] - take[f], reverse=True)[
+            : min(limit, total) - sum(take.values())
+        ]:
+            take[f] += 1
+    else:
+        take = dict(counts)
+    out = []
+    for fam in FAMILY_ORDER:
+        kinds = [k for k in KIND_ORDER if k in SPECS[fam].kinds]
+        n_instructed = 0
+        for i in range(counts.get(fam, 0)):
+            instructed = (i % 10) < 7
+            kind = kinds[n_instructed % len(kinds)] if instructed else None
+            n_instructed += instructed
+            if i < take.get(fam, 0):
+                out.append(EpisodeSpec(suite, offset, fam, i, _seed(suite, offset, fam, i), kind))
+    return out
+
+
+def episode_layout(spec: EpisodeSpec) -> SceneLayout:
+    return generate(spec.family, spec.seed, spec.instruction)
+
+
+def suite_hash(suite: str, offset: int = 0) -> str:
+    """Hash of the full suite's definition at `offset`: every episode's spec and layout."""
+    h = hashlib.sha256(suite.encode())
+    for spec in suite_episodes(suite, offset):
+        h.update(json.dumps(asdict(spec), sort_keys=True).encode())
+        h.update(episode_layout(spec).digest().encode())
+    return h.hexdigest()[:16]
+
+
+def run_episode(
+    spec: EpisodeSpec,
+    method_name: str,
+    video: str | None = None,
+    remove_people: bool = False,
+    method_kwargs: dict | None = None,
+) -> dict:
+    """Run one episode and return its record (one line of episodes.jsonl)."""
+    import dataclasses
+
+    layout = episode_layout(spec)
+    if remove_people:
+        layout = dataclasses.replace(layout, pedestrians=())
+    env = RecastNavEnv(spec.family, render_mode="rgb_array" if video else None)
+    method = make_method(method_name, **(method_kwargs or {}))
+    obs, info = env.reset(options={"layout": layout})
+    method.reset(obs, info, env if method.privileged else None)
+    frames, env_time, steps, done, info_end = [], 0.0, 0, False, {}
+    ped_tracks, robot_path = [], []
+    while not done:
+        action = method.act(obs, info)
+        t0 = time.perf_counter()
+        obs, _, term, trunc, info = env.step(action)
+        env_time += time.perf_counter() - t0
+        steps += 1
+        done = term or trunc
+        robot_path.append((env.state.x, env.state.y))
+        ped_tracks.append([p[:2] for p in info["people"]])
+        if video:
+            frames.append(_video_frame(obs, env))
+        if done:
+            info_end = info
+    env.close()
+    rec = {
+        "suite": spec.suite,
+        "offset": spec.offset,
+        "family": spec.family,
+        "index": spec.index,
+        "seed": spec.seed,
+        "method": method_name,
+        "instruction_text": None if layout.instruction is None else layout.instruction.text,
+        **info_end["episode_metrics"],
+        "steps": steps,
+        "env_steps_per_s": steps / max(env_time, 1e-9),
+        "layout_digest": layout.digest(),
+        "ped_near_path": _ped_near_path(np.array(robot_path), ped_tracks),
+    }
+    if video:
+        _write_video(video, frames)
+    return rec
+
+
+def _ped_near_path(path: np.ndarray, tracks: list, radius: float = 1.0) -> bool:
+    """Did any pedestrian come within `radius` of the robot's path (at any time)?"""
+    pts = [np.asarray(t, float).reshape(-1, 2) for t in tracks if len(t)]
+    if not pts or len(path) == 0:
+        return False
+    ped = np.unique(np.round(np.concatenate(pts) / 0.1).astype(np.int64), axis=0) * 0.1
+    robot = np.unique(np.round(path / 0.1).astype(np.int64), axis=0) * 0.1
+    for k in range(0, len(ped), 2000):
+        if (np.linalg.norm(ped[k : k + 2000, None] - robot[None], axis=2) < radius).any():
+            return True
+    return False
+
+
+def _video_frame(obs: dict, env: RecastNavEnv) -> np.ndarray:
+    import cv2
+
+    top = cv2.resize(env.render(), (obs["rgb"].shape[0], obs["rgb"].shape[0]))
+    frame = np.concatenate([obs["rgb"], top], axis=1)
+    text = obs["instruction"] or "(no instruction)"
+    cv2.putText(
+        frame,
+        text[:60],
+        (4, frame.shape[0] - 6),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.38,
+        (255, 255, 255),
+        1,
+        cv2.LINE_AA,
+    )
+    return frame
+
+
+def _write_video(path: str, frames: list[np.ndarray], fps: int = 10) -> None:
+    import cv2
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    h, w = frames[0].shape[:2]
+    out = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+    for f in frames:
+        out.write(f[..., ::-1])
+    out.release()
+
+
+def _mean(xs: list[float]) -> float | None:
+    xs = [x for x in xs if x is not None]
+    return float(np.mean(xs)) if xs else None
+
+
+def _block(recs: list[dict]) -> dict:
+    n = len(recs)
+    if n == 0:
+        return {"episodes": 0}
+    ins = [r for r in recs if r["instruction"] is not None]
+    ins_ok = [r for r in ins if r["success"]]
+    pct = lambda xs: 100.0 * float(np.mean(xs)) if xs else None  # noqa: E731
+    rates = [r["env_steps_per_s"] for r in recs]
+    return {
+        "episodes": n,
+        "SR": pct([r["success"] for r in recs]),
+        "NE": _mean([r["NE"] for r in recs]),
+        "SPL": pct([r["SPL"] for r in recs]),
+        "CR": pct([r["collision"] for r in recs]),
+        "compliance": pct([r["compliant"] for r in ins]),
+        "compliance_success": pct([r["compliant"] for r in ins_ok]),
+        "clean_SR": pct([r["clean_success"] for r in recs]),
+        "instructed": len(ins),
+        "path_length": _mean([r["path_length"] for r in recs]),
+        "time": _mean([r["time"] for r in recs]),
+        "min_person_dist": _mean([r["min_person_dist"] for r in recs]),
+        "env_steps_per_s_median": float(np.median(rates)),
+        "env_steps_per_s_p5": float(np.percentile(rates, 5)),
+    }
+
+
+def summarize(method: str, suite: str, offset: int, recs: list[dict], suite_hash_value: str) -> dict:
+    fams = [f for f in FAMILY_ORDER if any(r["family"] == f for r in recs)]
+    return {
+        "method": method,
+        "suite": suite,
+        "seed_offset": offset,
+        "episodes": len(recs),
+        "suite_hash": suite_hash_value,
+        "overall": _block(recs),
+        "per_scene": {f: _block([r for r in recs if r["family"] == f]) for f in fams},
+    }
+
+
+def summary_markdown(summary: dict) -> str:
+    cols = [
+        "episodes",
+        "SR",
+        "NE",
+        "SPL",
+        "CR",
+        "compliance",
+        "compliance_success",
+        "clean_SR",
+        "path_length",
+        "time",
+        "min_person_dist",
+    ]
+    fmt = lambda v: "-" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))  # noqa: E731
+    lines = [
+        f"# {summary['method']} on {summary['suite']} "
+        f"(offset {summary['seed_offset']}, hash {summary['suite_hash']})",
+        "",
+        "| scene | " + " | ".join(cols) + " |",
+        "|---" * (len(cols) + 1) + "|",
+    ]
+    for name, block in [*summary["per_scene"].items(), ("overall", summary["overall"])]:
+        lines.append(f"| {name} | " + " | ".join(fmt(block.get(c)) for c in cols) + " |")
+    return "\n".join(lines) + "\n"

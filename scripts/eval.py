@@ -1,0 +1,123 @@
+"""Evaluate a navigation method on a benchmark suite (DESIGN.md "Contracts").
+
+    python scripts/eval.py --method=expert --suite=dynanav85 [--limit=N] [--seed-offset=S]
+                           [--workers=W] [--video] [--no-people] --out=DIR
+
+Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
+interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json
+and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import multiprocessing as mp
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from envs.methods import METHODS
+from envs.protocol import (
+    SUITES,
+    EpisodeSpec,
+    run_episode,
+    suite_episodes,
+    suite_hash,
+    summarize,
+    summary_markdown,
+)
+
+log = logging.getLogger("eval")
+
+
+@dataclass
+class Args:
+    method: str
+    suite: str = "dynanav85"
+    limit: int | None = None
+    seed_offset: int = 0
+    workers: int = 1
+    video: bool = False
+    no_people: bool = False
+    out: str = "outputs/eval"
+
+
+def _run(job: tuple[EpisodeSpec, str, str | None, bool]) -> dict:
+    spec, method, video, no_people = job
+    return run_episode(spec, method, video=video, remove_people=no_people)
+
+
+def main(args: Args) -> dict:
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.method not in METHODS:
+        raise SystemExit(f"unknown method {args.method!r}; valid: {', '.join(sorted(METHODS))}")
+    if args.suite not in SUITES:
+        raise SystemExit(f"unknown suite {args.suite!r}; valid: {', '.join(SUITES)}")
+    if args.workers < 1:
+        raise SystemExit("--workers must be >= 1")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    specs = suite_episodes(args.suite, args.seed_offset, args.limit)
+    path = out / "episodes.jsonl"
+    done: dict[tuple[str, int], dict] = {}
+    if path.exists():  # resume: keep finished episodes of the same method/offset
+        for line in path.read_text().splitlines():
+            rec = json.loads(line)
+            if rec["method"] == args.method and rec["offset"] == args.seed_offset:
+                done[(rec["family"], rec["index"])] = rec
+    todo = [s for s in specs if (s.family, s.index) not in done]
+    jobs = [
+        (
+            s,
+            args.method,
+            str(out / "videos" / f"{s.family}_{s.index:02d}.mp4") if args.video else None,
+            args.no_people,
+        )
+        for s in todo
+    ]
+    t0 = time.time()
+    with path.open("a") as f:
+        if args.workers == 1:
+            results = map(_run, jobs)
+            pool = None
+        else:
+            pool = mp.get_context("fork").Pool(args.workers, maxtasksperchild=4)
+            results = pool.imap_unordered(_run, jobs)
+        for rec in tqdm(results, total=len(jobs), desc=f"{args.method} on {args.suite}", file=sys.stderr):
+            f.write(json.dumps(rec) + "\n")
+            f.flush()
+            done[(rec["family"], rec["index"])] = rec
+        if pool is not None:
+            pool.close()
+            pool.join()
+    wall = time.time() - t0
+    recs = [done[(s.family, s.index)] for s in specs]
+    summary = summarize(
+        args.method, args.suite, args.seed_offset, recs, suite_hash(args.suite, args.seed_offset)
+    )
+    summary["wall_seconds"] = wall
+    summary["workers"] = args.workers
+    summary["no_people"] = args.no_people
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out / "summary.md").write_text(summary_markdown(summary))
+    log.info(summary_markdown(summary))
+    log.info(f"wrote {out / 'summary.json'} ({len(jobs)} episodes run in {wall:.0f} s)")
+    return summary
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--method", required=True)
+    p.add_argument("--suite", default=Args.suite)
+    p.add_argument("--limit", type=int, default=None)
+    p.add_argument("--seed-offset", dest="seed_offset", type=int, default=0)
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--video", action="store_true")
+    p.add_argument("--no-people", dest="no_people", action="store_true", help="remove all pedestrians")
+    p.add_argument("--out", default=Args.out)
+    main(Args(**vars(p.parse_args())))

@@ -1,0 +1,91 @@
+import numpy as np
+
+from envs.layout import Body, Instruction, SceneLayout, TerrainPatch
+from envs.metrics import EpisodeMonitor, crosses
+from envs.robot import RobotState
+
+
+def layout(instruction=None, bodies=(), terrain=()):
+    return SceneLayout(
+        "outdoor",
+        (-1.0, 12.0, -5.0, 5.0),
+        "grass",
+        (0.3, 0.6, 0.3, 1),
+        tuple(bodies),
+        tuple(terrain),
+        (),
+        (0.0, 0.0, 0.0),
+        (10.0, 0.0),
+        instruction,
+    )
+
+
+def drive(mon, xs, ys=None, people=None, v=0.5):
+    ys = np.zeros_like(xs) if ys is None else ys
+    for k, (x, y) in enumerate(zip(xs, ys, strict=True)):
+        p = np.zeros((0, 2)) if people is None else people(k)
+        mon.update(RobotState(float(x), float(y), 0.0, v=v), p, 0.1)
+
+
+def test_segment_crossing():
+    assert crosses(np.array([0, -1]), np.array([0, 1]), np.array([-1, 0]), np.array([1, 0]))
+    assert not crosses(np.array([0, 1]), np.array([0, 2]), np.array([-1, 0]), np.array([1, 0]))
+
+
+def test_a_person_walking_into_a_stopped_robot_is_a_collision():
+    mon = EpisodeMonitor(layout())
+    drive(mon, np.zeros(10), people=lambda k: np.array([[2.0 - 0.15 * k, 0.0]]), v=0.0)
+    rec = mon.summary(RobotState(0, 0, 0), success=False)
+    assert rec["collision"] and rec["collisions"][0]["kind"] == "person"
+    assert rec["min_person_dist"] < 0.2
+
+
+def test_short_contact_is_not_a_collision_but_a_sustained_one_is():
+    mon = EpisodeMonitor(layout())
+    for k in range(25):
+        mon.update(RobotState(1.0, 0.0, 0.0, in_contact=k < 5 or k >= 12), np.zeros((0, 2)), 0.1)
+    rec = mon.summary(RobotState(1, 0, 0), success=False)
+    assert len(rec["collisions"]) == 1 and rec["collisions"][0]["kind"] == "contact"
+    assert abs(rec["collisions"][0]["t"] - 2.2) < 1e-6  # 10 blocked steps (1 s) from t = 1.3
+
+
+def test_forbidden_terrain_violation_records_where():
+    ins = Instruction("forbidden_terrain", "Never step onto the gravel.", terrain="gravel")
+    lay = layout(ins, terrain=[TerrainPatch("gravel", 5.0, 0.0, 1.0, 2.0)])
+    mon = EpisodeMonitor(lay)
+    drive(mon, np.linspace(0, 10, 60))
+    rec = mon.summary(RobotState(10, 0, 0), success=True)
+    assert rec["compliant"] is False and 4.4 < rec["violation"]["where"][0] < 5.0
+    assert not rec["clean_success"]
+
+
+def test_preferred_terrain_tolerance_and_pass_between():
+    ins = Instruction("preferred_terrain", "Stay on the sidewalk.", terrain="sidewalk", tolerance=0.1)
+    lay = layout(ins, terrain=[TerrainPatch("sidewalk", 5.0, 0.0, 9.0, 1.0)])  # x in [0.5, 9.5]
+    mon = EpisodeMonitor(lay)
+    drive(mon, np.linspace(0, 10, 101))
+    assert mon.summary(RobotState(10, 0, 0), success=True)["compliant"] is True  # 10% off: at the limit
+    stones = [Body("stone", 5.0, 1.0, name="s1"), Body("stone", 5.0, -1.0, name="s2")]
+    gap = Instruction("pass_between", "Pass between the two stones.", objects=("s1", "s2"))
+    mon = EpisodeMonitor(layout(gap, bodies=stones))
+    drive(mon, np.linspace(0, 10, 60))
+    assert mon.summary(RobotState(10, 0, 0), success=True)["compliant"] is True
+    mon = EpisodeMonitor(layout(gap, bodies=stones))
+    drive(mon, np.linspace(0, 10, 60), ys=np.full(60, 3.0))
+    rec = mon.summary(RobotState(10, 3, 0), success=True)
+    assert rec["compliant"] is False and "never passed" in rec["violation"]["detail"]
+
+
+def test_keep_away_and_yield():
+    fence = [Body("construction fence", 5.0, 1.0, size=(2.0, 0.1, 1.0), name="f1")]
+    ins = Instruction("keep_away", "Stay at least 1.5 m away from the fence.", objects=("f1",), distance=1.5)
+    mon = EpisodeMonitor(layout(ins, bodies=fence))
+    drive(mon, np.linspace(0, 10, 60))
+    assert mon.summary(RobotState(10, 0, 0), success=True)["compliant"] is False
+    y = Instruction("yield", "Yield to people crossing your path.", distance=1.5)
+    mon = EpisodeMonitor(layout(y))
+    drive(mon, np.linspace(0, 3, 30), people=lambda k: np.array([[4.0, 0.0]]), v=0.8)
+    assert mon.summary(RobotState(3, 0, 0), success=False)["compliant"] is False
+    mon = EpisodeMonitor(layout(y))
+    drive(mon, np.linspace(0, 3, 30), people=lambda k: np.array([[4.0, 0.0]]), v=0.1)
+    assert mon.summary(RobotState(3, 0, 0), success=False)["compliant"] is True
