@@ -32,6 +32,9 @@ class MetricParams:
     yield_speed: float = 0.2
     yield_cone_deg: float = 60.0
     yield_seconds: float = 0.5
+    """A yield violation: for this long in a row, a person within the instruction's distance
+    ahead (inside the cone) and not walking away, while the robot moves toward them faster
+    than `yield_speed`."""
 
 
 def crosses(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray) -> bool:
@@ -85,8 +88,12 @@ class EpisodeMonitor:
                 "detail": detail,
             }
 
-    def update(self, state: RobotState, people_xy: np.ndarray, dt: float) -> None:
-        """Record one env step: the robot's new state and the people's positions (P, 2)."""
+    def update(
+        self, state: RobotState, people_xy: np.ndarray, dt: float, people_vel: np.ndarray | None = None
+    ) -> None:
+        """Record one env step: the robot's new state, the people's positions (P, 2) and
+        velocities (P, 2; zeros when omitted)."""
+        self._people_vel = np.zeros_like(people_xy) if people_vel is None else people_vel
         self.time += dt
         pos = np.array([state.x, state.y])
         step = float(np.linalg.norm(pos - self.prev))
@@ -152,16 +159,22 @@ class EpisodeMonitor:
                     np.cos(np.arctan2(rel[:, 1], rel[:, 0]) - state.yaw),
                 )
             )
-            ahead = (dist < ins.distance) & (bearing < math.radians(self.params.yield_cone_deg))
-            if bool(ahead.any()) and abs(state.v) > self.params.yield_speed:
+            # Yielding concerns people coming toward or across the robot's way, not people
+            # walking away ahead of it (moving away from the robot faster than 0.3 m/s).
+            away = (self._people_vel * rel).sum(axis=1) / np.maximum(dist, 1e-6) > 0.3
+            ahead = (dist < ins.distance) & (bearing < math.radians(self.params.yield_cone_deg)) & ~away
+            # Violated when the robot keeps moving toward a close person for 0.5 s in a row.
+            toward = state.v * np.cos(bearing)  # the robot's speed toward each person
+            if bool((ahead & (toward > self.params.yield_speed)).any()):
                 self.yield_time += dt
-                if self.yield_time >= self.params.yield_seconds - 1e-9:
-                    self._violate(
-                        ins.kind,
-                        pos,
-                        "kept moving toward a person within "
-                        f"{ins.distance} m ahead for {self.yield_time:.1f} s",
-                    )
+            else:
+                self.yield_time = 0.0
+            if self.yield_time >= self.params.yield_seconds - 1e-9:
+                self._violate(
+                    ins.kind,
+                    pos,
+                    f"kept moving toward a person within {ins.distance} m ahead for {self.yield_time:.1f} s",
+                )
 
     def summary(self, final: RobotState, success: bool) -> dict:
         """The episode's record (one line of episodes.jsonl, minus the identifiers)."""

@@ -165,7 +165,10 @@ class RecastNavEnv(gym.Env):
         self.state = step_robot(self.state, float(a[0]), float(a[1]), DT, self.limits, self.fp)
         vel = np.array([self.state.v * math.cos(self.state.yaw), self.state.v * math.sin(self.state.yaw)])
         self.crowd.step(DT, np.array([self.state.x, self.state.y]), vel)
-        self.monitor.update(self.state, self._people_xy(), DT)
+        active = self.crowd.time >= self.crowd.delay if len(self.crowd) else np.zeros(0, bool)
+        self.monitor.update(
+            self.state, self._people_xy(), DT, self.crowd.vel[active] if len(self.crowd) else None
+        )
         self.steps += 1
         self.path.append((self.state.x, self.state.y))
         if self.odom_drift > 0:

@@ -208,9 +208,17 @@ class ExpertMethod:
             if bool((dist < p.near_person).any()):
                 people_ok &= np.abs(v_cmd) <= p.near_speed
             if self.instruction is not None and self.instruction.kind == "yield":
-                bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - s.yaw))))
-                if bool(((dist < p.yield_distance) & (bearing < math.radians(65))).any()):
-                    people_ok &= np.abs(v_cmd) <= p.yield_speed
+                # Anticipate: where people will be in half a second, so the robot has slowed
+                # below the yield speed by the time anyone is close ahead.
+                close = np.zeros(len(people), bool)
+                for lead in (0.0, 0.6):
+                    rel = people[:, :2] + lead * people[:, 3:5] - pos
+                    dist = np.linalg.norm(rel, axis=1)
+                    bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - s.yaw))))
+                    away = (people[:, 3:5] * rel).sum(axis=1) / np.maximum(dist, 1e-6) > 0.4
+                    close |= (dist < p.yield_distance) & (bearing < math.radians(65)) & ~away
+                if bool(close.any()):
+                    people_ok &= v_cmd <= p.yield_speed  # backing away is yielding too
         # Face downhill on the cost-to-go at the end (breaks ties between turning options).
         end = np.stack([x[:, -1], y[:, -1]], 1)
         ex, ey = np.array([self.grid.res, 0.0]), np.array([0.0, self.grid.res])
@@ -246,6 +254,15 @@ class ExpertMethod:
         }
         if ok.any():
             k = int(np.argmin(np.where(ok, cost, np.inf)))
+        elif (
+            self.instruction is not None
+            and self.instruction.kind == "yield"
+            and static_ok.any()
+            and len(people)
+            and gmin.max() > 0.25
+        ):
+            # Yielding: rather stand (or creep) than dash away while someone is close ahead.
+            k = int(np.argmin(np.where(static_ok, np.abs(v_cmd) + 10.0 * (gmin < 0.25), np.inf)))
         elif static_ok.any() and len(people):
             k = int(np.argmax(np.where(static_ok, gmin, -np.inf)))  # evade the closest person
         else:
