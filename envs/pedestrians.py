@@ -7,6 +7,7 @@ one more, wider pedestrian). All state is numpy; a step is deterministic.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ class SocialForceParams:
     b_people: float = 0.3
     a_walls: float = 3.0
     b_walls: float = 0.15
-    robot_radius: float = 0.8
+    robot_radius: float = 0.65
     """The radius people who see the robot give it: its footprint's 0.45 m half-length plus
     the personal space people keep from a machine."""
     a_robot: float = 3.0
@@ -83,6 +84,21 @@ class Crowd:
                     self.target[i] += self.direction[i]
                 else:
                     self.done[i] = True
+
+    def predict(self, steps: int, dt: float, robot_xy: np.ndarray) -> np.ndarray:
+        """(steps, N, 2) future positions by running the model on a copy (robot held still).
+
+        Exact for people who ignore the robot and never meet those who see it; approximate
+        otherwise. Only a privileged planner may call this.
+        """
+        twin = copy.copy(self)
+        for name in ("pos", "vel", "target", "direction", "done"):
+            setattr(twin, name, getattr(self, name).copy())
+        out = np.empty((steps, len(self), 2))
+        for k in range(steps):
+            twin.step(dt, robot_xy, np.zeros(2))
+            out[k] = twin.pos
+        return out
 
     def step(self, dt: float, robot_xy: np.ndarray, robot_vel: np.ndarray) -> None:
         """Advance every person by `dt` seconds given the robot's position and velocity."""

@@ -1,6 +1,6 @@
 """Tune the `dwa` baseline's weights on a seed offset disjoint from the evaluation's.
 
-    python scripts/tune_dwa.py [--seed-offset 1000] [--limit 12] [--workers 2]
+    python scripts/tune_dwa.py [--seed-offset 1000] [--limit 8] [--workers 2]
 
 A small grid over (alpha, beta, gamma) of `DWAParams`; the best success rate wins (ties: the
 lower collision rate). The chosen weights are then written into `DWAParams`' defaults by hand,
@@ -28,7 +28,7 @@ def _run(job):
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seed-offset", type=int, default=1000)
-    p.add_argument("--limit", type=int, default=12)
+    p.add_argument("--limit", type=int, default=8)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default="outputs/tune_dwa.json")
     a = p.parse_args()

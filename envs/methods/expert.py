@@ -8,7 +8,7 @@ upper reference and the source of training demonstrations, never a competitor:
   in front of and behind the gap;
 * local, every step: unicycle rollouts of sampled (v, omega) commands over a 2 s horizon
   under the robot's acceleration limits, rejected when the exact footprint would touch an
-  obstacle or a person predicted at constant velocity would come within the safety margin,
+  obstacle or a person predicted by the crowd model itself would come within the margin,
   scored by cost-to-go at the rollout's end, clearance and proximity to people;
 * a yield instruction caps the speed while a person is close ahead.
 """
@@ -40,14 +40,17 @@ class ExpertParams:
     person_margin: float = 0.45
     """Reject rollouts whose footprint comes this close (m) to a predicted person (the
     metric's 0.2 m plus slack)."""
-    person_soft: float = 1.2
+    person_soft: float = 0.6
     static_margin: float = 0.03
     w_clearance: float = 2.0
-    w_people: float = 10.0
+    w_people: float = 4.0
     near_person: float = 2.0
     """Within this distance of any person the speed is capped at `near_speed`."""
     near_speed: float = 0.5
     seen_horizon: float = 1.0
+    simulate_people: bool = True
+    """Predict people by running the crowd model forward (privileged) instead of at constant
+    velocity."""
     w_heading: float = 1.0
     """Metres of cost per radian of heading error at the rollout's end (turning at 1 rad/s
     costs about what driving at 1 m/s gains)."""
@@ -195,7 +198,10 @@ class ExpertMethod:
         ignores = crowd.ignores[active] if len(crowd) else np.zeros(0, bool)
         people_ok = np.ones(c, bool)
         if len(people):
-            pp = people[:, None, :2] + people[:, None, 3:5] * t.T[None]  # (P, T, 2)
+            if p.simulate_people:
+                pp = crowd.predict(n_steps, p.dt, pos)[:, active].transpose(1, 0, 2)  # (P, T, 2)
+            else:
+                pp = people[:, None, :2] + people[:, None, 3:5] * t.T[None]  # (P, T, 2)
             gap = np.linalg.norm(discs[:, :, :, None, :] - pp.transpose(1, 0, 2)[None, :, None], axis=-1)
             gap = gap.min(axis=2) - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS  # (C, T, P)
             horizon_mask = (p.seen_horizon >= t.T) | ignores[None, :]  # (T, P)
