@@ -125,3 +125,19 @@ def test_generated_layouts_respect_the_protocol_bounds():
         assert 8.0 <= d0 <= 16.0
         if lay.pedestrians:
             assert sum(p.ignores_robot for p in lay.pedestrians) >= math.ceil(0.3 * len(lay.pedestrians))
+
+
+def test_sensor_noise_is_off_by_default_and_seeded_when_on():
+    def depth(noise):
+        env = envs.RecastNavEnv("outdoor", depth_noise=noise, odom_drift=noise)
+        obs, _ = env.reset(seed=4)
+        obs, *_ = env.step(np.array([0.5, 0.0], np.float32))
+        env.close()
+        return obs["depth"], obs["pose"], env.state
+
+    clean, pose, state = depth(0.0)
+    a, pa, _ = depth(0.02)
+    b, pb, _ = depth(0.02)
+    assert np.array_equal(a, b) and np.array_equal(pa, pb)
+    assert not np.array_equal(a, clean)
+    assert np.allclose(pose, [state.x, state.y, state.yaw])

@@ -1,0 +1,52 @@
+import numpy as np
+
+from envs.layout import Body, Pedestrian, SceneLayout
+from envs.pedestrians import PEDESTRIAN_RADIUS, Crowd
+
+
+def corridor() -> SceneLayout:
+    walls = (
+        Body("wall", 5.0, 1.5, 0.0, "box", (12.0, 0.2, 2.0)),
+        Body("wall", 5.0, -1.5, 0.0, "box", (12.0, 0.2, 2.0)),
+    )
+    people = (
+        Pedestrian(((0.0, 0.3), (10.0, 0.3)), 1.2, False),
+        Pedestrian(((10.0, -0.2), (0.0, -0.2)), 1.0, True),
+    )
+    return SceneLayout(
+        "hospital", (-1, 11, -2, 2), "tile", (1, 1, 1, 1), walls, (), people, (0, 0, 0), (10, 0)
+    )
+
+
+def test_people_walk_their_routes_past_each_other_without_entering_walls():
+    lay = corridor()
+    crowd = Crowd(lay.pedestrians, lay.footprints())
+    fp = lay.footprints()
+    min_gap = np.inf
+    for _ in range(120):
+        crowd.step(0.1, np.array([-50.0, 0.0]), np.zeros(2))
+        assert (fp.sdf(crowd.pos) > 0.0).all()
+        min_gap = min(min_gap, float(np.linalg.norm(crowd.pos[0] - crowd.pos[1])) - 2 * PEDESTRIAN_RADIUS)
+    assert min_gap > 0.0  # they passed without overlapping
+    assert crowd.pos[0, 0] > 5.0 or crowd.direction[0] == -1  # made progress along the route
+
+
+def test_robot_is_avoided_only_by_people_who_see_it():
+    lay = corridor()
+    robot = np.array([5.0, 0.0])
+    crowd = Crowd(lay.pedestrians, lay.footprints())
+    closest = np.full(2, np.inf)
+    for _ in range(100):
+        crowd.step(0.1, robot, np.zeros(2))
+        closest = np.minimum(closest, np.linalg.norm(crowd.pos - robot, axis=1))
+    assert closest[0] > closest[1]  # the one who sees the robot keeps farther away
+
+
+def test_prediction_is_exact_for_people_ignoring_a_still_robot():
+    lay = corridor()
+    crowd = Crowd(lay.pedestrians, lay.footprints())
+    robot = np.array([-50.0, 0.0])
+    pred = crowd.predict(15, 0.1, robot)
+    for k in range(15):
+        crowd.step(0.1, robot, np.zeros(2))
+        assert np.allclose(pred[k], crowd.pos)
