@@ -144,6 +144,12 @@ class SceneBuilder:
             return None
         return self.box(label, (x0 + x1) / 2, (y0 + y1) / 2, length, t, h, math.atan2(y1 - y0, x1 - x0))
 
+    def enclose(self, w: float, h: float, *, height: float = 2.2, margin: float = 0.5) -> None:
+        """Four walls around [0, w] x [0, h]; the bounds take a `margin` beyond them."""
+        self.bounds = (-margin, w + margin, -margin, h + margin)
+        for x0, y0, x1, y1 in ((0, 0, w, 0), (0, h, w, h), (0, 0, 0, h), (w, 0, w, h)):
+            self.wall(x0, y0, x1, y1, h=height)
+
     def patch(self, label: str, x: float, y: float, sx: float, sy: float, yaw: float = 0.0) -> TerrainPatch:
         p = TerrainPatch(
             label, float(x), float(y), float(sx), float(sy), float(yaw), COLORS.get(label, (0.5, 0.5, 0.5, 1))

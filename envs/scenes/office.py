@@ -18,9 +18,7 @@ def generate(seed: int, instruction: str | None) -> SceneLayout:
     b = SceneBuilder("office", seed, (0, 0, 0, 0), "carpet")
     r = b.rng
     W, H = r.uniform(18, 24), r.uniform(12, 16)
-    b.bounds = (-0.5, W + 0.5, -0.5, H + 0.5)
-    for x0, y0, x1, y1 in ((0, 0, W, 0), (0, H, W, H), (0, 0, 0, H), (W, 0, W, H)):
-        b.wall(x0, y0, x1, y1)
+    b.enclose(W, H)
     pw, ph = r.uniform(3.6, 4.4), r.uniform(2.8, 3.4)
     aisle = r.uniform(1.8, 2.4)
     spots = []

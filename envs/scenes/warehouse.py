@@ -18,9 +18,7 @@ def generate(seed: int, instruction: str | None) -> SceneLayout:
     b = SceneBuilder("warehouse", seed, (0, 0, 0, 0), "concrete")
     r = b.rng
     Lx, Ly = r.uniform(22, 28), r.uniform(14, 18)
-    b.bounds = (-0.5, Lx + 0.5, -0.5, Ly + 0.5)
-    for x0, y0, x1, y1 in ((0, 0, Lx, 0), (0, Ly, Lx, Ly), (0, 0, 0, Ly), (Lx, 0, Lx, Ly)):
-        b.wall(x0, y0, x1, y1, h=4.0)
+    b.enclose(Lx, Ly, height=4.0)
     aisle, depth, end = r.uniform(2.4, 3.0), 1.1, r.uniform(2.6, 3.4)
     cross = r.random() < 0.6
     xc = r.uniform(0.4 * Lx, 0.6 * Lx)
