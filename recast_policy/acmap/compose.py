@@ -4,7 +4,22 @@ from __future__ import annotations
 
 import torch
 
+from recast_policy.acmap._checks import check_finite
+
 __all__ = ["compose_input", "score_map"]
+
+
+def _check_maps(**maps: torch.Tensor | None) -> None:
+    """Same shape, finite: a NaN in a component must never become a silent NaN score."""
+    ref = None
+    for name, m in maps.items():
+        if m is None:
+            continue
+        check_finite(m, name)
+        if ref is None:
+            ref = (name, m.shape)
+        elif m.shape != ref[1]:
+            raise ValueError(f"{name} has shape {tuple(m.shape)} but {ref[0]} has {tuple(ref[1])}")
 
 
 def compose_input(
@@ -22,6 +37,7 @@ def compose_input(
     """
     if gamma < 1.0:
         raise ValueError(f"gamma must be >= 1, got {gamma}")
+    _check_maps(terrain=terrain, collision=collision, heading=heading, gap=gap)
     out = terrain * (1.0 - collision)
     if heading is not None:
         out = out * heading
@@ -44,6 +60,7 @@ def score_map(
     BEV(M^T M^H M^P) = BEV(M^T M^H) BEV(M^P) is exact for nearest sampling.
     Range: [0, gamma] on a pivot frame (no gamma^-1 in Eq. 5), [0, 1] on a current frame.
     """
+    _check_maps(bev_terrain_heading=bev_terrain_heading, bev_collision=bev_collision, bev_gap=bev_gap)
     out = bev_terrain_heading * (1.0 - bev_collision)
     if bev_gap is not None:
         out = out * bev_gap

@@ -41,3 +41,13 @@ def test_eq5_ranges_pivot_and_current(seed):
     assert float(pv.min()) >= 0 and float(pv.max()) <= GAMMA + 1e-6
     assert float(cur.min()) >= 0 and float(cur.max()) <= 1.0
     assert torch.allclose(pv, mt * mh * mp * (1 - mc))
+
+
+def test_nan_or_mismatched_components_name_the_argument():
+    ones = torch.ones(1, 4, 4)
+    with pytest.raises(ValueError, match="collision"):
+        compose_input(ones, torch.full((1, 4, 4), float("nan")))
+    with pytest.raises(ValueError, match="heading"):
+        compose_input(ones, ones, torch.ones(1, 4, 5))
+    with pytest.raises(ValueError, match="bev_collision"):
+        score_map(ones, torch.full((1, 4, 4), float("inf")))
