@@ -91,12 +91,12 @@ def main() -> None:
         "suite": a.suite,
         "seed_offset": a.offset,
         "episodes": n,
-        "straight_line_blocked_pct": 100.0 * np.mean(blocked),
-        "pedestrian_within_1m_of_expert_path_pct": 100.0 * np.mean(near),
+        "straight_line_blocked_pct": float(100.0 * np.mean(blocked)),
+        "pedestrian_within_1m_of_expert_path_pct": float(100.0 * np.mean(near)),
         "instructed_pct": 100.0 * sum(kinds.values()) / n,
         "instruction_kinds": {k: kinds.get(k, 0) for k in INSTRUCTION_KINDS},
-        "expert_without_instruction_violates_pct": 100.0 * np.mean(violated) if violated else None,
-        "goal_SR_pct": 100.0 * np.mean([go[(s.family, s.index)]["success"] for s in specs]),
+        "expert_without_instruction_violates_pct": float(100.0 * np.mean(violated)) if violated else None,
+        "goal_SR_pct": float(100.0 * np.mean([go[(s.family, s.index)]["success"] for s in specs])),
         "scene_area_m2": _dist(areas),
         "obstacle_footprint_pct": _dist(density),
         "people_per_episode": _dist(people),
@@ -113,7 +113,7 @@ def main() -> None:
         >= 70,
         "goal_SR_pct <= 25": report["goal_SR_pct"] <= 25,
     }
-    report["checks"] = checks
+    report["checks"] = {k: bool(v) for k, v in checks.items()}
     print(json.dumps(report, indent=2))
     if a.out:
         Path(a.out).write_text(json.dumps(report, indent=2))

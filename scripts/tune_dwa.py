@@ -37,7 +37,7 @@ def main() -> None:
     specs = suite_episodes("dynanav85", a.seed_offset, a.limit)
     grid = [
         dict(alpha=al, beta=be, gamma=ga)
-        for al, be, ga in itertools.product((0.6, 1.0, 1.5), (0.3, 0.6, 1.0), (0.1, 0.3))
+        for al, be, ga in itertools.product((0.6, 1.2), (0.3, 0.8), (0.1, 0.4))
     ]
     jobs = [(s, kw) for kw in grid for s in specs]
     with mp.get_context("fork").Pool(a.workers) as pool:
