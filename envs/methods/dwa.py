@@ -18,10 +18,11 @@ __all__ = ["DWAMethod", "DWAParams"]
 
 @dataclass(frozen=True)
 class DWAParams:
-    # Tuned by `scripts/tune_dwa.py` on seed offset 1000 (disjoint from the evaluation).
-    alpha: float = 1.0
-    beta: float = 0.6
-    gamma: float = 0.3
+    # Chosen by `scripts/tune_dwa.py --seed-offset 1000 --limit 8` (a 2x2x2 grid on episodes
+    # disjoint from the evaluation's): best SR 25% (CR 75%) at these weights.
+    alpha: float = 0.6
+    beta: float = 0.3
+    gamma: float = 0.4
     horizon: float = 2.0
     dt: float = 0.2
     n_v: int = 6
