@@ -255,16 +255,26 @@ class _TerrainRaster:
         return out
 
 
-def _camera_rays(cam: EgoCamera) -> np.ndarray:
-    """(H*W, 3) pixel-centre rays in the body frame at yaw 0 (x forward, y left, z up)."""
-    v, u = np.meshgrid(np.arange(cam.height) + 0.5, np.arange(cam.width) + 0.5, indexing="ij")
-    xc = (u - cam.width / 2) / cam.fx
-    yc = (v - cam.height / 2) / cam.fx
-    p = math.radians(cam.pitch_deg)
+def pixel_rays(camera: dict, stride: int = 1) -> np.ndarray:
+    """(H/stride, W/stride, 3) body-frame rays (yaw 0; x forward, y left, z up) through the
+    centres of every `stride`-th pixel, scaled to unit optical depth, from the plain camera
+    data of `info["camera"]` (fx, fy, cx, cy, width, height, pitch_deg)."""
+    v, u = np.meshgrid(
+        np.arange(0, camera["height"], stride) + 0.5,
+        np.arange(0, camera["width"], stride) + 0.5,
+        indexing="ij",
+    )
+    xc = (u - camera["cx"]) / camera["fx"]
+    yc = (v - camera["cy"]) / camera["fy"]
+    p = math.radians(camera["pitch_deg"])
     c, s = math.cos(p), math.sin(p)
     # camera x (right) = -y_body; camera y (down) = (-s, 0, -c); optical axis = (c, 0, -s)
-    d = np.stack([-s * yc + c, -xc, -c * yc - s], -1)
-    return d.reshape(-1, 3)
+    return np.stack([-s * yc + c, -xc, -c * yc - s], -1)
+
+
+def _camera_rays(cam: EgoCamera) -> np.ndarray:
+    """(H*W, 3) pixel-centre rays of the ego camera in the body frame at yaw 0."""
+    return pixel_rays({**cam.intrinsics(), **cam.extrinsics()}).reshape(-1, 3)
 
 
 def draw_top_down(

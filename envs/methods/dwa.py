@@ -42,14 +42,10 @@ class DWAMethod:
         self.v = self.w = 0.0
 
     def reset(self, obs: dict, info: dict, env=None) -> None:
+        from envs.world import pixel_rays
+
         cam = info["camera"]
-        h, w = obs["depth"].shape
-        s = self.p.stride
-        v, u = np.meshgrid(np.arange(0, h, s) + 0.5, np.arange(0, w, s) + 0.5, indexing="ij")
-        xc, yc = (u - cam["cx"]) / cam["fx"], (v - cam["cy"]) / cam["fy"]
-        p = math.radians(cam["pitch_deg"])
-        c, sn = math.cos(p), math.sin(p)
-        self._rays = np.stack([-sn * yc + c, -xc, -c * yc - sn], -1)  # body frame, per unit optical depth
+        self._rays = pixel_rays(cam, self.p.stride)  # body frame, per unit optical depth
         self._mount = np.array([cam["mount_x"], 0.0, cam["mount_height"]])
         self.v = self.w = 0.0
 
