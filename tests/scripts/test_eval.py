@@ -1,0 +1,41 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_eval_contract_and_resume(tmp_path):
+    out = tmp_path / "eval"
+    cmd = [
+        sys.executable,
+        str(ROOT / "scripts" / "eval.py"),
+        "--method=expert",
+        "--suite=dynanav85",
+        "--limit=1",
+        f"--out={out}",
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["method"] == "expert" and summary["episodes"] == 1 and summary["suite_hash"]
+    for key in ("SR", "NE", "SPL", "CR", "compliance"):
+        assert key in summary["overall"]
+    assert set(summary["per_scene"]) == {"hospital"}
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 1 and json.loads(lines[0])["family"] == "hospital"
+    assert (out / "summary.md").read_text().startswith("# expert on dynanav85")
+    # A rerun with the same arguments keeps the finished episode instead of running it again.
+    subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 1
+
+
+def test_eval_rejects_unknown_names():
+    for bad in ("--method=teleport", "--suite=dynanav99"):
+        args = (
+            [sys.executable, str(ROOT / "scripts" / "eval.py"), bad, "--method=goal"]
+            if "suite" in bad
+            else [sys.executable, str(ROOT / "scripts" / "eval.py"), bad]
+        )
+        r = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode != 0 and "valid" in (r.stderr + r.stdout)
