@@ -46,7 +46,7 @@ class Body:
 
 @dataclass(frozen=True)
 class TerrainPatch:
-    """A labelled rectangle of ground (drawn as a thin slab), later patches on top."""
+    """A labelled rectangle of ground (painted onto the plane z = 0), later patches on top."""
 
     label: str
     x: float

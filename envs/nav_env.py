@@ -164,7 +164,7 @@ class RecastNavEnv(gym.Env):
         d_prev = math.dist((self.state.x, self.state.y), self.layout.goal)
         self.state = step_robot(self.state, float(a[0]), float(a[1]), DT, self.limits, self.fp)
         vel = np.array([self.state.v * math.cos(self.state.yaw), self.state.v * math.sin(self.state.yaw)])
-        self.crowd.step(DT, np.array([self.state.x, self.state.y]), vel)
+        self.crowd.step(DT, np.array([self.state.x, self.state.y]), vel, self.state.yaw)
         active = self.crowd.time >= self.crowd.delay if len(self.crowd) else np.zeros(0, bool)
         self.monitor.update(
             self.state, self._people_xy(), DT, self.crowd.vel[active] if len(self.crowd) else None

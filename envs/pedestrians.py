@@ -14,6 +14,7 @@ import numpy as np
 
 from envs.geometry import Footprints
 from envs.layout import Pedestrian
+from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS
 
 __all__ = ["PEDESTRIAN_RADIUS", "Crowd", "SocialForceParams"]
 
@@ -28,10 +29,11 @@ class SocialForceParams:
     b_people: float = 0.3
     a_walls: float = 3.0
     b_walls: float = 0.15
-    robot_radius: float = 0.65
-    """The radius people who see the robot give it: its footprint's 0.45 m half-length plus
-    the personal space people keep from a machine."""
+    robot_space: float = 0.35
+    """Personal space people who see the robot keep from its footprint (m): the robot's body
+    (three 0.25 m discs along its axis, `envs.robot`) is inflated by this much."""
     a_robot: float = 3.0
+    b_robot: float = 0.3
     max_speed_factor: float = 1.3
     waypoint_tolerance: float = 0.4
     anisotropy: float = 0.4
@@ -85,7 +87,7 @@ class Crowd:
                 else:
                     self.done[i] = True
 
-    def predict(self, steps: int, dt: float, robot_xy: np.ndarray) -> np.ndarray:
+    def predict(self, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0) -> np.ndarray:
         """(steps, N, 2) future positions by running the model on a copy (robot held still).
 
         Exact for people who ignore the robot and never meet those who see it; approximate
@@ -96,12 +98,16 @@ class Crowd:
             setattr(twin, name, getattr(self, name).copy())
         out = np.empty((steps, len(self), 2))
         for k in range(steps):
-            twin.step(dt, robot_xy, np.zeros(2))
+            twin.step(dt, robot_xy, np.zeros(2), robot_yaw)
             out[k] = twin.pos
         return out
 
-    def step(self, dt: float, robot_xy: np.ndarray, robot_vel: np.ndarray) -> None:
-        """Advance every person by `dt` seconds given the robot's position and velocity."""
+    def step(self, dt: float, robot_xy: np.ndarray, robot_vel: np.ndarray, robot_yaw: float = 0.0) -> None:
+        """Advance every person by `dt` seconds given the robot's position, velocity and yaw.
+
+        People who see the robot are repelled by the nearest disc of its footprint, so a
+        person ahead of its nose keeps the same space as one beside it.
+        """
         self.time += dt
         n = len(self)
         if n == 0:
@@ -131,14 +137,18 @@ class Crowd:
             force += repulse(
                 self.pos, np.full(n, 2 * PEDESTRIAN_RADIUS), self.p.a_people, self.p.b_people, not_self
             )
-        sees_robot = (~self.ignores)[:, None].astype(float)
-        force += repulse(
-            np.asarray(robot_xy, float)[None],
-            np.array([PEDESTRIAN_RADIUS + self.p.robot_radius]),
-            self.p.a_people,
-            self.p.b_people,
-            sees_robot,
-        )
+        rx, ry = np.asarray(robot_xy, float)
+        c, sn = np.cos(robot_yaw), np.sin(robot_yaw)
+        discs = np.stack([rx + FOOTPRINT_OFFSETS * c, ry + FOOTPRINT_OFFSETS * sn], 1)
+        nearest = np.argmin(np.linalg.norm(self.pos[:, None, :] - discs[None], axis=2), axis=1)
+        d = self.pos - discs[nearest]
+        dn = np.linalg.norm(d, axis=1)
+        nrm = d / np.maximum(dn, 1e-6)[:, None]
+        reach = PEDESTRIAN_RADIUS + FOOTPRINT_RADIUS + self.p.robot_space
+        cos = -(nrm * e).sum(axis=1)
+        w = self.p.anisotropy + (1 - self.p.anisotropy) * (1 + cos) / 2
+        mag = self.p.a_robot * np.exp((reach - dn) / self.p.b_robot) * w * ~self.ignores
+        force += mag[:, None] * nrm
         if len(self.fp.boxes) or len(self.fp.discs):
             d, g = self.fp.sdf_grad(self.pos)
             force += (self.p.a_walls * np.exp((PEDESTRIAN_RADIUS - d) / self.p.b_walls))[:, None] * g

@@ -22,6 +22,10 @@ __all__ = ["EgoCamera", "World"]
 
 PERSON_SIZE = (0.36, 0.5, 1.7)
 TERRAIN_ID_BASE = 100_000
+GROUND_ID = TERRAIN_ID_BASE - 1
+"""Segmentation id of bare ground (no terrain patch); terrain patch k has TERRAIN_ID_BASE + k."""
+GROUND_LIGHT = 239.0 / 255.0
+"""TinyRenderer's constant diffuse light on an upward face (measured on a white box)."""
 """Instance ids of terrain patches in the segmentation (bodies keep their PyBullet ids)."""
 PERSON_COLORS = [
     (0.75, 0.3, 0.3, 1),
@@ -82,22 +86,21 @@ class World:
         self.labels: dict[int, str] = {}
         self.names: dict[int, str] = {}
         self.object_ids: list[int] = []
-        # The ground is one white box; terrain patches are shaded onto its pixels after the
-        # render (see `_shade_terrain`). TinyRenderer's cost grows with every layer of large
-        # triangles, and one patch slab cost as much as the whole rest of the scene.
-        xmin, xmax, ymin, ymax = layout.bounds
-        self.ground = self._box(
-            ((xmin + xmax) / 2, (ymin + ymax) / 2, -0.05),
-            (xmax - xmin + 60, ymax - ymin + 60, 0.1),
-            0.0,
-            (1, 1, 1, 1),
-        )
+        # The ground is not rendered at all: it is the plane z = 0, so its pixels, depth and
+        # terrain mosaic are computed exactly from the camera rays after the render (see
+        # `_shade_ground`). TinyRenderer is fill-bound and the ground covers ~60% of the image:
+        # drawing it (even as one white box) cost ~40% of the render.
+        self.ground = GROUND_ID
         self.labels[self.ground] = layout.ground_label
         self.patch_ids = [TERRAIN_ID_BASE + k for k in range(len(layout.terrain))]
         for k, p in enumerate(layout.terrain):
             self.labels[TERRAIN_ID_BASE + k] = p.label
         self._terrain_raster = _TerrainRaster(layout)
         self._rays = _camera_rays(camera)
+        # Optical depth at which each pixel's ray meets the ground (inf: never, or beyond far).
+        down = self._rays[:, 2] < -1e-9
+        t = np.where(down, camera.mount_height / np.where(down, -self._rays[:, 2], 1.0), np.inf)
+        self._ground_t = np.where(t <= camera.far, t, np.inf).astype(np.float32)
         for b in layout.bodies:
             uid = self._body(b)
             self.labels[uid] = b.label
@@ -105,7 +108,7 @@ class World:
             self.object_ids.append(uid)
         self.people: list[int] = []
         for i in range(n_people):
-            uid = self._box((0, 0, -10), PERSON_SIZE, 0.0, PERSON_COLORS[i % len(PERSON_COLORS)])
+            uid = self._box((0, 0, -1000), PERSON_SIZE, 0.0, PERSON_COLORS[i % len(PERSON_COLORS)])
             self.labels[uid] = "person"
             self.people.append(uid)
         self.robot = pb.loadURDF(
@@ -178,7 +181,7 @@ class World:
             if i < len(people_xy) and visible[i]:
                 pos = [people_xy[i, 0], people_xy[i, 1], PERSON_SIZE[2] / 2]
             else:
-                pos = [0.0, 0.0, -10.0]
+                pos = [0.0, 0.0, -1000.0]  # beyond the far plane: costs no pixels
             q = pb.getQuaternionFromEuler([0, 0, float(people_yaw[i]) if i < len(people_yaw) else 0.0])
             pb.resetBasePositionAndOrientation(uid, pos, q, physicsClientId=c)
 
@@ -200,31 +203,33 @@ class World:
         d = np.asarray(depth, dtype=np.float32).reshape(cam.height, cam.width)
         z = cam.far * cam.near / (cam.far - (cam.far - cam.near) * d)
         seg = np.array(seg, dtype=np.int32).reshape(cam.height, cam.width)
-        self._shade_terrain(robot_pose, rgb, seg)
-        return rgb, np.clip(z, cam.near, cam.far).astype(np.float32), seg
+        z = np.clip(z, cam.near, cam.far).astype(np.float32)
+        self._shade_ground(robot_pose, rgb, z, seg)
+        return rgb, z, seg
 
-    def _shade_terrain(
-        self, robot_pose: tuple[float, float, float], rgb: np.ndarray, seg: np.ndarray
+    def _shade_ground(
+        self, robot_pose: tuple[float, float, float], rgb: np.ndarray, z: np.ndarray, seg: np.ndarray
     ) -> None:
-        """Paint the terrain mosaic onto the (white, lit) ground pixels, in place, and give
-        them their patch's instance id: exact, since the ground is the plane z = 0."""
-        ground = (seg == self.ground).reshape(-1)
+        """Draw the ground plane z = 0 into the render, in place: every pixel whose ray meets
+        the ground before any rendered surface gets the ground's exact depth, the terrain
+        mosaic's colour under TinyRenderer's light, and its patch's instance id."""
+        t = self._ground_t
+        ground = np.isfinite(t) & ((seg.reshape(-1) < 0) | (z.reshape(-1) > t))
         if not ground.any():
             return
         cam = self.camera
         x, y, yaw = robot_pose
         d = self._rays[ground]
         c, s = math.cos(yaw), math.sin(yaw)
-        t = cam.mount_height / np.maximum(-d[:, 2], 1e-6)
-        bx, by = cam.mount_x + t * d[:, 0], t * d[:, 1]
+        tg = t[ground]
+        bx, by = cam.mount_x + tg * d[:, 0], tg * d[:, 1]
         xy = np.stack([x + c * bx - s * by, y + s * bx + c * by], 1)
         patch = self._terrain_raster.lookup(xy)
-        flat_rgb = rgb.reshape(-1, 3)
-        light = flat_rgb[ground].astype(np.float32) / 255.0
-        flat_rgb[ground] = np.clip(light * self._terrain_raster.colors[patch + 1] * 255.0, 0, 255).astype(
-            np.uint8
-        )
-        seg.reshape(-1)[ground] = np.where(patch >= 0, TERRAIN_ID_BASE + patch, self.ground).astype(np.int32)
+        rgb.reshape(-1, 3)[ground] = np.clip(
+            GROUND_LIGHT * self._terrain_raster.colors[patch + 1] * 255.0, 0, 255
+        ).astype(np.uint8)
+        z.reshape(-1)[ground] = tg
+        seg.reshape(-1)[ground] = np.where(patch >= 0, TERRAIN_ID_BASE + patch, GROUND_ID).astype(np.int32)
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

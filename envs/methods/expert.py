@@ -6,8 +6,9 @@ upper reference and the source of training demonstrations, never a competitor:
 * global: Dijkstra cost-to-go over the occupancy and terrain-cost grid with the
   instruction's costs (`envs.planning`); a pass-between instruction becomes two sub-goals
   in front of and behind the gap;
-* local, every step: unicycle rollouts of sampled (v, omega) commands over a 2 s horizon
-  under the robot's acceleration limits, rejected when the exact footprint would touch an
+* local, every step: unicycle rollouts of sampled (v, omega) commands held for 1 s, then
+  kept, straightened or stopped, over a 3 s horizon under the robot's acceleration limits
+  (so stepping aside and waiting is a plan it can find), rejected when the exact footprint would touch an
   obstacle or a person predicted by the crowd model itself would come within the margin,
   scored by cost-to-go at the rollout's end, clearance and proximity to people;
 * a yield instruction caps the speed while a person is close ahead.
@@ -33,21 +34,28 @@ __all__ = ["ExpertMethod", "ExpertParams"]
 
 @dataclass(frozen=True)
 class ExpertParams:
-    horizon: float = 2.0
     dt: float = 0.1
+    first: float = 1.0
+    """Seconds of the first command of a rollout (the one executed)."""
+    horizon: float = 3.0
+    """Rollout length (s): the first command, then one of three follow-ups (keep it,
+    straighten, stop), so "step aside and wait" is a plan the search can find."""
     speeds: tuple[float, ...] = (-0.3, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
     turn_rates: int = 11
-    person_margin: float = 0.45
+    person_margin: float = 0.3
     """Reject rollouts whose footprint comes this close (m) to a predicted person (the
     metric's 0.2 m plus slack)."""
-    person_soft: float = 0.6
+    person_soft: float = 0.8
     static_margin: float = 0.03
     w_clearance: float = 2.0
-    w_people: float = 4.0
-    near_person: float = 2.0
-    """Within this distance of any person the speed is capped at `near_speed`."""
-    near_speed: float = 0.5
-    seen_horizon: float = 1.0
+    w_people: float = 3.0
+    near_person: float = 1.2
+    """Within this distance of a person who sees the robot the speed is capped at
+    `near_speed` (people react to the robot, not exactly as predicted)."""
+    near_speed: float = 0.6
+    seen_horizon: float = 1.5
+    """People who see the robot are predicted only this far (s): they swerve themselves.
+    People who ignore it are predicted over the whole horizon."""
     simulate_people: bool = True
     """Predict people by running the crowd model forward (privileged) instead of at constant
     velocity."""
@@ -134,8 +142,37 @@ class ExpertMethod:
         self._prev = np.array(lay.start[:2])
         steps = round(self.p.horizon / self.p.dt)
         self._t = (np.arange(1, steps + 1) * self.p.dt)[None, :]
+        n1 = round(self.p.first / self.p.dt)
+        lim = self.limits
+        v1, w1 = np.meshgrid(np.array(self.p.speeds), np.linspace(-lim.w_max, lim.w_max, self.p.turn_rates))
+        v1, w1 = v1.ravel(), w1.ravel()
+        k = len(v1)
+        # Follow-ups after the first second: keep the command, straighten, stop.
+        self._v_cmd = np.tile(v1, 3)
+        self._w_cmd = np.tile(w1, 3)
+        v2 = np.concatenate([v1, v1, np.zeros(k)])
+        w2 = np.concatenate([w1, np.zeros(k), np.zeros(k)])
+        self._n1 = n1
+        self._v2, self._w2 = v2, w2
 
     # -- helpers --------------------------------------------------------------------------
+    def _rollouts(self, s) -> tuple[np.ndarray, ...]:
+        """Unicycle rollouts (C, T) of two-segment commands under the acceleration limits."""
+        lim, dt, n1 = self.limits, self.p.dt, self._n1
+        t = self._t
+        t1, t2 = t[:, :n1], t[:, n1:] - t[0, n1 - 1]
+        v_a = np.clip(self._v_cmd[:, None], s.v - lim.a_max * t1, s.v + lim.a_max * t1)
+        w_a = np.clip(self._w_cmd[:, None], s.w - lim.alpha_max * t1, s.w + lim.alpha_max * t1)
+        v_e, w_e = v_a[:, -1:], w_a[:, -1:]
+        v_b = np.clip(self._v2[:, None], v_e - lim.a_max * t2, v_e + lim.a_max * t2)
+        w_b = np.clip(self._w2[:, None], w_e - lim.alpha_max * t2, w_e + lim.alpha_max * t2)
+        v = np.concatenate([v_a, v_b], 1)
+        w = np.concatenate([w_a, w_b], 1)
+        yaw = s.yaw + np.cumsum(w * dt, axis=1)
+        x = s.x + np.cumsum(v * np.cos(yaw) * dt, axis=1)
+        y = s.y + np.cumsum(v * np.sin(yaw) * dt, axis=1)
+        return x, y, yaw, self._v_cmd, self._w_cmd
+
     def _lookup(self, field: np.ndarray, xy: np.ndarray) -> np.ndarray:
         i, j = self.grid.index(xy)
         return field[i, j]
@@ -158,21 +195,12 @@ class ExpertMethod:
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         s = self.env.state
-        p, lim = self.p, self.limits
+        p = self.p
+        t = self._t
         pos = np.array([s.x, s.y])
         self._advance_stage(pos)
         field = self.fields[self.stage]
-        # Rollouts: commands (C,), rate-limited toward each command, integrated for the horizon.
-        v_cmd, w_cmd = np.meshgrid(
-            np.array(p.speeds), np.linspace(-lim.w_max, lim.w_max, p.turn_rates), indexing="ij"
-        )
-        v_cmd, w_cmd = v_cmd.ravel(), w_cmd.ravel()
-        t = self._t
-        v = np.clip(v_cmd[:, None], s.v - lim.a_max * t, s.v + lim.a_max * t)
-        w = np.clip(w_cmd[:, None], s.w - lim.alpha_max * t, s.w + lim.alpha_max * t)
-        yaw = s.yaw + np.cumsum(w * p.dt, axis=1)
-        x = s.x + np.cumsum(v * np.cos(yaw) * p.dt, axis=1)
-        y = s.y + np.cumsum(v * np.sin(yaw) * p.dt, axis=1)
+        x, y, yaw, v_cmd, w_cmd = self._rollouts(s)
         c, n_steps = x.shape
         discs = np.stack(
             [
@@ -199,7 +227,7 @@ class ExpertMethod:
         people_ok = np.ones(c, bool)
         if len(people):
             if p.simulate_people:
-                pp = crowd.predict(n_steps, p.dt, pos)[:, active].transpose(1, 0, 2)  # (P, T, 2)
+                pp = crowd.predict(n_steps, p.dt, pos, s.yaw)[:, active].transpose(1, 0, 2)  # (P, T, 2)
             else:
                 pp = people[:, None, :2] + people[:, None, 3:5] * t.T[None]  # (P, T, 2)
             gap = np.linalg.norm(discs[:, :, :, None, :] - pp.transpose(1, 0, 2)[None, :, None], axis=-1)
@@ -211,7 +239,7 @@ class ExpertMethod:
             cost = cost + p.w_people * np.clip(p.person_soft - gap.min(axis=2), 0, None).sum(axis=1) * p.dt
             rel = people[:, :2] - pos
             dist = np.linalg.norm(rel, axis=1)
-            if bool((dist < p.near_person).any()):
+            if bool(((dist < p.near_person) & ~ignores).any()):
                 people_ok &= np.abs(v_cmd) <= p.near_speed
             if self.instruction is not None and self.instruction.kind == "yield":
                 # Anticipate: where people will be in half a second, so the robot has slowed

@@ -141,3 +141,31 @@ def test_sensor_noise_is_off_by_default_and_seeded_when_on():
     assert np.array_equal(a, b) and np.array_equal(pa, pb)
     assert not np.array_equal(a, clean)
     assert np.allclose(pose, [state.x, state.y, state.yaw])
+
+
+def test_ground_is_drawn_exactly_with_its_terrain_and_hidden_people_never_show():
+    from envs.layout import Pedestrian, TerrainPatch
+    from envs.world import GROUND_ID, TERRAIN_ID_BASE, pixel_rays
+
+    grass = TerrainPatch("grass", 1.5, -1.0, 1.0, 1.0, color=(0.1, 0.6, 0.1, 1))
+    far_person = Pedestrian(((2.0, 1.0), (2.0, 1.5)), 1.0, delay=1000.0)  # in view, not yet walking: hidden
+    lay = dataclasses.replace(wall_scenario(), terrain=(grass,), pedestrians=(far_person,))
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": lay})
+    seg, depth = obs["segmentation"], obs["depth"]
+    labels = info["instance_labels"]
+    assert labels[GROUND_ID] == "carpet" and labels[TERRAIN_ID_BASE] == "grass"
+    rays = pixel_rays(info["camera"])
+    ground = (seg == GROUND_ID) | (seg == TERRAIN_ID_BASE)
+    assert ground.mean() > 0.3 and (seg == TERRAIN_ID_BASE).sum() > 30
+    # Exact plane z = 0: optical depth = mount height / -ray_z, and the grass is where it lies.
+    np.testing.assert_allclose(depth[ground], info["camera"]["mount_height"] / -rays[ground][:, 2], rtol=1e-5)
+    hit = depth[..., None] * rays + np.array([info["camera"]["mount_x"], 0.0, info["camera"]["mount_height"]])
+    np.testing.assert_allclose(hit[ground][:, 2], 0.0, atol=1e-4)
+    on_grass = hit[seg == TERRAIN_ID_BASE]
+    assert (np.abs(on_grass[:, 0] - 1.5) <= 0.5 + 0.05).all() and (np.abs(on_grass[:, 1] + 1.0) <= 0.55).all()
+    # Sky only where the ray meets the ground beyond the far plane (or never).
+    cam = info["camera"]
+    assert (-rays[seg == -1][:, 2] * cam["far"] <= cam["mount_height"] + 1e-6).all()
+    assert not any(o["label"] == "person" for o in info["visible_objects"])
+    env.close()

@@ -1,3 +1,6 @@
+import dataclasses
+import math
+
 import numpy as np
 
 from envs.layout import Body, Pedestrian, SceneLayout
@@ -50,3 +53,22 @@ def test_prediction_is_exact_for_people_ignoring_a_still_robot():
     for k in range(15):
         crowd.step(0.1, robot, np.zeros(2))
         assert np.allclose(pred[k], crowd.pos)
+
+
+def test_people_who_see_the_robot_keep_clear_of_its_whole_footprint():
+    from envs.robot import FOOTPRINT_RADIUS, footprint_centres
+
+    # Head-on at the robot's nose (its footprint reaches 0.45 m ahead of its centre) and
+    # side-on at its flank: the person who sees it keeps out of the metric's 0.2 m margin.
+    for yaw in (math.pi, math.pi / 2):
+        people = (Pedestrian(((0.0, 0.0), (10.0, 0.0)), 1.3, ignores_robot=False),)
+        lay = dataclasses.replace(corridor(), pedestrians=people)
+        crowd = Crowd(lay.pedestrians, lay.footprints())
+        robot = np.array([5.0, 0.3])
+        discs = footprint_centres(robot[0], robot[1], yaw)
+        gap = np.inf
+        for _ in range(120):
+            crowd.step(0.1, robot, np.zeros(2), yaw)
+            d = np.linalg.norm(discs - crowd.pos[0], axis=1).min() - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS
+            gap = min(gap, float(d))
+        assert gap > 0.2, (yaw, gap)
