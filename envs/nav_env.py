@@ -165,7 +165,7 @@ class RecastNavEnv(gym.Env):
         self.state = step_robot(self.state, float(a[0]), float(a[1]), DT, self.limits, self.fp)
         vel = np.array([self.state.v * math.cos(self.state.yaw), self.state.v * math.sin(self.state.yaw)])
         self.crowd.step(DT, np.array([self.state.x, self.state.y]), vel, self.state.yaw)
-        active = self.crowd.time >= self.crowd.delay if len(self.crowd) else np.zeros(0, bool)
+        active = self.crowd.started.copy() if len(self.crowd) else np.zeros(0, bool)
         self.monitor.update(
             self.state, self._people_xy(), DT, self.crowd.vel[active] if len(self.crowd) else None
         )
@@ -188,13 +188,13 @@ class RecastNavEnv(gym.Env):
 
     # -- observation ----------------------------------------------------------------------
     def _people_xy(self) -> np.ndarray:
-        active = self.crowd.time >= self.crowd.delay if len(self.crowd) else np.zeros(0, bool)
+        active = self.crowd.started.copy() if len(self.crowd) else np.zeros(0, bool)
         return self.crowd.pos[active] if len(self.crowd) else np.zeros((0, 2))
 
     def _observe(self) -> tuple[dict, dict]:
         s, layout, cam = self.state, self.layout, self.camera
         n = len(self.crowd)
-        visible = (self.crowd.time >= self.crowd.delay) if n else np.zeros(0, bool)
+        visible = self.crowd.started.copy() if n else np.zeros(0, bool)
         self.world.place((s.x, s.y, s.yaw), self.crowd.pos, self.crowd.heading, visible)
         rgb, depth, seg = self.world.render_ego((s.x, s.y, s.yaw))
         if self.depth_noise > 0:

@@ -19,6 +19,8 @@ from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS
 __all__ = ["PEDESTRIAN_RADIUS", "Crowd", "SocialForceParams"]
 
 PEDESTRIAN_RADIUS = 0.25
+SPAWN_CLEARANCE = 1.0
+"""A delayed person appears only once the robot's footprint is this far (m) from its spawn."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,10 @@ class Crowd:
         self.ignores = np.array([s.ignores_robot for s in specs], bool)
         self.delay = np.array([s.delay for s in specs], float)
         self.done = np.array([len(s.route) < 2 for s in specs], bool)
+        self.started = self.delay <= 0
+        """Whether each person has appeared: at its delay, once the robot is clear of its spawn
+        point (nobody materialises on top of the robot); people with no delay are there from
+        the start."""
         self.time = 0.0
 
     def __len__(self) -> int:
@@ -94,7 +100,7 @@ class Crowd:
         otherwise. Only a privileged planner may call this.
         """
         twin = copy.copy(self)
-        for name in ("pos", "vel", "target", "direction", "done"):
+        for name in ("pos", "vel", "target", "direction", "done", "started"):
             setattr(twin, name, getattr(self, name).copy())
         out = np.empty((steps, len(self), 2))
         for k in range(steps):
@@ -113,7 +119,13 @@ class Crowd:
         if n == 0:
             return
         self._advance_targets()
-        active = (self.time >= self.delay) & ~self.done
+        rx, ry = np.asarray(robot_xy, float)
+        c, sn = np.cos(robot_yaw), np.sin(robot_yaw)
+        discs = np.stack([rx + FOOTPRINT_OFFSETS * c, ry + FOOTPRINT_OFFSETS * sn], 1)
+        robot_gap = np.linalg.norm(self.pos[:, None, :] - discs[None], axis=2) - FOOTPRINT_RADIUS
+        nearest = np.argmin(robot_gap, axis=1)
+        self.started |= (self.time >= self.delay) & (robot_gap.min(axis=1) > SPAWN_CLEARANCE)
+        active = self.started & ~self.done
         to_goal = self._goals() - self.pos
         dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
         desired = np.where(dist > 1e-6, to_goal / np.maximum(dist, 1e-6), 0.0) * self.speed[:, None]
@@ -137,10 +149,6 @@ class Crowd:
             force += repulse(
                 self.pos, np.full(n, 2 * PEDESTRIAN_RADIUS), self.p.a_people, self.p.b_people, not_self
             )
-        rx, ry = np.asarray(robot_xy, float)
-        c, sn = np.cos(robot_yaw), np.sin(robot_yaw)
-        discs = np.stack([rx + FOOTPRINT_OFFSETS * c, ry + FOOTPRINT_OFFSETS * sn], 1)
-        nearest = np.argmin(np.linalg.norm(self.pos[:, None, :] - discs[None], axis=2), axis=1)
         d = self.pos - discs[nearest]
         dn = np.linalg.norm(d, axis=1)
         nrm = d / np.maximum(dn, 1e-6)[:, None]

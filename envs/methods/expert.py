@@ -43,8 +43,14 @@ class ExpertParams:
     speeds: tuple[float, ...] = (-0.3, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
     turn_rates: int = 11
     person_margin: float = 0.3
-    """Reject rollouts whose footprint comes this close (m) to a predicted person (the
-    metric's 0.2 m plus slack)."""
+    """Reject rollouts whose footprint comes this close (m) to a predicted person who ignores
+    the robot (the metric's 0.2 m plus slack)."""
+    seen_margin: float = 0.22
+    """The same for people who see the robot: they keep their own distance (about 0.35 m),
+    so a wider margin would make standing next to one of them infeasible."""
+    violation_decay: float = 1.5
+    """Seconds: intrusions into the margins are weighted by exp(-t / decay) when nothing
+    keeps every margin and the least intrusive rollout is chosen."""
     person_soft: float = 0.8
     static_margin: float = 0.03
     w_clearance: float = 2.0
@@ -217,14 +223,15 @@ class ExpertMethod:
         # those are predicted over the whole horizon, the others only for `seen_horizon`
         # seconds, since they will swerve themselves.
         crowd = self.env.crowd
-        active = (crowd.time >= crowd.delay) if len(crowd) else np.zeros(0, bool)
+        active = crowd.started.copy() if len(crowd) else np.zeros(0, bool)
         people = (
             np.concatenate([crowd.pos, crowd.heading[:, None], crowd.vel], 1)[active]
             if len(crowd)
             else np.zeros((0, 5))
         )
         ignores = crowd.ignores[active] if len(crowd) else np.zeros(0, bool)
-        people_ok = np.ones(c, bool)
+        violation = np.zeros(c)  # time-weighted intrusion into the people margins
+        soft_ok = np.ones(c, bool)  # speed caps near people and the yield rule
         if len(people):
             if p.simulate_people:
                 pp = crowd.predict(n_steps, p.dt, pos, s.yaw)[:, active].transpose(1, 0, 2)  # (P, T, 2)
@@ -232,27 +239,29 @@ class ExpertMethod:
                 pp = people[:, None, :2] + people[:, None, 3:5] * t.T[None]  # (P, T, 2)
             gap = np.linalg.norm(discs[:, :, :, None, :] - pp.transpose(1, 0, 2)[None, :, None], axis=-1)
             gap = gap.min(axis=2) - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS  # (C, T, P)
+            margin = np.where(ignores, p.person_margin, p.seen_margin)[None, :]  # (1, P)
             horizon_mask = (p.seen_horizon >= t.T) | ignores[None, :]  # (T, P)
-            gap_h = np.where(horizon_mask[None], gap, np.inf)
-            gmin = gap_h.min(axis=(1, 2))
-            people_ok = gmin > p.person_margin
+            weight = np.exp(-t.T / p.violation_decay)  # (T, 1): the near future matters most
+            intrusion = np.clip(margin[None] - gap, 0, None) * horizon_mask[None] * weight[None]
+            violation = intrusion.sum(axis=(1, 2)) * p.dt
             cost = cost + p.w_people * np.clip(p.person_soft - gap.min(axis=2), 0, None).sum(axis=1) * p.dt
             rel = people[:, :2] - pos
             dist = np.linalg.norm(rel, axis=1)
             if bool(((dist < p.near_person) & ~ignores).any()):
-                people_ok &= np.abs(v_cmd) <= p.near_speed
+                soft_ok &= np.abs(v_cmd) <= p.near_speed
             if self.instruction is not None and self.instruction.kind == "yield":
-                # Anticipate: where people will be in half a second, so the robot has slowed
-                # below the yield speed by the time anyone is close ahead.
+                # Anticipate: where people will be shortly, so the robot has slowed below the
+                # yield speed by the time anyone is close ahead.
                 close = np.zeros(len(people), bool)
-                for lead in (0.0, 0.6):
+                for lead in (0.0, 0.5, 1.0):
                     rel = people[:, :2] + lead * people[:, 3:5] - pos
                     dist = np.linalg.norm(rel, axis=1)
                     bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - s.yaw))))
                     away = (people[:, 3:5] * rel).sum(axis=1) / np.maximum(dist, 1e-6) > 0.4
                     close |= (dist < p.yield_distance) & (bearing < math.radians(65)) & ~away
                 if bool(close.any()):
-                    people_ok &= v_cmd <= p.yield_speed  # backing away is yielding too
+                    soft_ok &= v_cmd <= p.yield_speed  # backing away is yielding too
+        people_ok = violation <= 0
         # Face downhill on the cost-to-go at the end (breaks ties between turning options).
         end = np.stack([x[:, -1], y[:, -1]], 1)
         ex, ey = np.array([self.grid.res, 0.0]), np.array([0.0, self.grid.res])
@@ -280,7 +289,7 @@ class ExpertMethod:
             )
             cost = cost + 3.0 * off.mean(axis=1) * np.abs(v_cmd)
         cost = cost + p.w_reverse * (v_cmd < 0)
-        ok = static_ok & people_ok
+        ok = static_ok & people_ok & soft_ok
         self.debug = {
             "static_ok": int(static_ok.sum()),
             "people_ok": int(people_ok.sum()),
@@ -288,17 +297,11 @@ class ExpertMethod:
         }
         if ok.any():
             k = int(np.argmin(np.where(ok, cost, np.inf)))
-        elif (
-            self.instruction is not None
-            and self.instruction.kind == "yield"
-            and static_ok.any()
-            and len(people)
-            and gmin.max() > 0.25
-        ):
-            # Yielding: rather stand (or creep) than dash away while someone is close ahead.
-            k = int(np.argmin(np.where(static_ok, np.abs(v_cmd) + 10.0 * (gmin < 0.25), np.inf)))
-        elif static_ok.any() and len(people):
-            k = int(np.argmax(np.where(static_ok, gmin, -np.inf)))  # evade the closest person
+        elif static_ok.any():
+            # Nothing keeps every margin: least intrusion first, keeping the speed caps and the
+            # yield rule where any such rollout exists, then the usual cost.
+            pool = static_ok & soft_ok if (static_ok & soft_ok).any() else static_ok
+            k = int(np.argmin(np.where(pool, 100.0 * violation + cost, np.inf)))
         else:
             return np.zeros(2, np.float32)
         return np.array([v_cmd[k], w_cmd[k]], np.float32)

@@ -72,3 +72,15 @@ def test_people_who_see_the_robot_keep_clear_of_its_whole_footprint():
             d = np.linalg.norm(discs - crowd.pos[0], axis=1).min() - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS
             gap = min(gap, float(d))
         assert gap > 0.2, (yaw, gap)
+
+
+def test_a_delayed_person_does_not_appear_on_top_of_the_robot():
+    people = (Pedestrian(((5.0, 0.0), (9.0, 0.0)), 1.0, ignores_robot=True, delay=0.5),)
+    lay = dataclasses.replace(corridor(), pedestrians=people)
+    crowd = Crowd(lay.pedestrians, lay.footprints())
+    assert not crowd.started[0]
+    for _ in range(20):  # the robot stands on the spawn point past the delay
+        crowd.step(0.1, np.array([5.3, 0.0]), np.zeros(2), 0.0)
+    assert not crowd.started[0] and np.allclose(crowd.pos[0], (5.0, 0.0))
+    crowd.step(0.1, np.array([1.0, 0.0]), np.zeros(2), 0.0)  # the robot has moved away
+    assert crowd.started[0]
