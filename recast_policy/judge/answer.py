@@ -1,0 +1,155 @@
+"""The judge's typed answer: the three queries' verdicts on one frame (four judgments).
+
+Every `JudgeAnswer` holds only valid values (checked on construction): surface and object
+scores in [0, 1], radii >= 0 m, zone scores on 0..10, gap pairs of two different indices.
+Parsers clamp and drop before they build one (`recast_policy.judge.parse`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "MAX_RADIUS",
+    "MAX_ZONE_SCORE",
+    "NEUTRAL_ZONE_SCORE",
+    "NUM_ZONES",
+    "PARTS",
+    "JudgeAnswer",
+    "ObjectVerdict",
+    "SurfaceVerdict",
+]
+
+#: The heading query's vertical zones (Section III-A) and their score scale.
+NUM_ZONES = 7
+MAX_ZONE_SCORE = 10.0
+#: Zone score of a heading that the judge did not give: every zone at the top of the scale,
+#: so M^H = 1 and terrain and collision alone decide (a preference that was never stated
+#: must not attenuate anything; the goal still enters through selection's alignment term).
+NEUTRAL_ZONE_SCORE = MAX_ZONE_SCORE
+#: Largest per-object radius an answer may carry, metres (a keep-away distance).
+MAX_RADIUS = 5.0
+#: Names of the answer's parts, as used in `JudgeAnswer.defaulted`.
+PARTS: tuple[str, ...] = ("surfaces", "objects", "heading", "gaps")
+
+
+@dataclass(frozen=True)
+class SurfaceVerdict:
+    """A surface label the traversability query named, with its traversability s_c in [0, 1]."""
+
+    label: str
+    score: float
+
+
+@dataclass(frozen=True)
+class ObjectVerdict:
+    """The traversability query's verdict on the numbered object `index`.
+
+    Attributes:
+        index: set-of-marks number (position in the frame's detection list), >= 0.
+        score: traversability s_i in [0, 1]; 0 means must not be touched.
+        obstacle: the obstacle flag: only flagged objects punch a hole in M^C.
+        radius: wider hole radius in metres (>= 0; 0 = the config's R), e.g. for "stay 1.5 m
+            away from the fence".
+        label: what the judge called the object (informational).
+    """
+
+    index: int
+    score: float
+    obstacle: bool = True
+    radius: float = 0.0
+    label: str = ""
+
+
+def _neutral_zones() -> tuple[float, ...]:
+    return (NEUTRAL_ZONE_SCORE,) * NUM_ZONES
+
+
+@dataclass(frozen=True)
+class JudgeAnswer:
+    """One frame's verdicts from the three queries.
+
+    Attributes:
+        surfaces: surface labels with traversability (feeds M^T), no duplicate labels.
+        objects: verdicts on numbered objects (feeds M^C), no duplicate indices. A detection
+            without a verdict is filled by `recast_policy.judge.convert` (conservatively by
+            default).
+        zone_scores: the heading query's 7 zone scores on 0..10, left to right (feeds M^H).
+        gaps: passable pairs (i, j), i < j (feeds M^P).
+        defaulted: parts that fell back to their default because the judge gave none or
+            garbage (names from `PARTS`).
+        raw: the judge's raw text per query, when a real model answered (for recording).
+    """
+
+    surfaces: tuple[SurfaceVerdict, ...] = ()
+    objects: tuple[ObjectVerdict, ...] = ()
+    zone_scores: tuple[float, ...] = field(default_factory=_neutral_zones)
+    gaps: tuple[tuple[int, int], ...] = ()
+    defaulted: frozenset[str] = frozenset()
+    raw: Mapping[str, str] | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        labels = [s.label for s in self.surfaces]
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"surfaces repeat a label: {labels}")
+        for s in self.surfaces:
+            _check_unit(s.score, f"surface {s.label!r} score")
+        idx = [o.index for o in self.objects]
+        if len(set(idx)) != len(idx):
+            raise ValueError(f"objects repeat an index: {idx}")
+        for o in self.objects:
+            if o.index < 0:
+                raise ValueError(f"object index must be >= 0, got {o.index}")
+            _check_unit(o.score, f"object {o.index} score")
+            if not (math.isfinite(o.radius) and 0.0 <= o.radius <= MAX_RADIUS):
+                raise ValueError(f"object {o.index} radius must be in [0, {MAX_RADIUS}], got {o.radius}")
+        if len(self.zone_scores) != NUM_ZONES:
+            raise ValueError(f"zone_scores must have {NUM_ZONES} entries, got {len(self.zone_scores)}")
+        for z in self.zone_scores:
+            if not (math.isfinite(z) and 0.0 <= z <= MAX_ZONE_SCORE):
+                raise ValueError(f"zone scores must lie in [0, {MAX_ZONE_SCORE}], got {z}")
+        for i, j in self.gaps:
+            if not (0 <= i < j):
+                raise ValueError(f"gap pairs must be (i, j) with 0 <= i < j, got {(i, j)}")
+        if len(set(self.gaps)) != len(self.gaps):
+            raise ValueError("gaps repeat a pair")
+        unknown = set(self.defaulted) - set(PARTS)
+        if unknown:
+            raise ValueError(f"defaulted names unknown parts {sorted(unknown)}; valid: {PARTS}")
+
+    def verdict(self, index: int) -> ObjectVerdict | None:
+        """The verdict on object `index`, or None if the judge gave none."""
+        for o in self.objects:
+            if o.index == index:
+                return o
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able form; `parse.answer_from_dict` reads it back (used by replay)."""
+        d: dict[str, Any] = {
+            "surfaces": [{"label": s.label, "score": s.score} for s in self.surfaces],
+            "objects": [
+                {
+                    "index": o.index,
+                    "score": o.score,
+                    "obstacle": o.obstacle,
+                    "radius": o.radius,
+                    "label": o.label,
+                }
+                for o in self.objects
+            ],
+            "zones": list(self.zone_scores),
+            "gaps": [list(p) for p in self.gaps],
+            "defaulted": sorted(self.defaulted),
+        }
+        if self.raw:
+            d["raw"] = dict(self.raw)
+        return d
+
+
+def _check_unit(x: float, name: str) -> None:
+    if not (math.isfinite(x) and 0.0 <= x <= 1.0):
+        raise ValueError(f"{name} must lie in [0, 1], got {x}")
