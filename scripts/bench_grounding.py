@@ -40,6 +40,7 @@ from recast_policy.grounding import (
     redetection_labels,
     tiny,
 )
+from recast_policy.judge import JudgeRequest, OracleJudge
 from recast_policy.perception import Frame, frame_from_env
 
 logger = logging.getLogger("bench_grounding")
@@ -120,6 +121,7 @@ def summarise(per_frame: list[float]) -> dict[str, float]:
 
 def bench_sim(samples: list[Sample], repeats: int) -> dict[str, dict[str, float]]:
     seg, det, dep = SimSegmenter(), SimDetector(), SimDepthEstimator()
+    judge = OracleJudge(seed=0)  # default noise: the evaluation's setting
     stages: dict[str, list[float]] = {}
     for s in samples:
         pivot_dets = det.detect(s.pivot, s.objects)
@@ -131,6 +133,11 @@ def bench_sim(samples: list[Sample], repeats: int) -> dict[str, dict[str, float]
             "sim segment + detect (target <= 2 ms)": lambda s=s: (
                 seg.segment(s.pivot, s.surfaces),
                 det.detect(s.pivot, s.objects),
+            ),
+            "oracle judge (three queries)": lambda s=s, d=pivot_dets: judge.judge(JudgeRequest(s.pivot, d)),
+            "pivot frame: detect + oracle judge + segment (target <= 5 ms)": lambda s=s: (
+                judge.judge(JudgeRequest(s.pivot, det.detect(s.pivot, s.objects))),
+                seg.segment(s.pivot, s.surfaces),
             ),
             "current frame: segment + re-detect + match": lambda s=s, d=pivot_dets, sc=scores: (
                 seg.segment(s.current, s.surfaces),
