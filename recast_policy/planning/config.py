@@ -1,0 +1,189 @@
+"""Parameters of the training-free navigator's planner: cost grid, MPPI, safety rules,
+waypoint controller and watchdog, in one place.
+
+The training-free variant of Section III-C ("It is also actionable with no learned decoder at
+all"): the pivot and current AC maps are lifted into a world BEV cost grid and a sampling MPC
+optimises unicycle rollouts on it. The paper gives no numbers for it; every default below is a
+decision of this package, documented where it is declared. The map parameters (gamma, tau,
+the r_cur window, the BEV grid, the camera) are *not* repeated here: they come from
+`ACMapConfig`, which the planner receives beside this config.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["MPCConfig"]
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """Everything the planner, controller and watchdog need besides `ACMapConfig`.
+
+    The velocity and acceleration limits equal `envs.robot.RobotLimits` (the limits every
+    method runs under); they are declared here because the policy package never imports the
+    environments. Only `v_min` is tighter: the camera looks forward, so the planner does not
+    reverse into ground it cannot see.
+    """
+
+    # --- robot limits -------------------------------------------------------------------
+    v_min: float = 0.0
+    """Lowest planned speed, m/s. The robot may reverse at -0.3 m/s, but nothing behind it is
+    ever observed (no long-term memory), so the default plans forward motion only."""
+    v_max: float = 1.0
+    """Highest speed, m/s."""
+    w_max: float = 1.0
+    """Highest |yaw rate|, rad/s."""
+    a_max: float = 1.5
+    """Linear acceleration limit, m/s^2 (applied every `control_dt`, as the base does)."""
+    alpha_max: float = 3.0
+    """Angular acceleration limit, rad/s^2."""
+    footprint_offsets: tuple[float, ...] = (-0.2, 0.0, 0.2)
+    """Body-axis offsets (m) of the footprint disc centres (the 0.9 x 0.5 m capsule of
+    `envs.robot`). The map's holes are inflated by the half-width, so every disc centre must
+    stay out of unsafe cells; map *cost* is read at the centre (offset 0) only."""
+
+    # --- time ---------------------------------------------------------------------------
+    delta: float = 0.5
+    """Delta, s: the planning period and the spacing of the returned waypoints."""
+    horizon: int = 10
+    """H waypoints (H * Delta = 5 s), as the decoders' trajectories."""
+    substeps: int = 5
+    """Integration steps per Delta. 5 makes the internal step 0.1 s, the env step, so rollouts
+    follow the base's own rate-limited dynamics, and at v_max consecutive samples are 0.1 m
+    apart: the rollout is already densified to the selection's 0.1 m spacing."""
+    control_dt: float = 0.1
+    """Controller period, s (the env's 10 Hz)."""
+
+    # --- MPPI ---------------------------------------------------------------------------
+    num_samples: int = 192
+    """N sampled control sequences per iteration (a few fixed primitives included)."""
+    iterations: int = 3
+    """MPPI refinement iterations per call; the noise shrinks by `sigma_decay` each time."""
+    sigma_v: float = 0.3
+    """Std of the speed-command noise, m/s."""
+    sigma_w: float = 0.5
+    """Std of the yaw-rate-command noise, rad/s."""
+    noise_beta: float = 0.7
+    """AR(1) correlation of the noise between consecutive Delta steps: correlated noise
+    samples sustained turns and speed changes instead of jitter the rate limits would erase."""
+    sigma_decay: float = 0.6
+    """Noise scale factor from one iteration to the next."""
+    temperature: float = 0.05
+    """MPPI temperature lambda on the cost scale below (costs are O(1))."""
+    seed: int = 0
+    """Seed of the planner's torch.Generator (same seed + same inputs -> same plan)."""
+
+    # --- costs --------------------------------------------------------------------------
+    w_goal: float = 1.0
+    """Goal progress: w_goal (d_H - d_0) / (v_max H Delta), so a full-speed approach scores -1."""
+    w_goal_path: float = 0.5
+    """Extra weight on the mean distance over the waypoints (rewards early progress)."""
+    w_map: float = 1.0
+    """Map cost: w_map times the mean over the rollout of c = 1 - clamp(M_score / gamma, 0, 1)."""
+    w_smooth: float = 0.1
+    """Smoothness: mean squared command change per Delta, normalised by the acceleration limits."""
+    w_turn: float = 0.02
+    """Small yaw-rate effort, mean (w / w_max)^2; breaks ties toward straight paths."""
+    unknown_cost: float = 0.5
+    """Cost c of a cell neither map covers (and of points off the grid): moderately costly but
+    not forbidden, so the robot may cross its blind zone (the camera sees the ground only from
+    ~0.56 m ahead) and turn toward unseen space."""
+    unknown_max_range: float = 1.0
+    """A rollout whose centre enters unknown ground farther than this from the robot (m) is
+    infeasible: the robot never plans far into space no map has seen. Equal to the r_cur
+    window's near edge (1 m), so every trajectory reaching the window is on known ground there;
+    the blind strip ahead of the robot (the camera sees the ground from ~0.56 m) is nearer."""
+    hard_threshold: float | None = None
+    """A footprint sample on a *current-map* cell with M_score,cur below this is infeasible.
+    None: the selection's tau (0.35 sim), so every feasible rollout also clears the veto."""
+    pivot_hard_threshold: float = 0.05
+    """The same on cells only the carried pivot covers. Lower than tau because the pivot's
+    M_score carries the heading preference M^H, which is a preference, not a hazard; 0.05 still
+    forbids the flat core of an obstacle hole (value 0) and zero-score terrain."""
+
+    # --- depth-lifted obstacle layer ----------------------------------------------------
+    depth_min_height: float = 0.08
+    """A depth point this far (m) above the ground is an obstacle surface."""
+    depth_max_height: float = 1.2
+    """Points higher than this (m) overhang the robot and are ignored."""
+    depth_margin: float = 0.05
+    """Depth obstacles are dilated by the robot half-width (ACMapConfig) plus this margin, m."""
+    depth_stride: int = 2
+    """Pixel stride of the depth lifting (1: every pixel)."""
+
+    # --- safety and rules ---------------------------------------------------------------
+    goal_tolerance: float = 0.25
+    """Within this distance of the goal (m) the plan is GOAL_REACHED (stop)."""
+    min_progress: float = 0.2
+    """A best plan that brings the robot less than this (m) closer to the goal over the horizon
+    is a documented failure, STOP_NO_PROGRESS (goal behind a wall or inside an obstacle)."""
+    fov_margin_deg: float = 0.0
+    """The goal counts as in view when |bearing| <= hfov / 2 - margin (camera hfov from
+    ACMapConfig). Outside it the robot rotates in place."""
+    rotate_speed: float = 0.8
+    """Yaw rate of a rotate-in-place command, rad/s."""
+    rotate_side_radius: float = 2.0
+    """Radius (m) of the half-discs left and right of the robot whose mean cost decides the
+    rotation side when the goal bearing alone does not."""
+    rotate_side_weight: float = 0.5
+    """Rotation side rule: side cost = angle to turn / pi + weight * mean cell cost on that side."""
+
+    # --- waypoint controller ------------------------------------------------------------
+    lookahead_min: float = 0.4
+    """Pure-pursuit lookahead L = clamp(lookahead_min + lookahead_gain * v, min, max), m."""
+    lookahead_max: float = 1.2
+    lookahead_gain: float = 0.6
+    """s: lookahead growth with speed."""
+    brake_decel: float = 0.75
+    """Deceleration (m/s^2) of the end-of-trajectory slow-down, v <= sqrt(2 b s_remaining)."""
+    turn_in_place_deg: float = 60.0
+    """When the lookahead point lies more than this off the heading, turn on the spot."""
+    k_turn: float = 1.5
+    """Gain (1/s) of the heading correction used at low speed or when turning in place."""
+    stop_distance: float = 0.05
+    """Less than this (m) of trajectory left: command zero speed."""
+
+    # --- watchdog -----------------------------------------------------------------------
+    max_frame_age: float = 0.5
+    """Newest camera frame older than this (s, 5 env steps) -> STOP."""
+    max_odom_age: float = 0.3
+    """Newest odometry older than this (s, 3 env steps) -> STOP."""
+
+    @property
+    def steps(self) -> int:
+        """Internal integration steps over the horizon."""
+        return self.horizon * self.substeps
+
+    @property
+    def dt(self) -> float:
+        """Internal integration step, s."""
+        return self.delta / self.substeps
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.v_max > 0, "v_max must be > 0"),
+            (self.v_min <= 0 <= self.v_max, "v_min <= 0 <= v_max required"),
+            (self.w_max > 0, "w_max must be > 0"),
+            (self.a_max > 0 and self.alpha_max > 0, "acceleration limits must be > 0"),
+            (self.delta > 0 and self.control_dt > 0, "delta and control_dt must be > 0"),
+            (self.horizon >= 1 and self.substeps >= 1, "horizon and substeps must be >= 1"),
+            (self.num_samples >= 16, "num_samples must be >= 16"),
+            (self.iterations >= 1, "iterations must be >= 1"),
+            (self.sigma_v >= 0 and self.sigma_w >= 0, "noise std must be >= 0"),
+            (0 < self.sigma_decay <= 1, "sigma_decay must be in (0, 1]"),
+            (0 <= self.noise_beta < 1, "noise_beta must be in [0, 1)"),
+            (self.temperature > 0, "temperature must be > 0"),
+            (0 <= self.unknown_cost <= 1, "unknown_cost must be in [0, 1]"),
+            (self.unknown_max_range >= 0, "unknown_max_range must be >= 0"),
+            (0.0 in self.footprint_offsets, "footprint_offsets must contain 0 (the body centre)"),
+            (self.depth_min_height < self.depth_max_height, "depth_min_height < depth_max_height"),
+            (self.depth_stride >= 1, "depth_stride must be >= 1"),
+            (0 < self.rotate_speed <= self.w_max, "rotate_speed must be in (0, w_max]"),
+            (0 < self.lookahead_min <= self.lookahead_max, "0 < lookahead_min <= lookahead_max"),
+            (self.brake_decel > 0, "brake_decel must be > 0"),
+            (self.max_frame_age > 0 and self.max_odom_age > 0, "watchdog limits must be > 0"),
+        ]
+        for ok, msg in checks:
+            if not ok:
+                raise ValueError(f"MPCConfig: {msg}")

@@ -1,0 +1,122 @@
+"""Waypoint-tracking controller: pure pursuit on the planned trajectory between Delta ticks.
+
+The planner answers every Delta = 0.5 s; the base takes a command every 0.1 s. In between,
+`WaypointController.command` tracks the plan's waypoints (body frame at planning time) given
+the odometry motion since then:
+
+* the waypoints, preceded by the planning pose (the origin), form a polyline; the robot is
+  projected onto it and the pursuit point lies `L = clamp(L0 + k v, L_min, L_max)` further
+  along it;
+* speed follows the MPC's own speed command for the current Delta step, capped by
+  sqrt(2 b s_left) so the robot slows to a stop at the end of the trajectory (b =
+  `brake_decel`, s_left the path length left), and zero within `stop_distance` of the end;
+* yaw rate is pure pursuit, w = v * 2 sin(alpha) / |p|, with alpha the bearing of the pursuit
+  point p; at low speed or when |alpha| exceeds `turn_in_place_deg` it turns toward p with
+  w = k_turn * alpha instead (and stops if the angle is large); |w| <= w_max, and the speed
+  drops where the curvature would exceed it;
+* every command is rate-limited from the base's current (v, w) by the acceleration limits
+  and clipped to the velocity limits, so it is exactly what the base can do.
+
+STOP-type plans command zero (reached at the deceleration limit); ROTATE commands
+(0, rotate * rotate_speed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from recast_policy.acmap._checks import check_finite
+from recast_policy.geometry import se2_apply, se2_inverse
+from recast_policy.planning.config import MPCConfig
+from recast_policy.planning.planner import Plan, PlanStatus
+
+__all__ = ["WaypointController"]
+
+_LOW_SPEED = 0.1  # m/s: below this pure pursuit's w = v * kappa cannot turn the robot
+
+
+class WaypointController:
+    """Pure-pursuit tracker of a `Plan` (stateless; configuration from `MPCConfig`)."""
+
+    def __init__(self, cfg: MPCConfig | None = None) -> None:
+        self.cfg = cfg or MPCConfig()
+
+    def _limit(self, v: float, w: float, v_prev: float, w_prev: float) -> tuple[float, float]:
+        c = self.cfg
+        dv, dw = c.a_max * c.control_dt, c.alpha_max * c.control_dt
+        v = v_prev + min(max(v - v_prev, -dv), dv)
+        w = w_prev + min(max(w - w_prev, -dw), dw)
+        return min(max(v, c.v_min), c.v_max), min(max(w, -c.w_max), c.w_max)
+
+    def command(
+        self,
+        plan: Plan,
+        pose_plan_cur: object,
+        elapsed: float,
+        v_prev: float = 0.0,
+        w_prev: float = 0.0,
+    ) -> tuple[float, float]:
+        """The (v, w) command (m/s, rad/s) for this control tick.
+
+        Args:
+            plan: the latest plan.
+            pose_plan_cur: (3,) current body pose (x, y, theta) in the body frame at planning
+                time (the odometry motion since the plan was made).
+            elapsed: seconds since the plan was made (selects the MPC's speed step).
+            v_prev, w_prev: the base's current speed and yaw rate (measured, or the last
+                command), for the rate limit.
+        """
+        c = self.cfg
+        pose = torch.as_tensor(pose_plan_cur, dtype=torch.float32).reshape(-1)
+        if pose.shape != (3,):
+            raise ValueError(f"pose_plan_cur must be (x, y, theta), got {tuple(pose.shape)}")
+        check_finite(pose, "pose_plan_cur")
+        if not all(math.isfinite(x) for x in (elapsed, v_prev, w_prev)) or elapsed < 0:
+            raise ValueError(
+                f"elapsed must be finite and >= 0, v_prev/w_prev finite: {elapsed}, {v_prev}, {w_prev}"
+            )
+        if plan.status == PlanStatus.ROTATE:
+            return self._limit(0.0, plan.rotate * c.rotate_speed, v_prev, w_prev)
+        if plan.status != PlanStatus.GO:
+            return self._limit(0.0, 0.0, v_prev, w_prev)
+
+        wp = plan.waypoints.to(torch.float32)
+        pts = torch.cat([torch.zeros(1, 2), wp], 0)
+        local = se2_apply(se2_inverse(pose), pts)  # (H + 1, 2) in the current body frame
+        a, b = local[:-1], local[1:]
+        seg = b - a
+        seg_len = torch.linalg.norm(seg, dim=-1)
+        t = (-(a * seg).sum(-1) / seg_len.pow(2).clamp_min(1e-12)).clamp(0.0, 1.0)
+        dist = torch.linalg.norm(a + t[:, None] * seg, dim=-1)
+        k = int(torch.argmin(dist))
+        cum = torch.cat([torch.zeros(1), torch.cumsum(seg_len, 0)])
+        total = float(cum[-1])
+        s_here = float(cum[k] + t[k] * seg_len[k])
+        left = max(total - s_here, 0.0)
+        if left < c.stop_distance:
+            return self._limit(0.0, 0.0, v_prev, w_prev)
+
+        look = min(max(c.lookahead_min + c.lookahead_gain * abs(v_prev), c.lookahead_min), c.lookahead_max)
+        s_t = min(s_here + look, total)
+        m = min(int(torch.searchsorted(cum, torch.tensor(s_t), right=True)) - 1, len(seg_len) - 1)
+        m = max(m, 0)
+        frac = (s_t - float(cum[m])) / max(float(seg_len[m]), 1e-9)
+        target = a[m] + min(max(frac, 0.0), 1.0) * seg[m]
+        tx, ty = float(target[0]), float(target[1])
+        dist_t = math.hypot(tx, ty)
+        alpha = math.atan2(ty, tx)
+
+        step = min(int(elapsed / c.delta + 1e-9), c.horizon - 1, plan.controls.shape[0] - 1)
+        v = min(float(plan.controls[step, 0]), math.sqrt(2.0 * c.brake_decel * left))
+        v = max(v, 0.0)
+        if abs(alpha) > math.radians(c.turn_in_place_deg):
+            return self._limit(0.0, c.k_turn * alpha, v_prev, w_prev)
+        kappa = 2.0 * math.sin(alpha) / max(dist_t, 1e-6)
+        w = v * kappa if v >= _LOW_SPEED else c.k_turn * alpha
+        if abs(w) > c.w_max:
+            w = math.copysign(c.w_max, w)
+            if v >= _LOW_SPEED and abs(kappa) > 1e-9:
+                v = min(v, c.w_max / abs(kappa))
+        return self._limit(v, w, v_prev, w_prev)

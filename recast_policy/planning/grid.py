@@ -1,0 +1,358 @@
+"""The MPC's BEV cost grid: the pivot map carried by odometry, overwritten by the current map.
+
+DESIGN.md "MPC grid": a world BEV grid built from the pivot map carried by odometry and
+overwritten by the current map inside the current coverage; no long-term memory. Section III-C
+(training-free variant): metric depth lifts the maps into that grid. Here:
+
+* the semantic layer is M_score of each frame (Eq. 5, BEV by ground-plane projection, exactly
+  what mode selection scores): the pivot's M_score,pv in [0, gamma] is resampled into the
+  current body frame with the SE(2) odometry (`transport_grid`) and replaced by M_score,cur in
+  [0, 1] wherever the current camera covers the ground;
+* the depth layer (`depth_obstacles`) lifts every depth pixel to a metric 3-D point and marks
+  the cells under obstacle surfaces (points between a minimum and a maximum height), dilated
+  by the robot half-width, so an obstacle seen in depth is blocked even where the semantic map
+  missed it. The pivot's layer is carried with the pivot map; the current one overrides it
+  inside the current coverage.
+
+Cells neither map covers are *unknown*: they are not forbidden (the robot's own blind zone is
+unknown), and the planner bounds how far it may go into them (`MPCConfig.unknown_max_range`).
+Both layers use the same grid layout as the AC map core: (nx, ny), row i grows with x
+(forward), column j with y (left); a metric point (x, y) falls in cell
+(floor((x - x_min) / res), floor((y - y_min) / res)), as in `bev_lookup`.
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+import logging
+import math
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+
+from recast_policy.acmap._checks import check_finite, check_shape
+from recast_policy.acmap.bev import bev_cell_centres, rasterize_depth
+from recast_policy.acmap.camera import camera_rotation, lift_depth, pixel_centres
+from recast_policy.acmap.config import ACMapConfig, BEVConfig
+from recast_policy.geometry import se2_apply
+from recast_policy.planning.config import MPCConfig
+
+__all__ = [
+    "CostGrid",
+    "GridSource",
+    "build_cost_grid",
+    "carry_pivot",
+    "depth_obstacles",
+    "dilate",
+    "merge_maps",
+    "transport_grid",
+]
+
+logger = logging.getLogger(__name__)
+
+_FAR_DEPTH = 1.0e4  # invalid depth pixels are pushed here: far beyond any grid, never an obstacle
+
+
+class GridSource(enum.IntEnum):
+    """Which map a cell of the cost grid comes from."""
+
+    UNKNOWN = 0
+    PIVOT = 1
+    CURRENT = 2
+
+
+@functools.lru_cache(maxsize=4)
+def _cell_centres_flat(bev: BEVConfig) -> torch.Tensor:
+    return bev_cell_centres(bev, torch.float32).reshape(-1, 2)
+
+
+def _expand_mask(mask: torch.Tensor, b: int, bev: BEVConfig, name: str) -> torch.Tensor:
+    """(nx, ny) or (B, nx, ny) -> (B, nx, ny) bool."""
+    if mask.ndim == 2:
+        mask = mask[None]
+    check_shape(mask, name, 3, (bev.nx, bev.ny))
+    if mask.shape[0] not in (1, b):
+        raise ValueError(f"{name} batch {mask.shape[0]} != {b}")
+    return mask.to(torch.bool).expand(b, -1, -1)
+
+
+def transport_grid(values: torch.Tensor, pose_src_dst: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
+    """Resample grids anchored in body frame src into body frame dst (nearest cell).
+
+    Each dst cell reads the src cell that contains its centre carried into src,
+    p_src = T_src_dst p_dst. Identity motion returns the input exactly; a translation by k
+    cells shifts the grid by k cells. Cells whose point falls off the src grid read 0, so
+    transporting a validity channel (1 = valid) yields the carried validity.
+
+    Args:
+        values: (B, C, nx, ny) float grids in frame src.
+        pose_src_dst: (B, 3) SE(2) pose (x, y, theta) of dst expressed in src; for the pivot map
+            this is `pose_pv_cur`, the current body pose in the pivot body frame.
+        bev: the grid.
+    Returns:
+        (B, C, nx, ny) grids in frame dst.
+    """
+    check_shape(values, "values", 4, (bev.nx, bev.ny))
+    check_shape(pose_src_dst, "pose_src_dst", 2, (3,))
+    if pose_src_dst.shape[0] != values.shape[0]:
+        raise ValueError(f"pose_src_dst batch {pose_src_dst.shape[0]} != values batch {values.shape[0]}")
+    check_finite(pose_src_dst, "pose_src_dst")
+    b = values.shape[0]
+    pts = se2_apply(
+        pose_src_dst.to(torch.float32)[:, None, :], _cell_centres_flat(bev)[None].expand(b, -1, -1)
+    )
+    # grid_sample, align_corners=False: -1 and 1 are the grid's outer edges; the last dim is
+    # (along W = columns = y, along H = rows = x).
+    gx = (pts[..., 1] - bev.y_min) / (bev.ny * bev.resolution) * 2.0 - 1.0
+    gy = (pts[..., 0] - bev.x_min) / (bev.nx * bev.resolution) * 2.0 - 1.0
+    grid = torch.stack([gx, gy], dim=-1).view(b, bev.nx, bev.ny, 2)
+    return F.grid_sample(
+        values.to(torch.float32), grid, mode="nearest", padding_mode="zeros", align_corners=False
+    )
+
+
+def carry_pivot(
+    score_pv: torch.Tensor,
+    coverage_pv: torch.Tensor,
+    pose_pv_cur: torch.Tensor,
+    bev: BEVConfig,
+    obstacles_pv: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+    """Carry the pivot's BEV maps into the current body frame by the SE(2) odometry.
+
+    Args:
+        score_pv: (B, nx, ny) M_score,pv in [0, gamma], pivot body frame.
+        coverage_pv: (nx, ny) or (B, nx, ny) bool pivot coverage.
+        pose_pv_cur: (B, 3) current body pose in the pivot body frame.
+        bev: the grid.
+        obstacles_pv: optional (B, nx, ny) bool depth obstacle layer of the pivot frame.
+    Returns:
+        `(score (B, nx, ny), valid (B, nx, ny) bool, obstacles (B, nx, ny) bool or None)` in the
+        current body frame; invalid cells (not covered by the pivot, or off its grid) read 0.
+    """
+    check_shape(score_pv, "score_pv", 3, (bev.nx, bev.ny))
+    check_finite(score_pv, "score_pv")
+    b = score_pv.shape[0]
+    chans = [score_pv.to(torch.float32), _expand_mask(coverage_pv, b, bev, "coverage_pv").to(torch.float32)]
+    if obstacles_pv is not None:
+        chans.append(_expand_mask(obstacles_pv, b, bev, "obstacles_pv").to(torch.float32))
+    out = transport_grid(torch.stack(chans, dim=1), pose_pv_cur, bev)
+    valid = out[:, 1] > 0.5
+    score = torch.where(valid, out[:, 0], torch.zeros_like(out[:, 0]))
+    obstacles = out[:, 2] > 0.5 if obstacles_pv is not None else None
+    return score, valid, obstacles
+
+
+def merge_maps(
+    score_pv: torch.Tensor, valid_pv: torch.Tensor, score_cur: torch.Tensor, coverage_cur: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Overwrite the carried pivot map with the current map inside the current coverage.
+
+    All inputs (B, nx, ny) in the current body frame. Returns `(score, source)`: the merged
+    M_score (current value where covered, else carried pivot value, else 0) and the
+    `GridSource` code (uint8) of every cell.
+    """
+    cur = coverage_cur.to(torch.bool)
+    pv = valid_pv.to(torch.bool) & ~cur
+    score = torch.where(cur, score_cur.to(torch.float32), torch.where(pv, score_pv.to(torch.float32), 0.0))
+    source = torch.full(score.shape, int(GridSource.UNKNOWN), dtype=torch.uint8)
+    source = torch.where(pv, torch.tensor(int(GridSource.PIVOT), dtype=torch.uint8), source)
+    source = torch.where(cur, torch.tensor(int(GridSource.CURRENT), dtype=torch.uint8), source)
+    return score, source
+
+
+@functools.lru_cache(maxsize=16)
+def _disc_boxes(radius_cells: float) -> tuple[tuple[int, int], ...]:
+    """Half-sizes (rows, cols) of boxes whose union is the disc of integer offsets within r."""
+    r = math.floor(radius_cells + 1e-9)
+    widths = [math.floor(math.sqrt(max(radius_cells**2 - a * a, 0.0)) + 1e-9) for a in range(r + 1)]
+    # Box (a, w_a) lies inside box (a + 1, w_{a+1}) when the widths are equal: keep the larger.
+    return tuple((a, widths[a]) for a in range(r + 1) if a == r or widths[a] > widths[a + 1])
+
+
+def dilate(mask: torch.Tensor, radius_cells: float) -> torch.Tensor:
+    """Dilate boolean grids (B, nx, ny) by a Euclidean disc of `radius_cells` cells.
+
+    A cell is set when some set cell's centre lies within `radius_cells` cell widths of its
+    centre. Exact, via an integral image and the disc as a union of boxes (a few shifted
+    slices each, no convolution), so it costs well under a millisecond on the default grid.
+    """
+    check_shape(mask, "mask", 3)
+    if radius_cells < 0 or not math.isfinite(radius_cells):
+        raise ValueError(f"radius_cells must be finite and >= 0, got {radius_cells}")
+    m = mask.to(torch.bool)
+    if radius_cells < 1.0 or not bool(m.any()):
+        return m.clone()
+    _, nx, ny = m.shape
+    r = math.floor(radius_cells + 1e-9)
+    # integral[i, j] = number of set cells in rows < i, columns < j (exact in float32 up to 2^24).
+    integral = F.pad(m.to(torch.float32).cumsum(1).cumsum(2), (1, 0, 1, 0))
+    # Replicate padding clamps the box corners to the grid: rows/columns 0 hold zeros.
+    pad = F.pad(integral[:, None], (r, r, r, r), mode="replicate")[:, 0]
+    out = torch.zeros_like(m)
+    for a, w in _disc_boxes(float(radius_cells)):
+        hi_r, lo_r = pad[:, r + a + 1 : r + a + 1 + nx], pad[:, r - a : r - a + nx]
+        count = (
+            hi_r[:, :, r + w + 1 : r + w + 1 + ny]
+            - lo_r[:, :, r + w + 1 : r + w + 1 + ny]
+            - hi_r[:, :, r - w : r - w + ny]
+            + lo_r[:, :, r - w : r - w + ny]
+        )
+        out |= count > 0.5
+    return out
+
+
+def depth_obstacles(
+    depth: torch.Tensor, acm: ACMapConfig, cfg: MPCConfig, *, shadows: bool = False
+) -> torch.Tensor:
+    """Depth-lifted obstacle layer (B, nx, ny) bool in the frame's body frame.
+
+    Every `cfg.depth_stride`-th pixel is lifted with its metric depth (B, H, W) (z along the
+    optical axis, as the simulator's depth buffer and Depth Anything V2's metric head give it)
+    to a body-frame point through `acm.camera`; points with height in (`cfg.depth_min_height`,
+    `cfg.depth_max_height`) within the BEV range are obstacle surfaces. Their cells are
+    dilated by the robot half-width plus `cfg.depth_margin`, so the layer lives in robot-centre
+    space like M^C's inflated holes. Non-finite or non-positive depth means no return and
+    marks nothing.
+
+    `shadows=True` takes the AC map core's conservative route instead (`rasterize_depth`):
+    the ground behind each obstacle pixel along its ray is marked too, as M_score's
+    ground-plane projection already shadows it. Several times slower (a ray march per pixel),
+    so it suits the pivot frame, lifted once per judge answer, more than the per-step current
+    frame.
+    """
+    cam, bev = acm.camera, acm.bev
+    check_shape(depth, "depth", 3, (cam.height, cam.width))
+    stride, min_height, max_height = cfg.depth_stride, cfg.depth_min_height, cfg.depth_max_height
+    inflate = acm.robot_half_width + cfg.depth_margin
+    d = depth.to(torch.float32)
+    d = torch.where(torch.isfinite(d) & (d > 0), d, torch.full_like(d, _FAR_DEPTH))
+    b = d.shape[0]
+    if shadows:
+        pts = lift_depth(d, cam)
+        obstacle = (pts[..., 2] > min_height) & (pts[..., 2] < max_height)
+        vals = torch.where(obstacle, 0.0, 1.0)
+        grid, cov = rasterize_depth(vals, d, cam, bev, stride=stride, ground_tolerance=min_height)
+        hit = cov & (grid < 0.5)
+    else:
+        # Lift only the strided pixels (lift_depth would lift the whole image).
+        rot, trans = camera_rotation(cam)
+        uv = pixel_centres(cam, torch.float32)[::stride, ::stride]
+        ray = torch.stack([(uv[..., 0] - cam.cx) / cam.fx, (uv[..., 1] - cam.cy) / cam.fy], -1)
+        ray = torch.cat([ray, torch.ones_like(ray[..., :1])], -1) @ rot.to(torch.float32).T  # (h, w, 3)
+        pts = (d[:, ::stride, ::stride, None] * ray + trans.to(torch.float32)).reshape(b, -1, 3)
+        rng = torch.linalg.norm(pts[..., :2] - torch.tensor([cam.mount_x, 0.0]), dim=-1)
+        obstacle = (pts[..., 2] > min_height) & (pts[..., 2] < max_height) & (rng <= bev.max_range)
+        i = torch.floor((pts[..., 0] - bev.x_min) / bev.resolution).long()
+        j = torch.floor((pts[..., 1] - bev.y_min) / bev.resolution).long()
+        ok = obstacle & (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny)
+        flat = (torch.arange(b)[:, None] * (bev.nx * bev.ny) + i * bev.ny + j)[ok]
+        hit = torch.zeros(b * bev.nx * bev.ny, dtype=torch.bool)
+        hit[flat] = True
+        hit = hit.view(b, bev.nx, bev.ny)
+    return dilate(hit, inflate / bev.resolution)
+
+
+@dataclass(frozen=True)
+class CostGrid:
+    """The MPC's cost grid in the current body frame (B, nx, ny); the planner uses B = 1.
+
+    Attributes:
+        score: merged M_score: M_score,cur in [0, 1] inside the current coverage, the carried
+            M_score,pv in [0, gamma] where only the pivot saw the ground, 0 elsewhere and on
+            depth obstacles.
+        source: `GridSource` code (uint8) per cell.
+        blocked: hard-forbidden cells: a current cell below the hard threshold (tau), a
+            pivot-only cell below the pivot threshold, or a depth obstacle.
+        score_cur: (B, nx, ny) M_score,cur as given, for the safety veto.
+        coverage_cur: (B, nx, ny) bool current coverage, for the veto.
+        bev: the grid.
+        gamma: the gap boost; cell cost is 1 - clamp(score / gamma, 0, 1).
+    """
+
+    score: torch.Tensor
+    source: torch.Tensor
+    blocked: torch.Tensor
+    score_cur: torch.Tensor
+    coverage_cur: torch.Tensor
+    bev: BEVConfig
+    gamma: float
+
+    @property
+    def known(self) -> torch.Tensor:
+        """(B, nx, ny) bool: covered by the current or the carried pivot map."""
+        return self.source != int(GridSource.UNKNOWN)
+
+    def cell_cost(self, unknown_cost: float) -> torch.Tensor:
+        """(B, nx, ny) cost in [0, 1]: 1 - clamp(score / gamma, 0, 1) on known cells,
+        `unknown_cost` on unknown ones, 1 on blocked ones."""
+        c = 1.0 - (self.score / self.gamma).clamp(0.0, 1.0)
+        c = torch.where(self.known, c, torch.full_like(c, unknown_cost))
+        return torch.where(self.blocked, torch.ones_like(c), c)
+
+
+def build_cost_grid(
+    score_cur: torch.Tensor,
+    coverage_cur: torch.Tensor,
+    acmap: ACMapConfig,
+    cfg: MPCConfig,
+    *,
+    score_pv: torch.Tensor | None = None,
+    coverage_pv: torch.Tensor | None = None,
+    pose_pv_cur: torch.Tensor | None = None,
+    obstacles_cur: torch.Tensor | None = None,
+    obstacles_pv: torch.Tensor | None = None,
+) -> CostGrid:
+    """Build the MPC grid of DESIGN.md from the current map and (optionally) the pivot map.
+
+    Args:
+        score_cur: (B, nx, ny) M_score,cur in [0, 1] (current body frame).
+        coverage_cur: (nx, ny) or (B, nx, ny) bool current coverage.
+        acmap: map configuration (BEV grid, gamma, the veto's tau).
+        cfg: planner configuration (hard thresholds).
+        score_pv, coverage_pv, pose_pv_cur: the pivot's M_score,pv (B, nx, ny) in [0, gamma],
+            its coverage and the current pose in the pivot frame (B, 3); all three or none.
+        obstacles_cur: optional (B, nx, ny) bool `depth_obstacles` of the current frame.
+        obstacles_pv: optional (B, nx, ny) bool `depth_obstacles` of the pivot frame (pivot
+            body frame; carried with the pivot map, needs the pivot arguments).
+    """
+    bev = acmap.bev
+    check_shape(score_cur, "score_cur", 3, (bev.nx, bev.ny))
+    check_finite(score_cur, "score_cur")
+    b = score_cur.shape[0]
+    cov_cur = _expand_mask(coverage_cur, b, bev, "coverage_cur")
+    pivot_args = (score_pv, coverage_pv, pose_pv_cur)
+    if any(a is None for a in pivot_args) and not all(a is None for a in pivot_args):
+        raise ValueError("score_pv, coverage_pv and pose_pv_cur must be given together")
+    if obstacles_pv is not None and score_pv is None:
+        raise ValueError("obstacles_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
+    obst_pv = None
+    if score_pv is not None:
+        if score_pv.shape[0] != b:
+            raise ValueError(f"score_pv batch {score_pv.shape[0]} != score_cur batch {b}")
+        pv, valid_pv, obst_pv = carry_pivot(score_pv, coverage_pv, pose_pv_cur, bev, obstacles_pv)
+    else:
+        pv = torch.zeros_like(score_cur, dtype=torch.float32)
+        valid_pv = torch.zeros_like(cov_cur)
+    score, source = merge_maps(pv, valid_pv, score_cur, cov_cur)
+
+    thr_cur = acmap.selection.tau if cfg.hard_threshold is None else cfg.hard_threshold
+    blocked = (source == int(GridSource.CURRENT)) & (score < thr_cur)
+    blocked |= (source == int(GridSource.PIVOT)) & (score < cfg.pivot_hard_threshold)
+    depth_hit = torch.zeros_like(blocked)
+    if obstacles_cur is not None:
+        depth_hit |= _expand_mask(obstacles_cur, b, bev, "obstacles_cur")
+    if obst_pv is not None:
+        depth_hit |= obst_pv & ~cov_cur  # the current frame refreshes where things are
+    blocked |= depth_hit
+    score = torch.where(depth_hit, torch.zeros_like(score), score)
+    if logger.isEnabledFor(logging.DEBUG):
+        logger.debug(
+            "cost grid: %.1f%% current, %.1f%% pivot-only, %.1f%% blocked",
+            100 * float((source == int(GridSource.CURRENT)).float().mean()),
+            100 * float((source == int(GridSource.PIVOT)).float().mean()),
+            100 * float(blocked.float().mean()),
+        )
+    return CostGrid(score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma)

@@ -1,0 +1,296 @@
+"""Sampling MPC (MPPI) over unicycle rollouts on the BEV cost grid (Section III-C, training-free).
+
+Each call samples N command sequences (v, w) over H steps of Delta around the warm-started
+mean, rolls them out under the limits (`unicycle_rollout`), costs them and refines the mean by
+exponentially weighted averaging (MPPI, temperature lambda), `iterations` times with shrinking
+noise. The cost of a rollout (every term O(1), see `MPCConfig`):
+
+    J = w_goal [(d_H - d_0) + w_goal_path mean_h (d_h - d_0)] / (v_max H Delta)   goal progress
+      + w_map mean_t c(p_t)                                                        map cost
+      + w_smooth mean_h [(du_v / a_max Delta)^2 + (du_w / alpha_max Delta)^2]       smoothness
+      + w_turn mean_t (w_t / w_max)^2                                              turn effort
+
+with d_h the distance of waypoint h to the goal (body frame, possibly beyond the grid) and
+c = 1 - clamp(M_score / gamma, 0, 1) the cell cost (`CostGrid.cell_cost`). A rollout is
+infeasible, whatever its cost, when any footprint disc centre at any internal step (0.1 m
+apart at full speed, i.e. already densified) touches a blocked cell, or when its centre
+enters unknown ground farther than `unknown_max_range` from the robot. Infeasible samples get
+zero weight. The returned trajectory is the lowest-cost feasible one among every sample drawn
+and the final weighted mean (an average of feasible rollouts around an obstacle on both sides
+can itself be infeasible, so the mean is used only when it is feasible and better).
+
+Every call starts from the previous solution shifted by one Delta (the runtime calls it every
+Delta) and always also tries a few fixed primitives (stop, constant arcs at two speeds, and
+"turn toward the goal, then hold its bearing"), so a safe stop is always in the sample set.
+The noise is AR(1)-correlated across the H steps (`noise_beta`), so samples are sustained
+turns rather than jitter. A seeded `torch.Generator` makes the planner deterministic.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import torch
+import torch.nn.functional as F
+
+from recast_policy.acmap._checks import check_finite
+from recast_policy.acmap.config import BEVConfig
+from recast_policy.planning.config import MPCConfig
+from recast_policy.planning.grid import CostGrid
+from recast_policy.planning.rollout import Rollout, clip_controls, unicycle_rollout
+
+__all__ = ["MPCSolution", "MPPIPlanner", "as_goal"]
+
+logger = logging.getLogger(__name__)
+
+
+def as_goal(goal: object) -> torch.Tensor:
+    """A body-frame goal (x, y) in metres as a float32 tensor (2,); ValueError if malformed."""
+    g = torch.as_tensor(goal, dtype=torch.float32).reshape(-1)
+    if g.shape != (2,):
+        raise ValueError(f"goal must be (x, y), got shape {tuple(torch.as_tensor(goal).shape)}")
+    check_finite(g, "goal")
+    return g
+
+
+@dataclass(frozen=True)
+class MPCSolution:
+    """The MPC's answer for one call.
+
+    Attributes:
+        controls: (H, 2) commanded (v, w) per Delta step (m/s, rad/s).
+        waypoints: (H, 2) body-frame positions at the end of each Delta step, metres.
+        path: (T, 2) the dense rollout (every internal step) of the chosen sequence.
+        cost: its total cost J (inf when nothing is feasible).
+        feasible: whether the chosen sequence is feasible.
+        n_feasible: feasible samples in the last iteration.
+        n_samples: samples per iteration.
+        progress: d_0 - d_H, metres of goal distance the trajectory gains.
+        terms: the cost terms of the chosen sequence.
+    """
+
+    controls: torch.Tensor
+    waypoints: torch.Tensor
+    path: torch.Tensor
+    cost: float
+    feasible: bool
+    n_feasible: int
+    n_samples: int
+    progress: float
+    terms: dict[str, float] = field(default_factory=dict)
+
+
+# Flag channel of the lookup table; 0 is what grid_sample pads with off the grid.
+_FREE, _UNKNOWN, _BLOCKED = 1.0, 2.0, 3.0
+
+
+def _lookup_table(grid: CostGrid, unknown_cost: float) -> torch.Tensor:
+    """(1, 2, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED)."""
+    if grid.score.shape[0] != 1:
+        raise ValueError(f"the planner takes one grid (B = 1), got batch {grid.score.shape[0]}")
+    flag = torch.where(grid.known[0], _FREE, _UNKNOWN)
+    flag = torch.where(grid.blocked[0], _BLOCKED, flag)
+    return torch.stack([grid.cell_cost(unknown_cost)[0], flag])[None]
+
+
+def _sample(
+    table: torch.Tensor, bev: BEVConfig, x: torch.Tensor, y: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Nearest-cell (cost, flag) at metric points with coordinates x, y (any shape, equal).
+
+    Off the grid the flag is 0. grid_sample (nearest, align_corners=False) reads the cell
+    whose extent holds the point, the same cell as `bev_lookup`'s floor (up to ties on exact
+    cell borders), in one kernel for all points.
+    """
+    col = (y - bev.y_min) * (2.0 / (bev.ny * bev.resolution)) - 1.0
+    row = (x - bev.x_min) * (2.0 / (bev.nx * bev.resolution)) - 1.0
+    g = torch.stack([col.reshape(-1), row.reshape(-1)], dim=-1)[None, :, None, :]
+    out = F.grid_sample(table, g, mode="nearest", padding_mode="zeros", align_corners=False)
+    return out[0, 0, :, 0].view(x.shape), out[0, 1, :, 0].view(x.shape)
+
+
+class MPPIPlanner:
+    """MPPI over unicycle rollouts on a `CostGrid` (B = 1). Stateful only in its warm start
+    and its generator; `reset` clears both."""
+
+    def __init__(self, cfg: MPCConfig | None = None) -> None:
+        self.cfg = cfg or MPCConfig()
+        self._gen = torch.Generator().manual_seed(self.cfg.seed)
+        self._mean: torch.Tensor | None = None
+        self._primitives = self._make_primitives()
+        self._offsets = torch.tensor(self.cfg.footprint_offsets, dtype=torch.float32)
+        self._noise_filter = self._make_noise_filter()
+
+    def reset(self, seed: int | None = None) -> None:
+        """Forget the warm start and reseed (default: the config's seed)."""
+        self._gen.manual_seed(self.cfg.seed if seed is None else seed)
+        self._mean = None
+
+    def reset_warm_start(self) -> None:
+        """Drop the warm start (after a stop or a rotation it describes a stale motion)."""
+        self._mean = None
+
+    @property
+    def warm_start(self) -> torch.Tensor | None:
+        """(H, 2) the previous solution's controls, or None."""
+        return None if self._mean is None else self._mean.clone()
+
+    def _make_primitives(self) -> torch.Tensor:
+        """(P, H, 2) fixed sequences tried every call: stop, and arcs at two speeds."""
+        c, h = self.cfg, self.cfg.horizon
+        seqs = [torch.zeros(h, 2)]
+        for frac_v in (0.5, 1.0):
+            for frac_w in (-0.6, -0.3, 0.0, 0.3, 0.6):
+                seqs.append(torch.tensor([frac_v * c.v_max, frac_w * c.w_max]).expand(h, 2))
+        return torch.stack(seqs)
+
+    def _make_noise_filter(self) -> torch.Tensor:
+        """(H, H) lower-triangular AR(1) filter: e_k = beta e_{k-1} + sqrt(1 - beta^2) n_k, e_0 = n_0,
+        so every step keeps unit variance."""
+        h, beta = self.cfg.horizon, self.cfg.noise_beta
+        k = torch.arange(h)
+        lag = (k[:, None] - k[None, :]).to(torch.float32)
+        filt = torch.where(lag >= 0, beta ** lag.clamp_min(0), torch.zeros(()))
+        filt[:, 1:] *= math.sqrt(1.0 - beta**2)
+        return filt
+
+    def _goal_primitives(self, goal: torch.Tensor) -> torch.Tensor:
+        """(2, H, 2): turn toward the goal at the yaw-rate limit, then hold the bearing, at full
+        and half speed (a good first guess when there is no warm start)."""
+        c = self.cfg
+        bearing = math.atan2(float(goal[1]), float(goal[0]))
+        heading, ws = 0.0, []
+        for _ in range(c.horizon):
+            w = max(-c.w_max, min(c.w_max, (bearing - heading) / c.delta))
+            ws.append(w)
+            heading += w * c.delta
+        w = torch.tensor(ws)
+        return torch.stack([torch.stack([torch.full_like(w, f * c.v_max), w], -1) for f in (1.0, 0.5)])
+
+    def evaluate(
+        self, controls: torch.Tensor, grid: CostGrid, goal: object, v0: float, w0: float
+    ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+        """Cost (N,), feasibility (N,), rollout and per-term costs of commands (N, H, 2).
+
+        Public so tests and diagnostics can score arbitrary sequences on a grid.
+        """
+        return self._evaluate(
+            clip_controls(controls, self.cfg),
+            _lookup_table(grid, self.cfg.unknown_cost),
+            grid,
+            as_goal(goal),
+            v0,
+            w0,
+        )
+
+    def _evaluate(
+        self, u: torch.Tensor, tab: torch.Tensor, grid: CostGrid, goal: torch.Tensor, v0: float, w0: float
+    ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+        c = self.cfg
+        roll = unicycle_rollout(u, v0, w0, c)
+        # Footprint disc centres (F, N, T) along every rollout, looked up in one kernel.
+        off = self._offsets[:, None, None]
+        px, py = roll.xy[..., 0], roll.xy[..., 1]
+        fx = px[None] + off * torch.cos(roll.theta)[None]
+        fy = py[None] + off * torch.sin(roll.theta)[None]
+        cost_fp, flag = _sample(tab, grid.bev, fx, fy)
+        centre = c.footprint_offsets.index(0.0)
+        cost_c, flag_c = cost_fp[centre], flag[centre]
+        off_grid = flag_c < 0.5
+        cost_c = torch.where(off_grid, c.unknown_cost, cost_c)
+        unknown_c = off_grid | ((flag_c > 1.5) & (flag_c < 2.5))
+        far = torch.hypot(px, py) > c.unknown_max_range
+        feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1))
+
+        wp = roll.waypoints(c.substeps)
+        d0 = torch.linalg.norm(goal)
+        d = torch.hypot(wp[..., 0] - goal[0], wp[..., 1] - goal[1])  # (N, H)
+        scale = c.v_max * c.horizon * c.delta
+        goal_term = c.w_goal * ((d[:, -1] - d0) + c.w_goal_path * (d - d0).mean(1)) / scale
+        map_term = c.w_map * cost_c.mean(1)
+        prev = torch.cat(
+            [torch.tensor([[v0, w0]], dtype=torch.float32).expand(u.shape[0], 1, 2), u[:, :-1]], 1
+        )
+        du = u - prev
+        smooth = c.w_smooth * (
+            (du[..., 0] / (c.a_max * c.delta)) ** 2 + (du[..., 1] / (c.alpha_max * c.delta)) ** 2
+        ).mean(1)
+        turn = c.w_turn * (roll.w / c.w_max).pow(2).mean(1)
+        total = goal_term + map_term + smooth + turn
+        terms = {
+            "goal": goal_term,
+            "map": map_term,
+            "smooth": smooth,
+            "turn": turn,
+            "progress": d0 - d[:, -1],
+        }
+        return total, feasible, roll, terms
+
+    def solve(self, grid: CostGrid, goal: object, v0: float = 0.0, w0: float = 0.0) -> MPCSolution:
+        """Optimise the command sequence for one planning step.
+
+        Args:
+            grid: the cost grid in the current body frame (B = 1).
+            goal: body-frame goal (x, y), metres; may lie beyond the grid.
+            v0: current speed, m/s. w0: current yaw rate, rad/s.
+        """
+        c = self.cfg
+        g = as_goal(goal)
+        if not (math.isfinite(v0) and math.isfinite(w0)):
+            raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
+        tab = _lookup_table(grid, c.unknown_cost)
+        h = c.horizon
+        if self._mean is None:
+            mean = torch.zeros(h, 2)
+            mean[:, 0] = min(max(v0, c.v_min), c.v_max)
+        else:  # warm start: the previous solution shifted by one Delta
+            mean = torch.cat([self._mean[1:], self._mean[-1:]], 0)
+        fixed = torch.cat([self._primitives, self._goal_primitives(g)], 0)
+        n_rand = c.num_samples - fixed.shape[0] - 1
+        sig = torch.tensor([c.sigma_v, c.sigma_w])
+        best_u, best_cost = None, math.inf
+        n_feasible = 0
+        for it in range(c.iterations):
+            white = torch.randn(n_rand, h, 2, generator=self._gen)
+            noise = torch.einsum("hk,nkc->nhc", self._noise_filter, white) * sig * (c.sigma_decay**it)
+            u = clip_controls(torch.cat([mean[None], fixed, mean[None] + noise], 0), c)
+            cost, feas, _, _ = self._evaluate(u, tab, grid, g, v0, w0)
+            n_feasible = int(feas.sum())
+            if n_feasible == 0:
+                continue
+            cost_f = torch.where(feas, cost, torch.full_like(cost, math.inf))
+            k = int(torch.argmin(cost_f))
+            if float(cost_f[k]) < best_cost:
+                best_cost, best_u = float(cost_f[k]), u[k].clone()
+            wts = torch.softmax(-(cost_f - cost_f[k]) / c.temperature, dim=0)
+            mean = (wts[:, None, None] * torch.where(feas[:, None, None], u, 0.0)).sum(0)
+        cost_m, feas_m, _, _ = self._evaluate(clip_controls(mean, c)[None], tab, grid, g, v0, w0)
+        if bool(feas_m[0]) and float(cost_m[0]) <= best_cost:
+            best_u, best_cost = clip_controls(mean, c), float(cost_m[0])
+        feasible = best_u is not None
+        if not feasible:
+            best_u = torch.zeros(h, 2)  # brake: nothing is feasible, the caller stops
+        cost, feas, roll, terms = self._evaluate(best_u[None], tab, grid, g, v0, w0)
+        self._mean = best_u.clone() if feasible else None
+        sol = MPCSolution(
+            controls=best_u,
+            waypoints=roll.waypoints(c.substeps)[0],
+            path=roll.xy[0],
+            cost=float(cost[0]) if feasible else math.inf,
+            feasible=feasible and bool(feas[0]),
+            n_feasible=n_feasible,
+            n_samples=c.num_samples,
+            progress=float(terms["progress"][0]),
+            terms={k: float(v[0]) for k, v in terms.items()},
+        )
+        logger.debug(
+            "mpc: cost %.3f feasible %s (%d/%d) progress %.2f m",
+            sol.cost,
+            sol.feasible,
+            n_feasible,
+            c.num_samples,
+            sol.progress,
+        )
+        return sol

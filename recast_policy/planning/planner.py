@@ -1,0 +1,273 @@
+"""The training-free navigator's planning step: MPC plus the safety rules around it.
+
+`TrainingFreePlanner.plan` turns a `CostGrid` and a body-frame goal into a `Plan`, deciding
+in this order (the first rule that fires wins):
+
+1. GOAL_REACHED when the goal is within `goal_tolerance`.
+2. ROTATE in place when the goal bearing is outside the camera's field of view
+   (|bearing| > hfov / 2 - `fov_margin_deg`): nothing toward the goal can be seen, so no
+   trajectory there can be trusted (DESIGN.md "Scoring details").
+3. The MPC (`MPPIPlanner.solve`). STOP_INFEASIBLE when no sampled rollout, not even a brake,
+   is feasible (everything around is unsafe).
+4. STOP_NO_PROGRESS, a documented failure, when the best feasible trajectory gains less than
+   `min_progress` toward the goal: the goal is behind a wall or inside an obstacle, and the
+   robot stops short of it rather than enter unsafe cells.
+5. The current-map safety veto of Eq. 7 on the returned trajectory (densified to 0.1 m,
+   r_cur = 10th percentile of M_score,cur over trusted samples 1-4 m away): STOP_VETOED when
+   r_cur < tau. When the window holds no trusted sample although the trajectory reaches the
+   window (it runs through ground the current camera does not cover), ROTATE. A trajectory
+   that never reaches the window's near edge has no window samples by geometry: on a final
+   approach (goal nearer than the window) it goes, the MPC having checked every footprint
+   sample against the map (current cells against tau itself); toward a farther goal (creeping
+   up to an obstacle) the veto is taken over its samples from 0 m instead, and with none in
+   the current view it is STOP_UNVERIFIED.
+6. GO with the trajectory.
+
+The rotate-in-place rule (DESIGN.md "Scoring details": "the robot rotates in place toward
+the goal side with the lower cost"): each direction s (left, right) gets
+J_s = (angle to turn toward the goal in direction s) / pi + `rotate_side_weight` * (mean cell
+cost of the half-disc of radius `rotate_side_radius` on that side); the lower J wins (left on
+a tie). The goal bearing decides unless the goal is nearly behind, where the cheaper side
+does. A rotation whose footprint sweep touches a blocked cell is refused (STOP_INFEASIBLE).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import functools
+import logging
+import math
+from dataclasses import dataclass
+
+import torch
+
+from recast_policy.acmap.bev import bev_cell_centres
+from recast_policy.acmap.config import ACMapConfig, BEVConfig, SelectionConfig
+from recast_policy.planning.config import MPCConfig
+from recast_policy.planning.grid import CostGrid
+from recast_policy.planning.mpc import MPCSolution, MPPIPlanner, as_goal
+from recast_policy.selection import StopReason, current_term, densify
+
+__all__ = ["Plan", "PlanStatus", "TrainingFreePlanner", "goal_in_view", "rotation_direction"]
+
+logger = logging.getLogger(__name__)
+
+
+class PlanStatus(enum.IntEnum):
+    """What the planner decided. Only GO and ROTATE move the robot."""
+
+    GO = 0
+    """Track `Plan.waypoints`."""
+    ROTATE = 1
+    """Rotate in place in direction `Plan.rotate` (empty window or goal out of view)."""
+    GOAL_REACHED = 2
+    """Within `goal_tolerance` of the goal: stop."""
+    STOP_VETOED = 3
+    """The MPC's trajectory failed the current-map veto (r_cur < tau): stop."""
+    STOP_INFEASIBLE = 4
+    """No feasible rollout (or a blocked rotation): everything reachable is unsafe; stop."""
+    STOP_NO_PROGRESS = 5
+    """Documented failure: no safe trajectory gets closer to the goal (goal behind a wall or
+    inside an obstacle); stop short of it."""
+    STOP_STALE_FRAME = 6
+    """Watchdog: the newest camera frame is too old (or missing)."""
+    STOP_STALE_ODOMETRY = 7
+    """Watchdog: the newest odometry is too old (or missing)."""
+    STOP_UNVERIFIED = 8
+    """A short trajectory (never reaching the r_cur window) toward a farther goal, none of
+    whose samples the current camera sees: nothing vouches for it; stop."""
+
+    @property
+    def moves(self) -> bool:
+        return self in (PlanStatus.GO, PlanStatus.ROTATE)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One planning step's decision, in the body frame at planning time.
+
+    Attributes:
+        status: the decision.
+        waypoints: (H, 2) metres, Delta apart; zeros unless GO.
+        controls: (H, 2) the MPC's (v, w) command per Delta (speed profile for the controller)
+            on GO, (0, rotate * rotate_speed) on ROTATE, zeros on a stop.
+        rotate: +1 (left, counter-clockwise), -1 (right) on ROTATE, else 0.
+        solution: the MPC's answer when the MPC ran (diagnostics: cost, feasible count).
+        r_cur: the veto's r_cur of the trajectory (0 when not evaluated).
+        n_window: trusted samples in the r_cur window.
+        selection_reason: the veto's outcome in `recast_policy.selection.StopReason` terms.
+        message: a human-readable reason.
+    """
+
+    status: PlanStatus
+    waypoints: torch.Tensor
+    controls: torch.Tensor
+    rotate: int = 0
+    solution: MPCSolution | None = None
+    r_cur: float = 0.0
+    n_window: int = 0
+    selection_reason: StopReason = StopReason.GO
+    message: str = ""
+
+    @property
+    def is_stop(self) -> bool:
+        return not self.status.moves
+
+    @classmethod
+    def stopped(cls, status: PlanStatus, horizon: int, message: str = "", **kw: object) -> Plan:
+        """A plan that holds the robot still (or rotates, for ROTATE with `rotate=`)."""
+        z = torch.zeros(horizon, 2)
+        return cls(status, z, z.clone(), message=message, **kw)
+
+
+def goal_in_view(goal: torch.Tensor, hfov_deg: float, margin_deg: float = 0.0) -> bool:
+    """True when the body-frame goal (2,) lies within the horizontal field of view."""
+    bearing = math.atan2(float(goal[1]), float(goal[0]))
+    return abs(bearing) <= math.radians(hfov_deg / 2.0 - margin_deg)
+
+
+def rotation_direction(bearing: float, cost_left: float, cost_right: float, side_weight: float) -> int:
+    """+1 (left) or -1 (right): the rotate-in-place rule (see the module docstring).
+
+    `bearing` is the goal bearing in radians (left positive); `cost_left`/`cost_right` the
+    mean cell cost in [0, 1] on each side.
+    """
+    turn_left = bearing % (2.0 * math.pi)  # counter-clockwise angle that faces the goal
+    turn_right = 2.0 * math.pi - turn_left
+    j_left = turn_left / math.pi + side_weight * cost_left
+    j_right = turn_right / math.pi + side_weight * cost_right
+    return 1 if j_left <= j_right else -1
+
+
+@functools.lru_cache(maxsize=8)
+def _near_masks(bev: BEVConfig, side_radius: float, sweep_radius: float) -> tuple[torch.Tensor, ...]:
+    cells = bev_cell_centres(bev)
+    r = torch.linalg.norm(cells, dim=-1)
+    near = r <= side_radius
+    left, right = near & (cells[..., 1] > 0), near & (cells[..., 1] < 0)
+    sweep = r <= sweep_radius + 0.5 * math.sqrt(2.0) * bev.resolution
+    return left, right, sweep
+
+
+class TrainingFreePlanner:
+    """MPC on the cost grid with the veto, rotate-in-place and failure rules.
+
+    Args:
+        cfg: planner configuration (default `MPCConfig()`).
+        acmap: map configuration (tau, window, camera fov; default the `sim` preset).
+    """
+
+    def __init__(self, cfg: MPCConfig | None = None, acmap: ACMapConfig | None = None) -> None:
+        self.cfg = cfg or MPCConfig()
+        self.acmap = acmap or ACMapConfig.preset("sim")
+        self.mpc = MPPIPlanner(self.cfg)
+        self._last_status: PlanStatus | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode: forget the warm start and reseed."""
+        self.mpc.reset(seed)
+        self._last_status = None
+
+    def _rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
+        c, h = self.cfg, self.cfg.horizon
+        left, right, sweep = _near_masks(
+            grid.bev, c.rotate_side_radius, max(abs(o) for o in c.footprint_offsets)
+        )
+        self.mpc.reset_warm_start()
+        if bool(grid.blocked[0][sweep].any()):
+            return Plan.stopped(
+                PlanStatus.STOP_INFEASIBLE, h, "rotation blocked: unsafe cells within the footprint sweep"
+            )
+        cost = grid.cell_cost(c.unknown_cost)[0]
+        bearing = math.atan2(float(goal[1]), float(goal[0]))
+        s = rotation_direction(
+            bearing, float(cost[left].mean()), float(cost[right].mean()), c.rotate_side_weight
+        )
+        ctrl = torch.zeros(h, 2)
+        ctrl[:, 1] = s * c.rotate_speed
+        return Plan(
+            PlanStatus.ROTATE, torch.zeros(h, 2), ctrl, rotate=s, selection_reason=reason, message=message
+        )
+
+    @staticmethod
+    def _veto_term(grid: CostGrid, pts: torch.Tensor, sel: SelectionConfig) -> tuple[float, int]:
+        r_cur, n_win, _ = current_term(pts, grid.score_cur, grid.coverage_cur, grid.bev, sel)
+        return float(r_cur[0, 0]), int(n_win[0, 0])
+
+    def plan(self, grid: CostGrid, goal: object, v0: float = 0.0, w0: float = 0.0) -> Plan:
+        """One planning step (call every Delta).
+
+        Args:
+            grid: cost grid in the current body frame (B = 1), from `build_cost_grid`.
+            goal: body-frame goal (x, y), metres (may lie beyond the grid).
+            v0: current speed, m/s. w0: current yaw rate, rad/s.
+        """
+        plan = self._decide(grid, as_goal(goal), v0, w0)
+        # A change of decision is news (INFO); a repeated one only DEBUG, every Delta.
+        level = logging.INFO if plan.status != self._last_status else logging.DEBUG
+        logger.log(level, "plan: %s (%s)", plan.status.name, plan.message)
+        self._last_status = plan.status
+        return plan
+
+    def _decide(self, grid: CostGrid, g: torch.Tensor, v0: float, w0: float) -> Plan:
+        c, acm, h = self.cfg, self.acmap, self.cfg.horizon
+        d0 = float(torch.linalg.norm(g))
+        if d0 <= c.goal_tolerance:
+            self.mpc.reset_warm_start()
+            return Plan.stopped(PlanStatus.GOAL_REACHED, h, f"goal {d0:.2f} m away")
+        if not goal_in_view(g, acm.camera.hfov_deg, c.fov_margin_deg):
+            return self._rotate(grid, g, StopReason.EMPTY_WINDOW, "goal bearing outside the field of view")
+
+        sol = self.mpc.solve(grid, g, v0, w0)
+        if not sol.feasible:
+            self.mpc.reset_warm_start()
+            return Plan.stopped(PlanStatus.STOP_INFEASIBLE, h, "no feasible rollout", solution=sol)
+        needed = min(c.min_progress, 0.5 * (d0 - c.goal_tolerance))
+        if sol.progress < needed:
+            self.mpc.reset_warm_start()
+            return Plan.stopped(
+                PlanStatus.STOP_NO_PROGRESS,
+                h,
+                f"best safe trajectory gains {sol.progress:.2f} m < {needed:.2f} m",
+                solution=sol,
+            )
+
+        sel = acm.selection
+        pts, _ = densify(sol.waypoints[None, None], sel.densify_spacing)
+        r, n = self._veto_term(grid, pts, sel)
+        reach = float(torch.linalg.norm(sol.path, dim=-1).max())
+        if n == 0 and reach >= sel.window[0]:
+            return self._rotate(grid, g, StopReason.EMPTY_WINDOW, "no trusted sample in the r_cur window")
+        if n == 0 and d0 >= sel.window[0]:
+            # A short move toward a far goal: vet it on whatever part of it the camera sees.
+            r, n = self._veto_term(grid, pts, dataclasses.replace(sel, window=(0.0, sel.window[1])))
+            if n == 0:
+                self.mpc.reset_warm_start()
+                return Plan.stopped(
+                    PlanStatus.STOP_UNVERIFIED,
+                    h,
+                    "short trajectory with no sample in the current view",
+                    solution=sol,
+                    selection_reason=StopReason.EMPTY_WINDOW,
+                )
+        if n > 0 and r < acm.selection.tau:
+            self.mpc.reset_warm_start()
+            return Plan.stopped(
+                PlanStatus.STOP_VETOED,
+                h,
+                f"veto: r_cur {r:.3f} < tau {acm.selection.tau}",
+                solution=sol,
+                r_cur=r,
+                n_window=n,
+                selection_reason=StopReason.ALL_VETOED,
+            )
+        return Plan(
+            PlanStatus.GO,
+            sol.waypoints.clone(),
+            sol.controls.clone(),
+            solution=sol,
+            r_cur=r,
+            n_window=n,
+            message="go",
+        )

@@ -1,0 +1,199 @@
+import dataclasses
+import math
+
+import pytest
+import torch
+from hypothesis import given
+from hypothesis import strategies as st
+from planning_helpers import ACM, BEV, CELLS, CFG, COV, render_depth
+
+from recast_policy.acmap import bev_lookup
+from recast_policy.geometry import se2_apply, se2_inverse
+from recast_policy.planning import (
+    GridSource,
+    build_cost_grid,
+    carry_pivot,
+    depth_obstacles,
+    dilate,
+    merge_maps,
+    transport_grid,
+)
+
+NX, NY = BEV.nx, BEV.ny
+
+
+def random_grid(seed: int, c: int = 1) -> torch.Tensor:
+    g = torch.Generator().manual_seed(seed)
+    return torch.rand(1, c, NX, NY, generator=g)
+
+
+@given(st.integers(0, 10_000))
+def test_identity_motion_leaves_the_grid_unchanged(seed):
+    values = random_grid(seed, 2)
+    out = transport_grid(values, torch.zeros(1, 3), BEV)
+    assert torch.equal(out, values)
+
+
+@given(st.integers(-60, 60), st.integers(-60, 60))
+def test_translation_shifts_by_whole_cells(kx, ky):
+    values = random_grid(kx * 1000 + ky) + 1.0  # > 0, so a 0 means "off the source grid"
+    pose = torch.tensor([[kx * BEV.resolution, ky * BEV.resolution, 0.0]])
+    out = transport_grid(values, pose, BEV)[0, 0]
+    src = values[0, 0]
+    # dst cell (i, j) is src cell (i + kx, j + ky)
+    i0, i1 = max(0, -kx), min(NX, NX - kx)
+    j0, j1 = max(0, -ky), min(NY, NY - ky)
+    assert torch.equal(out[i0:i1, j0:j1], src[i0 + kx : i1 + kx, j0 + ky : j1 + ky])
+    outside = torch.ones(NX, NY, dtype=torch.bool)
+    outside[i0:i1, j0:j1] = False
+    assert float(out[outside].abs().max() if outside.any() else 0.0) == 0.0
+
+
+@given(
+    st.floats(-2.0, 2.0),
+    st.floats(-2.0, 2.0),
+    st.floats(-math.pi, math.pi),
+    st.floats(1.0, 6.0),
+    st.floats(-3.0, 3.0),
+)
+def test_a_marked_place_stays_where_it_is_in_the_world(x, y, th, px, py):
+    """A cell marked in frame src shows up in dst at the same world point, within a cell."""
+    src = torch.zeros(1, 1, NX, NY)
+    i = int((px - BEV.x_min) / BEV.resolution)
+    j = int((py - BEV.y_min) / BEV.resolution)
+    src[0, 0, i - 2 : i + 3, j - 2 : j + 3] = 1.0  # a 5x5 blob around (px, py)
+    pose = torch.tensor([[x, y, th]])  # dst pose in src
+    out = transport_grid(src, pose, BEV)[0, 0]
+    p_dst = se2_apply(se2_inverse(pose[0]), torch.tensor([[px, py]]))[0]
+    inside = BEV.x_min + 0.2 < p_dst[0] < BEV.x_max - 0.2 and BEV.y_min + 0.2 < p_dst[1] < BEV.y_max - 0.2
+    if inside:
+        vals, _ = bev_lookup(out[None], torch.ones(NX, NY, dtype=torch.bool), p_dst[None, None], BEV)
+        assert float(vals) == 1.0
+    if out.sum() > 0:  # every marked dst cell maps back near the blob
+        marked = CELLS[out > 0.5]
+        back = se2_apply(pose[0], marked)
+        # blob half-extent (2.5 cells, +1 for the index rounding) plus half a cell of resampling
+        assert float(torch.linalg.norm(back - torch.tensor([px, py]), dim=-1).max()) < 0.28
+
+
+@given(st.integers(0, 1000), st.floats(0.0, 0.3), st.floats(-0.3, 0.3))
+def test_merge_overwrites_inside_current_coverage(seed, dx, dth):
+    g = torch.Generator().manual_seed(seed)
+    score_pv = torch.rand(1, NX, NY, generator=g) * ACM.gamma
+    cov_pv = torch.rand(NX, NY, generator=g) > 0.3
+    score_cur = torch.rand(1, NX, NY, generator=g)
+    cov_cur = torch.rand(1, NX, NY, generator=g) > 0.5
+    carried, valid, _ = carry_pivot(score_pv, cov_pv, torch.tensor([[dx, 0.0, dth]]), BEV)
+    score, source = merge_maps(carried, valid, score_cur, cov_cur)
+    assert torch.equal(score[cov_cur], score_cur[cov_cur])
+    assert bool((source[cov_cur] == GridSource.CURRENT).all())
+    pv_only = valid & ~cov_cur
+    assert torch.equal(score[pv_only], carried[pv_only])
+    assert bool((source[pv_only] == GridSource.PIVOT).all())
+    none = ~valid & ~cov_cur
+    assert bool((source[none] == GridSource.UNKNOWN).all()) and float(score[none].abs().sum()) == 0.0
+    assert float(score.max()) <= ACM.gamma
+
+
+def test_carried_pivot_is_invalid_where_it_left_the_grid():
+    score_pv = torch.full((1, NX, NY), 1.2)
+    _, valid, _ = carry_pivot(
+        score_pv, torch.ones(NX, NY, dtype=torch.bool), torch.tensor([[3.0, 0.0, 0.0]]), BEV
+    )
+    # the robot moved 3 m forward: the last 3 m of the grid ahead were never in the pivot grid
+    ahead = CELLS[..., 0] > BEV.x_max - 3.0 + 1e-3
+    assert not bool(valid[0][ahead].any()) and bool(valid[0][~ahead].all())
+
+
+def test_cost_grid_thresholds_and_depth_override():
+    tau = ACM.selection.tau
+    score_cur = torch.where(CELLS[..., 0] < 4.0, 0.3, 0.9)[None] * COV  # 0.3 < tau near, fine far
+    score_pv = torch.full((1, NX, NY), 0.2)  # a weak heading preference, above the pivot floor
+    zero = torch.zeros(1, 3)
+    grid = build_cost_grid(
+        score_cur, COV, ACM, CFG, score_pv=score_pv, coverage_pv=torch.ones(NX, NY), pose_pv_cur=zero
+    )
+    cur = grid.source[0] == GridSource.CURRENT
+    assert bool(grid.blocked[0][cur & (grid.score[0] < tau)].all())
+    assert not bool(grid.blocked[0][cur & (grid.score[0] >= tau)].any())
+    pv = grid.source[0] == GridSource.PIVOT
+    assert bool(pv.any()) and not bool(grid.blocked[0][pv].any())  # 0.2 is a preference, not a hazard
+    assert float(grid.cell_cost(0.5)[0][pv].mean()) == pytest.approx(1 - 0.2 / ACM.gamma)
+
+    # depth obstacles: the current ones always block; the pivot's only outside the current coverage
+    obst = torch.zeros(1, NX, NY, dtype=torch.bool)
+    obst[0, 200, 100] = True  # inside the current coverage (x = 8.05, y = 0.05)
+    obst[0, 10, 100] = True  # behind the robot: only the pivot can know
+    grid = build_cost_grid(
+        torch.ones(1, NX, NY) * COV, COV, ACM, CFG, score_pv=torch.ones(1, NX, NY),
+        coverage_pv=torch.ones(NX, NY), pose_pv_cur=zero, obstacles_pv=obst,
+    )  # fmt: skip
+    assert bool(grid.blocked[0, 10, 100]) and not bool(grid.blocked[0, 200, 100])
+    grid = build_cost_grid(torch.ones(1, NX, NY) * COV, COV, ACM, CFG, obstacles_cur=obst)
+    assert bool(grid.blocked[0, 200, 100]) and float(grid.score[0, 200, 100]) == 0.0
+    unknown = ~grid.known[0]
+    assert float(grid.cell_cost(0.5)[0][unknown & ~grid.blocked[0]].unique()) == 0.5
+
+
+def test_cost_grid_bad_inputs():
+    good = torch.ones(1, NX, NY)
+    with pytest.raises(ValueError, match="together"):
+        build_cost_grid(good, COV, ACM, CFG, score_pv=good)
+    with pytest.raises(ValueError, match="score_cur"):
+        build_cost_grid(torch.ones(NX, NY), COV, ACM, CFG)
+    with pytest.raises(ValueError, match="NaN"):
+        build_cost_grid(torch.full((1, NX, NY), float("nan")), COV, ACM, CFG)
+    with pytest.raises(ValueError, match="coverage_cur"):
+        build_cost_grid(good, torch.ones(10, 10, dtype=torch.bool), ACM, CFG)
+    with pytest.raises(ValueError, match="pose_src_dst"):
+        transport_grid(good[None], torch.zeros(1, 2), BEV)
+
+
+@given(st.integers(0, 10_000), st.floats(0.0, 7.5))
+def test_dilate_matches_brute_force(seed, radius):
+    g = torch.Generator().manual_seed(seed)
+    mask = torch.rand(1, 40, 30, generator=g) > 0.985
+    got = dilate(mask, radius)
+    ii, jj = torch.meshgrid(torch.arange(40), torch.arange(30), indexing="ij")
+    want = torch.zeros_like(mask)
+    for i, j in mask[0].nonzero().tolist():
+        want[0] |= (ii - i) ** 2 + (jj - j) ** 2 <= radius**2 + 1e-9
+    assert torch.equal(got, want)
+
+
+def test_depth_obstacles_mark_a_cylinder_and_nothing_on_flat_ground():
+    flat = render_depth([])
+    assert not bool(depth_obstacles(flat, ACM, CFG).any())
+    depth = render_depth([(3.0, 0.5, 0.3)])
+    inflate = ACM.robot_half_width + CFG.depth_margin
+    hit = depth_obstacles(depth, ACM, CFG)[0]
+    marked = CELLS[hit]
+    dist = torch.linalg.norm(marked - torch.tensor([3.0, 0.5]), dim=-1)
+    # only the visible front face is lifted; dilation reaches r + inflate (+ a cell) at most
+    assert float(dist.max()) <= 0.3 + inflate + 0.08
+    front = torch.tensor([[3.0 - 0.3 - 0.1, 0.5]])  # just in front of the face: blocked
+    assert bool(bev_lookup(hit[None].float(), torch.ones(NX, NY, dtype=torch.bool), front[None], BEV)[0] > 0)
+    # the shadowed route also blocks the ground behind the cylinder
+    shadow = depth_obstacles(depth, ACM, CFG, shadows=True)[0]
+    behind = torch.tensor([[4.5, 0.5 * 4.5 / 3.0]])
+    assert bool(
+        bev_lookup(shadow[None].float(), torch.ones(NX, NY, dtype=torch.bool), behind[None], BEV)[0] > 0
+    )
+    assert not bool(
+        bev_lookup(hit[None].float(), torch.ones(NX, NY, dtype=torch.bool), behind[None], BEV)[0] > 0
+    )
+
+
+def test_depth_obstacles_ignore_invalid_depth_and_check_shapes():
+    depth = render_depth([(3.0, 0.0, 0.3)])
+    bad = depth.clone()
+    bad[:, :50] = float("nan")
+    bad[:, 50:60] = 0.0
+    out = depth_obstacles(bad, ACM, CFG)
+    assert out.shape == (1, NX, NY) and out.dtype == torch.bool
+    with pytest.raises(ValueError, match="depth"):
+        depth_obstacles(depth[0], ACM, CFG)
+    with pytest.raises(ValueError, match="depth_min_height"):
+        dataclasses.replace(CFG, depth_min_height=2.0, depth_max_height=1.0)
+    # stride 1 lifts every pixel and finds the same obstacle
+    assert bool((depth_obstacles(depth, ACM, dataclasses.replace(CFG, depth_stride=1)) & out).any())

@@ -1,0 +1,104 @@
+import dataclasses
+import math
+
+import pytest
+import torch
+from planning_helpers import ACM, BEV, CFG, COV, current_grid, disc_score, min_clearance, simulate
+
+from recast_policy.acmap import bev_lookup
+from recast_policy.planning import MPPIPlanner, PlanStatus, TrainingFreePlanner, build_cost_grid
+from recast_policy.planning.rollout import footprint_points, unicycle_rollout
+
+
+def free(xy: torch.Tensor) -> torch.Tensor:
+    return torch.ones(xy.shape[:-1])
+
+
+def assert_never_blocked(grid, controls, v0=0.0, w0=0.0):
+    """Every footprint disc centre of the dense rollout of `controls` is on an unblocked cell."""
+    roll = unicycle_rollout(controls[None], v0, w0, CFG)
+    pts = footprint_points(roll, CFG.footprint_offsets).reshape(1, -1, 2)
+    blocked, _ = bev_lookup(grid.blocked.float(), torch.ones(BEV.nx, BEV.ny, dtype=torch.bool), pts, BEV)
+    assert float(blocked.max()) == 0.0
+
+
+def test_free_corridor_heads_for_the_goal():
+    corridor = lambda xy: (xy[..., 1].abs() < 1.5).float()  # noqa: E731
+    grid = current_grid(corridor)
+    plan = TrainingFreePlanner(CFG, ACM).plan(grid, (9.0, 0.0))
+    assert plan.status == PlanStatus.GO
+    end = plan.waypoints[-1]
+    assert float(end[0]) > 3.5 and abs(float(end[1])) < 0.5
+    assert plan.solution.progress > 3.5 and plan.r_cur >= ACM.selection.tau
+    assert torch.all(torch.diff(plan.waypoints[:, 0]) > 0)  # monotone forward progress
+    assert_never_blocked(grid, plan.controls)
+
+
+def test_obstacle_between_robot_and_goal_is_avoided():
+    discs = [(3.0, 0.0, 0.4)]
+    grid = current_grid(lambda xy: disc_score(xy, discs))
+    plan = TrainingFreePlanner(CFG, ACM).plan(grid, (8.0, 0.0))
+    assert plan.status == PlanStatus.GO
+    assert_never_blocked(grid, plan.controls)
+    # the densified waypoints keep out of the disc's inflated core
+    path = plan.solution.path
+    assert (
+        float(torch.linalg.norm(path - torch.tensor([3.0, 0.0]), dim=-1).min()) > 0.4 + ACM.robot_half_width
+    )
+    # closed loop: around the obstacle to the goal, never touching it
+    res = simulate(discs, (8.0, 0.0), seconds=14.0)
+    assert not res.contact and min_clearance(res.poses, discs) > 0.25
+    x, y, _ = res.poses[-1]
+    assert math.hypot(x - 8.0, y) < 0.5 and PlanStatus.GOAL_REACHED in res.statuses
+
+
+def test_gap_between_two_obstacles_is_passed():
+    discs = [(3.0, 0.8, 0.3), (3.0, -0.8, 0.3)]
+    res = simulate(discs, (7.0, 0.0), seconds=12.0)
+    assert not res.contact and min_clearance(res.poses, discs) > 0.25
+    xs = [p[0] for p in res.poses]
+    assert max(xs) > 6.0  # went through the 0.5 m-wide free gap, not around
+
+
+def test_same_seed_same_plan_and_warm_start_is_shifted():
+    grid = current_grid(lambda xy: disc_score(xy, [(3.0, 0.3, 0.4)]))
+    a, b = MPPIPlanner(CFG), MPPIPlanner(CFG)
+    for _ in range(3):
+        sa, sb = a.solve(grid, (8.0, 0.0), 0.4, 0.0), b.solve(grid, (8.0, 0.0), 0.4, 0.0)
+        assert torch.equal(sa.controls, sb.controls) and sa.cost == sb.cost
+    assert torch.equal(a.warm_start, sa.controls)
+    a.reset()
+    assert a.warm_start is None
+    c = MPPIPlanner(dataclasses.replace(CFG, seed=1))
+    sc = c.solve(grid, (8.0, 0.0), 0.4, 0.0)
+    a.reset()
+    assert not torch.equal(a.solve(grid, (8.0, 0.0), 0.4, 0.0).controls, sc.controls)
+
+
+def test_warm_start_keeps_the_previous_solution_in_the_sample_set():
+    """With no noise the next call can only return the shifted previous solution, a primitive,
+    or their weighted mean: the shifted solution's cost bounds it."""
+    cfg = dataclasses.replace(CFG, sigma_v=0.0, sigma_w=0.0, iterations=1)
+    grid = current_grid(free)
+    mpc = MPPIPlanner(cfg)
+    first = mpc.solve(grid, (6.0, 2.0))
+    shifted = torch.cat([first.controls[1:], first.controls[-1:]])
+    cost, feas, _, _ = mpc.evaluate(shifted[None], grid, (6.0, 2.0), 0.0, 0.0)
+    second = mpc.solve(grid, (6.0, 2.0))
+    assert bool(feas[0]) and second.cost <= float(cost[0]) + 1e-6
+
+
+def test_goal_beyond_the_grid_and_bad_inputs():
+    grid = current_grid(free)
+    plan = TrainingFreePlanner(CFG, ACM).plan(grid, (40.0, 5.0))
+    assert plan.status == PlanStatus.GO and plan.solution.progress > 3.0
+    mpc = MPPIPlanner(CFG)
+    with pytest.raises(ValueError, match="goal"):
+        mpc.solve(grid, (1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="NaN"):
+        mpc.solve(grid, (float("nan"), 0.0))
+    with pytest.raises(ValueError, match="finite"):
+        mpc.solve(grid, (3.0, 0.0), v0=float("inf"))
+    two = build_cost_grid(torch.ones(2, BEV.nx, BEV.ny), COV, ACM, CFG)
+    with pytest.raises(ValueError, match="B = 1"):
+        mpc.solve(two, (3.0, 0.0))

@@ -1,0 +1,149 @@
+import dataclasses
+import math
+
+import pytest
+import torch
+from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, min_clearance, simulate
+
+from recast_policy.planning import (
+    PlanStatus,
+    TrainingFreePlanner,
+    WaypointController,
+    build_cost_grid,
+    goal_in_view,
+    rotation_direction,
+)
+from recast_policy.selection import StopReason
+
+NX, NY = BEV.nx, BEV.ny
+
+
+def planner(**overrides) -> TrainingFreePlanner:
+    return TrainingFreePlanner(dataclasses.replace(CFG, **overrides), ACM)
+
+
+def free(xy: torch.Tensor) -> torch.Tensor:
+    return torch.ones(xy.shape[:-1])
+
+
+def test_everything_unsafe_stops():
+    grid = current_grid(lambda xy: torch.zeros(xy.shape[:-1]))
+    plan = planner().plan(grid, (6.0, 0.0), v0=0.5)
+    stops = (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_NO_PROGRESS, PlanStatus.STOP_UNVERIFIED)
+    assert plan.is_stop and plan.status in stops
+    assert float(plan.waypoints.abs().sum()) == 0.0
+    v, w = WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.5, 0.0)
+    assert v == pytest.approx(0.5 - CFG.a_max * CFG.control_dt) and w == 0.0  # braking at the limit
+    # a stopped robot stays stopped
+    assert WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.0, 0.0) == (0.0, 0.0)
+
+
+def test_unsafe_right_under_the_robot_is_infeasible():
+    # even the brake is infeasible when the cells the footprint already occupies are blocked
+    score = torch.ones(1, NX, NY)
+    grid = build_cost_grid(score, torch.ones(NX, NY, dtype=torch.bool), ACM, CFG)
+    grid = dataclasses.replace(grid, blocked=torch.ones_like(grid.blocked))
+    plan = planner().plan(grid, (5.0, 0.0))
+    assert plan.status == PlanStatus.STOP_INFEASIBLE and plan.solution.n_feasible == 0
+
+
+@pytest.mark.parametrize(
+    ("goal", "side"), [((-3.0, 1.0), 1), ((-3.0, -1.0), -1), ((0.5, 4.0), 1), ((1.0, -3.0), -1)]
+)
+def test_goal_out_of_view_rotates_toward_it(goal, side):
+    plan = planner().plan(current_grid(free), goal)
+    assert plan.status == PlanStatus.ROTATE and plan.rotate == side
+    assert plan.selection_reason == StopReason.EMPTY_WINDOW
+    v, w = WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.0, 0.0)
+    assert v == 0.0 and w == pytest.approx(side * CFG.alpha_max * CFG.control_dt)  # rate-limited start
+    v, w = WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.0, side * 0.8)
+    assert w == pytest.approx(side * CFG.rotate_speed)
+
+
+def test_goal_straight_behind_turns_to_the_cheaper_side():
+    # an unsafe patch on the left front: the rotation goes right
+    score_fn = lambda xy: torch.where((xy[..., 1] > 0) & (xy[..., 0] > 0.5), 0.0, 1.0)  # noqa: E731
+    plan = planner().plan(current_grid(score_fn), (-4.0, 0.001))
+    assert plan.status == PlanStatus.ROTATE and plan.rotate == -1
+    plan = planner().plan(current_grid(free), (-4.0, 0.001))
+    assert plan.rotate == 1  # bearing just left of behind, nothing to choose: left
+
+
+def test_rotation_direction_rule():
+    assert rotation_direction(math.radians(100), 0.5, 0.5, 0.5) == 1
+    assert rotation_direction(math.radians(-100), 0.5, 0.5, 0.5) == -1
+    assert rotation_direction(math.radians(179), 1.0, 0.0, 0.5) == -1  # nearly behind: cost decides
+    assert rotation_direction(math.radians(90), 1.0, 0.0, 0.5) == 1  # clearly left: bearing decides
+    assert goal_in_view(torch.tensor([1.0, 0.99]), 90.0) and not goal_in_view(torch.tensor([1.0, 1.01]), 90.0)
+    assert not goal_in_view(torch.tensor([1.0, 0.9]), 90.0, margin_deg=5.0)
+
+
+def test_blocked_rotation_stops():
+    grid = current_grid(free)
+    blocked = grid.blocked.clone()
+    blocked[0][torch.linalg.norm(CELLS - torch.tensor([-0.15, 0.0]), dim=-1) < 0.06] = (
+        True  # behind the centre
+    )
+    plan = planner().plan(dataclasses.replace(grid, blocked=blocked), (-3.0, 1.0))
+    assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
+
+
+def test_goal_reached_and_short_final_approach():
+    grid = current_grid(free)
+    assert planner().plan(grid, (0.1, 0.1)).status == PlanStatus.GOAL_REACHED
+    plan = planner().plan(grid, (0.7, 0.2))  # closer than the r_cur window: no window samples
+    assert plan.status == PlanStatus.GO and plan.n_window == 0
+    assert float(torch.linalg.norm(plan.waypoints[-1] - torch.tensor([0.7, 0.2]))) < 0.25
+
+
+def test_veto_on_the_current_map_stops():
+    # the MPC's own threshold lowered below the map's values, so only the veto can catch it
+    grid = current_grid(
+        lambda xy: torch.full(xy.shape[:-1], 0.3), cfg=dataclasses.replace(CFG, hard_threshold=0.1)
+    )
+    plan = planner(hard_threshold=0.1).plan(grid, (6.0, 0.0))
+    assert plan.status == PlanStatus.STOP_VETOED and plan.r_cur == pytest.approx(0.3)
+    assert plan.selection_reason == StopReason.ALL_VETOED and plan.n_window > 0
+    assert WaypointController(CFG).command(plan, torch.zeros(3), 1.0, 0.0, 0.0) == (0.0, 0.0)
+
+
+def test_trajectory_through_unseen_ground_rotates():
+    # nothing in the current view; the pivot saw everything (pivot-only cells are not trusted)
+    score_cur = torch.zeros(1, NX, NY)
+    no_cov = torch.zeros(NX, NY, dtype=torch.bool)
+    grid = build_cost_grid(
+        score_cur, no_cov, ACM, CFG, score_pv=torch.ones(1, NX, NY), coverage_pv=torch.ones(NX, NY),
+        pose_pv_cur=torch.zeros(1, 3),
+    )  # fmt: skip
+    plan = planner().plan(grid, (6.0, 0.0))
+    assert plan.status == PlanStatus.ROTATE and plan.selection_reason == StopReason.EMPTY_WINDOW
+
+
+def test_goal_inside_an_obstacle_stops_short_without_entering():
+    discs = [(4.0, 0.0, 0.6)]
+    res = simulate(discs, (4.0, 0.0), seconds=14.0)
+    assert not res.contact and min_clearance(res.poses, discs) > 0.25
+    assert PlanStatus.STOP_NO_PROGRESS in res.statuses
+    assert PlanStatus.GOAL_REACHED not in res.statuses
+    x, y, _ = res.poses[-1]
+    assert math.hypot(x - 4.0, y) > 0.6 + 0.25
+    # the last few seconds: no progress toward the goal
+    d = [math.hypot(p[0] - 4.0, p[1]) for p in res.poses]
+    assert min(d[-40:]) > min(d) - 0.05
+
+
+def test_goal_behind_a_wall_is_never_reached_through_it():
+    # a wall across the way at x = 3 (as the map shadows it: unsafe from the wall on)
+    wall = lambda xy: torch.where(xy[..., 0] > 3.0, 0.0, 1.0)  # noqa: E731
+    res = simulate([], (6.0, 0.0), seconds=10.0, score_fn=wall)
+    xs = [p[0] + 0.2 * math.cos(p[2]) for p in res.poses]  # front disc centre
+    assert max(xs) < 3.0
+    assert not any(s.moves for s in res.statuses[-6:])  # it ends standing in front of the wall
+
+
+def test_plan_bad_goal():
+    with pytest.raises(ValueError, match="goal"):
+        planner().plan(current_grid(free), [1.0])
+    with pytest.raises(ValueError, match="NaN"):
+        planner().plan(current_grid(free), (float("nan"), 1.0))
+    assert COV.any()
