@@ -29,7 +29,10 @@ INFO_KEYS: tuple[str, ...] = (
     "constraint",
     "terrain_labels",
     "step",
+    "episode_seed",
 )
+#: `episode_seed` only seeds the runtime's own simulated judge clock and noise (evaluation
+#: reproducibility); no decision reads it.
 #: Keys that must be present in the observation.
 _REQUIRED_OBS = ("rgb", "depth", "pose", "goal")
 

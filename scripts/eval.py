@@ -31,6 +31,12 @@ from envs.protocol import (
     summarize,
     summary_markdown,
 )
+from recast_policy.runtime.method import RecastMPCMethod
+
+# RECAST's methods join the benchmark's registry here: the environments know nothing of the
+# policy package.
+METHODS.setdefault("mpc", RecastMPCMethod)
+RECAST_METHODS = ("mpc",)
 
 log = logging.getLogger("eval")
 
@@ -45,11 +51,32 @@ class Args:
     video: bool = False
     no_people: bool = False
     out: str = "outputs/eval"
+    judge_noise: float = 1.0
+    """RECAST methods: the oracle judge's noise as a multiple of its documented defaults."""
+    lag: str = "2-6"
+    """RECAST methods: the judge's latency range in Δ, "min-max" (one number: fixed)."""
 
 
-def _run(job: tuple[EpisodeSpec, str, str | None, bool]) -> dict:
-    spec, method, video, no_people = job
-    return run_episode(spec, method, video=video, remove_people=no_people)
+def parse_lag(text: str) -> tuple[int, int]:
+    """"2-6" -> (2, 6); "3" -> (3, 3)."""
+    try:
+        parts = [int(p) for p in str(text).split("-")]
+    except ValueError:
+        raise SystemExit(f"--lag must be 'min-max' or one integer, got {text!r}") from None
+    if len(parts) == 1:
+        parts = parts * 2
+    if len(parts) != 2 or not 1 <= parts[0] <= parts[1]:
+        raise SystemExit(f"--lag must be 'min-max' with 1 <= min <= max, got {text!r}")
+    return parts[0], parts[1]
+
+
+def _run(job: tuple[EpisodeSpec, str, str | None, bool, dict]) -> dict:
+    spec, method, video, no_people, kwargs = job
+    if method in RECAST_METHODS:
+        import torch
+
+        torch.set_num_threads(1)  # one process per core (--workers)
+    return run_episode(spec, method, video=video, remove_people=no_people, method_kwargs=kwargs)
 
 
 def main(args: Args) -> dict:
@@ -60,6 +87,11 @@ def main(args: Args) -> dict:
         raise SystemExit(f"unknown suite {args.suite!r}; valid: {', '.join(SUITES)}")
     if args.workers < 1:
         raise SystemExit("--workers must be >= 1")
+    kwargs: dict = {}
+    if args.method in RECAST_METHODS:
+        kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag)}
+        if args.judge_noise < 0:
+            raise SystemExit("--judge-noise must be >= 0")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     specs = suite_episodes(args.suite, args.seed_offset, args.limit)
@@ -77,6 +109,7 @@ def main(args: Args) -> dict:
             args.method,
             str(out / "videos" / f"{s.family}_{s.index:02d}.mp4") if args.video else None,
             args.no_people,
+            kwargs,
         )
         for s in todo
     ]
@@ -103,6 +136,8 @@ def main(args: Args) -> dict:
     summary["wall_seconds"] = wall
     summary["workers"] = args.workers
     summary["no_people"] = args.no_people
+    if kwargs:
+        summary["method_kwargs"] = {k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items()}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     (out / "summary.md").write_text(summary_markdown(summary))
     log.info(summary_markdown(summary))
@@ -120,4 +155,7 @@ if __name__ == "__main__":
     p.add_argument("--video", action="store_true")
     p.add_argument("--no-people", dest="no_people", action="store_true", help="remove all pedestrians")
     p.add_argument("--out", default=Args.out)
+    p.add_argument("--judge-noise", dest="judge_noise", type=float, default=Args.judge_noise,
+                   help="RECAST methods: oracle noise as a multiple of its defaults (0: off)")
+    p.add_argument("--lag", default=Args.lag, help="RECAST methods: judge latency in Δ, 'min-max'")
     main(Args(**vars(p.parse_args())))

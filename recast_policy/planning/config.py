@@ -121,6 +121,19 @@ class MPCConfig:
     fov_margin_deg: float = 0.0
     """The goal counts as in view when |bearing| <= hfov / 2 - margin (camera hfov from
     ACMapConfig). Outside it the robot rotates in place."""
+    stuck_rotate_after: int = 4
+    """Delta steps a veto or infeasibility stop may last before the robot turns in place to
+    look for another way (a stop that persists is a dead end, not a passing hazard)."""
+    explore_distance: float = 2.0
+    """Farther than this (m) from the goal, a plan that gains no ground turns the robot to
+    search instead of stopping; closer, it stops (the goal is unreachable from here)."""
+    max_search_delta: int = 16
+    """Consecutive search rotations (about one full turn at `rotate_speed`) before the robot
+    gives up and stops for `search_cooldown_delta` Delta steps."""
+    search_cooldown_delta: int = 10
+    search_max_bearing_deg: float = 100.0
+    """During a search the MPC keeps planning while the goal is up to this far off the
+    heading (instead of turning straight back toward it)."""
     rotate_speed: float = 0.8
     """Yaw rate of a rotate-in-place command, rad/s."""
     rotate_side_radius: float = 2.0

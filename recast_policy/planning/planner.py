@@ -163,11 +163,17 @@ class TrainingFreePlanner:
         self.acmap = acmap or ACMapConfig.preset("sim")
         self.mpc = MPPIPlanner(self.cfg)
         self._last_status: PlanStatus | None = None
+        self._stopped = 0  # consecutive Delta steps stopped by the veto or infeasibility
+        self._rot_dir = 0  # the direction of an ongoing search rotation (hysteresis)
+        self._search = 0  # consecutive search rotations (< 0: cooling down after a full turn)
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: forget the warm start and reseed."""
         self.mpc.reset(seed)
         self._last_status = None
+        self._stopped = 0
+        self._rot_dir = 0
+        self._search = 0
 
     def _rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
         c, h = self.cfg, self.cfg.horizon
@@ -184,6 +190,17 @@ class TrainingFreePlanner:
         s = rotation_direction(
             bearing, float(cost[left].mean()), float(cost[right].mean()), c.rotate_side_weight
         )
+        searching = reason != StopReason.EMPTY_WINDOW
+        if self._last_status == PlanStatus.ROTATE and self._rot_dir != 0 and searching:
+            s = self._rot_dir  # keep searching the same way (no left-right dithering)
+        self._rot_dir = s
+        # A search lasts until the next GO; turning back toward the goal is part of it.
+        self._search = self._search + 1 if (searching or self._search > 0) else 0
+        if self._search > c.max_search_delta:
+            self._search = -c.search_cooldown_delta
+            return Plan.stopped(
+                PlanStatus.STOP_NO_PROGRESS, h, "searched a full turn: no safe way toward the goal"
+            )
         ctrl = torch.zeros(h, 2)
         ctrl[:, 1] = s * c.rotate_speed
         return Plan(
@@ -204,6 +221,16 @@ class TrainingFreePlanner:
             v0: current speed, m/s. w0: current yaw rate, rad/s.
         """
         plan = self._decide(grid, as_goal(goal), v0, w0)
+        if plan.status in (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_VETOED):
+            self._stopped += 1
+            if self._stopped > self.cfg.stuck_rotate_after and "rotation" not in plan.message:
+                # A stop that persists is a dead end, not a passing hazard: turn to look for a
+                # way out (the rotation is refused when its footprint sweep is unsafe).
+                plan = self._rotate(grid, as_goal(goal), StopReason.ALL_VETOED, f"stuck: {plan.message}")
+        else:
+            self._stopped = 0
+        if plan.status == PlanStatus.GO:
+            self._search = 0
         # A change of decision is news (INFO); a repeated one only DEBUG, every Delta.
         level = logging.INFO if plan.status != self._last_status else logging.DEBUG
         logger.log(level, "plan: %s (%s)", plan.status.name, plan.message)
@@ -216,7 +243,13 @@ class TrainingFreePlanner:
         if d0 <= c.goal_tolerance:
             self.mpc.reset_warm_start()
             return Plan.stopped(PlanStatus.GOAL_REACHED, h, f"goal {d0:.2f} m away")
-        if not goal_in_view(g, acm.camera.hfov_deg, c.fov_margin_deg):
+        if self._search < 0:  # resting after a fruitless full turn
+            self._search += 1
+            return Plan.stopped(PlanStatus.STOP_NO_PROGRESS, h, "resting after a full search turn")
+        bearing = abs(math.degrees(math.atan2(float(g[1]), float(g[0]))))
+        if not goal_in_view(g, acm.camera.hfov_deg, c.fov_margin_deg) and not (
+            self._search > 0 and bearing <= c.search_max_bearing_deg
+        ):
             return self._rotate(grid, g, StopReason.EMPTY_WINDOW, "goal bearing outside the field of view")
 
         sol = self.mpc.solve(grid, g, v0, w0)
@@ -226,6 +259,12 @@ class TrainingFreePlanner:
         needed = min(c.min_progress, 0.5 * (d0 - c.goal_tolerance))
         if sol.progress < needed:
             self.mpc.reset_warm_start()
+            if d0 > c.explore_distance:
+                # Nothing in view gains ground toward a far goal: turn to look for a way
+                # (DESIGN.md: rotate in place instead of a permanent STOP).
+                return self._rotate(
+                    grid, g, StopReason.ALL_ZERO, f"no progress ({sol.progress:.2f} m): turning to search"
+                )
             return Plan.stopped(
                 PlanStatus.STOP_NO_PROGRESS,
                 h,
@@ -244,12 +283,8 @@ class TrainingFreePlanner:
             r, n = self._veto_term(grid, pts, dataclasses.replace(sel, window=(0.0, sel.window[1])))
             if n == 0:
                 self.mpc.reset_warm_start()
-                return Plan.stopped(
-                    PlanStatus.STOP_UNVERIFIED,
-                    h,
-                    "short trajectory with no sample in the current view",
-                    solution=sol,
-                    selection_reason=StopReason.EMPTY_WINDOW,
+                return self._rotate(
+                    grid, g, StopReason.NOTHING_TRUSTED, "short trajectory with no sample in view: turning"
                 )
         if n > 0 and r < acm.selection.tau:
             self.mpc.reset_warm_start()

@@ -26,16 +26,20 @@ def free(xy: torch.Tensor) -> torch.Tensor:
     return torch.ones(xy.shape[:-1])
 
 
-def test_everything_unsafe_stops():
+def test_everything_unsafe_turns_in_place_to_search_then_stops():
     grid = current_grid(lambda xy: torch.zeros(xy.shape[:-1]))
-    plan = planner().plan(grid, (6.0, 0.0), v0=0.5)
-    stops = (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_NO_PROGRESS, PlanStatus.STOP_UNVERIFIED)
-    assert plan.is_stop and plan.status in stops
-    assert float(plan.waypoints.abs().sum()) == 0.0
-    v, w = WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.5, 0.0)
-    assert v == pytest.approx(0.5 - CFG.a_max * CFG.control_dt) and w == 0.0  # braking at the limit
-    # a stopped robot stays stopped
-    assert WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.0, 0.0) == (0.0, 0.0)
+    pl = planner()
+    plan = pl.plan(grid, (6.0, 0.0), v0=0.5)
+    # DESIGN.md: no permanent STOP on an empty or unsafe view: turn in place to look around...
+    assert plan.status == PlanStatus.ROTATE and float(plan.waypoints.abs().sum()) == 0.0
+    v, _ = WaypointController(CFG).command(plan, torch.zeros(3), 0.0, 0.5, 0.0)
+    assert v == pytest.approx(0.5 - CFG.a_max * CFG.control_dt)  # braking at the limit, no translation
+    # ...for about a full turn, then stop and rest.
+    statuses = [pl.plan(grid, (6.0, 0.0)).status for _ in range(CFG.max_search_delta + 3)]
+    assert PlanStatus.STOP_NO_PROGRESS in statuses
+    assert all(s in (PlanStatus.ROTATE, PlanStatus.STOP_NO_PROGRESS) for s in statuses)
+    stop = type(plan).stopped(PlanStatus.STOP_NO_PROGRESS, CFG.horizon)
+    assert WaypointController(CFG).command(stop, torch.zeros(3), 0.0, 0.0, 0.0) == (0.0, 0.0)
 
 
 def test_unsafe_right_under_the_robot_is_infeasible():
@@ -135,10 +139,13 @@ def test_goal_inside_an_obstacle_stops_short_without_entering():
 def test_goal_behind_a_wall_is_never_reached_through_it():
     # a wall across the way at x = 3 (as the map shadows it: unsafe from the wall on)
     wall = lambda xy: torch.where(xy[..., 0] > 3.0, 0.0, 1.0)  # noqa: E731
-    res = simulate([], (6.0, 0.0), seconds=10.0, score_fn=wall)
-    xs = [p[0] + 0.2 * math.cos(p[2]) for p in res.poses]  # front disc centre
+    res = simulate([], (6.0, 0.0), seconds=25.0, score_fn=wall)
+    xs = [p[0] + 0.2 * abs(math.cos(p[2])) for p in res.poses]  # front disc centre
     assert max(xs) < 3.0
-    assert not any(s.moves for s in res.statuses[-6:])  # it ends standing in front of the wall
+    # it ends in front of the wall, turning in place to search or resting, never translating
+    assert PlanStatus.STOP_NO_PROGRESS in res.statuses
+    last = res.poses[-40:]
+    assert max(math.hypot(p[0] - last[0][0], p[1] - last[0][1]) for p in last) < 0.1
 
 
 def test_plan_bad_goal():

@@ -1,0 +1,279 @@
+"""The training-free RECAST navigator (Section III-C, last paragraph; Table I "RECAST (MPC)").
+
+One loop, DESIGN.md's data flow, with no trained component::
+
+    frame ─┬─> detector(current, pivot labels + person) ─> matched verdicts ─┐
+           │   segmenter(current, pivot surface labels) ─> M^T_cur ──────────┴─> M_score,cur
+           └─> judge(frame), one query in flight (JudgeScheduler) ──> pivot
+    pivot answer ─> segmenter + verdicts ─> M^T M^C M^H M^P ─> M_score,pv (cached per pivot)
+    (M_score,pv carried by odometry, M_score,cur, depth obstacles) ─> MPC cost grid
+    MPPI over unicycle rollouts ─> one trajectory, current-map veto ─> controller ─> (v, w)
+
+The navigator decides every Δ = 0.5 s (every 5th env step) and tracks its plan with the
+waypoint controller in between. It reads frames only (`recast_policy.perception.Frame`,
+built from the whitelisted observation and `info` keys); simulator truth reaches it only
+through the simulator judge and grounding backends.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from recast_policy.acmap.config import ACMapConfig
+from recast_policy.acmap.maps import FrameMaps, build_frame_maps
+from recast_policy.geometry.se2 import se2_relative
+from recast_policy.grounding.base import Detector, Segmenter
+from recast_policy.grounding.tracking import redetect, to_object_set
+from recast_policy.judge.convert import to_acmap_inputs
+from recast_policy.perception import Detection, Frame
+from recast_policy.planning import (
+    MPCConfig,
+    Plan,
+    PlanStatus,
+    TrainingFreePlanner,
+    Watchdog,
+    WaypointController,
+    build_cost_grid,
+    depth_obstacles,
+)
+from recast_policy.runtime.scheduler import JudgeScheduler, TickState
+
+__all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class NavigatorConfig:
+    """Settings of the training-free navigator."""
+
+    acmap: ACMapConfig = field(default_factory=lambda: ACMapConfig.preset("sim"))
+    mpc: MPCConfig = field(default_factory=MPCConfig)
+    steps_per_delta: int = 5
+    """Env steps per decision (Δ = 0.5 s at 10 Hz)."""
+    env_dt: float = 0.1
+    """Seconds per env step (frame.step * env_dt is the frame's time)."""
+    unmentioned: str = "conservative"
+    """What a pivot detection the judge gave no verdict gets: "conservative" (its label
+    class's conservative score: person and unknown classes 0) or "ignore" (no hole)."""
+    match_gate: float = 1.0
+    """Metres: a current detection matches a pivot object of its label within this distance
+    of the odometry-carried ground point."""
+
+
+@dataclass(frozen=True)
+class PivotMaps:
+    """The cached maps of the current pivot."""
+
+    delta_index: int
+    pose: np.ndarray
+    labels: list[str]
+    label_scores: torch.Tensor
+    detections: tuple[Detection, ...]
+    scores: np.ndarray
+    obstacle: np.ndarray
+    radius: np.ndarray
+    maps: FrameMaps
+    obstacles: torch.Tensor
+
+
+@dataclass
+class StepRecord:
+    """Diagnostics of the last decision (for videos, logs and the control-step benchmark)."""
+
+    step: int = 0
+    tick: TickState | None = None
+    current: FrameMaps | None = None
+    plan: Plan | None = None
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+
+class RecastMPCNavigator:
+    """Judge -> AC map on pivot and current frames -> MPC -> controller, on any frame source."""
+
+    def __init__(
+        self,
+        scheduler: JudgeScheduler,
+        segmenter: Segmenter,
+        detector: Detector,
+        config: NavigatorConfig | None = None,
+    ) -> None:
+        self.cfg = config or NavigatorConfig()
+        self.scheduler = scheduler
+        self.segmenter = segmenter
+        self.detector = detector
+        self.planner = TrainingFreePlanner(self.cfg.mpc, self.cfg.acmap)
+        self.controller = WaypointController(self.cfg.mpc)
+        self.watchdog = Watchdog.from_config(self.cfg.mpc)
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode (clears the pivot, the plan and the scheduler)."""
+        self.scheduler.reset(seed)
+        self.planner.reset(seed)
+        self.pivot: PivotMaps | None = None
+        self.plan: Plan | None = None
+        self.plan_pose: np.ndarray | None = None
+        self.plan_time = 0.0
+        self.speed_scale = 0.0
+        self.v_prev = 0.0
+        self.w_prev = 0.0
+        self.record = StepRecord()
+        self._last_step: int | None = None
+
+    # -- per env step -----------------------------------------------------------------
+    def act(self, frame: Frame, now: float | None = None) -> np.ndarray:
+        """The (v, w) command for this env step.
+
+        Args:
+            frame: the newest frame (its `step` drives the Δ grid).
+            now: the current time in seconds (default: the frame's own time, as in the
+                simulator, where frames are never stale); the watchdog stops the robot when
+                the frame or its odometry is older than its limits.
+        """
+        t_frame = frame.step * self.cfg.env_dt
+        now = t_frame if now is None else float(now)
+        check = self.watchdog.check(now, t_frame, t_frame)
+        if not check.ok:
+            log.warning("watchdog: %s", check.message)
+            self.plan = Plan.stopped(check.status, self.cfg.mpc.horizon, check.message)
+            self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
+            return self._command(frame, now)
+        first = self._last_step is None
+        if first or frame.step // self.cfg.steps_per_delta != self._last_step // self.cfg.steps_per_delta:
+            self._decide(frame, now)
+        self._last_step = frame.step
+        return self._command(frame, now)
+
+    def _command(self, frame: Frame, now: float) -> np.ndarray:
+        if self.plan is None or self.plan_pose is None or self.speed_scale <= 0.0:
+            v, w = 0.0, 0.0
+        else:
+            rel = se2_relative(
+                torch.as_tensor(self.plan_pose, dtype=torch.float64),
+                torch.as_tensor(np.asarray(frame.pose, float), dtype=torch.float64),
+            ).float()
+            v, w = self.controller.command(self.plan, rel, now - self.plan_time, self.v_prev, self.w_prev)
+            v *= self.speed_scale
+        self.v_prev, self.w_prev = float(v), float(w)
+        return np.array([v, w], np.float32)
+
+    # -- per Δ ------------------------------------------------------------------------
+    def _decide(self, frame: Frame, now: float) -> None:
+        cfg = self.cfg
+        times: dict[str, float] = {}
+        t0 = time.perf_counter()
+        labels = self.scheduler.guide.detector_labels()
+        tick = self.scheduler.tick(frame, lambda f: self.detector.detect(f, labels))
+        times["scheduler"] = _ms(t0)
+        self.record = StepRecord(step=frame.step, tick=tick, timings_ms=times)
+        self.speed_scale = tick.speed_scale
+        if tick.pivot is None:
+            self.plan = Plan.stopped(
+                PlanStatus.STOP_UNVERIFIED, cfg.mpc.horizon, "waiting for the first answer"
+            )
+            self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
+            self.record.plan = self.plan
+            return
+        if tick.new_pivot or self.pivot is None:
+            t = time.perf_counter()
+            self.pivot = self._pivot_maps(tick)
+            times["pivot_maps"] = _ms(t)
+        pv = self.pivot
+        t = time.perf_counter()
+        cur = self._current_maps(frame, pv)
+        times["current_maps"] = _ms(t)
+        t = time.perf_counter()
+        pose_pv_cur = se2_relative(
+            torch.as_tensor(pv.pose, dtype=torch.float64),
+            torch.as_tensor(np.asarray(frame.pose, float), dtype=torch.float64),
+        ).float()[None]
+        depth = torch.from_numpy(np.nan_to_num(np.asarray(frame.depth, np.float32), nan=0.0))[None]
+        grid = build_cost_grid(
+            cur.score,
+            cur.coverage,
+            cfg.acmap,
+            cfg.mpc,
+            score_pv=pv.maps.score,
+            coverage_pv=pv.maps.coverage,
+            pose_pv_cur=pose_pv_cur,
+            obstacles_cur=depth_obstacles(depth, cfg.acmap, cfg.mpc),
+            obstacles_pv=pv.obstacles,
+        )
+        times["grid"] = _ms(t)
+        t = time.perf_counter()
+        goal = torch.as_tensor(np.asarray(frame.goal, np.float32))
+        self.plan = self.planner.plan(grid, goal, self.v_prev, self.w_prev)
+        times["plan"] = _ms(t)
+        self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
+        times["total"] = _ms(t0)
+        self.record.current, self.record.plan = cur, self.plan
+        if self.plan.is_stop:
+            log.debug("Δ %d: %s (%s)", tick.delta_index, self.plan.status.name, self.plan.message)
+
+    def _pivot_maps(self, tick: TickState) -> PivotMaps:
+        """Grounding + the judge's answer on the pivot frame -> the four components and maps."""
+        cfg = self.cfg
+        pivot = tick.pivot
+        assert pivot is not None
+        inputs = to_acmap_inputs(
+            pivot.answer, pivot.detections, unmentioned=cfg.unmentioned, camera=cfg.acmap.camera
+        )
+        probs = self._probs(pivot.frame, inputs.labels)
+        maps = build_frame_maps(
+            probs,
+            inputs.label_scores,
+            inputs.objects,
+            cfg.acmap,
+            zone_scores=inputs.zone_scores,
+            gaps=inputs.gaps,
+        )
+        depth = torch.from_numpy(np.nan_to_num(np.asarray(pivot.frame.depth, np.float32), nan=0.0))[None]
+        o = inputs.objects
+        n = len(pivot.detections)
+        return PivotMaps(
+            delta_index=pivot.delta_index,
+            pose=np.asarray(pivot.frame.pose, float),
+            labels=list(inputs.labels),
+            label_scores=inputs.label_scores,
+            detections=tuple(pivot.detections),
+            scores=o.scores[0, :n].numpy().astype(float),
+            obstacle=o.obstacle[0, :n].numpy().astype(bool),
+            radius=o.radius[0, :n].numpy().astype(float),
+            maps=maps,
+            obstacles=depth_obstacles(depth, cfg.acmap, cfg.mpc),
+        )
+
+    def _current_maps(self, frame: Frame, pv: PivotMaps) -> FrameMaps:
+        """M^T and M^C of the current frame from the pivot's labels, with no judge call."""
+        redet = redetect(
+            self.detector,
+            frame,
+            pv.detections,
+            pv.pose,
+            pv.scores,
+            pv.obstacle,
+            pv.radius,
+            gate=self.cfg.match_gate,
+        )
+        v = redet.verdicts
+        objects = to_object_set(redet.detections, v.scores, v.obstacle, v.radius)
+        probs = self._probs(frame, pv.labels)
+        return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
+
+    def _probs(self, frame: Frame, labels: list[str]) -> torch.Tensor:
+        cam = self.cfg.acmap.camera
+        if labels:
+            p = self.segmenter.segment(frame, labels)
+            return torch.from_numpy(np.ascontiguousarray(p, dtype=np.float32))[None]
+        return torch.zeros(1, 0, cam.height, cam.width)
+
+
+def _ms(t0: float) -> float:
+    return (time.perf_counter() - t0) * 1e3
+
