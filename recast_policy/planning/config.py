@@ -134,6 +134,10 @@ class MPCConfig:
     search_max_bearing_deg: float = 100.0
     """During a search the MPC keeps planning while the goal is up to this far off the
     heading (instead of turning straight back toward it)."""
+    back_off_speed: float = 0.2
+    """m/s of the boxed-in recovery reverse (0: never reverse)."""
+    back_off_distance: float = 0.3
+    """Metres of grid checked behind each footprint disc before backing off."""
     rotate_speed: float = 0.8
     """Yaw rate of a rotate-in-place command, rad/s."""
     rotate_side_radius: float = 2.0

@@ -43,12 +43,15 @@ class WaypointController:
     def __init__(self, cfg: MPCConfig | None = None) -> None:
         self.cfg = cfg or MPCConfig()
 
-    def _limit(self, v: float, w: float, v_prev: float, w_prev: float) -> tuple[float, float]:
+    def _limit(
+        self, v: float, w: float, v_prev: float, w_prev: float, allow_reverse: bool = False
+    ) -> tuple[float, float]:
         c = self.cfg
         dv, dw = c.a_max * c.control_dt, c.alpha_max * c.control_dt
         v = v_prev + min(max(v - v_prev, -dv), dv)
         w = w_prev + min(max(w - w_prev, -dw), dw)
-        return min(max(v, c.v_min), c.v_max), min(max(w, -c.w_max), c.w_max)
+        v_min = -c.back_off_speed if allow_reverse else c.v_min
+        return min(max(v, v_min), c.v_max), min(max(w, -c.w_max), c.w_max)
 
     def command(
         self,
@@ -79,6 +82,9 @@ class WaypointController:
             )
         if plan.status == PlanStatus.ROTATE:
             return self._limit(0.0, plan.rotate * c.rotate_speed, v_prev, w_prev)
+        if plan.status == PlanStatus.BACK_OFF:
+            v = float(plan.controls[0, 0]) if elapsed < c.delta else 0.0
+            return self._limit(v, 0.0, v_prev, w_prev, allow_reverse=True)
         if plan.status != PlanStatus.GO:
             return self._limit(0.0, 0.0, v_prev, w_prev)
 

@@ -77,10 +77,13 @@ class PlanStatus(enum.IntEnum):
     STOP_UNVERIFIED = 8
     """A short trajectory (never reaching the r_cur window) toward a farther goal, none of
     whose samples the current camera sees: nothing vouches for it; stop."""
+    BACK_OFF = 9
+    """Recovery: boxed in (rotation blocked, nothing feasible ahead), reverse straight for
+    one Delta at `back_off_speed` over cells the grid does not block."""
 
     @property
     def moves(self) -> bool:
-        return self in (PlanStatus.GO, PlanStatus.ROTATE)
+        return self in (PlanStatus.GO, PlanStatus.ROTATE, PlanStatus.BACK_OFF)
 
 
 @dataclass(frozen=True)
@@ -182,7 +185,7 @@ class TrainingFreePlanner:
         )
         self.mpc.reset_warm_start()
         if bool(grid.blocked[0][sweep].any()):
-            return Plan.stopped(
+            return self._back_off(grid) or Plan.stopped(
                 PlanStatus.STOP_INFEASIBLE, h, "rotation blocked: unsafe cells within the footprint sweep"
             )
         cost = grid.cell_cost(c.unknown_cost)[0]
@@ -205,6 +208,27 @@ class TrainingFreePlanner:
         ctrl[:, 1] = s * c.rotate_speed
         return Plan(
             PlanStatus.ROTATE, torch.zeros(h, 2), ctrl, rotate=s, selection_reason=reason, message=message
+        )
+
+    def _back_off(self, grid: CostGrid) -> Plan | None:
+        """A straight reverse of `back_off_distance` when no grid cell under the disc centres'
+        line after it is blocked (unknown cells allowed: the robot came from there), else None."""
+        c, h = self.cfg, self.cfg.horizon
+        if c.back_off_speed <= 0:
+            return None
+        bev = grid.bev
+        # The footprint line after the reverse (the rear disc's whole path is part of it; the
+        # front disc leaves the cells it may already touch).
+        lo, hi = min(c.footprint_offsets), max(c.footprint_offsets)
+        xs = torch.arange(lo - c.back_off_distance, hi - c.back_off_distance + 1e-6, bev.resolution / 2)
+        i = ((xs - bev.x_min) / bev.resolution).floor().long()
+        j = torch.full_like(i, int((0.0 - bev.y_min) / bev.resolution))
+        if bool((i < 0).any()) or bool(grid.blocked[0][i, j].any()):
+            return None
+        ctrl = torch.zeros(h, 2)
+        ctrl[0, 0] = -c.back_off_speed
+        return Plan(
+            PlanStatus.BACK_OFF, torch.zeros(h, 2), ctrl, message="boxed in: backing off", solution=None
         )
 
     @staticmethod

@@ -154,3 +154,23 @@ def test_plan_bad_goal():
     with pytest.raises(ValueError, match="NaN"):
         planner().plan(current_grid(free), (float("nan"), 1.0))
     assert COV.any()
+
+
+def test_boxed_in_robot_backs_off_over_free_cells_only():
+    # an obstacle touching the front of the footprint sweep: no rotation, nothing ahead
+    score = torch.ones(1, NX, NY)
+    grid = build_cost_grid(score, torch.ones(NX, NY, dtype=torch.bool), ACM, CFG)
+    x = CELLS[..., 0]
+    front = (x > 0.1) & (x < 3.0)
+    grid = dataclasses.replace(grid, blocked=front[None].clone())
+    pl = planner()
+    plans = [pl.plan(grid, (5.0, 0.0)) for _ in range(CFG.stuck_rotate_after + 3)]
+    backs = [p for p in plans if p.status == PlanStatus.BACK_OFF]
+    assert backs, [p.status.name for p in plans]
+    v, w = WaypointController(CFG).command(backs[0], torch.zeros(3), 0.0, 0.0, 0.0)
+    assert v < 0.0 and w == 0.0
+    # with the cells behind blocked too, it stays stopped
+    pl = planner()
+    boxed = dataclasses.replace(grid, blocked=((x > 0.1) | (x < -0.05))[None].clone())
+    statuses = [pl.plan(boxed, (5.0, 0.0)).status for _ in range(CFG.stuck_rotate_after + 3)]
+    assert PlanStatus.BACK_OFF not in statuses and PlanStatus.GO not in statuses
