@@ -36,6 +36,8 @@ class SocialForceParams:
     (three 0.25 m discs along its axis, `envs.robot`) is inflated by this much."""
     a_robot: float = 3.0
     b_robot: float = 0.3
+    robot_sidestep: float = 1.0
+    """Sideways share of the robot's repulsion (people who see the robot walk around it)."""
     max_speed_factor: float = 1.3
     waypoint_tolerance: float = 0.4
     anisotropy: float = 0.4
@@ -156,7 +158,12 @@ class Crowd:
         cos = -(nrm * e).sum(axis=1)
         w = self.p.anisotropy + (1 - self.p.anisotropy) * (1 + cos) / 2
         mag = self.p.a_robot * np.exp((reach - dn) / self.p.b_robot) * w * ~self.ignores
-        force += mag[:, None] * nrm
+        # Walk around the robot rather than push against it: a sideways component toward
+        # the side the person's desired direction already leans to (a head-on standoff
+        # between a waiting robot and a person otherwise never resolves).
+        tang = np.stack([-nrm[:, 1], nrm[:, 0]], 1)
+        side = np.where((tang * desired).sum(axis=1) >= 0, 1.0, -1.0)
+        force += mag[:, None] * (nrm + self.p.robot_sidestep * side[:, None] * tang)
         if len(self.fp.boxes) or len(self.fp.discs):
             d, g = self.fp.sdf_grad(self.pos)
             force += (self.p.a_walls * np.exp((PEDESTRIAN_RADIUS - d) / self.p.b_walls))[:, None] * g

@@ -11,7 +11,8 @@ upper reference and the source of training demonstrations, never a competitor:
   (so stepping aside and waiting is a plan it can find), rejected when the exact footprint would touch an
   obstacle or a person predicted by the crowd model itself would come within the margin,
   scored by cost-to-go at the rollout's end, clearance and proximity to people;
-* a yield instruction caps the speed while a person is close ahead.
+* a yield instruction rejects rollouts that would move toward a predicted person close
+  ahead (the metric's own test, with margins).
 """
 
 from __future__ import annotations
@@ -38,8 +39,9 @@ class ExpertParams:
     first: float = 1.0
     """Seconds of the first command of a rollout (the one executed)."""
     horizon: float = 3.0
-    """Rollout length (s): the first command, then one of three follow-ups (keep it,
-    straighten, stop), so "step aside and wait" is a plan the search can find."""
+    """Rollout length (s): the first command, then one of four follow-ups (keep it,
+    straighten, stop, turn back the other way), so "step aside and wait" and a sideways
+    S-shift are plans the search can find."""
     speeds: tuple[float, ...] = (-0.3, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
     turn_rates: int = 11
     person_margin: float = 0.3
@@ -69,8 +71,8 @@ class ExpertParams:
     """Metres of cost per radian of heading error at the rollout's end (turning at 1 rad/s
     costs about what driving at 1 m/s gains)."""
     w_reverse: float = 1.0
-    yield_distance: float = 1.8
-    yield_speed: float = 0.15
+    yield_horizon: float = 1.5
+    """Seconds of each rollout checked against the yield instruction."""
 
 
 def _fill_inf(ctg: np.ndarray, res: float) -> np.ndarray:
@@ -153,15 +155,32 @@ class ExpertMethod:
         v1, w1 = np.meshgrid(np.array(self.p.speeds), np.linspace(-lim.w_max, lim.w_max, self.p.turn_rates))
         v1, w1 = v1.ravel(), w1.ravel()
         k = len(v1)
-        # Follow-ups after the first second: keep the command, straighten, stop.
-        self._v_cmd = np.tile(v1, 3)
-        self._w_cmd = np.tile(w1, 3)
-        v2 = np.concatenate([v1, v1, np.zeros(k)])
-        w2 = np.concatenate([w1, np.zeros(k), np.zeros(k)])
+        # Follow-ups after the first command: keep it, straighten, stop, counter-turn.
+        self._v_cmd = np.tile(v1, 4)
+        self._w_cmd = np.tile(w1, 4)
+        v2 = np.concatenate([v1, v1, np.zeros(k), v1])
+        w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
         self._n1 = n1
         self._v2, self._w2 = v2, w2
 
     # -- helpers --------------------------------------------------------------------------
+    def _yield_seconds(
+        self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, pp: np.ndarray, vel0: np.ndarray
+    ) -> np.ndarray:
+        """(C,) seconds, within `yield_horizon`, that each rollout moves toward a predicted
+        person close ahead who is not walking away: the yield instruction's own test (the
+        metric's distance, cone and speeds), with a safety margin on each."""
+        p = self.p
+        n = round(p.yield_horizon / p.dt)
+        vel = np.diff(np.concatenate([pp[:, :1] - vel0[:, None] * p.dt, pp], 1), axis=1) / p.dt  # (P, T, 2)
+        rel = pp[None, :, :n].transpose(0, 2, 1, 3) - np.stack([x[:, :n], y[:, :n]], -1)[:, :, None]
+        dist = np.linalg.norm(rel, axis=-1)  # (C, n, P)
+        bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[..., 1], rel[..., 0]) - yaw[:, :n, None]))))
+        away = (vel[None, :, :n].transpose(0, 2, 1, 3) * rel).sum(-1) / np.maximum(dist, 1e-6) > 0.4
+        ahead = (dist < self.instruction.distance + 0.3) & (bearing < math.radians(70)) & ~away
+        toward = self._v_roll[:, :n, None] * np.cos(bearing)
+        return ((ahead & (toward > 0.12)).any(axis=2)).sum(axis=1) * p.dt
+
     def _rollouts(self, s) -> tuple[np.ndarray, ...]:
         """Unicycle rollouts (C, T) of two-segment commands under the acceleration limits."""
         lim, dt, n1 = self.limits, self.p.dt, self._n1
@@ -177,6 +196,7 @@ class ExpertMethod:
         yaw = s.yaw + np.cumsum(w * dt, axis=1)
         x = s.x + np.cumsum(v * np.cos(yaw) * dt, axis=1)
         y = s.y + np.cumsum(v * np.sin(yaw) * dt, axis=1)
+        self._v_roll = v
         return x, y, yaw, self._v_cmd, self._w_cmd
 
     def _lookup(self, field: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -231,6 +251,7 @@ class ExpertMethod:
         )
         ignores = crowd.ignores[active] if len(crowd) else np.zeros(0, bool)
         violation = np.zeros(c)  # time-weighted intrusion into the people margins
+        yield_bad = np.zeros(c)  # seconds of moving toward a close person (yield instruction)
         soft_ok = np.ones(c, bool)  # speed caps near people and the yield rule
         if len(people):
             if p.simulate_people:
@@ -250,17 +271,8 @@ class ExpertMethod:
             if bool(((dist < p.near_person) & ~ignores).any()):
                 soft_ok &= np.abs(v_cmd) <= p.near_speed
             if self.instruction is not None and self.instruction.kind == "yield":
-                # Anticipate: where people will be shortly, so the robot has slowed below the
-                # yield speed by the time anyone is close ahead.
-                close = np.zeros(len(people), bool)
-                for lead in (0.0, 0.5, 1.0):
-                    rel = people[:, :2] + lead * people[:, 3:5] - pos
-                    dist = np.linalg.norm(rel, axis=1)
-                    bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - s.yaw))))
-                    away = (people[:, 3:5] * rel).sum(axis=1) / np.maximum(dist, 1e-6) > 0.4
-                    close |= (dist < p.yield_distance) & (bearing < math.radians(65)) & ~away
-                if bool(close.any()):
-                    soft_ok &= v_cmd <= p.yield_speed  # backing away is yielding too
+                yield_bad = self._yield_seconds(x, y, yaw, pp, people[:, 3:5])
+                soft_ok &= yield_bad <= 0
         people_ok = violation <= 0
         # Face downhill on the cost-to-go at the end (breaks ties between turning options).
         end = np.stack([x[:, -1], y[:, -1]], 1)
@@ -301,7 +313,7 @@ class ExpertMethod:
             # Nothing keeps every margin: least intrusion first, keeping the speed caps and the
             # yield rule where any such rollout exists, then the usual cost.
             pool = static_ok & soft_ok if (static_ok & soft_ok).any() else static_ok
-            k = int(np.argmin(np.where(pool, 100.0 * violation + cost, np.inf)))
+            k = int(np.argmin(np.where(pool, 100.0 * violation + 20.0 * yield_bad + cost, np.inf)))
         else:
             return np.zeros(2, np.float32)
         return np.array([v_cmd[k], w_cmd[k]], np.float32)
