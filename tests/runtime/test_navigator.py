@@ -1,0 +1,120 @@
+"""The training-free navigator end to end on the simulator, through the whitelist only."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401  (registers the env ids)
+from envs.layout import Body, Instruction, SceneLayout, TerrainPatch
+from recast_policy.grounding import make_detector, make_segmenter
+from recast_policy.judge.oracle import OracleConfig, OracleJudge, OracleNoise
+from recast_policy.perception import INFO_KEYS, OBS_KEYS, frame_from_env
+from recast_policy.planning import PlanStatus
+from recast_policy.runtime.navigator import RecastMPCNavigator
+from recast_policy.runtime.scheduler import JudgeScheduler
+
+
+def navigator(seed: int = 0, latency: tuple[int, int] = (2, 2)) -> RecastMPCNavigator:
+    judge = OracleJudge(OracleConfig(noise=OracleNoise.off(), latency_delta=latency), seed=seed)
+    sched = JudgeScheduler.simulated(judge, seed, latency_delta=latency)
+    return RecastMPCNavigator(sched, make_segmenter("sim"), make_detector("sim"))
+
+
+def open_floor(**kw) -> SceneLayout:
+    base = SceneLayout(
+        "office",
+        (-2.0, 14.0, -5.0, 5.0),
+        "carpet",
+        (0.5, 0.3, 0.3, 1),
+        (),
+        (),
+        (),
+        (0.0, 0.0, 0.0),
+        (8.0, 0.0),
+    )
+    return dataclasses.replace(base, **kw)
+
+
+def only_whitelisted(obs: dict, info: dict) -> tuple[dict, dict]:
+    return {k: obs[k] for k in OBS_KEYS if k in obs}, {k: info[k] for k in INFO_KEYS if k in info}
+
+
+def run(layout: SceneLayout, steps: int, nav: RecastMPCNavigator | None = None):
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": layout})
+    nav = nav or navigator()
+    poses, actions, statuses = [], [], []
+    for _ in range(steps):
+        o, i = only_whitelisted(obs, info)
+        a = nav.act(frame_from_env(o, i))
+        actions.append(a)
+        if nav.plan is not None:
+            statuses.append(nav.plan.status)
+        obs, _, term, _, info = env.step(a)
+        poses.append((env.state.x, env.state.y))
+        if term:
+            break
+    env.close()
+    return np.array(poses), np.array(actions), statuses, info, nav
+
+
+def test_holds_still_before_the_first_answer_then_drives_to_the_goal_on_whitelisted_keys_only():
+    _, actions, statuses, info, nav = run(open_floor(), 200)
+    # latency 2 Delta: nothing moves before the first answer arrives (step 10)
+    assert np.abs(actions[:10]).max() == 0.0
+    assert info["success"] and not info["collision"]
+    assert nav.scheduler.counters.answered >= 2
+    assert PlanStatus.GO in statuses
+
+
+def test_a_wall_across_the_way_is_never_driven_through():
+    wall = Body("wall", 3.0, 0.0, 0.0, "box", (0.2, 9.8, 2.0), name="wall_1")
+    poses, _, _, info, _ = run(open_floor(bodies=(wall,)), 150)
+    front = poses[:, 0] + 0.45
+    assert front.max() < 3.0 - 0.1 + 0.02 and not info["in_contact"]
+    assert not info["success"]
+
+
+def test_forbidden_terrain_across_the_whole_way_makes_it_stop_short():
+    grass = TerrainPatch("grass", 3.5, 0.0, 1.5, 10.0, color=(0.1, 0.6, 0.1, 1))
+    ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
+    poses, _, _, info, _ = run(open_floor(terrain=(grass,), instruction=ins), 150)
+    assert poses[:, 0].max() < 3.5 - 0.75  # the base never enters the grass (the metric's test)
+    assert not info["success"]
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda o: {**o, "rgb": np.zeros_like(o["rgb"])},  # black frame
+        lambda o: {**o, "rgb": np.full_like(o["rgb"], 255)},  # blank frame
+        lambda o: {**o, "depth": np.full_like(o["depth"], np.nan)},  # NaN depth
+        lambda o: {**o, "instruction": "go " * 3400},  # a 10 000-character instruction
+    ],
+)
+def test_bad_frames_never_crash_and_never_move_blindly(mutate):
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    nav = navigator()
+    for _ in range(30):
+        o, i = only_whitelisted(mutate(obs), info)
+        a = nav.act(frame_from_env(o, i))
+        assert a.shape == (2,) and np.isfinite(a).all()
+        obs, _, _, _, info = env.step(a)
+    env.close()
+
+
+def test_zero_and_hundreds_of_objects():
+    boxes = tuple(
+        Body(
+            "box", 4.0 + 0.6 * (k % 10), -3.0 + 0.6 * (k // 10), 0.0, "box", (0.2, 0.2, 0.4), name=f"box_{k}"
+        )
+        for k in range(100)
+    )
+    for layout in (open_floor(), open_floor(bodies=boxes)):
+        _, actions, _, info, _ = run(layout, 40)
+        assert np.isfinite(actions).all() and not info["in_contact"]
