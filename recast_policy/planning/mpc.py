@@ -69,6 +69,7 @@ class MPCSolution:
         n_samples: samples per iteration.
         progress: d_0 - d_H, metres of goal distance the trajectory gains.
         terms: the cost terms of the chosen sequence.
+        candidates: the cheapest feasible sampled alternatives (see the field).
     """
 
     controls: torch.Tensor
@@ -80,6 +81,9 @@ class MPCSolution:
     n_samples: int
     progress: float
     terms: dict[str, float] = field(default_factory=dict)
+    candidates: torch.Tensor | None = None
+    """(K, H, 2) waypoints of the K cheapest feasible samples of the last iteration that had
+    any (for pictures: the alternatives the MPC weighed)."""
 
 
 # Flag channel of the lookup table; 0 is what grid_sample pads with off the grid.
@@ -252,15 +256,18 @@ class MPPIPlanner:
         sig = torch.tensor([c.sigma_v, c.sigma_w])
         best_u, best_cost = None, math.inf
         n_feasible = 0
+        candidates = torch.zeros(0, h, 2)
         for it in range(c.iterations):
             white = torch.randn(n_rand, h, 2, generator=self._gen)
             noise = torch.einsum("hk,nkc->nhc", self._noise_filter, white) * sig * (c.sigma_decay**it)
             u = clip_controls(torch.cat([mean[None], fixed, mean[None] + noise], 0), c)
-            cost, feas, _, _ = self._evaluate(u, tab, grid, g, v0, w0)
+            cost, feas, roll_it, _ = self._evaluate(u, tab, grid, g, v0, w0)
             n_feasible = int(feas.sum())
             if n_feasible == 0:
                 continue
             cost_f = torch.where(feas, cost, torch.full_like(cost, math.inf))
+            top = torch.topk(-cost_f, min(c.num_candidates, n_feasible)).indices
+            candidates = roll_it.waypoints(c.substeps)[top]
             k = int(torch.argmin(cost_f))
             if float(cost_f[k]) < best_cost:
                 best_cost, best_u = float(cost_f[k]), u[k].clone()
@@ -284,6 +291,7 @@ class MPPIPlanner:
             n_samples=c.num_samples,
             progress=float(terms["progress"][0]),
             terms={k: float(v[0]) for k, v in terms.items()},
+            candidates=candidates,
         )
         logger.debug(
             "mpc: cost %.3f feasible %s (%d/%d) progress %.2f m",

@@ -255,9 +255,9 @@ class TrainingFreePlanner:
             self._stopped = 0
         if plan.status == PlanStatus.GO:
             self._search = 0
-        # A change of decision is news (INFO); a repeated one only DEBUG, every Delta.
-        level = logging.INFO if plan.status != self._last_status else logging.DEBUG
-        logger.log(level, "plan: %s (%s)", plan.status.name, plan.message)
+        # Decisions change every few Delta in a crowd: DEBUG, so evaluation logs stay readable.
+        if plan.status != self._last_status:
+            logger.debug("plan: %s (%s)", plan.status.name, plan.message)
         self._last_status = plan.status
         return plan
 

@@ -1,0 +1,40 @@
+"""The instruction changes what RECAST-MPC does in the same scene (scripts/demo_instruction.py)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _demo():
+    spec = importlib.util.spec_from_file_location("demo_instr", ROOT / "scripts" / "demo_instruction.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses resolve their module by name
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_same_scene_different_instructions_different_paths_and_forbidding_every_way_stops():
+    demo = _demo()
+    permissive = demo.run_scenario("grass_if_blocked", seconds=25.0)
+    strict = demo.run_scenario("stay_on_sidewalk", seconds=25.0)
+    forbidden = demo.run_scenario("never_grass", seconds=25.0)
+    # "step onto the grass if the sidewalk is blocked": around the bench over the grass
+    assert permissive["success"] and permissive["on_grass"] > 0.1 and not permissive["collision"]
+    # "stay on the paved sidewalk": a different path, which never leaves the pavement
+    assert strict["on_grass"] == 0.0 and not strict["success"]
+    # "never step onto the grass" with the pavement blocked: it stops short, off the grass
+    assert forbidden["stopped"] and forbidden["on_grass"] == 0.0 and forbidden["max_x"] < 4.0 - 0.25 - 0.2
+    assert not forbidden["collision"]
+
+
+def test_unknown_scenario_instruction_lists_the_valid_ones():
+    from envs.scenes.scenarios import blocked_sidewalk
+
+    with pytest.raises(ValueError, match="stay_on_sidewalk"):
+        blocked_sidewalk("fly")
