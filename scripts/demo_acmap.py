@@ -1,16 +1,16 @@
 """RECAST demo: build an AC map from a synthetic scene and pick a trajectory on it.
 
-This is the README's main job. It fabricates the grounding outputs of one frame (a
+It fabricates the grounding outputs of one frame (a
 sidewalk with grass on both sides, two stones with a passable gap, a cone, a bench and a
 person), builds the pivot AC map (all four components, Eq. 1-2), then a current frame half a
 second later (M^T and M^C only, with the pivot's labels, robot moved by odometry), scores a fan
 of K = 10 candidate trajectories on both maps (Eq. 5-8) and writes:
 
-    outputs/demo/acmap_pivot.png     the four components, the composite and M_score
-    outputs/demo/acmap_current.png   the current-frame rebuild with the candidates
-    outputs/demo/selection.json      per-candidate r_cur, r_pv, r_align, score, decision
+    outputs/demo_acmap/acmap_pivot.png     the four components, the composite and M_score
+    outputs/demo_acmap/acmap_current.png   the current-frame rebuild with the candidates
+    outputs/demo_acmap/selection.json      per-candidate r_cur, r_pv, r_align, score, decision
 
-    python scripts/demo.py [--out outputs/demo]
+    python scripts/demo_acmap.py [--out outputs/demo_acmap]
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ PALETTE = np.array([[170, 170, 170], [60, 160, 60], [150, 120, 80], [90, 90, 140
 
 @dataclass
 class Args:
-    out: str = "outputs/demo"
+    out: str = "outputs/demo_acmap"
 
 
 def fan(k: int, h: int, spread: float = 0.7, length: float = 5.0) -> torch.Tensor:

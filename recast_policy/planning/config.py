@@ -91,7 +91,7 @@ class MPCConfig:
     """Cost c of a cell neither map covers (and of points off the grid): moderately costly but
     not forbidden, so the robot may cross its blind zone (the camera sees the ground only from
     ~0.56 m ahead) and turn toward unseen space."""
-    unknown_max_range: float = 3.0
+    unknown_max_range: float = 1.0
     """A rollout whose centre enters unknown ground farther than this from the robot (m) is
     infeasible: the robot never plans far into space no map has seen. Equal to the r_cur
     window's near edge (1 m), so every trajectory reaching the window is on known ground there;

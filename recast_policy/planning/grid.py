@@ -304,6 +304,7 @@ def build_cost_grid(
     pose_pv_cur: torch.Tensor | None = None,
     obstacles_cur: torch.Tensor | None = None,
     obstacles_pv: torch.Tensor | None = None,
+    preference_pv: torch.Tensor | None = None,
 ) -> CostGrid:
     """Build the MPC grid of DESIGN.md from the current map and (optionally) the pivot map.
 
@@ -317,6 +318,12 @@ def build_cost_grid(
         obstacles_cur: optional (B, nx, ny) bool `depth_obstacles` of the current frame.
         obstacles_pv: optional (B, nx, ny) bool `depth_obstacles` of the pivot frame (pivot
             body frame; carried with the pivot map, needs the pivot arguments).
+        preference_pv: optional (B, nx, ny) the pivot's preference BEV(M^H) * BEV(M^P) in
+            [0, gamma] (1 where the pivot has no opinion), pivot body frame. Carried by the
+            odometry and multiplied onto the grid's score everywhere, so the judge's heading and
+            gap preferences survive inside the current view, where the current map (M^T, M^C
+            only) replaces the pivot map. It shapes the cost only: `blocked` comes from
+            M^T and M^C alone, so a disliked heading is never a wall.
     """
     bev = acmap.bev
     check_shape(score_cur, "score_cur", 3, (bev.nx, bev.ny))
@@ -348,6 +355,15 @@ def build_cost_grid(
         depth_hit |= obst_pv & ~cov_cur  # the current frame refreshes where things are
     blocked |= depth_hit
     score = torch.where(depth_hit, torch.zeros_like(score), score)
+    if preference_pv is not None:
+        if score_pv is None:
+            raise ValueError("preference_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
+        check_shape(preference_pv, "preference_pv", 3, (bev.nx, bev.ny))
+        check_finite(preference_pv, "preference_pv")
+        # Carry (pref - 1): cells off the pivot's grid pad with 0, i.e. preference 1.
+        shifted = (preference_pv.to(torch.float32) - 1.0)[:, None]
+        carried = transport_grid(shifted, pose_pv_cur, bev)[:, 0] + 1.0
+        score = (score * carried).clamp(0.0, acmap.gamma)
     if logger.isEnabledFor(logging.DEBUG):
         logger.debug(
             "cost grid: %.1f%% current, %.1f%% pivot-only, %.1f%% blocked",

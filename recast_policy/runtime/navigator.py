@@ -17,14 +17,18 @@ through the simulator judge and grounding backends.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
+from recast_policy.acmap.bev import rasterize_ground
 from recast_policy.acmap.config import ACMapConfig
+from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
 from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
@@ -64,6 +68,17 @@ class NavigatorConfig:
     match_gate: float = 1.0
     """Metres: a current detection matches a pivot object of its label within this distance
     of the odometry-carried ground point."""
+    person_radius: float = 0.5
+    """Minimum hole radius R (m) of a detected person: people move ~0.6 m per Δ, so the
+    paper's static R = 0.25 m hole is too tight for a map refreshed every Δ."""
+    person_slow_distance: float = 2.0
+    """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
+    `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
+    person_slow_factor: float = 0.5
+    carry_preferences: bool = True
+    """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
+    inside the current view too (DESIGN.md's grid alone keeps them only where the current
+    camera does not look, so the instruction's heading and gap guidance would be lost)."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +95,8 @@ class PivotMaps:
     radius: np.ndarray
     maps: FrameMaps
     obstacles: torch.Tensor
+    preference: torch.Tensor
+    """(1, nx, ny) BEV(M^H) * BEV(M^P) of the pivot (1 outside its coverage)."""
 
 
 @dataclass
@@ -123,6 +140,7 @@ class RecastMPCNavigator:
         self.speed_scale = 0.0
         self.v_prev = 0.0
         self.w_prev = 0.0
+        self.person_scale = 1.0
         self.record = StepRecord()
         self._last_step: int | None = None
 
@@ -159,7 +177,7 @@ class RecastMPCNavigator:
                 torch.as_tensor(np.asarray(frame.pose, float), dtype=torch.float64),
             ).float()
             v, w = self.controller.command(self.plan, rel, now - self.plan_time, self.v_prev, self.w_prev)
-            v *= self.speed_scale
+            v *= self.speed_scale * self.person_scale
         self.v_prev, self.w_prev = float(v), float(w)
         return np.array([v, w], np.float32)
 
@@ -204,6 +222,7 @@ class RecastMPCNavigator:
             pose_pv_cur=pose_pv_cur,
             obstacles_cur=depth_obstacles(depth, cfg.acmap, cfg.mpc),
             obstacles_pv=pv.obstacles,
+            preference_pv=pv.preference if cfg.carry_preferences else None,
         )
         times["grid"] = _ms(t)
         t = time.perf_counter()
@@ -224,6 +243,13 @@ class RecastMPCNavigator:
         inputs = to_acmap_inputs(
             pivot.answer, pivot.detections, unmentioned=cfg.unmentioned, camera=cfg.acmap.camera
         )
+        o = inputs.objects
+        n = len(pivot.detections)
+        if n:
+            people = torch.tensor([d.label == "person" for d in pivot.detections])
+            radius = o.radius.clone()
+            radius[0, :n] = torch.where(people, radius[0, :n].clamp_min(cfg.person_radius), radius[0, :n])
+            inputs = dataclasses.replace(inputs, objects=dataclasses.replace(o, radius=radius))
         probs = self._probs(pivot.frame, inputs.labels)
         maps = build_frame_maps(
             probs,
@@ -235,7 +261,10 @@ class RecastMPCNavigator:
         )
         depth = torch.from_numpy(np.nan_to_num(np.asarray(pivot.frame.depth, np.float32), nan=0.0))[None]
         o = inputs.objects
-        n = len(pivot.detections)
+        acm = cfg.acmap
+        bev_h, cov = rasterize_ground(maps.heading, acm.camera, acm.bev)
+        pref = torch.where(cov, bev_h, torch.ones_like(bev_h))
+        pref = pref * gap_map_bev(o, inputs.gaps, object_half_widths(o, acm.camera), acm.bev, gamma=acm.gamma)
         return PivotMaps(
             delta_index=pivot.delta_index,
             pose=np.asarray(pivot.frame.pose, float),
@@ -247,6 +276,7 @@ class RecastMPCNavigator:
             radius=o.radius[0, :n].numpy().astype(float),
             maps=maps,
             obstacles=depth_obstacles(depth, cfg.acmap, cfg.mpc),
+            preference=pref,
         )
 
     def _current_maps(self, frame: Frame, pv: PivotMaps) -> FrameMaps:
@@ -262,7 +292,20 @@ class RecastMPCNavigator:
             gate=self.cfg.match_gate,
         )
         v = redet.verdicts
-        objects = to_object_set(redet.detections, v.scores, v.obstacle, v.radius)
+        cfg = self.cfg
+        people = np.array([d.label == "person" for d in redet.detections], bool)
+        radius = np.where(people, np.maximum(np.asarray(v.radius, float), cfg.person_radius), v.radius)
+        objects = to_object_set(redet.detections, v.scores, v.obstacle, radius)
+        near = [
+            d.ground_xy
+            for d in redet.detections
+            if d.label == "person" and d.ground_xy is not None and d.ground_xy[0] > 0
+        ]
+        close = any(
+            math.hypot(*g) < cfg.person_slow_distance and abs(math.atan2(g[1], g[0])) < math.radians(60)
+            for g in near
+        )
+        self.person_scale = cfg.person_slow_factor if close else 1.0
         probs = self._probs(frame, pv.labels)
         return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
 
