@@ -81,9 +81,32 @@ def episode_layout(spec: EpisodeSpec) -> SceneLayout:
     return generate(spec.family, spec.seed, spec.instruction)
 
 
+def dynamics_definition() -> dict:
+    """Everything besides the layouts that decides an episode's outcome: the step, the robot's
+    limits, the pedestrians' model, the metrics' thresholds, the camera and the timeout."""
+    from envs import pedestrians
+    from envs.metrics import MetricParams
+    from envs.nav_env import DT, timeout_seconds
+    from envs.robot import RobotLimits
+    from envs.world import EgoCamera
+
+    return {
+        "dt": DT,
+        "robot": asdict(RobotLimits()),
+        "pedestrians": asdict(pedestrians.SocialForceParams()),
+        "pedestrian_radius": pedestrians.PEDESTRIAN_RADIUS,
+        "spawn_clearance": pedestrians.SPAWN_CLEARANCE,
+        "metrics": asdict(MetricParams()),
+        "camera": {**EgoCamera().intrinsics(), **EgoCamera().extrinsics()},
+        "timeout_10m": timeout_seconds(10.0),
+    }
+
+
 def suite_hash(suite: str, offset: int = 0) -> str:
-    """Hash of the full suite's definition at `offset`: every episode's spec and layout."""
+    """Hash of the full suite's definition at `offset`: every episode's spec and layout, and
+    the dynamics they run under (`dynamics_definition`)."""
     h = hashlib.sha256(suite.encode())
+    h.update(json.dumps(dynamics_definition(), sort_keys=True, default=str).encode())
     for spec in suite_episodes(suite, offset):
         h.update(json.dumps(asdict(spec), sort_keys=True).encode())
         h.update(episode_layout(spec).digest().encode())

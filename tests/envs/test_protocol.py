@@ -35,3 +35,13 @@ def test_bad_suite_and_limit():
         suite_episodes("dynanav86")
     with pytest.raises(ValueError, match="limit"):
         suite_episodes("dynanav85", limit=0)
+
+
+def test_suite_hash_covers_the_dynamics_not_only_the_layouts(monkeypatch):
+    from envs import pedestrians
+    from envs.protocol import dynamics_definition, suite_hash
+
+    before = suite_hash("dynanav85")
+    assert "pedestrians" in dynamics_definition() and "metrics" in dynamics_definition()
+    monkeypatch.setattr(pedestrians, "SPAWN_CLEARANCE", pedestrians.SPAWN_CLEARANCE + 0.5)
+    assert suite_hash("dynanav85") != before
