@@ -113,6 +113,21 @@ def suite_hash(suite: str, offset: int = 0) -> str:
     return h.hexdigest()[:16]
 
 
+def episode_record(spec: EpisodeSpec, layout: SceneLayout, method: str, info_end: dict, steps: int) -> dict:
+    """The common fields of one episode's record (a line of episodes.jsonl)."""
+    return {
+        "suite": spec.suite,
+        "offset": spec.offset,
+        "family": spec.family,
+        "index": spec.index,
+        "seed": spec.seed,
+        "method": method,
+        "instruction_text": None if layout.instruction is None else layout.instruction.text,
+        **info_end["episode_metrics"],
+        "steps": steps,
+    }
+
+
 def run_episode(
     spec: EpisodeSpec,
     method_name: str,
@@ -147,15 +162,7 @@ def run_episode(
             info_end = info
     env.close()
     rec = {
-        "suite": spec.suite,
-        "offset": spec.offset,
-        "family": spec.family,
-        "index": spec.index,
-        "seed": spec.seed,
-        "method": method_name,
-        "instruction_text": None if layout.instruction is None else layout.instruction.text,
-        **info_end["episode_metrics"],
-        "steps": steps,
+        **episode_record(spec, layout, method_name, info_end, steps),
         "env_steps_per_s": steps / max(env_time, 1e-9),
         "layout_digest": layout.digest(),
         "ped_near_path": _ped_near_path(np.array(robot_path), ped_tracks),

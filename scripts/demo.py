@@ -29,7 +29,14 @@ import torch
 from tqdm import tqdm
 
 from envs.nav_env import RecastNavEnv
-from envs.protocol import episode_layout, suite_episodes, suite_hash, summarize, summary_markdown
+from envs.protocol import (
+    episode_layout,
+    episode_record,
+    suite_episodes,
+    suite_hash,
+    summarize,
+    summary_markdown,
+)
 from recast_policy.acmap.camera import project_points
 from recast_policy.acmap.config import CameraConfig
 from recast_policy.perception import frame_from_env
@@ -123,17 +130,7 @@ def run_demo_episode(spec, out: Path) -> dict:
             panel_done = True
     env.close()
     _write_mp4(out / f"{name}.mp4", frames)
-    rec = {
-        "suite": spec.suite,
-        "offset": spec.offset,
-        "family": spec.family,
-        "index": spec.index,
-        "seed": spec.seed,
-        "method": "mpc",
-        "instruction_text": None if layout.instruction is None else layout.instruction.text,
-        **info["episode_metrics"],
-        "steps": env.steps,
-    }
+    rec = episode_record(spec, layout, "mpc", info, env.steps)
     return rec
 
 
