@@ -111,11 +111,13 @@ def run_demo_episode(spec, out: Path) -> dict:
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)
     caption = layout.instruction.text if layout.instruction is not None else "(no instruction)"
-    frames, panel_done, done = [], False, False
+    frames, panel_done, done, env_time = [], False, False, 0.0
     name = f"{spec.family}_{spec.index:02d}"
     while not done:
         action = method.nav.act(frame_from_env(obs, info))
+        t_env = time.perf_counter()
         obs, _, term, trunc, info = env.step(action)
+        env_time += time.perf_counter() - t_env
         done = term or trunc
         frames.append(_frame(env, obs, method, caption))
         pv = method.nav.pivot
@@ -130,7 +132,11 @@ def run_demo_episode(spec, out: Path) -> dict:
             panel_done = True
     env.close()
     _write_mp4(out / f"{name}.mp4", frames)
-    rec = episode_record(spec, layout, "mpc", info, env.steps)
+    rec = {
+        **episode_record(spec, layout, "mpc", info, env.steps),
+        "env_steps_per_s": env.steps / max(env_time, 1e-9),
+        "layout_digest": layout.digest(),
+    }
     return rec
 
 
