@@ -8,7 +8,7 @@
 | `depth_anything` |                   |                 | `DepthAnythingEstimator` |
 
 Keyword arguments go to the backend's constructor (e.g. `model=` a folder or hub id,
-`device=`). `yolo_world` is recognised only to explain that it is an optional extra.
+`device=`). `yolo_world` is recognised only to explain why it is not bundled (DESIGN.md).
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ DETECTOR_BACKENDS: tuple[str, ...] = ("sim", "owlv2")
 DEPTH_BACKENDS: tuple[str, ...] = ("sim", "depth_anything")
 
 _YOLO_WORLD_MESSAGE = (
-    "the YOLO-World detector is an optional extra ('yolo-world': ultralytics) kept outside the default "
-    "install and CI, because ultralytics pulls opencv-python, which breaks opencv-python-headless, and "
-    "its vocabulary needs CLIP from GitHub; it is not bundled with recast_policy. Use "
+    "the YOLO-World detector is not part of this release: it can only be an optional extra "
+    "(ultralytics) outside the default install and CI, because ultralytics pulls opencv-python, which "
+    "breaks opencv-python-headless, and its vocabulary needs CLIP from GitHub. Use "
     "make_detector('owlv2') (transformers) for an open-vocabulary detector."
 )
 
