@@ -127,6 +127,11 @@ class ACMapConfig:
     unlabelled_terrain_score: float = 0.0
     """M^T when the judge returned no surface labels at all: unknown ground counts as unsafe,
     as the paper treats unseen ground."""
+    terrain_min_prob: float = 0.5
+    """Pixels no surface label claims with P_c >= this (walls, furniture, sky) get
+    `unlabelled_terrain_score` in M^T instead of their argmax label's score (Eq. 1 takes the
+    argmax however small P_c is, which makes a wall as traversable as the floor's first label;
+    0 restores that literal reading)."""
     camera: CameraConfig = field(default_factory=CameraConfig)
     bev: BEVConfig = field(default_factory=BEVConfig)
     selection: SelectionConfig = field(default_factory=SelectionConfig)
@@ -157,6 +162,8 @@ class ACMapConfig:
             raise ValueError(f"radius must be > 0, got {self.radius}")
         if self.heading_zones < 1:
             raise ValueError(f"heading_zones must be >= 1, got {self.heading_zones}")
+        if not 0.0 <= self.terrain_min_prob <= 1.0:
+            raise ValueError(f"terrain_min_prob must be in [0, 1], got {self.terrain_min_prob}")
         lo, hi = self.selection.window
         if not 0.0 <= lo < hi:
             raise ValueError(f"selection.window must satisfy 0 <= lo < hi, got {(lo, hi)}")

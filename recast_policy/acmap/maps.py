@@ -76,6 +76,7 @@ def build_frame_maps(
         label_mask,
         sigma=cfg.sigma_terrain_px,
         unlabelled_score=cfg.unlabelled_terrain_score,
+        min_prob=cfg.terrain_min_prob,
     )
     mc = gaussian_blur(collision_map_image(objects, cam, **kw), cfg.sigma_collision_px)
     mh = mp = bev_gap = None

@@ -17,6 +17,7 @@ def terrain_map(
     *,
     sigma: float = 3.0,
     unlabelled_score: float = 0.0,
+    min_prob: float = 0.0,
 ) -> torch.Tensor:
     """M^T = G_sigma * s_{c*}, c* = argmax_c P_c  (Eq. 1).
 
@@ -27,6 +28,10 @@ def terrain_map(
         sigma: Gaussian smoothing in pixels.
         unlabelled_score: M^T of a sample with no valid label at all (C = 0 or all masked);
             the conservative default 0 makes unknown ground unsafe.
+        min_prob: a pixel whose most probable label has P_c below this is claimed by no
+            surface (a wall, a shelf, the sky) and gets `unlabelled_score` too. 0 is Eq. 1 to
+            the letter (every pixel takes its argmax label, however unlikely); the config's
+            default 0.5 keeps the argmax's score from leaking onto what is not ground.
 
     Returns:
         (B, H, W) in [0, 1]. Lowering any s_c never raises any pixel (argmax is fixed by
@@ -60,5 +65,5 @@ def terrain_map(
             better = pc > best
             best = torch.maximum(best, pc)
             picked = torch.where(better, s[:, ci, None, None], picked)
-        out = picked
+        out = torch.where(best >= min_prob, picked, out) if min_prob > 0 else picked
     return gaussian_blur(out, sigma).clamp_(0.0, 1.0)

@@ -63,3 +63,15 @@ def test_bad_inputs_name_the_argument():
         terrain_map(torch.rand(2, 8, 8), torch.ones(1, 2))
     with pytest.raises(ValueError, match="label_mask"):
         terrain_map(probs, torch.ones(1, 2), torch.ones(1, 3, dtype=torch.bool))
+
+
+def test_pixels_no_surface_claims_are_not_ground():
+    # a wall column (no label's P_c reaches min_prob) must not inherit the argmax label's score
+    probs = torch.zeros(1, 2, 4, 6)
+    probs[0, 0, :, :3] = 1.0  # floor on the left half
+    probs[0, 1, :, 3:5] = 0.2  # a faint, unlikely second label
+    scores = torch.tensor([[1.0, 0.8]])
+    literal = terrain_map(probs, scores, sigma=0.0)
+    assert torch.all(literal[0, :, 3:] > 0.5)  # Eq. 1 to the letter: the argmax leaks everywhere
+    m = terrain_map(probs, scores, sigma=0.0, unlabelled_score=0.0, min_prob=0.5)
+    assert torch.all(m[0, :, :3] == 1.0) and torch.all(m[0, :, 3:] == 0.0)
