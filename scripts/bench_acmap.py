@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -31,6 +29,7 @@ from recast_policy.acmap import (
 )
 from recast_policy.acmap.synthetic import synthetic_scene
 from recast_policy.selection import select_mode
+from recast_policy.utils import timing
 
 
 @dataclass
@@ -47,14 +46,7 @@ def fan_candidates(k: int, h: int) -> torch.Tensor:
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    for _ in range(10):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times)
+    return timing.median_ms(fn, repeats, warmup=10)
 
 
 def main(args: Args) -> dict[str, float]:

@@ -42,6 +42,7 @@ from recast_policy.grounding import (
 )
 from recast_policy.judge import JudgeRequest, OracleJudge
 from recast_policy.perception import Frame, frame_from_env
+from recast_policy.utils import timing
 
 logger = logging.getLogger("bench_grounding")
 
@@ -105,14 +106,7 @@ def collect_frames(args: Args) -> list[Sample]:
 
 
 def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 3) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times)
+    return timing.median_ms(fn, repeats, warmup)
 
 
 def summarise(per_frame: list[float]) -> dict[str, float]:

@@ -17,7 +17,6 @@ import json
 import os
 import platform
 import statistics
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
@@ -32,6 +31,7 @@ from recast_policy.planning import (
     build_cost_grid,
     depth_obstacles,
 )
+from recast_policy.utils import timing
 
 TARGET_MS = 15.0
 
@@ -55,14 +55,7 @@ def scene_depth(cfg: ACMapConfig) -> torch.Tensor:
 
 
 def timings(fn: Callable[[], object], repeats: int) -> list[float]:
-    for _ in range(10):
-        fn()
-    out = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out.append((time.perf_counter() - t0) * 1e3)
-    return out
+    return timing.time_ms(fn, repeats, warmup=10)
 
 
 def main(args: Args) -> dict:
