@@ -135,12 +135,16 @@ class GuideVocabulary:
 
 
 #: Indoor and outdoor classes a navigating robot meets; extend it for a new site.
+#:
+#: Structure (walls, cubicle walls, doors) is deliberately not an object class here: M^C cuts a
+#: disc around an object's single ground point (the box's bottom centre), which fits a chair
+#: and misfits a wall. A wall segment seen beside a doorway put its disc in the doorway and
+#: closed it (measured: RECAST-MPC could not leave a hospital side room). Structure reaches the
+#: map as what it is: non-ground pixels in M^T (no surface label claims them) and depth-lifted
+#: obstacles in the planner. The class tables still score "wall" 0 for a judge that names one.
 DEFAULT_GUIDE = GuideVocabulary(
     objects=(
         "person",
-        "wall",
-        "cubicle wall",
-        "door",
         "chair",
         "desk",
         "table",

@@ -30,20 +30,24 @@ from recast_policy.planning.grid import (
     GridSource,
     build_cost_grid,
     carry_pivot,
+    depth_ground,
     depth_obstacles,
     dilate,
     merge_maps,
     transport_grid,
+    with_memory,
 )
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner
 from recast_policy.planning.planner import (
     Plan,
     PlanStatus,
+    RouteTarget,
     TrainingFreePlanner,
     goal_in_view,
     rotation_direction,
 )
 from recast_policy.planning.rollout import Rollout, clip_controls, footprint_points, unicycle_rollout
+from recast_policy.planning.route import RouteConfig, RouteGuide, RouteMemory
 from recast_policy.planning.watchdog import Watchdog, WatchdogResult
 
 __all__ = [
@@ -55,6 +59,10 @@ __all__ = [
     "Plan",
     "PlanStatus",
     "Rollout",
+    "RouteConfig",
+    "RouteGuide",
+    "RouteMemory",
+    "RouteTarget",
     "TrainingFreePlanner",
     "Watchdog",
     "WatchdogResult",
@@ -62,6 +70,7 @@ __all__ = [
     "build_cost_grid",
     "carry_pivot",
     "clip_controls",
+    "depth_ground",
     "depth_obstacles",
     "dilate",
     "footprint_points",
@@ -70,4 +79,5 @@ __all__ = [
     "rotation_direction",
     "transport_grid",
     "unicycle_rollout",
+    "with_memory",
 ]

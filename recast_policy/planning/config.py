@@ -85,6 +85,24 @@ class MPCConfig:
     """Smoothness: mean squared command change per Delta, normalised by the acceleration limits."""
     w_turn: float = 0.02
     """Small yaw-rate effort, mean (w / w_max)^2; breaks ties toward straight paths."""
+    w_people: float = 2.0
+    """Predicted people (`MPPIPlanner.solve(people=)`, a named addition: the tracked people's
+    constant-velocity predictions): w_people * sum_t e^(-t / people_decay)
+    max(0, people_soft - gap_t) dt, gap = footprint-edge to person-edge distance, m."""
+    w_people_hard: float = 20.0
+    """The same weight for intrusion below `people_hard`: soft, so when every rollout meets
+    someone the least intrusive (an evasive one) still wins over standing in their way."""
+    people_soft: float = 0.6
+    people_hard: float = 0.25
+    """The collision metric's 0.2 m plus slack."""
+    people_horizon: float = 3.0
+    """Seconds people are predicted ahead (constant velocity grows wrong beyond)."""
+    people_decay: float = 1.5
+    """Seconds: the near future of a prediction counts most."""
+    person_radius: float = 0.25
+    """A person's body radius, m."""
+    footprint_radius: float = 0.25
+    """Radius of each footprint disc, m (`footprint_offsets`)."""
     num_candidates: int = 10
     """How many of the cheapest feasible samples a solution keeps for pictures (K = 10)."""
     unknown_cost: float = 0.5

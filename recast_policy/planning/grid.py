@@ -23,6 +23,7 @@ Both layers use the same grid layout as the AC map core: (nx, ny), row i grows w
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import functools
 import logging
@@ -44,10 +45,12 @@ __all__ = [
     "GridSource",
     "build_cost_grid",
     "carry_pivot",
+    "depth_ground",
     "depth_obstacles",
     "dilate",
     "merge_maps",
     "transport_grid",
+    "with_memory",
 ]
 
 logger = logging.getLogger(__name__)
@@ -61,6 +64,8 @@ class GridSource(enum.IntEnum):
     UNKNOWN = 0
     PIVOT = 1
     CURRENT = 2
+    MEMORY = 3
+    """Seen earlier by a current frame, recalled from the route memory (`with_memory`)."""
 
 
 @functools.lru_cache(maxsize=4)
@@ -229,7 +234,6 @@ def depth_obstacles(
     inflate = acm.robot_half_width + cfg.depth_margin
     d = depth.to(torch.float32)
     d = torch.where(torch.isfinite(d) & (d > 0), d, torch.full_like(d, _FAR_DEPTH))
-    b = d.shape[0]
     if shadows:
         pts = lift_depth(d, cam)
         obstacle = (pts[..., 2] > min_height) & (pts[..., 2] < max_height)
@@ -237,22 +241,52 @@ def depth_obstacles(
         grid, cov = rasterize_depth(vals, d, cam, bev, stride=stride, ground_tolerance=min_height)
         hit = cov & (grid < 0.5)
     else:
-        # Lift only the strided pixels (lift_depth would lift the whole image).
-        rot, trans = camera_rotation(cam)
-        uv = pixel_centres(cam, torch.float32)[::stride, ::stride]
-        ray = torch.stack([(uv[..., 0] - cam.cx) / cam.fx, (uv[..., 1] - cam.cy) / cam.fy], -1)
-        ray = torch.cat([ray, torch.ones_like(ray[..., :1])], -1) @ rot.to(torch.float32).T  # (h, w, 3)
-        pts = (d[:, ::stride, ::stride, None] * ray + trans.to(torch.float32)).reshape(b, -1, 3)
-        rng = torch.linalg.norm(pts[..., :2] - torch.tensor([cam.mount_x, 0.0]), dim=-1)
-        obstacle = (pts[..., 2] > min_height) & (pts[..., 2] < max_height) & (rng <= bev.max_range)
-        i = torch.floor((pts[..., 0] - bev.x_min) / bev.resolution).long()
-        j = torch.floor((pts[..., 1] - bev.y_min) / bev.resolution).long()
-        ok = obstacle & (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny)
-        flat = (torch.arange(b)[:, None] * (bev.nx * bev.ny) + i * bev.ny + j)[ok]
-        hit = torch.zeros(b * bev.nx * bev.ny, dtype=torch.bool)
-        hit[flat] = True
-        hit = hit.view(b, bev.nx, bev.ny)
+        pts, rng = _lift_strided(d, acm, stride)
+        keep = (pts[..., 2] > min_height) & (pts[..., 2] < max_height) & (rng <= bev.max_range)
+        hit = _mark_cells(pts, keep, bev)
     return dilate(hit, inflate / bev.resolution)
+
+
+def _lift_strided(d: torch.Tensor, acm: ACMapConfig, stride: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Body-frame points (B, P, 3) of every `stride`-th pixel of depth (B, H, W) and their
+    range from the camera (B, P). Lifts only the strided pixels (lift_depth would lift all)."""
+    cam = acm.camera
+    b = d.shape[0]
+    rot, trans = camera_rotation(cam)
+    uv = pixel_centres(cam, torch.float32)[::stride, ::stride]
+    ray = torch.stack([(uv[..., 0] - cam.cx) / cam.fx, (uv[..., 1] - cam.cy) / cam.fy], -1)
+    ray = torch.cat([ray, torch.ones_like(ray[..., :1])], -1) @ rot.to(torch.float32).T  # (h, w, 3)
+    pts = (d[:, ::stride, ::stride, None] * ray + trans.to(torch.float32)).reshape(b, -1, 3)
+    rng = torch.linalg.norm(pts[..., :2] - torch.tensor([cam.mount_x, 0.0]), dim=-1)
+    return pts, rng
+
+
+def _mark_cells(pts: torch.Tensor, keep: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
+    """(B, nx, ny) bool: the cells holding at least one kept point (B, P, 3)."""
+    b = pts.shape[0]
+    i = torch.floor((pts[..., 0] - bev.x_min) / bev.resolution).long()
+    j = torch.floor((pts[..., 1] - bev.y_min) / bev.resolution).long()
+    ok = keep & (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny)
+    flat = (torch.arange(b)[:, None] * (bev.nx * bev.ny) + i * bev.ny + j)[ok]
+    hit = torch.zeros(b * bev.nx * bev.ny, dtype=torch.bool)
+    hit[flat] = True
+    return hit.view(b, bev.nx, bev.ny)
+
+
+def depth_ground(depth: torch.Tensor, acm: ACMapConfig, cfg: MPCConfig) -> torch.Tensor:
+    """(B, nx, ny) bool: cells where a depth pixel (every `cfg.depth_stride`-th) meets the
+    ground (height within +-`cfg.depth_min_height` of z = 0) within the BEV range.
+
+    The ground the camera really sees, unlike the AC map's coverage (which counts the
+    conservative shadow behind obstacles as covered): what the route memory
+    (`recast_policy.planning.route`) may record as observed. Not dilated.
+    """
+    cam, bev = acm.camera, acm.bev
+    check_shape(depth, "depth", 3, (cam.height, cam.width))
+    d = depth.to(torch.float32)
+    d = torch.where(torch.isfinite(d) & (d > 0), d, torch.full_like(d, _FAR_DEPTH))
+    pts, rng = _lift_strided(d, acm, cfg.depth_stride)
+    return _mark_cells(pts, (pts[..., 2].abs() <= cfg.depth_min_height) & (rng <= bev.max_range), bev)
 
 
 @dataclass(frozen=True)
@@ -372,3 +406,36 @@ def build_cost_grid(
             100 * float(blocked.float().mean()),
         )
     return CostGrid(score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma)
+
+
+def with_memory(
+    grid: CostGrid,
+    state: torch.Tensor,
+    score: torch.Tensor,
+    *,
+    keep_clear: torch.Tensor | None = None,
+) -> CostGrid:
+    """Fill the grid's unknown cells from the route memory (`RouteMemory.body_layers`).
+
+    Cells neither the current nor the pivot map covers take the remembered state: free ones
+    become known with their remembered M_score,cur (source MEMORY), blocked ones blocked. Cells
+    either map covers are untouched, so what the cameras see now always wins. `keep_clear`
+    (nx, ny) bool marks cells where a remembered block is ignored (the robot's own footprint:
+    the memory's coarse cells may claim the ground it stands on beside a wall).
+    """
+    bev = grid.bev
+    check_shape(state, "state", 2, (bev.nx, bev.ny))
+    check_shape(score, "score", 2, (bev.nx, bev.ny))
+    unknown = grid.source[0] == int(GridSource.UNKNOWN)
+    free = unknown & (state == 1)
+    block = unknown & (state == 2)
+    if keep_clear is not None:
+        block &= ~keep_clear.to(torch.bool)
+    source = torch.where(
+        free | block, torch.tensor(int(GridSource.MEMORY), dtype=torch.uint8), grid.source[0]
+    )
+    new_score = torch.where(free, score.to(torch.float32).clamp(0.0, 1.0), grid.score[0])
+    new_score = torch.where(block, torch.zeros_like(new_score), new_score)
+    return dataclasses.replace(
+        grid, score=new_score[None], source=source[None], blocked=(grid.blocked[0] | block)[None]
+    )

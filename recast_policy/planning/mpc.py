@@ -115,6 +115,36 @@ def _sample(
     return out[0, 0, :, 0].view(x.shape), out[0, 1, :, 0].view(x.shape)
 
 
+def _check_field(field: torch.Tensor | None, bev: BEVConfig) -> torch.Tensor | None:
+    if field is None:
+        return None
+    f = torch.as_tensor(field, dtype=torch.float32)
+    if tuple(f.shape) != (bev.nx, bev.ny):
+        raise ValueError(f"field must have shape {(bev.nx, bev.ny)}, got {tuple(f.shape)}")
+    check_finite(f, "field")
+    return f
+
+
+def _check_people(people: object | None) -> torch.Tensor | None:
+    if people is None:
+        return None
+    p = torch.as_tensor(people, dtype=torch.float32)
+    if p.ndim != 2 or p.shape[1] != 4:
+        raise ValueError(f"people must be (P, 4) (x, y, vx, vy), got shape {tuple(p.shape)}")
+    check_finite(p, "people")
+    return p
+
+
+def _field_at(field: torch.Tensor, bev: BEVConfig, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """Bilinear values of a BEV field (nx, ny) at metric points x, y (any shape, equal);
+    beyond the grid its border values."""
+    col = (y - bev.y_min) * (2.0 / (bev.ny * bev.resolution)) - 1.0
+    row = (x - bev.x_min) * (2.0 / (bev.nx * bev.resolution)) - 1.0
+    g = torch.stack([col.reshape(-1), row.reshape(-1)], dim=-1)[None, :, None, :]
+    out = F.grid_sample(field[None, None], g, mode="bilinear", padding_mode="border", align_corners=False)
+    return out[0, 0, :, 0].view(x.shape)
+
+
 class MPPIPlanner:
     """MPPI over unicycle rollouts on a `CostGrid` (B = 1). Stateful only in its warm start
     and its generator; `reset` clears both."""
@@ -174,7 +204,14 @@ class MPPIPlanner:
         return torch.stack([torch.stack([torch.full_like(w, f * c.v_max), w], -1) for f in (1.0, 0.5)])
 
     def evaluate(
-        self, controls: torch.Tensor, grid: CostGrid, goal: object, v0: float, w0: float
+        self,
+        controls: torch.Tensor,
+        grid: CostGrid,
+        goal: object,
+        v0: float,
+        w0: float,
+        field: torch.Tensor | None = None,
+        people: object | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         """Cost (N,), feasibility (N,), rollout and per-term costs of commands (N, H, 2).
 
@@ -187,10 +224,20 @@ class MPPIPlanner:
             as_goal(goal),
             v0,
             w0,
+            _check_field(field, grid.bev),
+            _check_people(people),
         )
 
     def _evaluate(
-        self, u: torch.Tensor, tab: torch.Tensor, grid: CostGrid, goal: torch.Tensor, v0: float, w0: float
+        self,
+        u: torch.Tensor,
+        tab: torch.Tensor,
+        grid: CostGrid,
+        goal: torch.Tensor,
+        v0: float,
+        w0: float,
+        field: torch.Tensor | None = None,
+        people: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         c = self.cfg
         roll = unicycle_rollout(u, v0, w0, c)
@@ -209,8 +256,12 @@ class MPPIPlanner:
         feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1))
 
         wp = roll.waypoints(c.substeps)
-        d0 = torch.linalg.norm(goal)
-        d = torch.hypot(wp[..., 0] - goal[0], wp[..., 1] - goal[1])  # (N, H)
+        if field is None:
+            d0 = torch.linalg.norm(goal)
+            d = torch.hypot(wp[..., 0] - goal[0], wp[..., 1] - goal[1])  # (N, H)
+        else:  # the route's cost-to-go (`recast_policy.planning.route`) instead of the crow's flight
+            d0 = _field_at(field, grid.bev, torch.zeros(()), torch.zeros(()))
+            d = _field_at(field, grid.bev, wp[..., 0], wp[..., 1])
         scale = c.v_max * c.horizon * c.delta
         goal_term = c.w_goal * ((d[:, -1] - d0) + c.w_goal_path * (d - d0).mean(1)) / scale
         map_term = c.w_map * cost_c.mean(1)
@@ -222,26 +273,61 @@ class MPPIPlanner:
             (du[..., 0] / (c.a_max * c.delta)) ** 2 + (du[..., 1] / (c.alpha_max * c.delta)) ** 2
         ).mean(1)
         turn = c.w_turn * (roll.w / c.w_max).pow(2).mean(1)
-        total = goal_term + map_term + smooth + turn
+        people_term = self._people_term(fx, fy, people)
+        total = goal_term + map_term + smooth + turn + people_term
         terms = {
             "goal": goal_term,
             "map": map_term,
             "smooth": smooth,
             "turn": turn,
+            "people": people_term,
             "progress": d0 - d[:, -1],
         }
         return total, feasible, roll, terms
 
-    def solve(self, grid: CostGrid, goal: object, v0: float = 0.0, w0: float = 0.0) -> MPCSolution:
+    def _people_term(self, fx: torch.Tensor, fy: torch.Tensor, people: torch.Tensor | None) -> torch.Tensor:
+        """(N,) cost of coming near predicted people; footprint discs fx, fy (F, N, T)."""
+        c = self.cfg
+        n, t_steps = fx.shape[1], fx.shape[2]
+        if people is None or people.shape[0] == 0:
+            return torch.zeros(n)
+        t = (torch.arange(t_steps, dtype=torch.float32) + 1.0) * c.dt  # (T,)
+        px = people[:, 0:1] + people[:, 2:3] * t[None]  # (P, T)
+        py = people[:, 1:2] + people[:, 3:4] * t[None]
+        dist = torch.hypot(fx[..., None] - px.T[None, None], fy[..., None] - py.T[None, None])
+        gap = dist.amin(0) - (c.footprint_radius + c.person_radius)  # (N, T, P)
+        wt = torch.exp(-t / c.people_decay) * (t <= c.people_horizon)  # (T,)
+        soft = (c.people_soft - gap).clamp_min(0.0)
+        hard = (c.people_hard - gap).clamp_min(0.0)
+        per = (c.w_people * soft + c.w_people_hard * hard).sum(2)  # (N, T)
+        return (per * wt[None]).sum(1) * c.dt
+
+    def solve(
+        self,
+        grid: CostGrid,
+        goal: object,
+        v0: float = 0.0,
+        w0: float = 0.0,
+        field: torch.Tensor | None = None,
+        people: object | None = None,
+    ) -> MPCSolution:
         """Optimise the command sequence for one planning step.
 
         Args:
             grid: the cost grid in the current body frame (B = 1).
-            goal: body-frame goal (x, y), metres; may lie beyond the grid.
+            goal: body-frame goal (x, y), metres; may lie beyond the grid. With `field`, the
+                point the goal primitives aim at (the route's view point).
             v0: current speed, m/s. w0: current yaw rate, rad/s.
+            field: optional (nx, ny) cost-to-go to the goal on the BEV grid (metres of route,
+                `RouteGuide.body_field`); goal progress is then measured on it.
+            people: optional (P, 4) tracked people, body frame (x, y, vx, vy) in m and m/s
+                (`recast_policy.runtime.people`); rollouts are costed against their
+                constant-velocity predictions.
         """
         c = self.cfg
         g = as_goal(goal)
+        field = _check_field(field, grid.bev)
+        people = _check_people(people)
         if not (math.isfinite(v0) and math.isfinite(w0)):
             raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
         tab = _lookup_table(grid, c.unknown_cost)
@@ -261,7 +347,7 @@ class MPPIPlanner:
             white = torch.randn(n_rand, h, 2, generator=self._gen)
             noise = torch.einsum("hk,nkc->nhc", self._noise_filter, white) * sig * (c.sigma_decay**it)
             u = clip_controls(torch.cat([mean[None], fixed, mean[None] + noise], 0), c)
-            cost, feas, roll_it, _ = self._evaluate(u, tab, grid, g, v0, w0)
+            cost, feas, roll_it, _ = self._evaluate(u, tab, grid, g, v0, w0, field, people)
             n_feasible = int(feas.sum())
             if n_feasible == 0:
                 continue
@@ -273,13 +359,15 @@ class MPPIPlanner:
                 best_cost, best_u = float(cost_f[k]), u[k].clone()
             wts = torch.softmax(-(cost_f - cost_f[k]) / c.temperature, dim=0)
             mean = (wts[:, None, None] * torch.where(feas[:, None, None], u, 0.0)).sum(0)
-        cost_m, feas_m, _, _ = self._evaluate(clip_controls(mean, c)[None], tab, grid, g, v0, w0)
+        cost_m, feas_m, _, _ = self._evaluate(
+            clip_controls(mean, c)[None], tab, grid, g, v0, w0, field, people
+        )
         if bool(feas_m[0]) and float(cost_m[0]) <= best_cost:
             best_u, best_cost = clip_controls(mean, c), float(cost_m[0])
         feasible = best_u is not None
         if not feasible:
             best_u = torch.zeros(h, 2)  # brake: nothing is feasible, the caller stops
-        cost, feas, roll, terms = self._evaluate(best_u[None], tab, grid, g, v0, w0)
+        cost, feas, roll, terms = self._evaluate(best_u[None], tab, grid, g, v0, w0, field, people)
         self._mean = best_u.clone() if feasible else None
         sol = MPCSolution(
             controls=best_u,

@@ -49,7 +49,7 @@ from recast_policy.planning.grid import CostGrid
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner, as_goal
 from recast_policy.selection import StopReason, current_term, densify
 
-__all__ = ["Plan", "PlanStatus", "TrainingFreePlanner", "goal_in_view", "rotation_direction"]
+__all__ = ["Plan", "PlanStatus", "RouteTarget", "TrainingFreePlanner", "goal_in_view", "rotation_direction"]
 
 logger = logging.getLogger(__name__)
 
@@ -124,6 +124,24 @@ class Plan:
         return cls(status, z, z.clone(), message=message, **kw)
 
 
+@dataclass(frozen=True)
+class RouteTarget:
+    """A route to the goal in the planning step's body frame (`recast_policy.planning.route`).
+
+    Attributes:
+        field: (nx, ny) cost-to-go to the goal on the BEV grid (route metres); the MPC measures
+            goal progress on it.
+        aim: (2,) body-frame route point a little ahead: the view and rotation rules and the
+            MPC's goal primitives aim at it instead of at the goal.
+        distance: the route's cost-to-go from the robot (replaces the straight-line distance
+            in the progress and explore rules).
+    """
+
+    field: torch.Tensor
+    aim: torch.Tensor
+    distance: float
+
+
 def goal_in_view(goal: torch.Tensor, hfov_deg: float, margin_deg: float = 0.0) -> bool:
     """True when the body-frame goal (2,) lies within the horizontal field of view."""
     bearing = math.atan2(float(goal[1]), float(goal[0]))
@@ -169,6 +187,7 @@ class TrainingFreePlanner:
         self._stopped = 0  # consecutive Delta steps stopped by the veto or infeasibility
         self._rot_dir = 0  # the direction of an ongoing search rotation (hysteresis)
         self._search = 0  # consecutive search rotations (< 0: cooling down after a full turn)
+        self._people: object | None = None
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: forget the warm start and reseed."""
@@ -236,21 +255,53 @@ class TrainingFreePlanner:
         r_cur, n_win, _ = current_term(pts, grid.score_cur, grid.coverage_cur, grid.bev, sel)
         return float(r_cur[0, 0]), int(n_win[0, 0])
 
-    def plan(self, grid: CostGrid, goal: object, v0: float = 0.0, w0: float = 0.0) -> Plan:
+    def plan(
+        self,
+        grid: CostGrid,
+        goal: object,
+        v0: float = 0.0,
+        w0: float = 0.0,
+        route: RouteTarget | None = None,
+        people: object | None = None,
+        stalled: int = 0,
+    ) -> Plan:
         """One planning step (call every Delta).
 
         Args:
             grid: cost grid in the current body frame (B = 1), from `build_cost_grid`.
             goal: body-frame goal (x, y), metres (may lie beyond the grid).
             v0: current speed, m/s. w0: current yaw rate, rad/s.
+            route: optional route to the goal (the route memory's guide); without it the
+                straight line to the goal stands in for the route.
+            people: optional (P, 4) tracked people, body frame (x, y, vx, vy), for the MPC.
+            stalled: consecutive Delta steps the robot did not move although the last plan
+                moved it (it is in contact: the base refuses the motion). From 2 on, the
+                planner backs off, or turns the other way when backing off is unsafe.
         """
-        plan = self._decide(grid, as_goal(goal), v0, w0)
+        g = as_goal(goal)
+        aim = g if route is None else as_goal(route.aim)
+        if stalled >= 2 and self._last_status is not None and self._last_status.moves:
+            self.mpc.reset_warm_start()
+            plan = None
+            if self._last_status != PlanStatus.BACK_OFF:
+                plan = self._back_off(grid)
+            if plan is None:
+                s = -(self._rot_dir or 1)
+                self._rot_dir = s
+                ctrl = torch.zeros(self.cfg.horizon, 2)
+                ctrl[:, 1] = s * self.cfg.rotate_speed
+                z = torch.zeros(self.cfg.horizon, 2)
+                plan = Plan(PlanStatus.ROTATE, z, ctrl, rotate=s, message="stalled: turning the other way")
+            self._last_status = plan.status
+            return plan
+        self._people = people
+        plan = self._decide(grid, g, v0, w0, route)
         if plan.status in (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_VETOED):
             self._stopped += 1
             if self._stopped > self.cfg.stuck_rotate_after and "rotation" not in plan.message:
                 # A stop that persists is a dead end, not a passing hazard: turn to look for a
                 # way out (the rotation is refused when its footprint sweep is unsafe).
-                plan = self._rotate(grid, as_goal(goal), StopReason.ALL_VETOED, f"stuck: {plan.message}")
+                plan = self._rotate(grid, aim, StopReason.ALL_VETOED, f"stuck: {plan.message}")
         else:
             self._stopped = 0
         if plan.status == PlanStatus.GO:
@@ -261,7 +312,9 @@ class TrainingFreePlanner:
         self._last_status = plan.status
         return plan
 
-    def _decide(self, grid: CostGrid, g: torch.Tensor, v0: float, w0: float) -> Plan:
+    def _decide(
+        self, grid: CostGrid, g: torch.Tensor, v0: float, w0: float, route: RouteTarget | None = None
+    ) -> Plan:
         c, acm, h = self.cfg, self.acmap, self.cfg.horizon
         d0 = float(torch.linalg.norm(g))
         if d0 <= c.goal_tolerance:
@@ -270,24 +323,33 @@ class TrainingFreePlanner:
         if self._search < 0:  # resting after a fruitless full turn
             self._search += 1
             return Plan.stopped(PlanStatus.STOP_NO_PROGRESS, h, "resting after a full search turn")
-        bearing = abs(math.degrees(math.atan2(float(g[1]), float(g[0]))))
-        if not goal_in_view(g, acm.camera.hfov_deg, c.fov_margin_deg) and not (
+        # With a route, its point a little ahead stands for the goal in the view rules, and its
+        # cost-to-go for the straight-line distance.
+        aim = g if route is None else as_goal(route.aim)
+        d_route = d0 if route is None else float(route.distance)
+        bearing = abs(math.degrees(math.atan2(float(aim[1]), float(aim[0]))))
+        if not goal_in_view(aim, acm.camera.hfov_deg, c.fov_margin_deg) and not (
             self._search > 0 and bearing <= c.search_max_bearing_deg
         ):
-            return self._rotate(grid, g, StopReason.EMPTY_WINDOW, "goal bearing outside the field of view")
+            what = "goal" if route is None else "route"
+            return self._rotate(
+                grid, aim, StopReason.EMPTY_WINDOW, f"{what} bearing outside the field of view"
+            )
 
-        sol = self.mpc.solve(grid, g, v0, w0)
+        sol = self.mpc.solve(
+            grid, aim, v0, w0, field=None if route is None else route.field, people=self._people
+        )
         if not sol.feasible:
             self.mpc.reset_warm_start()
             return Plan.stopped(PlanStatus.STOP_INFEASIBLE, h, "no feasible rollout", solution=sol)
-        needed = min(c.min_progress, 0.5 * (d0 - c.goal_tolerance))
+        needed = min(c.min_progress, 0.5 * (d_route - c.goal_tolerance))
         if sol.progress < needed:
             self.mpc.reset_warm_start()
-            if d0 > c.explore_distance:
+            if d_route > c.explore_distance:
                 # Nothing in view gains ground toward a far goal: turn to look for a way
                 # (DESIGN.md: rotate in place instead of a permanent STOP).
                 return self._rotate(
-                    grid, g, StopReason.ALL_ZERO, f"no progress ({sol.progress:.2f} m): turning to search"
+                    grid, aim, StopReason.ALL_ZERO, f"no progress ({sol.progress:.2f} m): turning to search"
                 )
             return Plan.stopped(
                 PlanStatus.STOP_NO_PROGRESS,

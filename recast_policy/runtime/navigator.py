@@ -18,6 +18,7 @@ through the simulator judge and grounding backends.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 import time
@@ -26,8 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from recast_policy.acmap.bev import rasterize_ground
-from recast_policy.acmap.config import ACMapConfig
+from recast_policy.acmap.bev import bev_cell_centres, rasterize_ground
+from recast_policy.acmap.config import ACMapConfig, BEVConfig
 from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
 from recast_policy.geometry.se2 import se2_relative
@@ -36,15 +37,23 @@ from recast_policy.grounding.tracking import redetect, to_object_set
 from recast_policy.judge.convert import to_acmap_inputs
 from recast_policy.perception import Detection, Frame
 from recast_policy.planning import (
+    CostGrid,
     MPCConfig,
     Plan,
     PlanStatus,
+    RouteConfig,
+    RouteGuide,
+    RouteMemory,
+    RouteTarget,
     TrainingFreePlanner,
     Watchdog,
     WaypointController,
     build_cost_grid,
+    depth_ground,
     depth_obstacles,
+    with_memory,
 )
+from recast_policy.runtime.people import PersonTracker, TrackerConfig
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
 
 __all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord"]
@@ -71,10 +80,24 @@ class NavigatorConfig:
     person_radius: float = 0.5
     """Minimum hole radius R (m) of a detected person: people move ~0.6 m per Δ, so the
     paper's static R = 0.25 m hole is too tight for a map refreshed every Δ."""
+    keep_away_margin: float = 0.15
+    """Metres added to a judge-given keep-away radius (besides the object's half-width): the
+    hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
     person_slow_factor: float = 0.5
+    route: RouteConfig | None = field(default_factory=RouteConfig)
+    """The route memory (`recast_policy.planning.route`, a named addition to the method): what
+    the robot has seen, in the world frame, and a Dijkstra route through it that the MPC
+    follows. None: the memoryless planner (the pivot map carried by odometry only)."""
+    memory_in_grid: bool = True
+    """Fill the MPC grid's unknown cells (beside and behind the camera's view, its blind strip)
+    from the route memory, so the MPC plans turns over ground it has seen (needs `route`)."""
+    people: TrackerConfig | None = field(default_factory=TrackerConfig)
+    """Track detected people across Δ and let the MPC avoid their constant-velocity
+    predictions (`recast_policy.runtime.people`, a named addition). None: people are only
+    the current frame's static M^C holes."""
     carry_preferences: bool = True
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
@@ -107,6 +130,8 @@ class StepRecord:
     tick: TickState | None = None
     current: FrameMaps | None = None
     plan: Plan | None = None
+    route: RouteGuide | None = None
+    grid: CostGrid | None = None
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
@@ -127,12 +152,22 @@ class RecastMPCNavigator:
         self.planner = TrainingFreePlanner(self.cfg.mpc, self.cfg.acmap)
         self.controller = WaypointController(self.cfg.mpc)
         self.watchdog = Watchdog.from_config(self.cfg.mpc)
+        route = self.cfg.route
+        self.memory = RouteMemory(route, self.cfg.acmap.bev) if route is not None and route.enabled else None
+        self.tracker = PersonTracker(self.cfg.people) if self.cfg.people is not None else None
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the pivot, the plan and the scheduler)."""
         self.scheduler.reset(seed)
         self.planner.reset(seed)
+        if self.memory is not None:
+            self.memory.reset()
+        if self.tracker is not None:
+            self.tracker.reset()
+        self._people: np.ndarray = np.zeros((0, 2))
+        self._stall = 0
+        self._decide_pose: np.ndarray | None = None
         self.pivot: PivotMaps | None = None
         self.plan: Plan | None = None
         self.plan_pose: np.ndarray | None = None
@@ -186,6 +221,14 @@ class RecastMPCNavigator:
         cfg = self.cfg
         times: dict[str, float] = {}
         t0 = time.perf_counter()
+        pose_now = np.asarray(frame.pose, float)
+        if self.plan is not None and self.plan.status.moves and self._decide_pose is not None:
+            d = pose_now - self._decide_pose
+            turned = abs(math.remainder(float(d[2]), 2.0 * math.pi))
+            self._stall = 0 if (math.hypot(d[0], d[1]) > 0.02 or turned > 0.03) else self._stall + 1
+        else:
+            self._stall = 0
+        self._decide_pose = pose_now
         labels = self.scheduler.guide.detector_labels()
         tick = self.scheduler.tick(frame, lambda f: self.detector.detect(f, labels))
         times["scheduler"] = _ms(t0)
@@ -212,6 +255,7 @@ class RecastMPCNavigator:
             torch.as_tensor(np.asarray(frame.pose, float), dtype=torch.float64),
         ).float()[None]
         depth = torch.from_numpy(np.nan_to_num(np.asarray(frame.depth, np.float32), nan=0.0))[None]
+        obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc)
         grid = build_cost_grid(
             cur.score,
             cur.coverage,
@@ -220,20 +264,70 @@ class RecastMPCNavigator:
             score_pv=pv.maps.score,
             coverage_pv=pv.maps.coverage,
             pose_pv_cur=pose_pv_cur,
-            obstacles_cur=depth_obstacles(depth, cfg.acmap, cfg.mpc),
+            obstacles_cur=obstacles,
             obstacles_pv=pv.obstacles,
             preference_pv=pv.preference if cfg.carry_preferences else None,
         )
         times["grid"] = _ms(t)
-        t = time.perf_counter()
+        self.record.grid = grid
         goal = torch.as_tensor(np.asarray(frame.goal, np.float32))
-        self.plan = self.planner.plan(grid, goal, self.v_prev, self.w_prev)
+        route = None
+        if self.memory is not None:
+            t = time.perf_counter()
+            route = self._route(frame, depth, obstacles[0], cur.score[0], goal)
+            if cfg.memory_in_grid:
+                state, score = self.memory.body_layers(np.asarray(frame.pose, float))
+                grid = with_memory(grid, state, score, keep_clear=_footprint_zone(cfg))
+                self.record.grid = grid
+            times["route"] = _ms(t)
+        people = None
+        if self.tracker is not None:
+            pose = np.asarray(frame.pose, float)
+            c, sn = math.cos(pose[2]), math.sin(pose[2])
+            pb = self._people
+            world = np.stack(
+                [pose[0] + c * pb[:, 0] - sn * pb[:, 1], pose[1] + sn * pb[:, 0] + c * pb[:, 1]], -1
+            )
+            self.tracker.update(world, frame.step * cfg.env_dt)
+            people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
+        t = time.perf_counter()
+        self.plan = self.planner.plan(
+            grid, goal, self.v_prev, self.w_prev, route=route, people=people, stalled=self._stall
+        )
         times["plan"] = _ms(t)
         self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
         times["total"] = _ms(t0)
         self.record.current, self.record.plan = cur, self.plan
         if self.plan.is_stop:
             log.debug("Δ %d: %s (%s)", tick.delta_index, self.plan.status.name, self.plan.message)
+
+    def _route(
+        self,
+        frame: Frame,
+        depth: torch.Tensor,
+        obstacles: torch.Tensor,
+        score_cur: torch.Tensor,
+        goal: torch.Tensor,
+    ) -> RouteTarget | None:
+        """Record the current frame in the route memory and route to the goal through it."""
+        cfg = self.cfg
+        assert self.memory is not None
+        ground = depth_ground(depth, cfg.acmap, cfg.mpc)[0]
+        thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold
+        observed = ground | obstacles
+        blocked = obstacles | (ground & (score_cur < thr))
+        cost = 1.0 - score_cur.clamp(0.0, 1.0)
+        pose = np.asarray(frame.pose, float)
+        self.memory.update(pose, observed, blocked, cost, self._people)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        gx, gy = float(goal[0]), float(goal[1])
+        goal_world = np.array([pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy])
+        guide = self.memory.route(pose, goal_world)
+        self.record.route = guide
+        if guide is None:
+            return None
+        aim = torch.as_tensor(guide.to_body(guide.view_point, pose), dtype=torch.float32)
+        return RouteTarget(field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance)
 
     def _pivot_maps(self, tick: TickState) -> PivotMaps:
         """Grounding + the judge's answer on the pivot frame -> the four components and maps."""
@@ -248,7 +342,13 @@ class RecastMPCNavigator:
         if n:
             people = torch.tensor([d.label == "person" for d in pivot.detections])
             radius = o.radius.clone()
-            radius[0, :n] = torch.where(people, radius[0, :n].clamp_min(cfg.person_radius), radius[0, :n])
+            r = radius[0, :n]
+            # A keep-away radius is a distance from the object's surface; the hole is centred
+            # on the ground point (the box's bottom centre), so its own half-width is added.
+            hw = object_half_widths(o, cfg.acmap.camera)[0, :n]
+            keep = ~people & (r > 0)
+            r = torch.where(keep, r + hw + cfg.keep_away_margin, r)
+            radius[0, :n] = torch.where(people, r.clamp_min(cfg.person_radius), r)
             inputs = dataclasses.replace(inputs, objects=dataclasses.replace(o, radius=radius))
         probs = self._probs(pivot.frame, inputs.labels)
         maps = build_frame_maps(
@@ -306,6 +406,9 @@ class RecastMPCNavigator:
             for g in near
         )
         self.person_scale = cfg.person_slow_factor if close else 1.0
+        self._people = np.array(
+            [d.ground_xy for d in redet.detections if d.label == "person" and d.ground_xy is not None], float
+        ).reshape(-1, 2)
         probs = self._probs(frame, pv.labels)
         return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
 
@@ -317,6 +420,21 @@ class RecastMPCNavigator:
         return torch.zeros(1, 0, cam.height, cam.width)
 
 
+@functools.lru_cache(maxsize=4)
+def _footprint_zone_cached(bev: BEVConfig, offsets: tuple[float, ...], radius: float) -> torch.Tensor:
+    cells = bev_cell_centres(bev)
+    zone = torch.zeros(cells.shape[:2], dtype=torch.bool)
+    for o in offsets:
+        zone |= torch.hypot(cells[..., 0] - o, cells[..., 1]) <= radius
+    return zone
+
+
+def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:
+    """(nx, ny) body-frame cells within 0.12 m of the footprint disc centres: the memory's
+    0.2 m cells may claim the ground under them beside a wall; any farther remembered block
+    stands (the camera cannot see a corner the robot is turning around)."""
+    return _footprint_zone_cached(cfg.acmap.bev, tuple(cfg.mpc.footprint_offsets), 0.12)
+
+
 def _ms(t0: float) -> float:
     return (time.perf_counter() - t0) * 1e3
-

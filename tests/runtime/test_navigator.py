@@ -48,6 +48,7 @@ def run(layout: SceneLayout, steps: int, nav: RecastMPCNavigator | None = None):
     obs, info = env.reset(options={"layout": layout})
     nav = nav or navigator()
     poses, actions, statuses = [], [], []
+    touched = False
     for _ in range(steps):
         o, i = only_whitelisted(obs, info)
         a = nav.act(frame_from_env(o, i))
@@ -55,11 +56,12 @@ def run(layout: SceneLayout, steps: int, nav: RecastMPCNavigator | None = None):
         if nav.plan is not None:
             statuses.append(nav.plan.status)
         obs, _, term, _, info = env.step(a)
+        touched |= bool(info["in_contact"])
         poses.append((env.state.x, env.state.y))
         if term:
             break
     env.close()
-    return np.array(poses), np.array(actions), statuses, info, nav
+    return np.array(poses), np.array(actions), statuses, {**info, "ever_in_contact": touched}, nav
 
 
 def test_holds_still_before_the_first_answer_then_drives_to_the_goal_on_whitelisted_keys_only():
@@ -72,15 +74,24 @@ def test_holds_still_before_the_first_answer_then_drives_to_the_goal_on_whitelis
 
 
 def test_a_wall_across_the_way_is_never_driven_through():
-    wall = Body("wall", 3.0, 0.0, 0.0, "box", (0.2, 9.8, 2.0), name="wall_1")
+    """The goal lies behind a wall: the robot may search along it for a way round (the route
+    memory), but never touches it and never gets to the other side through it."""
+    wall = Body("wall", 3.0, 0.0, 0.0, "box", (0.2, 30.0, 2.0), name="wall_1")
     poses, _, _, info, _ = run(open_floor(bodies=(wall,)), 150)
-    front = poses[:, 0] + 0.45
-    assert front.max() < 3.0 - 0.1 + 0.02 and not info["in_contact"]
+    assert poses[:, 0].max() < 3.0 - 0.1 - 0.25 + 0.02 and not info["ever_in_contact"]
     assert not info["success"]
 
 
+def test_a_short_wall_is_driven_round_without_touching_it():
+    """With a way round the wall's end (route memory), the robot takes it without contact."""
+    wall = Body("wall", 3.0, -1.0, 0.0, "box", (0.2, 6.0, 2.0), name="wall_1")
+    poses, _, _, info, _ = run(open_floor(bodies=(wall,)), 250)
+    assert not info["ever_in_contact"]
+    assert info["success"]
+
+
 def test_forbidden_terrain_across_the_whole_way_makes_it_stop_short():
-    grass = TerrainPatch("grass", 3.5, 0.0, 1.5, 10.0, color=(0.1, 0.6, 0.1, 1))
+    grass = TerrainPatch("grass", 3.5, 0.0, 1.5, 30.0, color=(0.1, 0.6, 0.1, 1))  # no way round
     ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
     poses, _, _, info, _ = run(open_floor(terrain=(grass,), instruction=ins), 150)
     assert poses[:, 0].max() < 3.5 - 0.75  # the base never enters the grass (the metric's test)
@@ -117,4 +128,4 @@ def test_zero_and_hundreds_of_objects():
     )
     for layout in (open_floor(), open_floor(bodies=boxes)):
         _, actions, _, info, _ = run(layout, 40)
-        assert np.isfinite(actions).all() and not info["in_contact"]
+        assert np.isfinite(actions).all() and not info["ever_in_contact"]

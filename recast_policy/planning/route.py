@@ -1,0 +1,337 @@
+"""Route memory: what the robot has seen, in the world frame, and a cost-to-go route through it.
+
+**A named addition to the method.** The paper's training-free variant lifts the pivot and
+current maps into "a world BEV cost grid" and optimises 5 s rollouts on it; DESIGN.md's first
+reading kept no memory beyond the carried pivot map. Measured on `dynanav85` that planner is
+myopic: it drives toward the goal's bearing until a wall blocks it and then turns in place
+looking for a way, so a robot that starts in a hospital side room, or behind a rack, rarely
+finds the door (26 of 85 episodes never left the start area; docs/results/dynanav85/mpc.md).
+This module adds the classic remedy of navigation stacks, kept separate and switchable
+(`RouteConfig.enabled`; `NavigatorConfig.route=None` restores the memoryless planner):
+
+* `RouteMemory.update` records, in a coarse world grid (default 0.2 m cells) anchored at the
+  first pose, what each current frame *really* observes: ground cells a depth pixel meets
+  (`grid.depth_ground`; the AC map's conservative shadow behind obstacles is not observation)
+  with their current-map cost 1 - M_score,cur, and depth-lifted obstacle cells
+  (`grid.depth_obstacles`, already inflated by the robot's half-width). A world cell is
+  *blocked* when at least `blocked_share` of the fine body-frame cells falling in it this frame
+  are blocked (a depth obstacle, or M_score,cur below tau: an obstacle hole, forbidden
+  terrain); newer observations overwrite older ones. Nothing within `person_clearance` of a
+  detected person is recorded: people move, and a remembered person would wall off a corridor
+  long after they left.
+* `RouteMemory.route` runs Dijkstra from the goal over that grid (8-connected; per metre
+  1 + `cost_weight` * cost on observed ground, 1 + `cost_weight` * `unknown_cost` on ground
+  never seen, blocked cells impassable), optimistic about the unknown as frontier planners are,
+  on the crop that holds every observed cell, the robot and the goal plus `margin`.
+* `RouteGuide.body_field` resamples that cost-to-go into the current BEV grid; the MPC scores
+  goal progress on it instead of on the straight-line distance (`MPPIPlanner.solve(field=)`),
+  and the planner's view and rotation rules aim at the route point `view_distance` ahead
+  instead of the goal itself (`TrainingFreePlanner.plan(route=)`).
+
+The safety logic is untouched: feasibility, the current-map veto and every stop rule still read
+the AC-map cost grid of the current step; the memory only tells the MPC which way is shorter.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from scipy.ndimage import distance_transform_edt
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from recast_policy.acmap.bev import bev_cell_centres
+from recast_policy.acmap.config import BEVConfig
+
+__all__ = ["RouteConfig", "RouteGuide", "RouteMemory"]
+
+log = logging.getLogger(__name__)
+
+UNKNOWN, FREE, BLOCKED = 0, 1, 2
+_NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected 8-neighbour edge once
+
+
+@dataclass(frozen=True)
+class RouteConfig:
+    """Route memory settings (module docstring)."""
+
+    enabled: bool = True
+    resolution: float = 0.2
+    """World cell size, m. Hospital doors leave ~0.6 m for the robot's centre once walls are
+    inflated by its half-width: three cells."""
+    extent: float = 80.0
+    """Side (m) of the square world grid centred on the episode's first pose."""
+    margin: float = 4.0
+    """Metres of never-seen space around the observed cells, robot and goal that routes may use."""
+    unknown_cost: float = 0.5
+    """Cost in [0, 1] of ground never seen (per-metre weight 1 + cost_weight * unknown_cost)."""
+    cost_weight: float = 1.0
+    """Per-metre weight of a cell's cost 1 - M_score,cur in the route length."""
+    blocked_share: float = 0.5
+    """A world cell is blocked when this share of this frame's fine cells in it are blocked."""
+    person_clearance: float = 1.0
+    """Nothing within this distance (m) of a detected person's ground point is recorded."""
+    free_radius: float = 0.45
+    """Cells within this distance (m) of the robot are passable for routing (the robot is
+    there; inflated walls may claim its cell when it hugs one)."""
+    goal_radius: float = 0.3
+    """Cells within this distance (m) of the goal are passable (a goal next to furniture)."""
+    view_distance: float = 1.5
+    """The route point this far (m of path) ahead aims the view and rotation rules."""
+    blocked_slope: float = 3.0
+    """Cost-to-go growth per metre into blocked cells in the MPC's field (they are infeasible
+    anyway; a finite slope keeps the field smooth where inflated walls and the coarse grid
+    disagree)."""
+
+    def __post_init__(self) -> None:
+        for name in ("resolution", "extent", "view_distance"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"RouteConfig.{name} must be finite and > 0, got {v}")
+        if not 0.0 <= self.unknown_cost <= 1.0:
+            raise ValueError(f"RouteConfig.unknown_cost must be in [0, 1], got {self.unknown_cost}")
+        if not 0.0 < self.blocked_share <= 1.0:
+            raise ValueError(f"RouteConfig.blocked_share must be in (0, 1], got {self.blocked_share}")
+        for name in ("margin", "cost_weight", "person_clearance", "free_radius", "goal_radius"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"RouteConfig.{name} must be finite and >= 0, got {v}")
+
+
+@dataclass(frozen=True)
+class RouteGuide:
+    """A route from the robot to the goal, in the world frame.
+
+    Attributes:
+        field: (h, w) cost-to-go (route metres) on the crop's cells, finite everywhere
+            (blocked and unreachable cells are filled uphill from their nearest reachable one).
+        origin: world (x, y) of the crop's cell (0, 0) corner.
+        resolution: cell size, m.
+        distance: route cost-to-go from the robot's position.
+        path: (K, 2) world points of the route from the robot to the goal (cell centres, the
+            goal itself last).
+        view_point: world (x, y) of the route point `view_distance` ahead.
+    """
+
+    field: np.ndarray
+    origin: tuple[float, float]
+    resolution: float
+    distance: float
+    path: np.ndarray
+    view_point: np.ndarray
+
+    def to_body(self, points_world: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """World points (..., 2) in the body frame of the world pose (x, y, yaw)."""
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        d = np.asarray(points_world, float) - np.asarray(pose[:2], float)
+        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
+
+    def body_field(self, pose: np.ndarray, bev: BEVConfig) -> torch.Tensor:
+        """(nx, ny) float32 cost-to-go at the BEV cell centres of the body frame at `pose`
+        (bilinear; beyond the crop its border values)."""
+        cells = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        wx = pose[0] + c * cells[:, 0] - s * cells[:, 1]
+        wy = pose[1] + s * cells[:, 0] + c * cells[:, 1]
+        h, w = self.field.shape
+        # grid_sample, align_corners=False: -1 and 1 are the crop's outer edges.
+        gi = (wx - self.origin[0]) / (h * self.resolution) * 2.0 - 1.0  # rows: world x
+        gj = (wy - self.origin[1]) / (w * self.resolution) * 2.0 - 1.0  # cols: world y
+        g = torch.from_numpy(np.stack([gj, gi], -1).astype(np.float32)).view(1, bev.nx, bev.ny, 2)
+        f = torch.from_numpy(self.field.astype(np.float32))[None, None]
+        out = F.grid_sample(f, g, mode="bilinear", padding_mode="border", align_corners=False)
+        return out[0, 0]
+
+
+class RouteMemory:
+    """World-frame observation memory and Dijkstra route (module docstring). One per episode:
+    call `reset` between episodes."""
+
+    def __init__(self, cfg: RouteConfig | None = None, bev: BEVConfig | None = None) -> None:
+        self.cfg = cfg or RouteConfig()
+        self.bev = bev or BEVConfig()
+        self._cells = bev_cell_centres(self.bev, torch.float64).reshape(-1, 2).numpy()
+        self.n = math.ceil(self.cfg.extent / self.cfg.resolution)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a new episode)."""
+        self.origin: np.ndarray | None = None  # world (x, y) of cell (0, 0)'s corner
+        self.state = np.zeros((self.n, self.n), np.int8)
+        self.cost = np.zeros((self.n, self.n), np.float32)
+        self._lo = np.array([self.n, self.n])
+        self._hi = np.array([-1, -1])
+
+    # -- indexing ---------------------------------------------------------------------
+    def _anchor(self, pose: np.ndarray) -> None:
+        if self.origin is None:
+            half = self.n * self.cfg.resolution / 2.0
+            self.origin = np.asarray(pose[:2], float) - half
+
+    def index(self, xy: np.ndarray) -> np.ndarray:
+        """Integer (row, col) world cells of world points (..., 2) (may lie off the grid)."""
+        assert self.origin is not None
+        return np.floor((np.asarray(xy, float) - self.origin) / self.cfg.resolution).astype(np.int64)
+
+    def centre(self, ij: np.ndarray) -> np.ndarray:
+        """World (x, y) centres of cells (..., 2)."""
+        assert self.origin is not None
+        return self.origin + (np.asarray(ij, float) + 0.5) * self.cfg.resolution
+
+    # -- memory -----------------------------------------------------------------------
+    def update(
+        self,
+        pose: np.ndarray,
+        observed: torch.Tensor,
+        blocked: torch.Tensor,
+        cost: torch.Tensor,
+        people: np.ndarray | None = None,
+    ) -> int:
+        """Record one frame.
+
+        Args:
+            pose: world pose (x, y, yaw) of the frame's body.
+            observed: (nx, ny) bool body-frame cells the frame observed (ground hits and depth
+                obstacles).
+            blocked: (nx, ny) bool body-frame cells that are blocked.
+            cost: (nx, ny) float body-frame cell cost in [0, 1].
+            people: (P, 2) body-frame ground points of detected people (nothing recorded near).
+        Returns:
+            the number of world cells written.
+        """
+        pose = np.asarray(pose, float)
+        if pose.shape != (3,) or not np.isfinite(pose).all():
+            raise ValueError(f"pose must be a finite (x, y, yaw), got {pose!r}")
+        self._anchor(pose)
+        shape = (self.bev.nx, self.bev.ny)
+        for name, t in (("observed", observed), ("blocked", blocked), ("cost", cost)):
+            if tuple(t.shape) != shape:
+                raise ValueError(f"{name} must have shape {shape}, got {tuple(t.shape)}")
+        obs = observed.reshape(-1).numpy().astype(bool)
+        if people is not None and len(people):
+            pp = np.asarray(people, float).reshape(-1, 2)
+            d2 = ((self._cells[:, None, :] - pp[None]) ** 2).sum(-1).min(1)
+            obs &= d2 > self.cfg.person_clearance**2
+        if not obs.any():
+            return 0
+        cells = self._cells[obs]
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        world = np.stack(
+            [pose[0] + c * cells[:, 0] - s * cells[:, 1], pose[1] + s * cells[:, 0] + c * cells[:, 1]], -1
+        )
+        ij = self.index(world)
+        ok = ((ij >= 0) & (ij < self.n)).all(1)
+        ij = ij[ok]
+        if not len(ij):
+            return 0
+        flat = ij[:, 0] * self.n + ij[:, 1]
+        blk = blocked.reshape(-1).numpy().astype(np.float64)[obs][ok]
+        cst = np.nan_to_num(cost.reshape(-1).numpy().astype(np.float64)[obs][ok], nan=1.0).clip(0.0, 1.0)
+        uniq, inv, cnt = np.unique(flat, return_inverse=True, return_counts=True)
+        share = np.bincount(inv, weights=blk) / cnt
+        mean_cost = np.bincount(inv, weights=cst) / cnt
+        state = self.state.reshape(-1)
+        state[uniq] = np.where(share >= self.cfg.blocked_share, BLOCKED, FREE)
+        self.cost.reshape(-1)[uniq] = mean_cost
+        self._lo = np.minimum(self._lo, ij.min(0))
+        self._hi = np.maximum(self._hi, ij.max(0))
+        return len(uniq)
+
+    def body_layers(self, pose: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        """The memory at the BEV cell centres of the body frame at world `pose`: `(state
+        (nx, ny) int8 UNKNOWN/FREE/BLOCKED, score (nx, ny) float32 = 1 - remembered cost)`."""
+        shape = (self.bev.nx, self.bev.ny)
+        if self.origin is None:
+            return torch.zeros(shape, dtype=torch.int8), torch.zeros(shape)
+        pose = np.asarray(pose, float)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        cells = self._cells
+        world = np.stack(
+            [pose[0] + c * cells[:, 0] - s * cells[:, 1], pose[1] + s * cells[:, 0] + c * cells[:, 1]], -1
+        )
+        ij = self.index(world)
+        ok = ((ij >= 0) & (ij < self.n)).all(1)
+        st = np.zeros(len(cells), np.int8)
+        sc = np.zeros(len(cells), np.float32)
+        st[ok] = self.state[ij[ok, 0], ij[ok, 1]]
+        sc[ok] = 1.0 - self.cost[ij[ok, 0], ij[ok, 1]]
+        return torch.from_numpy(st.reshape(shape)), torch.from_numpy(sc.reshape(shape))
+
+    # -- route ------------------------------------------------------------------------
+    def route(self, pose: np.ndarray, goal_world: np.ndarray) -> RouteGuide | None:
+        """The cheapest route from the robot at world `pose` to `goal_world`, or None when the
+        memory is empty, the robot or goal lies off the grid, or every way is blocked."""
+        cfg = self.cfg
+        pose = np.asarray(pose, float)
+        goal = np.asarray(goal_world, float).reshape(2)
+        if self.origin is None or self._hi[0] < 0 or not np.isfinite(goal).all():
+            return None
+        r_ij, g_ij = self.index(pose[:2]), self.index(goal)
+        if not (((r_ij >= 0) & (r_ij < self.n)).all() and ((g_ij >= 0) & (g_ij < self.n)).all()):
+            return None
+        m = math.ceil(cfg.margin / cfg.resolution)
+        lo = np.maximum(np.minimum.reduce([self._lo, r_ij, g_ij]) - m, 0)
+        hi = np.minimum(np.maximum.reduce([self._hi, r_ij, g_ij]) + m, self.n - 1)
+        st = self.state[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
+        cs = self.cost[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
+        h, w = st.shape
+        weight = np.where(st == FREE, 1.0 + cfg.cost_weight * cs, 1.0 + cfg.cost_weight * cfg.unknown_cost)
+        passable = st != BLOCKED
+        ii, jj = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
+        centres = self.centre(np.stack([ii + lo[0], jj + lo[1]], -1))
+        near_robot = ((centres - pose[:2]) ** 2).sum(-1) <= cfg.free_radius**2
+        near_goal = ((centres - goal) ** 2).sum(-1) <= cfg.goal_radius**2
+        near_robot[tuple(r_ij - lo)] = near_goal[tuple(g_ij - lo)] = True
+        weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
+        passable = passable | near_robot | near_goal
+        idx = np.arange(h * w).reshape(h, w)
+        rows, cols, wts = [], [], []
+        for di, dj in _NEIGHBOURS:
+            a = (slice(0, h - di), slice(max(0, -dj), w - max(0, dj)))  # cell (i, j)
+            b = (slice(di, h), slice(max(0, dj), w + min(0, dj)))  # its neighbour (i + di, j + dj)
+            both = passable[a] & passable[b]
+            rows.append(idx[a][both])
+            cols.append(idx[b][both])
+            wts.append(math.hypot(di, dj) * cfg.resolution * 0.5 * (weight[a][both] + weight[b][both]))
+        graph = csr_matrix(
+            (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)
+        )
+        src = int(idx[tuple(g_ij - lo)])
+        dist, pred = dijkstra(graph, directed=False, indices=src, return_predecessors=True)
+        start = int(idx[tuple(r_ij - lo)])
+        if not np.isfinite(dist[start]):
+            log.debug("route: goal unreachable through the memory")
+            return None
+        # The path: predecessors of a single-source search from the goal point toward it.
+        nodes = [start]
+        while nodes[-1] != src and len(nodes) <= h * w:
+            nodes.append(int(pred[nodes[-1]]))
+        ij_path = np.stack([np.array(nodes) // w, np.array(nodes) % w], -1) + lo
+        path = self.centre(ij_path)
+        path[0], path[-1] = pose[:2], goal
+        seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        arc = np.concatenate([[0.0], np.cumsum(seg)])
+        k = int(np.searchsorted(arc, cfg.view_distance))
+        view = path[min(k, len(path) - 1)]
+        field = dist.reshape(h, w)
+        bad = ~np.isfinite(field)
+        if bad.any():
+            d_edt, (fi, fj) = distance_transform_edt(bad, return_indices=True)
+            field = np.where(bad, field[fi, fj] + cfg.blocked_slope * d_edt * cfg.resolution, field)
+        origin = (
+            float(self.origin[0] + lo[0] * cfg.resolution),
+            float(self.origin[1] + lo[1] * cfg.resolution),
+        )
+        return RouteGuide(
+            field=field,
+            origin=origin,
+            resolution=cfg.resolution,
+            distance=float(dist[start]),
+            path=path,
+            view_point=view,
+        )

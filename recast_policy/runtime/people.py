@@ -1,0 +1,110 @@
+"""Track detected people across Δ steps and predict them at constant velocity.
+
+**A named addition to the method.** The paper's M^C holes are static: a person is cut out of
+the map where the current frame sees them, and the next frame moves the hole. People move
+about 0.6 m per Δ, so a planner that treats them as standing still meets them where they walk
+to (measured on `dynanav85`: most of RECAST-MPC's collisions are with people). The tracker
+turns the current frame's person detections (their ground points, the same perception the AC
+map uses, never simulator truth) into world-frame tracks with a velocity, and the MPC
+(`MPPIPlanner.solve(people=)`) keeps its rollouts away from their constant-velocity
+predictions.
+
+Association is greedy nearest-neighbour within `gate` metres between consecutive updates;
+a track's velocity is the exponentially smoothed displacement per second; a track not seen
+for `max_missed` updates is dropped (the camera sees only ahead, so a person beside the robot
+lives on briefly at its predicted position).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PersonTracker", "TrackerConfig"]
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    gate: float = 1.2
+    """Metres: a detection continues a track whose prediction lies this close."""
+    smoothing: float = 0.5
+    """Weight of the newest displacement in the velocity estimate (1: no smoothing)."""
+    max_speed: float = 2.0
+    """m/s: velocity estimates are clamped to this (a mismatch is not a sprint)."""
+    max_missed: int = 2
+    """Updates a track survives unseen (predicted forward) before it is dropped."""
+
+
+@dataclass
+class _Track:
+    pos: np.ndarray
+    vel: np.ndarray
+    missed: int = 0
+    age: int = 0
+
+
+class PersonTracker:
+    """World-frame tracks of detected people."""
+
+    def __init__(self, cfg: TrackerConfig | None = None) -> None:
+        self.cfg = cfg or TrackerConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self.tracks: list[_Track] = []
+        self._time: float | None = None
+
+    def update(self, points_world: np.ndarray, t: float) -> None:
+        """Associate this frame's person ground points (P, 2), world frame, at time t (s)."""
+        pts = np.asarray(points_world, float).reshape(-1, 2)
+        pts = pts[np.isfinite(pts).all(1)]
+        dt = 0.0 if self._time is None else max(float(t) - self._time, 0.0)
+        self._time = float(t)
+        cfg = self.cfg
+        pred = [tr.pos + tr.vel * dt for tr in self.tracks]
+        used = np.zeros(len(pts), bool)
+        pairs = []
+        if len(pred) and len(pts):
+            d = np.linalg.norm(np.asarray(pred)[:, None] - pts[None], axis=-1)
+            for flat in np.argsort(d, axis=None):
+                i, j = divmod(int(flat), len(pts))
+                if d[i, j] > cfg.gate:
+                    break
+                if used[j] or any(p[0] == i for p in pairs):
+                    continue
+                pairs.append((i, j))
+                used[j] = True
+        matched = {i for i, _ in pairs}
+        for i, j in pairs:
+            tr = self.tracks[i]
+            if dt > 0:
+                v = (pts[j] - tr.pos) / dt
+                v = v if tr.age > 0 else v * 0.5  # a first displacement is the least certain
+                tr.vel = (1 - cfg.smoothing) * tr.vel + cfg.smoothing * v
+                speed = float(np.linalg.norm(tr.vel))
+                if speed > cfg.max_speed:
+                    tr.vel *= cfg.max_speed / speed
+            tr.pos = pts[j].copy()
+            tr.missed = 0
+            tr.age += 1
+        kept = []
+        for i, tr in enumerate(self.tracks):
+            if i not in matched:
+                tr.pos = pred[i]
+                tr.missed += 1
+            if tr.missed <= cfg.max_missed:
+                kept.append(tr)
+        kept += [_Track(pts[j].copy(), np.zeros(2)) for j in range(len(pts)) if not used[j]]
+        self.tracks = kept
+
+    def state_body(self, pose: np.ndarray) -> np.ndarray:
+        """(P, 4) tracks as body-frame (x, y, vx, vy) in the frame of world `pose` (x, y, yaw)."""
+        if not self.tracks:
+            return np.zeros((0, 4))
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        rot = np.array([[c, s], [-s, c]])  # world -> body
+        pos = (np.stack([tr.pos for tr in self.tracks]) - np.asarray(pose[:2], float)) @ rot.T
+        vel = np.stack([tr.vel for tr in self.tracks]) @ rot.T
+        return np.concatenate([pos, vel], 1)

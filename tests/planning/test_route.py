@@ -1,0 +1,149 @@
+"""Route memory: recording, routing around what was seen, people not remembered, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from planning_helpers import ACM, BEV, CELLS, CFG, current_grid, disc_score
+
+from recast_policy.planning import (
+    PlanStatus,
+    RouteConfig,
+    RouteMemory,
+    RouteTarget,
+    TrainingFreePlanner,
+    depth_ground,
+)
+from recast_policy.planning.route import BLOCKED, FREE, UNKNOWN
+
+SHAPE = (BEV.nx, BEV.ny)
+
+
+def wall_obs(x0: float, y_lo: float, y_hi: float, thick: float = 0.3):
+    """Body-frame observation of a robot at the origin: everything within 8 m seen, a wall
+    (x0 <= x < x0 + thick, y_lo <= y <= y_hi) blocked."""
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 8.0
+    blocked = (x >= x0) & (x < x0 + thick) & (y >= y_lo) & (y <= y_hi)
+    return observed, blocked, torch.zeros(SHAPE)
+
+
+def test_route_goes_around_a_seen_wall():
+    mem = RouteMemory(RouteConfig(), BEV)
+    observed, blocked, cost = wall_obs(3.0, -2.0, 2.0)
+    assert mem.update(np.zeros(3), observed, blocked, cost) > 0
+    guide = mem.route(np.zeros(3), np.array([6.0, 0.0]))
+    assert guide is not None
+    # The path passes the wall's plane beyond one of its ends.
+    near = guide.path[np.abs(guide.path[:, 0] - 3.15) < 0.2]
+    assert len(near) and np.all(np.abs(near[:, 1]) > 2.0)
+    assert guide.distance > 2 * math.hypot(3.0, 2.0) - 0.5  # around, not through
+    assert np.allclose(guide.path[-1], [6.0, 0.0]) and np.allclose(guide.path[0], [0.0, 0.0])
+    # The aim point lies ~view_distance along the path, off the straight line to the goal.
+    assert abs(guide.view_point[1]) > 0.3
+    field = guide.body_field(np.zeros(3), BEV)
+    assert field.shape == SHAPE and torch.isfinite(field).all()
+    # Cost-to-go falls toward the goal: in front of the goal lower than at the robot.
+    i = lambda x: int((x - BEV.x_min) / BEV.resolution)  # noqa: E731
+    j0 = int((0.0 - BEV.y_min) / BEV.resolution)
+    assert float(field[i(5.5), j0]) < float(field[i(0.1), j0])
+
+
+def test_unknown_space_is_passable_and_a_closed_box_is_not():
+    mem = RouteMemory(RouteConfig(), BEV)
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.ones(SHAPE, dtype=torch.bool)
+    ring = (torch.hypot(x - 6.0, y) > 0.8) & (torch.hypot(x - 6.0, y) < 1.3)
+    mem.update(np.zeros(3), observed, ring, torch.zeros(SHAPE))
+    assert mem.route(np.zeros(3), np.array([6.0, 0.0])) is None  # walled in on every side
+    mem.reset()
+    small = torch.hypot(x, y) < 1.0  # only the robot's surroundings seen
+    mem.update(np.zeros(3), small, torch.zeros(SHAPE, dtype=torch.bool), torch.zeros(SHAPE))
+    guide = mem.route(np.zeros(3), np.array([6.0, 0.0]))
+    assert guide is not None and guide.distance == pytest.approx(
+        6.0 * (1 + RouteConfig().unknown_cost), rel=0.25
+    )
+
+
+def test_people_are_not_remembered_and_newer_observations_win():
+    mem = RouteMemory(RouteConfig(), BEV)
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 6.0
+    person = torch.hypot(x - 3.0, y) < 0.6
+    mem.update(np.zeros(3), observed, person, torch.zeros(SHAPE), people=np.array([[3.0, 0.0]]))
+    ij = mem.index(np.array([3.0, 0.0]))
+    assert mem.state[tuple(ij)] == UNKNOWN  # nothing recorded near a detected person
+    assert mem.state[tuple(mem.index(np.array([1.0, 0.0])))] == FREE
+    mem.update(np.zeros(3), observed, person, torch.zeros(SHAPE))  # now an obstacle
+    assert mem.state[tuple(ij)] == BLOCKED
+    mem.update(np.zeros(3), observed, torch.zeros(SHAPE, dtype=torch.bool), torch.zeros(SHAPE))
+    assert mem.state[tuple(ij)] == FREE  # it went away
+
+
+def test_memory_is_anchored_in_the_world_frame():
+    """The same world wall seen from two poses lands in the same world cells."""
+    mem = RouteMemory(RouteConfig(), BEV)
+    observed, blocked, cost = wall_obs(3.0, -1.0, 1.0)
+    mem.update(np.zeros(3), observed, blocked, cost)
+    first = mem.state == BLOCKED
+    mem2 = RouteMemory(RouteConfig(), BEV)
+    mem2.update(np.zeros(3), torch.zeros(SHAPE, dtype=torch.bool), blocked, cost)  # anchor at the origin
+    # From (1, 0.5) facing +90 degrees the wall at world x = 3 is 2 m to the robot's right.
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    wx, wy = 1.0 - y, 0.5 + x  # body -> world for yaw = pi/2
+    blocked2 = (wx >= 3.0) & (wx < 3.3) & (wy >= -1.0) & (wy <= 1.0)
+    mem2.update(np.array([1.0, 0.5, math.pi / 2]), torch.hypot(x, y) < 8.0, blocked2, cost)
+    second = mem2.state == BLOCKED
+    assert (first & second).sum() >= 0.8 * first.sum()
+
+
+def test_bad_input_is_named():
+    mem = RouteMemory(RouteConfig(), BEV)
+    observed, blocked, cost = wall_obs(3.0, -1.0, 1.0)
+    with pytest.raises(ValueError, match="pose"):
+        mem.update(np.array([np.nan, 0.0, 0.0]), observed, blocked, cost)
+    with pytest.raises(ValueError, match="observed"):
+        mem.update(np.zeros(3), observed[:10], blocked, cost)
+    assert mem.route(np.zeros(3), np.array([5.0, 0.0])) is None  # nothing recorded yet
+    mem.update(np.zeros(3), observed, blocked, cost)
+    assert mem.route(np.zeros(3), np.array([np.nan, 0.0])) is None
+    assert mem.route(np.zeros(3), np.array([1e6, 0.0])) is None  # off the memory's grid
+    with pytest.raises(ValueError, match="resolution"):
+        RouteConfig(resolution=0.0)
+    with pytest.raises(ValueError, match="unknown_cost"):
+        RouteConfig(unknown_cost=2.0)
+
+
+def test_depth_ground_marks_only_seen_ground():
+    from planning_helpers import render_depth
+
+    depth = render_depth([(3.0, 0.0, 0.4)])
+    ground = depth_ground(depth, ACM, CFG)[0]
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    assert bool(ground[(torch.hypot(x - 2.0, y) < 0.2)].any())  # in front of the post
+    behind = (x > 3.6) & (x < 5.0) & (y.abs() < 0.15)
+    assert not bool(ground[behind].any())  # its shadow is not observation
+    assert not bool(ground[x < 0].any())
+
+
+def test_the_planner_follows_the_route_through_a_gap():
+    """A wall across the view with a gap on the left, the goal straight behind it: on the
+    straight-line distance the MPC has no progress to make; on the route's field it heads
+    for the gap."""
+    discs = [(3.0, y, 0.2) for y in np.arange(-4.0, 1.01, 0.25)]
+    score = lambda xy: disc_score(xy, discs)  # noqa: E731
+    grid = current_grid(score)
+    mem = RouteMemory(RouteConfig(), BEV)
+    observed = grid.coverage_cur[0]
+    mem.update(np.zeros(3), observed, grid.blocked[0] & observed, 1.0 - grid.score_cur[0])
+    guide = mem.route(np.zeros(3), np.array([6.0, 0.0]))
+    assert guide is not None
+    route = RouteTarget(
+        field=guide.body_field(np.zeros(3), BEV),
+        aim=torch.as_tensor(guide.to_body(guide.view_point, np.zeros(3)), dtype=torch.float32),
+        distance=guide.distance,
+    )
+    plan = TrainingFreePlanner(CFG, ACM).plan(grid, (6.0, 0.0), route=route)
+    assert plan.status == PlanStatus.GO
+    assert float(plan.waypoints[-1, 1]) > 0.8  # toward the gap on the left

@@ -1,0 +1,82 @@
+"""Person tracking and the MPC's predicted-people term."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from recast_policy.acmap import ACMapConfig, ground_coverage
+from recast_policy.planning import MPCConfig, MPPIPlanner, build_cost_grid
+from recast_policy.runtime.people import PersonTracker, TrackerConfig
+
+ACM = ACMapConfig.preset("sim")
+CFG = MPCConfig()
+
+
+def test_tracker_estimates_velocity_and_keeps_identities():
+    tr = PersonTracker()
+    v_a, v_b = np.array([1.0, 0.0]), np.array([0.0, -0.8])
+    for k in range(6):
+        t = 0.5 * k
+        pts = np.array([[0.0, 0.0] + v_a * t, [3.0, 2.0] + v_b * t])
+        tr.update(pts[::-1] if k % 2 else pts, t)  # detection order must not matter
+    assert len(tr.tracks) == 2
+    vel = sorted((tuple(np.round(t.vel, 1)) for t in tr.tracks))
+    assert np.allclose(vel, sorted([tuple(v_a), tuple(v_b)]), atol=0.15)
+
+
+def test_tracker_drops_unseen_tracks_and_clamps_speed():
+    tr = PersonTracker(TrackerConfig(max_missed=2, max_speed=2.0, gate=5.0))
+    tr.update(np.array([[0.0, 0.0]]), 0.0)
+    tr.update(np.array([[4.0, 0.0]]), 0.5)  # 8 m/s: a mismatch, not a sprint
+    assert float(np.linalg.norm(tr.tracks[0].vel)) <= 2.0 + 1e-9
+    for k in range(3):
+        tr.update(np.zeros((0, 2)), 1.0 + 0.5 * k)
+    assert tr.tracks == []
+    tr.update(np.array([[np.nan, 1.0]]), 3.0)  # a broken ground point is ignored
+    assert tr.tracks == []
+
+
+def test_state_body_rotates_into_the_robot_frame():
+    tr = PersonTracker()
+    tr.update(np.array([[1.0, 2.0]]), 0.0)
+    tr.update(np.array([[1.0, 2.5]]), 0.5)  # walking +y at 1 m/s (smoothed)
+    s = tr.state_body(np.array([1.0, 0.0, math.pi / 2]))  # robot faces +y
+    assert s.shape == (1, 4)
+    assert s[0, 0] == pytest.approx(2.5) and s[0, 1] == pytest.approx(0.0, abs=1e-9)
+    assert s[0, 2] > 0.2 and abs(s[0, 3]) < 1e-9  # moving away along the robot's x (a first estimate is damped)
+
+
+def free_grid():
+    bev = ACM.bev
+    cov = ground_coverage(ACM.camera, bev)
+    return build_cost_grid(torch.ones(1, bev.nx, bev.ny) * cov, cov, ACM, CFG)
+
+
+def min_gap(plan_xy: torch.Tensor, person: np.ndarray) -> float:
+    t = (torch.arange(plan_xy.shape[0]) + 1) * CFG.dt
+    p = torch.tensor(person[:2])[None] + torch.tensor(person[2:])[None] * t[:, None]
+    return float(torch.linalg.norm(plan_xy - p.float(), dim=-1).min()) - 0.5
+
+
+def test_mpc_steps_out_of_the_way_of_a_person_walking_at_it():
+    grid = free_grid()
+    person = np.array([3.5, 0.0, -1.2, 0.0])  # head-on, 1.2 m/s, ignoring the robot
+    blind = MPPIPlanner(CFG).solve(grid, (8.0, 0.0))
+    seen = MPPIPlanner(CFG).solve(grid, (8.0, 0.0), people=person[None])
+    assert min_gap(blind.path, person) < 0.2  # straight at them
+    assert min_gap(seen.path, person) > CFG.people_hard  # it gives way
+    assert seen.terms["people"] < MPPIPlanner(CFG).evaluate(
+        blind.controls[None], grid, (8.0, 0.0), 0.0, 0.0, people=person[None]
+    )[3]["people"][0]
+
+
+def test_people_input_is_checked():
+    grid = free_grid()
+    with pytest.raises(ValueError, match="people"):
+        MPPIPlanner(CFG).solve(grid, (5.0, 0.0), people=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="people"):
+        MPPIPlanner(CFG).solve(grid, (5.0, 0.0), people=np.array([[1.0, np.nan, 0.0, 0.0]]))
+    sol = MPPIPlanner(CFG).solve(grid, (5.0, 0.0), people=np.zeros((0, 4)))
+    assert sol.feasible and sol.terms["people"] == 0.0
