@@ -242,6 +242,12 @@ class _TerrainRaster:
 
     def __init__(self, layout: SceneLayout, res: float = 0.05):
         xmin, xmax, ymin, ymax = layout.bounds
+        # Patches reaching past the bounds are painted whole: what the camera sees must be what
+        # the metric's `terrain_label_at` counts (a scenario may draw a strip wider than its floor).
+        for p in layout.terrain:
+            r = 0.5 * math.hypot(p.sx, p.sy)
+            xmin, xmax = min(xmin, p.x - r), max(xmax, p.x + r)
+            ymin, ymax = min(ymin, p.y - r), max(ymax, p.y + r)
         self.x0, self.y0, self.res = xmin, ymin, res
         nx, ny = int(np.ceil((xmax - xmin) / res)), int(np.ceil((ymax - ymin) / res))
         xs = xmin + (np.arange(nx) + 0.5) * res

@@ -73,6 +73,15 @@ class ExpertParams:
     w_reverse: float = 1.0
     yield_horizon: float = 1.5
     """Seconds of each rollout checked against the yield instruction."""
+    future_horizon: float = 8.0
+    """Seconds (from now) people who ignore the robot are looked ahead beyond the rollout: a
+    rollout is charged for ending where one of them will walk in the `future_horizon -
+    horizon` seconds after it if the robot waited there (their routes are known, so the
+    expert can step out of a corridor's traffic before it arrives)."""
+    w_future: float = 3.0
+    future_decay: float = 2.0
+    refresh_steps: int = 5
+    """The long prediction is recomputed every this many steps (and shifted in between)."""
 
 
 def _fill_inf(ctg: np.ndarray, res: float) -> np.ndarray:
@@ -162,6 +171,9 @@ class ExpertMethod:
         w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
         self._n1 = n1
         self._v2, self._w2 = v2, w2
+        self._steps = 0
+        self._long: np.ndarray | None = None  # (T, N, 2) crowd prediction from `_long_at`
+        self._long_at = 0
 
     # -- helpers --------------------------------------------------------------------------
     def _yield_seconds(
@@ -219,7 +231,39 @@ class ExpertMethod:
                 self.stage = 2
         self._prev = pos
 
+    def _future_cost(
+        self, ex: np.ndarray, ey: np.ndarray, eyaw: np.ndarray, pos: np.ndarray, yaw: float, n_steps: int
+    ) -> np.ndarray:
+        """(C,) charge for waiting at each rollout's end while people who ignore the robot walk
+        past, over (horizon, future_horizon] seconds from now."""
+        p, crowd = self.p, self.env.crowd
+        c = len(ex)
+        if not len(crowd) or p.w_future <= 0 or not crowd.ignores.any():
+            return np.zeros(c)
+        total = round(p.future_horizon / p.dt)
+        age = self._steps - self._long_at
+        if self._long is None or age >= p.refresh_steps:
+            self._long = crowd.predict(total + p.refresh_steps, p.dt, pos, yaw)
+            self._long_at, age = self._steps, 0
+        sel = crowd.ignores & crowd.started
+        fut = self._long[age + n_steps : age + total, sel]  # (T', P, 2)
+        if not fut.size:
+            return np.zeros(c)
+        discs = np.stack(
+            [
+                ex[:, None] + FOOTPRINT_OFFSETS * np.cos(eyaw[:, None]),
+                ey[:, None] + FOOTPRINT_OFFSETS * np.sin(eyaw[:, None]),
+            ],
+            -1,
+        )  # (C, 3, 2)
+        gap = np.linalg.norm(discs[:, None, :, None, :] - fut[None, :, None], axis=-1).min(axis=2)
+        gap = gap - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS  # (C, T', P)
+        t = (np.arange(fut.shape[0]) + 1) * p.dt
+        w = np.exp(-t / p.future_decay)[None, :, None]
+        return p.w_future * (np.clip(p.person_margin - gap, 0, None) * w).sum(axis=(1, 2)) * p.dt
+
     def act(self, obs: dict, info: dict) -> np.ndarray:
+        self._steps += 1
         s = self.env.state
         p = self.p
         t = self._t
@@ -273,6 +317,7 @@ class ExpertMethod:
             if self.instruction is not None and self.instruction.kind == "yield":
                 yield_bad = self._yield_seconds(x, y, yaw, pp, people[:, 3:5])
                 soft_ok &= yield_bad <= 0
+        cost = cost + self._future_cost(x[:, -1], y[:, -1], yaw[:, -1], pos, s.yaw, n_steps)
         people_ok = violation <= 0
         # Face downhill on the cost-to-go at the end (breaks ties between turning options).
         end = np.stack([x[:, -1], y[:, -1]], 1)

@@ -282,7 +282,9 @@ def _keep_away(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal
         p, d = _point_at(path0, float(b.rng.uniform(0.35, 0.65)))
         nrm = np.array([-d[1], d[0]]) * (1 if b.rng.random() < 0.5 else -1)
         half = size[1] / 2 if shape == "box" else size[0]
-        c = p + nrm * (half + FOOTPRINT_RADIUS + float(b.rng.uniform(0.25, 0.5)))
+        # Right beside the shortest path (its surface 0.05-0.3 m from the footprint of a robot
+        # on it): a robot that ignores the instruction passes well inside the distance.
+        c = p + nrm * (half + FOOTPRINT_RADIUS + float(b.rng.uniform(0.05, 0.3)))
         if b.clearance([c], start, goal)[0] < half + 0.2 or not b.inside(*c, margin=half + 0.2):
             continue
         body = (
@@ -430,13 +432,26 @@ def _wanderer(pp: _PedPlanner, start) -> Pedestrian | None:
 
 
 def _people(
-    b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal, extra_crossers: int
+    b: SceneBuilder,
+    spec: FamilySpec,
+    path0: np.ndarray,
+    start,
+    goal,
+    extra_crossers: int,
+    extra_oncoming: int = 0,
 ) -> list[Pedestrian]:
     n = int(b.rng.integers(spec.people[0], spec.people[1] + 1))
-    if n + extra_crossers == 0:
+    if n + extra_crossers + extra_oncoming == 0:
         return []
     pp = _PedPlanner(b, start, goal)
     out: list[Pedestrian] = []
+    for _ in range(extra_oncoming):
+        for _try in range(5):
+            ped = _oncoming(pp, path0)
+            if ped is not None:
+                out.append(ped)
+                break
+    n += len(out)
     fracs = [0.3 + 0.4 * k / max(1, extra_crossers - 1) for k in range(extra_crossers)]
     fracs += [float(b.rng.uniform(0.2, 0.8)) for _ in range(max(1, n // 3))]
     for f in fracs:
@@ -489,7 +504,10 @@ def finish(b: SceneBuilder, spec: FamilySpec, start, goal, instruction_kind: str
             ins = maker(b, spec, path0, start, goal)
             if ins is None:
                 raise GenerationError(f"could not place a {instruction_kind} instruction")
-    people = _people(b, spec, path0, start, goal, extra_crossers=2 if instruction_kind == "yield" else 0)
+    # A yield instruction comes with people to yield to: two crossers timed to meet the robot
+    # and one walking its route the other way.
+    y = instruction_kind == "yield"
+    people = _people(b, spec, path0, start, goal, extra_crossers=2 if y else 0, extra_oncoming=1 if y else 0)
     layout = b.layout(start, goal, people, ins)
     return dataclasses.replace(layout, meta={"shortest_path_m": path_length(path0)})
 
