@@ -58,7 +58,7 @@ class Args:
 
 
 def parse_lag(text: str) -> tuple[int, int]:
-    """"2-6" -> (2, 6); "3" -> (3, 3)."""
+    """ "2-6" -> (2, 6); "3" -> (3, 3)."""
     try:
         parts = [int(p) for p in str(text).split("-")]
     except ValueError:
@@ -155,7 +155,12 @@ if __name__ == "__main__":
     p.add_argument("--video", action="store_true")
     p.add_argument("--no-people", dest="no_people", action="store_true", help="remove all pedestrians")
     p.add_argument("--out", default=Args.out)
-    p.add_argument("--judge-noise", dest="judge_noise", type=float, default=Args.judge_noise,
-                   help="RECAST methods: oracle noise as a multiple of its defaults (0: off)")
+    p.add_argument(
+        "--judge-noise",
+        dest="judge_noise",
+        type=float,
+        default=Args.judge_noise,
+        help="RECAST methods: oracle noise as a multiple of its defaults (0: off)",
+    )
     p.add_argument("--lag", default=Args.lag, help="RECAST methods: judge latency in Δ, 'min-max'")
     main(Args(**vars(p.parse_args())))

@@ -85,7 +85,7 @@ def test_a_wall_across_the_way_is_never_driven_through():
 def test_a_short_wall_is_driven_round_without_touching_it():
     """With a way round the wall's end (route memory), the robot takes it without contact."""
     wall = Body("wall", 3.0, -1.0, 0.0, "box", (0.2, 6.0, 2.0), name="wall_1")
-    poses, _, _, info, _ = run(open_floor(bodies=(wall,)), 250)
+    _, _, _, info, _ = run(open_floor(bodies=(wall,)), 250)
     assert not info["ever_in_contact"]
     assert info["success"]
 

@@ -22,7 +22,7 @@ def test_tracker_estimates_velocity_and_keeps_identities():
         pts = np.array([[0.0, 0.0] + v_a * t, [3.0, 2.0] + v_b * t])
         tr.update(pts[::-1] if k % 2 else pts, t)  # detection order must not matter
     assert len(tr.tracks) == 2
-    vel = sorted((tuple(np.round(t.vel, 1)) for t in tr.tracks))
+    vel = sorted(tuple(np.round(t.vel, 1)) for t in tr.tracks)
     assert np.allclose(vel, sorted([tuple(v_a), tuple(v_b)]), atol=0.15)
 
 
@@ -45,7 +45,8 @@ def test_state_body_rotates_into_the_robot_frame():
     s = tr.state_body(np.array([1.0, 0.0, math.pi / 2]))  # robot faces +y
     assert s.shape == (1, 4)
     assert s[0, 0] == pytest.approx(2.5) and s[0, 1] == pytest.approx(0.0, abs=1e-9)
-    assert s[0, 2] > 0.2 and abs(s[0, 3]) < 1e-9  # moving away along the robot's x (a first estimate is damped)
+    # moving away along the robot's x (a first estimate is damped)
+    assert s[0, 2] > 0.2 and abs(s[0, 3]) < 1e-9
 
 
 def free_grid():
@@ -67,9 +68,12 @@ def test_mpc_steps_out_of_the_way_of_a_person_walking_at_it():
     seen = MPPIPlanner(CFG).solve(grid, (8.0, 0.0), people=person[None])
     assert min_gap(blind.path, person) < 0.2  # straight at them
     assert min_gap(seen.path, person) > CFG.people_hard  # it gives way
-    assert seen.terms["people"] < MPPIPlanner(CFG).evaluate(
-        blind.controls[None], grid, (8.0, 0.0), 0.0, 0.0, people=person[None]
-    )[3]["people"][0]
+    assert (
+        seen.terms["people"]
+        < MPPIPlanner(CFG).evaluate(blind.controls[None], grid, (8.0, 0.0), 0.0, 0.0, people=person[None])[3][
+            "people"
+        ][0]
+    )
 
 
 def test_people_input_is_checked():
