@@ -79,6 +79,7 @@ class JudgeAnswer:
             default).
         zone_scores: the heading query's 7 zone scores on 0..10, left to right (feeds M^H).
         gaps: passable pairs (i, j), i < j (feeds M^P).
+        through: the instructed pair to pass between, or None (see the field).
         defaulted: parts that fell back to their default because the judge gave none or
             garbage (names from `PARTS`).
         raw: the judge's raw text per query, when a real model answered (for recording).
@@ -90,6 +91,10 @@ class JudgeAnswer:
     gaps: tuple[tuple[int, int], ...] = ()
     defaulted: frozenset[str] = frozenset()
     raw: Mapping[str, str] | None = field(default=None, compare=False)
+    through: tuple[int, int] | None = None
+    """The pair the instruction asks the robot to pass between (i, j), i < j, when the gap
+    query names one (an extension of the paper's gap query: M^P boosts every passable gap
+    alike, so "pass between the two plants" needs to say which)."""
 
     def __post_init__(self) -> None:
         labels = [s.label for s in self.surfaces]
@@ -116,6 +121,10 @@ class JudgeAnswer:
                 raise ValueError(f"gap pairs must be (i, j) with 0 <= i < j, got {(i, j)}")
         if len(set(self.gaps)) != len(self.gaps):
             raise ValueError("gaps repeat a pair")
+        if self.through is not None and not (
+            len(self.through) == 2 and 0 <= self.through[0] < self.through[1]
+        ):
+            raise ValueError(f"through must be (i, j) with 0 <= i < j, got {self.through}")
         unknown = set(self.defaulted) - set(PARTS)
         if unknown:
             raise ValueError(f"defaulted names unknown parts {sorted(unknown)}; valid: {PARTS}")
@@ -145,6 +154,8 @@ class JudgeAnswer:
             "gaps": [list(p) for p in self.gaps],
             "defaulted": sorted(self.defaulted),
         }
+        if self.through is not None:
+            d["through"] = list(self.through)
         if self.raw:
             d["raw"] = dict(self.raw)
         return d

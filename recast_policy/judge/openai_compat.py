@@ -278,6 +278,9 @@ def _restrict(answer: JudgeAnswer, marks: set[int]) -> JudgeAnswer:
     """Drop verdicts and gaps on objects the model was not shown (no mark)."""
     objects = tuple(o for o in answer.objects if o.index in marks)
     gaps = tuple(p for p in answer.gaps if p[0] in marks and p[1] in marks)
-    if len(objects) == len(answer.objects) and len(gaps) == len(answer.gaps):
+    through = answer.through
+    if through is not None and not (through[0] in marks and through[1] in marks):
+        through = None
+    if len(objects) == len(answer.objects) and len(gaps) == len(answer.gaps) and through == answer.through:
         return answer
-    return dataclasses.replace(answer, objects=objects, gaps=gaps)
+    return dataclasses.replace(answer, objects=objects, gaps=gaps, through=through)

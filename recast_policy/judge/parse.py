@@ -58,6 +58,7 @@ __all__ = [
     "parse_answer",
     "parse_gaps",
     "parse_heading",
+    "parse_through",
     "parse_traversability",
 ]
 
@@ -73,6 +74,7 @@ _SURFACE_KEYS = ("surfaces", "surface", "terrain", "terrains", "ground")
 _OBJECT_KEYS = ("objects", "obstacles", "object", "marks", "boxes")
 _ZONE_KEYS = ("zones", "zone_scores", "heading", "headings", "zone", "scores")
 _GAP_KEYS = ("gaps", "passable_gaps", "gap", "pairs", "passable_pairs", "passable")
+_THROUGH_KEYS = ("through", "pass_between", "instructed_pair", "instructed_gap")
 _LABEL_KEYS = ("label", "name", "surface", "terrain", "class", "type")
 _SCORE_KEYS = ("score", "traversability", "value", "s", "cost_score")
 _INDEX_KEYS = ("index", "id", "idx", "mark", "object", "number", "i")
@@ -446,6 +448,18 @@ def parse_gaps(text: object, n_objects: int) -> tuple[tuple[int, int], ...]:
     return gaps
 
 
+def parse_through(text: object, n_objects: int) -> tuple[int, int] | None:
+    """The gap reply's optional "through" pair (the instruction's pass-between pair) or None;
+    never raises (a missing, null or malformed pair is simply no pair)."""
+    n = _n(n_objects)
+    try:
+        obj = extract_json(text)
+    except JudgeParseError:
+        return None
+    found, value = _find(obj, _THROUGH_KEYS)
+    return _pair(value, n) if found and value is not None else None
+
+
 def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
     """A combined reply (all three queries in one JSON, or a recorded `JudgeAnswer.to_dict`)
     -> `JudgeAnswer`; parts that are missing or unusable take their defaults.
@@ -476,12 +490,14 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
     found, rec = _find(obj, ("defaulted",), depth=0)
     if found and isinstance(rec, list):
         defaulted |= {p for p in rec[:8] if p in ("surfaces", "objects", "heading", "gaps")}
+    found_t, through = _find(obj, _THROUGH_KEYS)
     return JudgeAnswer(
         surfaces=surfaces or (),
         objects=objects or (),
         zone_scores=zones or (NEUTRAL_ZONE_SCORE,) * NUM_ZONES,
         gaps=gaps or (),
         defaulted=frozenset(defaulted),
+        through=_pair(through, n) if found_t and through is not None else None,
     )
 
 
@@ -517,4 +533,5 @@ def parse_answer(
     except JudgeParseError as err:
         log.warning("gap query: %s; using no gaps", err)
         dflt.add("gaps")
-    return JudgeAnswer(surfaces, objects, zones, pairs, frozenset(dflt))
+    through = parse_through(gaps, n_objects) if gaps is not None and "gaps" not in dflt else None
+    return JudgeAnswer(surfaces, objects, zones, pairs, frozenset(dflt), through=through)

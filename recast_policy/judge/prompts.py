@@ -78,10 +78,11 @@ The image is the robot's front camera view. {objects_intro}
 
 The robot is {width:.1f} m wide. Name the pairs of numbered objects with a passable gap between
 them: free, walkable ground between the two, at least {min_gap:.1f} m wide. If the instruction
-asks to pass between certain objects, include that pair when it is visible.
+asks to pass between certain objects, include that pair when it is visible and also give it
+as "through" (null otherwise).
 
 Reply with this JSON (an empty list when there is no such pair):
-{{"gaps": [[<index>, <index>], ...]}}"""
+{{"gaps": [[<index>, <index>], ...], "through": [<index>, <index>] or null}}"""
 
 
 @dataclass(frozen=True)

@@ -263,9 +263,14 @@ class RouteMemory:
         return torch.from_numpy(st.reshape(shape)), torch.from_numpy(sc.reshape(shape))
 
     # -- route ------------------------------------------------------------------------
-    def route(self, pose: np.ndarray, goal_world: np.ndarray) -> RouteGuide | None:
+    def route(
+        self, pose: np.ndarray, goal_world: np.ndarray, fences: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+    ) -> RouteGuide | None:
         """The cheapest route from the robot at world `pose` to `goal_world`, or None when the
-        memory is empty, the robot or goal lies off the grid, or every way is blocked."""
+        memory is empty, the robot or goal lies off the grid, or every way is blocked.
+
+        `fences`: world segments (a, b) that are impassable for this route only (the outer
+        sides of a pair the instruction says to pass between, so the route cannot go round)."""
         cfg = self.cfg
         pose = np.asarray(pose, float)
         goal = np.asarray(goal_world, float).reshape(2)
@@ -287,6 +292,16 @@ class RouteMemory:
         near_robot = ((centres - pose[:2]) ** 2).sum(-1) <= cfg.free_radius**2
         near_goal = ((centres - goal) ** 2).sum(-1) <= cfg.goal_radius**2
         near_robot[tuple(r_ij - lo)] = near_goal[tuple(g_ij - lo)] = True
+        for a, b in fences:
+            a, b = np.asarray(a, float), np.asarray(b, float)
+            n_pts = max(2, math.ceil(np.linalg.norm(b - a) / (0.5 * cfg.resolution)) + 1)
+            pts = a[None] + np.linspace(0.0, 1.0, n_pts)[:, None] * (b - a)[None]
+            fij = self.index(pts) - lo
+            for di in (-1, 0, 1):
+                for dj in (-1, 0, 1):
+                    q = fij + np.array([di, dj])
+                    ok = (q[:, 0] >= 0) & (q[:, 0] < h) & (q[:, 1] >= 0) & (q[:, 1] < w)
+                    passable[q[ok, 0], q[ok, 1]] = False
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
         passable = passable | near_robot | near_goal
         idx = np.arange(h * w).reshape(h, w)

@@ -91,6 +91,9 @@ class NavigatorConfig:
     """The route memory (`recast_policy.planning.route`, a named addition to the method): what
     the robot has seen, in the world frame, and a Dijkstra route through it that the MPC
     follows. None: the memoryless planner (the pivot map carried by odometry only)."""
+    gate_beyond: float = 1.0
+    """Metres past the instructed pass-between pair ("through") the route aims at before it
+    turns to the goal."""
     memory_in_grid: bool = True
     """Fill the MPC grid's unknown cells (beside and behind the camera's view, its blind strip)
     from the route memory, so the MPC plans turns over ground it has seen (needs `route`)."""
@@ -168,6 +171,8 @@ class RecastMPCNavigator:
         self._people: np.ndarray = np.zeros((0, 2))
         self._stall = 0
         self._decide_pose: np.ndarray | None = None
+        self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
+        self._gate_done = False
         self.pivot: PivotMaps | None = None
         self.plan: Plan | None = None
         self.plan_pose: np.ndarray | None = None
@@ -244,7 +249,9 @@ class RecastMPCNavigator:
         if tick.new_pivot or self.pivot is None:
             t = time.perf_counter()
             self.pivot = self._pivot_maps(tick)
+            self._update_gate(tick, pose_now)
             times["pivot_maps"] = _ms(t)
+        self._check_gate(pose_now)
         pv = self.pivot
         t = time.perf_counter()
         cur = self._current_maps(frame, pv)
@@ -322,12 +329,54 @@ class RecastMPCNavigator:
         c, s = math.cos(pose[2]), math.sin(pose[2])
         gx, gy = float(goal[0]), float(goal[1])
         goal_world = np.array([pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy])
-        guide = self.memory.route(pose, goal_world)
+        target, fences = goal_world, ()
+        if self._gate is not None:
+            a, b, nrm = self._gate
+            e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
+            target = (a + b) / 2 + cfg.gate_beyond * nrm
+            fences = ((a - 0.3 * e, a - 4.0 * e), (b + 0.3 * e, b + 4.0 * e))
+        guide = self.memory.route(pose, target, fences)
+        if guide is None and self._gate is not None:
+            guide = self.memory.route(pose, goal_world)
         self.record.route = guide
         if guide is None:
             return None
         aim = torch.as_tensor(guide.to_body(guide.view_point, pose), dtype=torch.float32)
         return RouteTarget(field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance)
+
+    def _update_gate(self, tick: TickState, pose: np.ndarray) -> None:
+        """A pivot answer naming the instruction's pass-between pair ("through") fixes the gate
+        the route must cross, in the world frame (the pair's ground points)."""
+        pivot = tick.pivot
+        if pivot is None or self._gate_done or pivot.answer.through is None or self.memory is None:
+            return
+        i, j = pivot.answer.through
+        dets = pivot.detections
+        if j >= len(dets) or dets[i].ground_xy is None or dets[j].ground_xy is None:
+            return
+        pp = np.asarray(pivot.frame.pose, float)
+        c, sn = math.cos(pp[2]), math.sin(pp[2])
+        a, b = (
+            np.array([pp[0] + c * g[0] - sn * g[1], pp[1] + sn * g[0] + c * g[1]])
+            for g in (dets[i].ground_xy, dets[j].ground_xy)
+        )
+        e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
+        nrm = np.array([-e[1], e[0]])
+        if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
+            nrm = -nrm  # from the robot's side through the gap
+        self._gate = (a, b, nrm)
+
+    def _check_gate(self, pose: np.ndarray) -> None:
+        """The gate is done once the robot's centre is past the segment between the pair."""
+        if self._gate is None:
+            return
+        a, b, nrm = self._gate
+        side = float(np.dot(pose[:2] - (a + b) / 2, nrm))
+        e = b - a
+        along = float(np.dot(pose[:2] - a, e)) / max(float(np.dot(e, e)), 1e-9)
+        if side > 0.1 and -0.1 <= along <= 1.1:
+            log.debug("passed the instructed gap")
+            self._gate, self._gate_done = None, True
 
     def _pivot_maps(self, tick: TickState) -> PivotMaps:
         """Grounding + the judge's answer on the pivot frame -> the four components and maps."""

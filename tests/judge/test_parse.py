@@ -327,3 +327,21 @@ def test_fuzz_near_valid_traversability(surfaces, objects, n):
         and math.isfinite(o["score"])
     }
     assert expected <= {o.index for o in got_objects}
+
+
+def test_the_instructed_pair_is_read_from_the_gap_reply():
+    trav = '{"surfaces": [], "objects": []}'
+    a = parse_answer(trav, None, '{"gaps": [[0, 2]], "through": [2, 0]}', 3)
+    assert a.gaps == ((0, 2),) and a.through == (0, 2)
+    for bad in (
+        '{"gaps": [], "through": [1, 1]}',
+        '{"gaps": [], "through": [0, 9]}',
+        '{"gaps": [], "through": "x"}',
+    ):
+        assert parse_answer(trav, None, bad, 3).through is None
+    assert parse_answer(trav, None, '{"gaps": []}', 3).through is None
+    assert parse_answer(trav, None, "garbage", 3).through is None
+    back = answer_from_dict(json.loads(json.dumps(a.to_dict())), 3)
+    assert back.through == (0, 2)
+    with pytest.raises(ValueError, match="through"):
+        JudgeAnswer(through=(2, 1))

@@ -129,3 +129,19 @@ def test_zero_and_hundreds_of_objects():
     for layout in (open_floor(), open_floor(bodies=boxes)):
         _, actions, _, info, _ = run(layout, 40)
         assert np.isfinite(actions).all() and not info["ever_in_contact"]
+
+
+def test_pass_between_goes_through_the_named_pair():
+    """The straight line to the goal passes beside the pair; the instruction (the judge's
+    "through" pair) takes the route between them."""
+    plants = (
+        Body("plant", 3.5, 1.0, 0.0, "cylinder", (0.25, 1.0), name="plant_1"),
+        Body("plant", 3.5, 2.9, 0.0, "cylinder", (0.25, 1.0), name="plant_2"),
+    )
+    ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
+    poses, _, _, info, _ = run(open_floor(bodies=plants, instruction=ins, goal=(8.0, 0.0)), 300)
+    assert info["success"] and info["episode_metrics"]["compliant"] and not info["ever_in_contact"]
+    # Without the instruction the robot drives straight past the pair's right side.
+    poses0, *_ = run(open_floor(bodies=plants, goal=(8.0, 0.0)), 300)
+    at = lambda p: float(np.interp(3.5, p[:, 0], p[:, 1]))  # noqa: E731
+    assert 1.25 < at(poses) < 2.65 and at(poses0) < 0.75
