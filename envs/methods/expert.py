@@ -339,7 +339,8 @@ class ExpertMethod:
         if self.keep_fp is not None:
             dk = self.keep_fp.sdf(discs.reshape(-1, 2)).reshape(c, n_steps, 3).min(axis=2) - FOOTPRINT_RADIUS
             limit = self.instruction.distance + 0.1
-            static_ok &= (dk.min(axis=1) > limit) | (dk[:, 0] <= limit) & (dk[:, -1] > dk[:, 0])
+            # Inside the limit already (pushed there by people): only ways that never go deeper.
+            static_ok &= (dk.min(axis=1) > limit) | (dk[:, 0] <= limit) & (dk.min(axis=1) >= dk[:, 0] - 0.005)
         if self.preferred is not None:
             off = self.layout.terrain_label_at(centres).reshape(c, n_steps) != self._labels.index(
                 self.preferred
@@ -352,8 +353,13 @@ class ExpertMethod:
             "people_ok": int(people_ok.sum()),
             "ok": int(ok.sum()),
         }
+        safe = static_ok & people_ok
         if ok.any():
             k = int(np.argmin(np.where(ok, cost, np.inf)))
+        elif safe.any():
+            # The yield rule or a speed cap leaves nothing that keeps the people margins: the
+            # margins win (a collision is the worse failure); the rule's breach is kept short.
+            k = int(np.argmin(np.where(safe, 20.0 * yield_bad + cost, np.inf)))
         elif static_ok.any():
             # Nothing keeps every margin: least intrusion first, keeping the speed caps and the
             # yield rule where any such rollout exists, then the usual cost.

@@ -94,9 +94,12 @@ class NavigatorConfig:
     gate_beyond: float = 1.0
     """Metres past the instructed pass-between pair ("through") the route aims at before it
     turns to the goal."""
-    memory_in_grid: bool = True
+    memory_in_grid: bool = False
     """Fill the MPC grid's unknown cells (beside and behind the camera's view, its blind strip)
-    from the route memory, so the MPC plans turns over ground it has seen (needs `route`)."""
+    from the route memory, so the MPC plans turns over ground it has seen (needs `route`).
+    Off by default: measured on dynanav85 it cost SR (45.9 vs 58.8 with it off, same code
+    otherwise): the memory's 0.2 m cells next to racks and walls block the rotation sweep and
+    the robot backs off again and again in narrow aisles."""
     people: TrackerConfig | None = field(default_factory=TrackerConfig)
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
