@@ -97,9 +97,9 @@ class NavigatorConfig:
     memory_in_grid: bool = False
     """Fill the MPC grid's unknown cells (beside and behind the camera's view, its blind strip)
     from the route memory, so the MPC plans turns over ground it has seen (needs `route`).
-    Off by default: measured on dynanav85 it cost SR (45.9 vs 58.8 with it off, same code
-    otherwise): the memory's 0.2 m cells next to racks and walls block the rotation sweep and
-    the robot backs off again and again in narrow aisles."""
+    Off by default: measured on dynanav85 (suite 7094f5739af51aff) it cost SR, 45.9 with it
+    against 63.5 without (compliance 76.6 against 68.8): the memory's 0.2 m cells next to racks
+    and walls block the rotation sweep and the robot backs off again and again in aisles."""
     people: TrackerConfig | None = field(default_factory=TrackerConfig)
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
@@ -396,10 +396,12 @@ class RecastMPCNavigator:
             radius = o.radius.clone()
             r = radius[0, :n]
             # A keep-away radius is a distance from the object's surface; the hole is centred
-            # on the ground point (the box's bottom centre), so its own half-width is added.
+            # on the ground point (the middle of the box's bottom edge, on the near face), so
+            # the object's own extent is added: its half-width across, and as much again for
+            # the depth behind the face the image cannot show (a square footprint assumed).
             hw = object_half_widths(o, cfg.acmap.camera)[0, :n]
             keep = ~people & (r > 0)
-            r = torch.where(keep, r + hw + cfg.keep_away_margin, r)
+            r = torch.where(keep, r + 2.0 * hw + cfg.keep_away_margin, r)
             radius[0, :n] = torch.where(people, r.clamp_min(cfg.person_radius), r)
             inputs = dataclasses.replace(inputs, objects=dataclasses.replace(o, radius=radius))
         probs = self._probs(pivot.frame, inputs.labels)
