@@ -5,7 +5,8 @@ simulator grounding, default MPC) with ONE torch thread on the first `--steps` e
 a few `dynanav85` episodes and reports, per Δ decision, the median of each stage recorded by
 the navigator: the scheduler tick, the current-frame refresh (re-detection, matching,
 segmentation, M^T/M^C, M_score,cur), the MPC grid (pivot carried + depth obstacles), the
-plan (MPPI + veto + rules) and their total (the control step), plus the pivot-map build
+route memory (record + Dijkstra + field), the person tracker, the plan (MPPI + veto + rules)
+and the whole decision less the pivot-map build (the control step), plus the pivot-map build
 that runs when a new answer arrives. The env's own time is excluded.
 
     python scripts/bench_control.py [--episodes 8] [--steps 200] [--out outputs/bench_control.json]
@@ -55,9 +56,10 @@ def main(args: Args) -> dict:
             rec = method.nav.record
             if rec is not last and "plan" in rec.timings_ms:
                 t = rec.timings_ms
-                step = t["scheduler"] + t["current_maps"] + t["grid"] + t["plan"]
+                # Everything of the decision except the pivot-map build (once per answer).
+                step = t["total"] - t.get("pivot_maps", 0.0)
                 stages.setdefault("control step (target <= 30 ms)", []).append(step)
-                for k in ("scheduler", "current_maps", "grid", "plan", "pivot_maps"):
+                for k in ("scheduler", "current_maps", "grid", "route", "people", "plan", "pivot_maps"):
                     if k in t:
                         stages.setdefault(k, []).append(t[k])
             obs, _, term, trunc, info = env.step(action)

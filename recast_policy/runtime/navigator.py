@@ -291,6 +291,7 @@ class RecastMPCNavigator:
                 self.record.grid = grid
             times["route"] = _ms(t)
         people = None
+        t = time.perf_counter()
         if self.tracker is not None:
             pose = np.asarray(frame.pose, float)
             c, sn = math.cos(pose[2]), math.sin(pose[2])
@@ -300,6 +301,7 @@ class RecastMPCNavigator:
             )
             self.tracker.update(world, frame.step * cfg.env_dt)
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
+        times["people"] = _ms(t)
         t = time.perf_counter()
         self.plan = self.planner.plan(
             grid, goal, self.v_prev, self.w_prev, route=route, people=people, stalled=self._stall
