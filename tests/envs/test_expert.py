@@ -1,0 +1,75 @@
+"""The privileged expert on explicit scenarios (the scenario API)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from envs.layout import Body, Instruction, Pedestrian, SceneLayout
+from envs.methods import make_method
+from envs.nav_env import RecastNavEnv
+
+
+def floor(**kw) -> SceneLayout:
+    base = SceneLayout(
+        "office",
+        (-2.0, 14.0, -5.0, 5.0),
+        "carpet",
+        (0.5, 0.3, 0.3, 1),
+        (),
+        (),
+        (),
+        (0.0, 0.0, 0.0),
+        (9.0, 0.0),
+    )
+    return dataclasses.replace(base, **kw)
+
+
+def rollout(layout: SceneLayout, method: str = "expert", steps: int = 400) -> dict:
+    env = RecastNavEnv("office")
+    m = make_method(method)
+    obs, info = env.reset(options={"layout": layout})
+    m.reset(obs, info, env)
+    touched = False
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(m.act(obs, info))
+        touched |= bool(info["in_contact"])
+        if term or trunc:
+            break
+    env.close()
+    return {**info["episode_metrics"], "ever_in_contact": touched} if "episode_metrics" in info else info
+
+
+def test_the_expert_needs_the_environment():
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": floor()})
+    with pytest.raises(ValueError, match="privileged"):
+        make_method("expert").reset(obs, info, None)
+    env.close()
+
+
+def test_it_goes_round_a_wall_through_its_gap():
+    walls = (
+        Body("wall", 4.0, -2.75, 0.0, "box", (0.2, 4.5, 2.0), name="wall_1"),
+        Body("wall", 4.0, 3.25, 0.0, "box", (0.2, 3.5, 2.0), name="wall_2"),
+    )  # a 1.0 m gap at y = 0..1
+    m = rollout(floor(bodies=walls))
+    assert m["success"] and not m["ever_in_contact"] and not m["collision"]
+
+
+def test_keep_away_is_kept_only_when_instructed():
+    cart = Body("medical cart", 4.5, 0.7, 0.0, "box", (0.9, 0.6, 1.0), name="medical_cart_1")
+    ins = Instruction(
+        "keep_away", "Stay at least 1.0 m away from the medical cart.", objects=(cart.name,), distance=1.0
+    )
+    told = rollout(floor(bodies=(cart,), instruction=ins))
+    blind = rollout(floor(bodies=(cart,), instruction=ins), method="expert_no_instruction")
+    assert told["success"] and told["compliant"]
+    assert blind["success"] and blind["compliant"] is False
+
+
+def test_it_gets_out_of_the_way_of_someone_who_ignores_it():
+    walker = Pedestrian(((9.0, 0.0), (-1.5, 0.0)), speed=1.2, ignores_robot=True, loop=False)
+    m = rollout(floor(pedestrians=(walker,)))
+    assert m["success"] and not m["collision"] and m["min_person_dist"] > 0.2
