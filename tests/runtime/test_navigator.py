@@ -145,3 +145,11 @@ def test_pass_between_goes_through_the_named_pair():
     poses0, *_ = run(open_floor(bodies=plants, goal=(8.0, 0.0)), 300)
     at = lambda p: float(np.interp(3.5, p[:, 0], p[:, 1]))  # noqa: E731
     assert 1.25 < at(poses) < 2.65 and at(poses0) < 0.75
+
+
+def test_a_goal_inside_an_obstacle_is_approached_but_never_entered():
+    crate = Body("box", 6.0, 0.0, 0.0, "box", (1.2, 1.2, 1.0), name="box_1")
+    poses, _, _, info, _ = run(open_floor(bodies=(crate,), goal=(6.0, 0.0)), 250)
+    assert not info["ever_in_contact"]
+    assert poses[:, 0].max() < 6.0 - 0.6 - 0.25 + 0.02  # the front never past the crate's face
+    assert poses[:, 0].max() > 3.0  # it did drive toward it
