@@ -2,10 +2,11 @@
 
     python scripts/eval.py --method=expert --suite=dynanav85 [--limit=N] [--seed-offset=S]
                            [--workers=W] [--video] [--no-people] --out=DIR
+                           mpc only: [--judge-noise=X] [--lag=MIN-MAX] [--no-route]
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
 interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json
-and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction.
+and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction, mpc.
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ class Args:
     """RECAST methods: the oracle judge's noise as a multiple of its documented defaults."""
     lag: str = "2-6"
     """RECAST methods: the judge's latency range in Δ, "min-max" (one number: fixed)."""
+    no_route: bool = False
+    """RECAST methods, ablation: no route memory (the MPC aims at the goal's straight line)."""
 
 
 def parse_lag(text: str) -> tuple[int, int]:
@@ -89,7 +92,7 @@ def main(args: Args) -> dict:
         raise SystemExit("--workers must be >= 1")
     kwargs: dict = {}
     if args.method in RECAST_METHODS:
-        kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag)}
+        kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag), "route": not args.no_route}
         if args.judge_noise < 0:
             raise SystemExit("--judge-noise must be >= 0")
     out = Path(args.out)
@@ -163,4 +166,7 @@ if __name__ == "__main__":
         help="RECAST methods: oracle noise as a multiple of its defaults (0: off)",
     )
     p.add_argument("--lag", default=Args.lag, help="RECAST methods: judge latency in Δ, 'min-max'")
+    p.add_argument(
+        "--no-route", dest="no_route", action="store_true", help="RECAST methods: ablate the route memory"
+    )
     main(Args(**vars(p.parse_args())))

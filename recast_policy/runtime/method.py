@@ -8,6 +8,7 @@ simulator grounding backends, the embedded default. A method reads the observati
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from typing import Any
 
@@ -52,6 +53,7 @@ class RecastMPCMethod:
         judge_noise: float = 1.0,
         lag: tuple[int, int] = (2, 6),
         config: NavigatorConfig | None = None,
+        route: bool = True,
     ) -> None:
         lo, hi = (int(v) for v in lag)
         if not 1 <= lo <= hi:
@@ -59,6 +61,8 @@ class RecastMPCMethod:
         self.noise = scaled_noise(float(judge_noise))
         self.lag = (lo, hi)
         self.config = config or NavigatorConfig()
+        if not route:  # ablation: the memoryless planner
+            self.config = dataclasses.replace(self.config, route=None)
         self.nav: RecastMPCNavigator | None = None
 
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
