@@ -34,6 +34,7 @@ the AC-map cost grid of the current step; the memory only tells the MPC which wa
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import dataclass
@@ -134,7 +135,7 @@ class RouteGuide:
     def body_field(self, pose: np.ndarray, bev: BEVConfig) -> torch.Tensor:
         """(nx, ny) float32 cost-to-go at the BEV cell centres of the body frame at `pose`
         (bilinear; beyond the crop its border values)."""
-        cells = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
+        cells = _cells(bev)
         c, s = math.cos(pose[2]), math.sin(pose[2])
         wx = pose[0] + c * cells[:, 0] - s * cells[:, 1]
         wy = pose[1] + s * cells[:, 0] + c * cells[:, 1]
@@ -148,6 +149,14 @@ class RouteGuide:
         return out[0, 0]
 
 
+@functools.lru_cache(maxsize=4)
+def _cells(bev: BEVConfig) -> np.ndarray:
+    """(nx * ny, 2) float64 body-frame BEV cell centres (read-only)."""
+    out = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
+    out.setflags(write=False)
+    return out
+
+
 class RouteMemory:
     """World-frame observation memory and Dijkstra route (module docstring). One per episode:
     call `reset` between episodes."""
@@ -155,7 +164,7 @@ class RouteMemory:
     def __init__(self, cfg: RouteConfig | None = None, bev: BEVConfig | None = None) -> None:
         self.cfg = cfg or RouteConfig()
         self.bev = bev or BEVConfig()
-        self._cells = bev_cell_centres(self.bev, torch.float64).reshape(-1, 2).numpy()
+        self._cells = _cells(self.bev)
         self.n = math.ceil(self.cfg.extent / self.cfg.resolution)
         self.reset()
 
