@@ -174,3 +174,17 @@ def test_boxed_in_robot_backs_off_over_free_cells_only():
     boxed = dataclasses.replace(grid, blocked=((x > 0.1) | (x < -0.05))[None].clone())
     statuses = [pl.plan(boxed, (5.0, 0.0)).status for _ in range(CFG.stuck_rotate_after + 3)]
     assert PlanStatus.BACK_OFF not in statuses and PlanStatus.GO not in statuses
+
+
+def test_a_stalled_robot_backs_off_then_turns_the_other_way():
+    grid = current_grid(free)
+    pl = planner()
+    assert pl.plan(grid, (5.0, 0.0)).status == PlanStatus.GO
+    # the base refused two Delta of that motion (contact): reverse over free cells
+    back = pl.plan(grid, (5.0, 0.0), stalled=2)
+    assert back.status == PlanStatus.BACK_OFF
+    # still stuck after backing off: turn, the other way from any ongoing rotation
+    turn = pl.plan(grid, (5.0, 0.0), stalled=3)
+    assert turn.status == PlanStatus.ROTATE and turn.rotate in (-1, 1)
+    # moving again: back to normal planning
+    assert pl.plan(grid, (5.0, 0.0), stalled=0).status == PlanStatus.GO
