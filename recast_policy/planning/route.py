@@ -173,6 +173,9 @@ class RouteMemory:
         self.origin: np.ndarray | None = None  # world (x, y) of cell (0, 0)'s corner
         self.state = np.zeros((self.n, self.n), np.int8)
         self.cost = np.zeros((self.n, self.n), np.float32)
+        self.semantic = np.zeros((self.n, self.n), bool)
+        """Blocked by the map itself (an obstacle hole, a keep-away zone, forbidden ground), not
+        by a depth obstacle."""
         self._lo = np.array([self.n, self.n])
         self._hi = np.array([-1, -1])
 
@@ -200,6 +203,7 @@ class RouteMemory:
         blocked: torch.Tensor,
         cost: torch.Tensor,
         people: np.ndarray | None = None,
+        semantic: torch.Tensor | None = None,
     ) -> int:
         """Record one frame.
 
@@ -210,6 +214,8 @@ class RouteMemory:
             blocked: (nx, ny) bool body-frame cells that are blocked.
             cost: (nx, ny) float body-frame cell cost in [0, 1].
             people: (P, 2) body-frame ground points of detected people (nothing recorded near).
+            semantic: optional (nx, ny) bool body-frame cells blocked by the map itself (not by
+                depth), recorded as `semantic` with the same share rule.
         Returns:
             the number of world cells written.
         """
@@ -247,13 +253,17 @@ class RouteMemory:
         state = self.state.reshape(-1)
         state[uniq] = np.where(share >= self.cfg.blocked_share, BLOCKED, FREE)
         self.cost.reshape(-1)[uniq] = mean_cost
+        if semantic is not None:
+            sem = semantic.reshape(-1).numpy().astype(np.float64)[obs][ok]
+            self.semantic.reshape(-1)[uniq] = np.bincount(inv, weights=sem) / cnt >= self.cfg.blocked_share
         self._lo = np.minimum(self._lo, ij.min(0))
         self._hi = np.maximum(self._hi, ij.max(0))
         return len(uniq)
 
-    def body_layers(self, pose: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+    def body_layers(self, pose: np.ndarray, semantic_only: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """The memory at the BEV cell centres of the body frame at world `pose`: `(state
-        (nx, ny) int8 UNKNOWN/FREE/BLOCKED, score (nx, ny) float32 = 1 - remembered cost)`."""
+        (nx, ny) int8 UNKNOWN/FREE/BLOCKED, score (nx, ny) float32 = 1 - remembered cost)`.
+        `semantic_only`: only the cells the map itself blocked, as BLOCKED; all else UNKNOWN."""
         shape = (self.bev.nx, self.bev.ny)
         if self.origin is None:
             return torch.zeros(shape, dtype=torch.int8), torch.zeros(shape)
@@ -267,7 +277,10 @@ class RouteMemory:
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         st = np.zeros(len(cells), np.int8)
         sc = np.zeros(len(cells), np.float32)
-        st[ok] = self.state[ij[ok, 0], ij[ok, 1]]
+        if semantic_only:
+            st[ok] = np.where(self.semantic[ij[ok, 0], ij[ok, 1]], BLOCKED, UNKNOWN)
+        else:
+            st[ok] = self.state[ij[ok, 0], ij[ok, 1]]
         sc[ok] = 1.0 - self.cost[ij[ok, 0], ij[ok, 1]]
         return torch.from_numpy(st.reshape(shape)), torch.from_numpy(sc.reshape(shape))
 

@@ -94,12 +94,15 @@ class NavigatorConfig:
     gate_beyond: float = 1.0
     """Metres past the instructed pass-between pair ("through") the route aims at before it
     turns to the goal."""
-    memory_in_grid: bool = False
-    """Fill the MPC grid's unknown cells (beside and behind the camera's view, its blind strip)
-    from the route memory, so the MPC plans turns over ground it has seen (needs `route`).
-    Off by default: measured on dynanav85 (suite 7094f5739af51aff) it cost SR, 45.9 with it
-    against 63.5 without (compliance 76.6 against 68.8): the memory's 0.2 m cells next to racks
-    and walls block the rotation sweep and the robot backs off again and again in aisles."""
+    memory_in_grid: str = "off"
+    """What of the route memory fills the MPC grid's unknown cells (beside and behind the
+    camera's view, its blind strip; needs `route`): "off"; "semantic", only the cells the map
+    itself blocked (keep-away zones, obstacle holes, forbidden ground), so the robot does not
+    cut into them once they leave the view; "all", every remembered cell, free and blocked.
+    Measured on dynanav85 (suite 7094f5739af51aff), SR / compliance: "off" 61.2 / 71.9,
+    "semantic" 56.5 / 68.8, "all" 45.9 / 76.6 (an earlier build, "off" 63.5 / 68.8 then). With
+    "all" the memory's 0.2 m cells next to racks and walls block the rotation sweep and the
+    robot backs off again and again in aisles; "semantic" gained nothing either. Off."""
     people: TrackerConfig | None = field(default_factory=TrackerConfig)
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
@@ -108,6 +111,12 @@ class NavigatorConfig:
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
     camera does not look, so the instruction's heading and gap guidance would be lost)."""
+
+    def __post_init__(self) -> None:
+        if self.memory_in_grid not in ("off", "semantic", "all"):
+            raise ValueError(
+                f"memory_in_grid must be 'off', 'semantic' or 'all', got {self.memory_in_grid!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -285,8 +294,10 @@ class RecastMPCNavigator:
         if self.memory is not None:
             t = time.perf_counter()
             route = self._route(frame, depth, obstacles[0], cur.score[0], goal)
-            if cfg.memory_in_grid:
-                state, score = self.memory.body_layers(np.asarray(frame.pose, float))
+            if cfg.memory_in_grid != "off":
+                state, score = self.memory.body_layers(
+                    np.asarray(frame.pose, float), semantic_only=cfg.memory_in_grid == "semantic"
+                )
                 grid = with_memory(grid, state, score, keep_clear=_footprint_zone(cfg))
                 self.record.grid = grid
             times["route"] = _ms(t)
@@ -330,7 +341,7 @@ class RecastMPCNavigator:
         blocked = obstacles | (ground & (score_cur < thr))
         cost = 1.0 - score_cur.clamp(0.0, 1.0)
         pose = np.asarray(frame.pose, float)
-        self.memory.update(pose, observed, blocked, cost, self._people)
+        self.memory.update(pose, observed, blocked, cost, self._people, semantic=ground & (score_cur < thr))
         c, s = math.cos(pose[2]), math.sin(pose[2])
         gx, gy = float(goal[0]), float(goal[1])
         goal_world = np.array([pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy])

@@ -147,3 +147,26 @@ def test_the_planner_follows_the_route_through_a_gap():
     plan = TrainingFreePlanner(CFG, ACM).plan(grid, (6.0, 0.0), route=route)
     assert plan.status == PlanStatus.GO
     assert float(plan.waypoints[-1, 1]) > 0.8  # toward the gap on the left
+
+
+def test_semantic_layer_recalls_only_what_the_map_blocked():
+    mem = RouteMemory(RouteConfig(), BEV)
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 6.0
+    wall = (x > 3.0) & (x < 3.3)  # a depth obstacle
+    zone = torch.hypot(x - 2.0, y - 2.0) < 0.6  # a keep-away zone on the map
+    mem.update(np.zeros(3), observed, wall | zone, torch.zeros(SHAPE), semantic=zone)
+    state, _ = mem.body_layers(np.zeros(3), semantic_only=True)
+    i = lambda v: int((v - BEV.x_min) / BEV.resolution)  # noqa: E731
+    j = lambda v: int((v - BEV.y_min) / BEV.resolution)  # noqa: E731
+    assert state[i(2.0), j(2.0)] == BLOCKED and state[i(3.15), j(0.0)] == UNKNOWN
+    assert state[i(1.0), j(0.0)] == UNKNOWN  # free ground is not recalled in this mode
+    full, _ = mem.body_layers(np.zeros(3))
+    assert full[i(3.15), j(0.0)] == BLOCKED and full[i(1.0), j(0.0)] == FREE
+
+
+def test_navigator_config_names_a_bad_memory_mode():
+    from recast_policy.runtime.navigator import NavigatorConfig
+
+    with pytest.raises(ValueError, match="memory_in_grid"):
+        NavigatorConfig(memory_in_grid="sometimes")
