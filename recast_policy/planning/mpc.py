@@ -10,7 +10,10 @@ noise. The cost of a rollout (every term O(1), see `MPCConfig`):
       + w_smooth mean_h [(du_v / a_max Delta)^2 + (du_w / alpha_max Delta)^2]       smoothness
       + w_turn mean_t (w_t / w_max)^2                                              turn effort
 
-with d_h the distance of waypoint h to the goal (body frame, possibly beyond the grid) and
+plus, with tracked people (`solve(people=)`, a named addition), their constant-velocity
+predictions' intrusion cost (`MPPIPlanner._people_term`), with d_h the distance of waypoint h
+to the goal (body frame, possibly beyond the grid; with a route field, `solve(field=)`, its
+cost-to-go instead) and
 c = 1 - clamp(M_score / gamma, 0, 1) the cell cost (`CostGrid.cell_cost`). A rollout is
 infeasible, whatever its cost, when any footprint disc centre at any internal step (0.1 m
 apart at full speed, i.e. already densified) touches a blocked cell, or when its centre

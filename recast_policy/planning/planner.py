@@ -23,6 +23,11 @@ in this order (the first rule that fires wins):
    the current view it is STOP_UNVERIFIED.
 6. GO with the trajectory.
 
+With a route (`plan(route=)`, the route memory's guide), the route point a little ahead
+stands for the goal in rules 2-4 and the route's cost-to-go for the distance; rule 1 and the
+veto keep the real goal. `plan(stalled=)` backs the robot off (or turns it the other way) when
+the base refused two Delta of a moving plan.
+
 The rotate-in-place rule (DESIGN.md "Scoring details": "the robot rotates in place toward
 the goal side with the lower cost"): each direction s (left, right) gets
 J_s = (angle to turn toward the goal in direction s) / pi + `rotate_side_weight` * (mean cell
