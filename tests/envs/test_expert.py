@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
+from floors import open_floor
 
 from envs.layout import Body, Instruction, Pedestrian, SceneLayout
 from envs.methods import make_method
@@ -12,18 +11,7 @@ from envs.nav_env import RecastNavEnv
 
 
 def floor(**kw) -> SceneLayout:
-    base = SceneLayout(
-        "office",
-        (-2.0, 14.0, -5.0, 5.0),
-        "carpet",
-        (0.5, 0.3, 0.3, 1),
-        (),
-        (),
-        (),
-        (0.0, 0.0, 0.0),
-        (9.0, 0.0),
-    )
-    return dataclasses.replace(base, **kw)
+    return open_floor(**{"goal": (9.0, 0.0), **kw})
 
 
 def rollout(layout: SceneLayout, method: str = "expert", steps: int = 400) -> dict:

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import gymnasium as gym
 import numpy as np
 import pytest
+from floors import open_floor
 
 import envs  # noqa: F401  (registers the env ids)
 from envs.layout import Body, Instruction, SceneLayout, TerrainPatch
@@ -22,21 +21,6 @@ def navigator(seed: int = 0, latency: tuple[int, int] = (2, 2)) -> RecastMPCNavi
     judge = OracleJudge(OracleConfig(noise=OracleNoise.off(), latency_delta=latency), seed=seed)
     sched = JudgeScheduler.simulated(judge, seed, latency_delta=latency)
     return RecastMPCNavigator(sched, make_segmenter("sim"), make_detector("sim"))
-
-
-def open_floor(**kw) -> SceneLayout:
-    base = SceneLayout(
-        "office",
-        (-2.0, 14.0, -5.0, 5.0),
-        "carpet",
-        (0.5, 0.3, 0.3, 1),
-        (),
-        (),
-        (),
-        (0.0, 0.0, 0.0),
-        (8.0, 0.0),
-    )
-    return dataclasses.replace(base, **kw)
 
 
 def only_whitelisted(obs: dict, info: dict) -> tuple[dict, dict]:
