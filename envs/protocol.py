@@ -23,11 +23,25 @@ from envs.methods import make_method
 from envs.nav_env import RecastNavEnv
 from envs.scenes import SPECS, generate
 
-__all__ = ["SUITES", "EpisodeSpec", "run_episode", "suite_episodes", "suite_hash", "summarize"]
+__all__ = [
+    "FROZEN",
+    "SUITES",
+    "EpisodeSpec",
+    "check_frozen",
+    "run_episode",
+    "suite_episodes",
+    "suite_hash",
+    "summarize",
+]
 
 SUITES: dict[str, dict[str, int]] = {
     "dynanav85": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10}
 }
+FROZEN: dict[str, str] = {"dynanav85": "ee76e497651cf640"}
+"""Frozen suites and their `suite_hash` at seed offset 0 (frozen 2026-12-13). The hash covers
+every episode's layout and the dynamics and metrics they run under, so any change to the
+generators, the robot, the pedestrians or the metrics changes it: such a change is a new suite
+name in `SUITES`, never a silent edit of a frozen one (`check_frozen`)."""
 FAMILY_ORDER = ("hospital", "office", "warehouse", "outdoor")
 KIND_ORDER = ("preferred_terrain", "pass_between", "forbidden_terrain", "keep_away", "yield")
 
@@ -111,6 +125,19 @@ def suite_hash(suite: str, offset: int = 0) -> str:
         h.update(json.dumps(asdict(spec), sort_keys=True).encode())
         h.update(episode_layout(spec).digest().encode())
     return h.hexdigest()[:16]
+
+
+def check_frozen(suite: str) -> str:
+    """Return the suite's hash at offset 0; raise if a frozen suite's definition has changed."""
+    got = suite_hash(suite, 0)
+    want = FROZEN.get(suite)
+    if want is not None and got != want:
+        raise RuntimeError(
+            f"suite {suite!r} is frozen at hash {want}, but this code defines it as {got}: a change "
+            "to its generators, dynamics or metrics must go under a new suite name in "
+            "envs.protocol.SUITES, never into a frozen suite"
+        )
+    return got
 
 
 def episode_record(spec: EpisodeSpec, layout: SceneLayout, method: str, info_end: dict, steps: int) -> dict:

@@ -24,8 +24,10 @@ from tqdm import tqdm
 
 from envs.methods import METHODS
 from envs.protocol import (
+    FROZEN,
     SUITES,
     EpisodeSpec,
+    check_frozen,
     run_episode,
     suite_episodes,
     suite_hash,
@@ -90,6 +92,10 @@ def main(args: Args) -> dict:
         raise SystemExit(f"unknown suite {args.suite!r}; valid: {', '.join(SUITES)}")
     if args.workers < 1:
         raise SystemExit("--workers must be >= 1")
+    try:
+        check_frozen(args.suite)
+    except RuntimeError as err:
+        raise SystemExit(str(err)) from err
     kwargs: dict = {}
     if args.method in RECAST_METHODS:
         kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag), "route": not args.no_route}
@@ -136,6 +142,7 @@ def main(args: Args) -> dict:
     summary = summarize(
         args.method, args.suite, args.seed_offset, recs, suite_hash(args.suite, args.seed_offset)
     )
+    summary["frozen"] = args.suite in FROZEN
     summary["wall_seconds"] = wall
     summary["workers"] = args.workers
     summary["no_people"] = args.no_people

@@ -278,7 +278,7 @@ def _preferred(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal
 def _keep_away(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal) -> Instruction | None:
     label, size, shape = spec.keep_away
     dist = float(np.round(b.rng.uniform(*spec.keep_distance), 1))
-    for _ in range(6):
+    for _ in range(10):
         p, d = _point_at(path0, float(b.rng.uniform(0.35, 0.65)))
         nrm = np.array([-d[1], d[0]]) * (1 if b.rng.random() < 0.5 else -1)
         half = size[1] / 2 if shape == "box" else size[0]
@@ -300,10 +300,34 @@ def _keep_away(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal
         )
         lay = b.layout(start, goal, instruction=ins)
         far = [math.dist(q, c) > dist + half + 0.8 for q in (start[:2], goal)]
-        if all(far) and _shortest(lay, ins, margin=COMFORT) is not None and _shortest(lay, None) is not None:
+        if all(far) and _obeying_costs(lay, ins, body, dist):
             return ins
         b.bodies.remove(body)
     return None
+
+
+def _obeying_costs(
+    layout: SceneLayout, ins: Instruction, body: Body, dist: float, slack: float = 0.3, detour: float = 1.0
+) -> bool:
+    """Keeping the distance costs at least `detour` (cost-to-go units, metres on open floor) on
+    the planning grid, and the instruction-blind shortest path *with the object in place* (its
+    clearance cost can send it down another aisle) passes `slack` m deeper than `dist` from the
+    object's surface. An object that a route of the same cost keeps away from measures nothing:
+    a robot that ignores the instruction often takes that route anyway."""
+    if _shortest(layout, ins, margin=COMFORT) is None:
+        return False
+    blind_grid, obey_grid = build_cost_grid(layout, None), build_cost_grid(layout, ins)
+    blind_ctg = cost_to_go(blind_grid, layout.goal)
+    i, j = blind_grid.index(np.array([layout.start[:2]]))
+    k, m = obey_grid.index(np.array([layout.start[:2]]))
+    extra = float(cost_to_go(obey_grid, layout.goal)[k[0], m[0]] - blind_ctg[i[0], j[0]])
+    if not extra >= detour:  # also False for an unreachable start (inf - inf)
+        return False
+    blind = extract_path(blind_grid, blind_ctg, layout.start[:2])
+    if blind is None:
+        return False
+    one = dataclasses.replace(layout, bodies=(body,)).footprints()
+    return float(one.sdf(blind).min()) - FOOTPRINT_RADIUS < dist - slack
 
 
 def _pass_between(b: SceneBuilder, spec: FamilySpec, path0: np.ndarray, start, goal) -> Instruction | None:

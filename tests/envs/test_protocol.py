@@ -45,3 +45,18 @@ def test_suite_hash_covers_the_dynamics_not_only_the_layouts(monkeypatch):
     assert "pedestrians" in dynamics_definition() and "metrics" in dynamics_definition()
     monkeypatch.setattr(pedestrians, "SPAWN_CLEARANCE", pedestrians.SPAWN_CLEARANCE + 0.5)
     assert suite_hash("dynanav85") != before
+
+
+def test_frozen_suite_definition_is_unchanged():
+    """A change to a frozen suite's generators, dynamics or metrics must be a new suite name."""
+    from envs.protocol import FROZEN, check_frozen
+
+    assert check_frozen("dynanav85") == FROZEN["dynanav85"]
+
+
+def test_a_drifted_frozen_suite_is_refused(monkeypatch):
+    from envs import protocol
+
+    monkeypatch.setattr(protocol, "suite_hash", lambda suite, offset=0: "0123456789abcdef")
+    with pytest.raises(RuntimeError, match=r"frozen at hash .* new suite name"):
+        protocol.check_frozen("dynanav85")
