@@ -165,6 +165,14 @@ class MPCConfig:
     rotation side when the goal bearing alone does not."""
     rotate_side_weight: float = 0.5
     """Rotation side rule: side cost = angle to turn / pi + weight * mean cell cost on that side."""
+    threat_horizon: float = 2.0
+    """Seconds a tracked person is predicted ahead by the threat test (`person_closing_in`;
+    0 disables it). While someone walking at the robot would come within `threat_gap` of it
+    standing still, the view rule (turn to face the route) and the no-progress rule are
+    suspended so the MPC's people term can evade: turning in place leaves the robot in their
+    way (measured on `dynanav85`: most person collisions happened while it rotated in place)."""
+    threat_gap: float = 0.3
+    """Footprint-edge to person-edge distance, m, that counts as a threat."""
 
     # --- waypoint controller ------------------------------------------------------------
     lookahead_min: float = 0.4

@@ -43,6 +43,7 @@ import enum
 import functools
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
@@ -140,11 +141,15 @@ class RouteTarget:
             MPC's goal primitives aim at it instead of at the goal.
         distance: the route's cost-to-go from the robot (replaces the straight-line distance
             in the progress and explore rules).
+        free: optional test of body-frame points (N, 2) -> (N,) bool: the memory observed them
+            as free ground (`RouteMemory.free_at`). It vouches for a short trajectory the
+            current camera cannot see (rule 5's STOP_UNVERIFIED case).
     """
 
     field: torch.Tensor
     aim: torch.Tensor
     distance: float
+    free: Callable[[torch.Tensor], torch.Tensor] | None = None
 
 
 def goal_in_view(goal: torch.Tensor, hfov_deg: float, margin_deg: float = 0.0) -> bool:
@@ -164,6 +169,22 @@ def rotation_direction(bearing: float, cost_left: float, cost_right: float, side
     j_left = turn_left / math.pi + side_weight * cost_left
     j_right = turn_right / math.pi + side_weight * cost_right
     return 1 if j_left <= j_right else -1
+
+
+def person_closing_in(people: torch.Tensor | None, cfg: MPCConfig) -> bool:
+    """True when a tracked person (P, 4) body-frame (x, y, vx, vy), walking on at constant
+    velocity, comes within `threat_gap` of a robot standing still during `threat_horizon` s
+    while closing in: turning in place to face the route would leave the robot in their way."""
+    if people is None or len(people) == 0 or cfg.threat_horizon <= 0:
+        return False
+    p = torch.as_tensor(people, dtype=torch.float32).reshape(-1, 4)
+    t = torch.arange(0.0, cfg.threat_horizon + 1e-6, 0.25)
+    pos = p[None, :, :2] + t[:, None, None] * p[None, :, 2:]  # (T, P, 2)
+    discs = torch.tensor([[o, 0.0] for o in cfg.footprint_offsets])
+    gap = torch.linalg.norm(pos[:, :, None] - discs[None, None], dim=-1).amin(-1)
+    gap = gap - cfg.footprint_radius - cfg.person_radius
+    closing = (p[:, :2] * p[:, 2:]).sum(-1) < 0  # moving toward the robot
+    return bool(((gap < cfg.threat_gap) & closing[None]).any())
 
 
 @functools.lru_cache(maxsize=8)
@@ -333,8 +354,12 @@ class TrainingFreePlanner:
         aim = g if route is None else as_goal(route.aim)
         d_route = d0 if route is None else float(route.distance)
         bearing = abs(math.degrees(math.atan2(float(aim[1]), float(aim[0]))))
-        if not goal_in_view(aim, acm.camera.hfov_deg, c.fov_margin_deg) and not (
-            self._search > 0 and bearing <= c.search_max_bearing_deg
+        # Someone walking at the robot: evading (the MPC's people term) beats turning to look.
+        threat = person_closing_in(self._people, c)
+        if (
+            not threat
+            and not goal_in_view(aim, acm.camera.hfov_deg, c.fov_margin_deg)
+            and not (self._search > 0 and bearing <= c.search_max_bearing_deg)
         ):
             what = "goal" if route is None else "route"
             return self._rotate(
@@ -348,7 +373,7 @@ class TrainingFreePlanner:
             self.mpc.reset_warm_start()
             return Plan.stopped(PlanStatus.STOP_INFEASIBLE, h, "no feasible rollout", solution=sol)
         needed = min(c.min_progress, 0.5 * (d_route - c.goal_tolerance))
-        if sol.progress < needed:
+        if sol.progress < needed and not threat:
             self.mpc.reset_warm_start()
             if d_route > c.explore_distance:
                 # Nothing in view gains ground toward a far goal: turn to look for a way
@@ -368,14 +393,20 @@ class TrainingFreePlanner:
         r, n = self._veto_term(grid, pts, sel)
         reach = float(torch.linalg.norm(sol.path, dim=-1).max())
         if n == 0 and reach >= sel.window[0]:
-            return self._rotate(grid, g, StopReason.EMPTY_WINDOW, "no trusted sample in the r_cur window")
+            return self._rotate(grid, aim, StopReason.EMPTY_WINDOW, "no trusted sample in the r_cur window")
+        vouched = False
         if n == 0 and d0 >= sel.window[0]:
             # A short move toward a far goal: vet it on whatever part of it the camera sees.
             r, n = self._veto_term(grid, pts, dataclasses.replace(sel, window=(0.0, sel.window[1])))
-            if n == 0:
+            if n == 0 and route is not None and route.free is not None:
+                # The camera sees the ground only from ~0.56 m: a short move (evading someone,
+                # creeping round a corner) runs over ground it saw a moment ago. The route
+                # memory vouches for it when every sample lies on ground it observed free.
+                vouched = bool(route.free(pts.reshape(-1, 2)).all())
+            if n == 0 and not vouched:
                 self.mpc.reset_warm_start()
                 return self._rotate(
-                    grid, g, StopReason.NOTHING_TRUSTED, "short trajectory with no sample in view: turning"
+                    grid, aim, StopReason.NOTHING_TRUSTED, "short trajectory with no sample in view: turning"
                 )
         if n > 0 and r < acm.selection.tau:
             self.mpc.reset_warm_start()
@@ -395,5 +426,5 @@ class TrainingFreePlanner:
             solution=sol,
             r_cur=r,
             n_window=n,
-            message="go",
+            message="go (short, over remembered free ground)" if vouched else "go",
         )

@@ -284,6 +284,23 @@ class RouteMemory:
         sc[ok] = 1.0 - self.cost[ij[ok, 0], ij[ok, 1]]
         return torch.from_numpy(st.reshape(shape)), torch.from_numpy(sc.reshape(shape))
 
+    def free_at(self, points_body: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """(N,) bool: the body-frame points (N, 2) of the frame at world `pose` lie on cells the
+        memory last observed as free ground (False off the grid, never seen or blocked)."""
+        pts = np.asarray(points_body, float).reshape(-1, 2)
+        if self.origin is None:
+            return np.zeros(len(pts), bool)
+        pose = np.asarray(pose, float)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        world = np.stack(
+            [pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], -1
+        )
+        ij = self.index(world)
+        ok = ((ij >= 0) & (ij < self.n)).all(1)
+        out = np.zeros(len(pts), bool)
+        out[ok] = self.state[ij[ok, 0], ij[ok, 1]] == FREE
+        return out
+
     # -- route ------------------------------------------------------------------------
     def route(
         self, pose: np.ndarray, goal_world: np.ndarray, fences: tuple[tuple[np.ndarray, np.ndarray], ...] = ()

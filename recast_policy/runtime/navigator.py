@@ -358,7 +358,14 @@ class RecastMPCNavigator:
         if guide is None:
             return None
         aim = torch.as_tensor(guide.to_body(guide.view_point, pose), dtype=torch.float32)
-        return RouteTarget(field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance)
+        memory = self.memory
+
+        def free(points: torch.Tensor) -> torch.Tensor:
+            return torch.from_numpy(memory.free_at(points.detach().cpu().numpy(), pose))
+
+        return RouteTarget(
+            field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance, free=free
+        )
 
     def _update_gate(self, tick: TickState, pose: np.ndarray) -> None:
         """A pivot answer naming the instruction's pass-between pair ("through") fixes the gate

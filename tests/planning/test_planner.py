@@ -188,3 +188,46 @@ def test_a_stalled_robot_backs_off_then_turns_the_other_way():
     assert turn.status == PlanStatus.ROTATE and turn.rotate in (-1, 1)
     # moving again: back to normal planning
     assert pl.plan(grid, (5.0, 0.0), stalled=0).status == PlanStatus.GO
+
+
+def test_a_short_move_the_camera_cannot_see_needs_remembered_free_ground():
+    """The camera sees nothing nearer than 1 m (someone close ahead occludes it) and a hazard
+    lies at 1.0-1.6 m: the best move is short and out of view. Only the route memory vouching
+    for the ground under it lets the robot go; otherwise it turns (rule 5)."""
+    from recast_policy.planning.planner import RouteTarget
+
+    score = torch.where((CELLS[..., 0] > 1.0) & (CELLS[..., 0] < 1.6), 0.0, 1.0) * COV
+    grid = build_cost_grid(score[None], COV & (CELLS[..., 0] >= 1.0), ACM, CFG)
+    field = torch.linalg.norm(CELLS - torch.tensor([6.0, 0.0]), dim=-1)
+
+    def route(free: bool) -> RouteTarget:
+        def vouch(p: torch.Tensor) -> torch.Tensor:
+            return torch.full((len(p),), free, dtype=torch.bool)
+
+        return RouteTarget(field=field, aim=torch.tensor([1.5, 0.0]), distance=6.0, free=vouch)
+
+    for r, want in (
+        (None, PlanStatus.ROTATE),
+        (route(False), PlanStatus.ROTATE),
+        (route(True), PlanStatus.GO),
+    ):
+        plan = planner().plan(grid, (6.0, 0.0), route=r)
+        assert plan.status == want, plan.message
+    assert "remembered free ground" in plan.message
+    assert float(plan.waypoints[:, 0].max()) < 1.0  # short: it never reaches the window
+
+
+def test_someone_walking_at_the_robot_suspends_the_turn_toward_the_route():
+    from recast_policy.planning.planner import person_closing_in
+
+    grid = current_grid(free)
+    goal = (2.0, -3.5)  # 60 degrees right: outside the 45-degree half field of view
+    assert planner().plan(grid, goal).status == PlanStatus.ROTATE
+    walking_at = torch.tensor([[1.6, 0.0, -1.0, 0.0]])  # (x, y, vx, vy), body frame
+    assert person_closing_in(walking_at, CFG)
+    assert not person_closing_in(torch.tensor([[1.6, 0.0, 1.0, 0.0]]), CFG)  # walking away
+    assert not person_closing_in(torch.tensor([[6.0, 0.0, -1.0, 0.0]]), CFG)  # still far
+    assert not person_closing_in(None, CFG)
+    plan = planner().plan(grid, goal, people=walking_at)
+    assert plan.status == PlanStatus.GO, plan.message
+    assert float(plan.waypoints[:, 1].abs().max()) > 0.3  # it evades, off the person's line

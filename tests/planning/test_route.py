@@ -170,3 +170,15 @@ def test_navigator_config_names_a_bad_memory_mode():
 
     with pytest.raises(ValueError, match="memory_in_grid"):
         NavigatorConfig(memory_in_grid="sometimes")
+
+
+def test_free_at_answers_in_the_body_frame_of_any_pose():
+    mem = RouteMemory(RouteConfig(), BEV)
+    assert not mem.free_at(np.array([[1.0, 0.0]]), np.zeros(3)).any()  # nothing seen yet
+    observed, blocked, cost = wall_obs(3.0, -1.0, 1.0)
+    mem.update(np.zeros(3), observed, blocked, cost)
+    pts = np.array([[1.0, 0.0], [3.15, 0.0], [20.0, 0.0]])  # free, the wall, never seen
+    assert mem.free_at(pts, np.zeros(3)).tolist() == [True, False, False]
+    # The same world points seen from (1, 0) facing +90 degrees: world (x, y) = (1 - by, bx).
+    turned = np.array([[0.0, 0.0], [0.0, -2.15], [0.0, -19.0]])
+    assert mem.free_at(turned, np.array([1.0, 0.0, math.pi / 2])).tolist() == [True, False, False]
