@@ -22,6 +22,7 @@ import functools
 import logging
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +34,7 @@ from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
 from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
+from recast_policy.grounding.labels import SAFETY_VOCABULARY, normalize_label
 from recast_policy.grounding.tracking import redetect, to_object_set
 from recast_policy.judge.convert import to_acmap_inputs
 from recast_policy.perception import Detection, Frame
@@ -80,6 +82,9 @@ class NavigatorConfig:
     person_radius: float = 0.5
     """Minimum hole radius R (m) of a detected person: people move ~0.6 m per Δ, so the
     paper's static R = 0.25 m hole is too tight for a map refreshed every Δ."""
+    standing_verdicts: bool = True
+    """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
+    the paper's current-frame refresh carries only the newest pivot's verdicts)."""
     keep_away_margin: float = 0.15
     """Metres added to a judge-given keep-away radius (besides the object's half-width): the
     hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
@@ -185,6 +190,8 @@ class RecastMPCNavigator:
         self._decide_pose: np.ndarray | None = None
         self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
         self._gate_done = False
+        self._standing: dict[str, tuple[float, float]] = {}
+        """label -> (score, radius) of objects a judge answer gave a keep-away radius."""
         self.pivot: PivotMaps | None = None
         self.plan: Plan | None = None
         self.plan_pose: np.ndarray | None = None
@@ -361,7 +368,11 @@ class RecastMPCNavigator:
         memory = self.memory
 
         def free(points: torch.Tensor) -> torch.Tensor:
-            return torch.from_numpy(memory.free_at(points.detach().cpu().numpy(), pose))
+            # Ground under the robot's own footprint is free (the robot stands there), though
+            # the camera, seeing the ground only from ~0.56 m ahead, never saw it.
+            pts = points.detach().cpu().numpy()
+            under = np.linalg.norm(pts, axis=-1) <= memory.cfg.free_radius
+            return torch.from_numpy(memory.free_at(pts, pose) | under)
 
         return RouteTarget(
             field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance, free=free
@@ -423,7 +434,15 @@ class RecastMPCNavigator:
             keep = ~people & (r > 0)
             r = torch.where(keep, r + 2.0 * hw + cfg.keep_away_margin, r)
             radius[0, :n] = torch.where(people, r.clamp_min(cfg.person_radius), r)
-            inputs = dataclasses.replace(inputs, objects=dataclasses.replace(o, radius=radius))
+            scores = o.scores.clone()
+            obstacle = o.obstacle.clone()
+            if cfg.standing_verdicts:
+                self._remember_standing(pivot.detections, scores[0, :n], radius[0, :n], keep)
+                self._apply_standing(pivot.detections, scores[0, :n], obstacle[0, :n], radius[0, :n])
+            inputs = dataclasses.replace(
+                inputs,
+                objects=dataclasses.replace(o, radius=radius, scores=scores, obstacle=obstacle & o.mask),
+            )
         probs = self._probs(pivot.frame, inputs.labels)
         maps = build_frame_maps(
             probs,
@@ -453,6 +472,38 @@ class RecastMPCNavigator:
             preference=pref,
         )
 
+    def _remember_standing(
+        self, detections: Sequence[Detection], scores: torch.Tensor, radius: torch.Tensor, keep: torch.Tensor
+    ) -> None:
+        """Record the keep-away verdicts of a pivot answer by label (the largest radius, the
+        lowest score seen in the episode)."""
+        for d, sc, r, k in zip(detections, scores.tolist(), radius.tolist(), keep.tolist(), strict=True):
+            if not k:
+                continue
+            key = normalize_label(d.label)
+            old = self._standing.get(key)
+            self._standing[key] = (sc, r) if old is None else (min(old[0], sc), max(old[1], r))
+
+    def _apply_standing(
+        self,
+        detections: Sequence[Detection],
+        scores: torch.Tensor,
+        obstacle: torch.Tensor,
+        radius: torch.Tensor,
+    ) -> None:
+        """In place: detections of a label with a standing keep-away verdict get at least its
+        radius and at most its score, as obstacles. The instruction does not change during an
+        episode, but a later pivot whose frame missed the object (or an answer that forgot
+        it) would otherwise drop the object from the redetection vocabulary and its hole
+        from M^C (measured: RECAST-MPC drove to 0.5 m of a printer it had to keep 1 m from)."""
+        for j, d in enumerate(detections):
+            st = self._standing.get(normalize_label(d.label))
+            if st is None:
+                continue
+            scores[j] = min(float(scores[j]), st[0])
+            radius[j] = max(float(radius[j]), st[1])
+            obstacle[j] = True
+
     def _current_maps(self, frame: Frame, pv: PivotMaps) -> FrameMaps:
         """M^T and M^C of the current frame from the pivot's labels, with no judge call."""
         redet = redetect(
@@ -463,13 +514,19 @@ class RecastMPCNavigator:
             pv.scores,
             pv.obstacle,
             pv.radius,
+            safety=(*SAFETY_VOCABULARY, *self._standing),
             gate=self.cfg.match_gate,
         )
         v = redet.verdicts
         cfg = self.cfg
         people = np.array([d.label == "person" for d in redet.detections], bool)
         radius = np.where(people, np.maximum(np.asarray(v.radius, float), cfg.person_radius), v.radius)
-        objects = to_object_set(redet.detections, v.scores, v.obstacle, radius)
+        scores, obstacle = np.asarray(v.scores, float).copy(), np.asarray(v.obstacle, bool).copy()
+        if cfg.standing_verdicts:
+            sc_t, ob_t, r_t = torch.from_numpy(scores), torch.from_numpy(obstacle), torch.from_numpy(radius)
+            self._apply_standing(redet.detections, sc_t, ob_t, r_t)
+            scores, obstacle, radius = sc_t.numpy(), ob_t.numpy(), r_t.numpy()
+        objects = to_object_set(redet.detections, scores, obstacle, radius)
         near = [
             d.ground_xy
             for d in redet.detections

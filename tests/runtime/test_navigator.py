@@ -137,3 +137,31 @@ def test_a_goal_inside_an_obstacle_is_approached_but_never_entered():
     assert not info["ever_in_contact"]
     assert poses[:, 0].max() < 6.0 - 0.6 - 0.25 + 0.02  # the front never past the crate's face
     assert poses[:, 0].max() > 3.0  # it did drive toward it
+
+
+def test_keep_away_verdicts_stand_for_the_episode_by_label():
+    """A later pivot that missed the printer (or an answer that forgot it) must not drop the
+    keep-away radius a judge gave it: detections of the label keep the radius and score."""
+    import torch
+
+    from recast_policy.perception import Detection
+
+    nav = navigator()
+    nav.reset(0)
+    first = [
+        Detection("printer", (10, 10, 40, 60), ground_xy=(3.0, 1.0)),
+        Detection("desk", (50, 10, 90, 60)),
+    ]
+    nav._remember_standing(
+        first, torch.tensor([0.0, 0.0]), torch.tensor([1.8, 0.0]), torch.tensor([True, False])
+    )
+    assert set(nav._standing) == {"printer"}
+    later = [
+        Detection("Printer", (20, 10, 50, 60), ground_xy=(2.0, 0.5)),
+        Detection("desk", (50, 10, 90, 60)),
+    ]
+    scores, obstacle, radius = torch.tensor([0.6, 0.0]), torch.tensor([False, True]), torch.zeros(2)
+    nav._apply_standing(later, scores, obstacle, radius)
+    assert radius.tolist() == pytest.approx([1.8, 0.0]) and scores[0] == 0.0 and bool(obstacle[0])
+    nav.reset(0)
+    assert nav._standing == {}  # a new episode forgets them
