@@ -173,6 +173,9 @@ class MPCConfig:
     way (measured on `dynanav85`: most person collisions happened while it rotated in place)."""
     threat_gap: float = 0.3
     """Footprint-edge to person-edge distance, m, that counts as a threat."""
+    memory_vouch: bool = True
+    """A short trajectory no current-frame sample vouches for may still go when the route
+    memory observed every sample as free ground (`RouteTarget.free`); False: it always turns."""
 
     # --- waypoint controller ------------------------------------------------------------
     lookahead_min: float = 0.4

@@ -398,7 +398,7 @@ class TrainingFreePlanner:
         if n == 0 and d0 >= sel.window[0]:
             # A short move toward a far goal: vet it on whatever part of it the camera sees.
             r, n = self._veto_term(grid, pts, dataclasses.replace(sel, window=(0.0, sel.window[1])))
-            if n == 0 and route is not None and route.free is not None:
+            if n == 0 and c.memory_vouch and route is not None and route.free is not None:
                 # The camera sees the ground only from ~0.56 m: a short move (evading someone,
                 # creeping round a corner) runs over ground it saw a moment ago. The route
                 # memory vouches for it when every sample lies on ground it observed free.
