@@ -165,17 +165,20 @@ class MPCConfig:
     rotation side when the goal bearing alone does not."""
     rotate_side_weight: float = 0.5
     """Rotation side rule: side cost = angle to turn / pi + weight * mean cell cost on that side."""
-    threat_horizon: float = 2.0
+    threat_horizon: float = 0.0
     """Seconds a tracked person is predicted ahead by the threat test (`person_closing_in`;
-    0 disables it). While someone walking at the robot would come within `threat_gap` of it
-    standing still, the view rule (turn to face the route) and the no-progress rule are
-    suspended so the MPC's people term can evade: turning in place leaves the robot in their
-    way (measured on `dynanav85`: most person collisions happened while it rotated in place)."""
+    0, the default, disables it). While someone walking at the robot would come within
+    `threat_gap` of it standing still, the view rule (turn to face the route) and the
+    no-progress rule are suspended so the MPC's people term can evade: most person collisions
+    happened while the robot rotated in place. Off by default because it did not pay on the
+    frozen `dynanav85`: with 2.0 and `memory_vouch` SR 56.5 / CR 71.8 / compliance 73.4,
+    without either 61.2 / 72.9 / 75.0 (docs/results/dynanav85/mpc_threat_vouch.md)."""
     threat_gap: float = 0.3
     """Footprint-edge to person-edge distance, m, that counts as a threat."""
-    memory_vouch: bool = True
-    """A short trajectory no current-frame sample vouches for may still go when the route
-    memory observed every sample as free ground (`RouteTarget.free`); False: it always turns."""
+    memory_vouch: bool = False
+    """True: a short trajectory no current-frame sample vouches for may still go when the
+    route memory observed every sample as free ground (`RouteTarget.free`). False (default,
+    measured with `threat_horizon` above): it always turns."""
 
     # --- waypoint controller ------------------------------------------------------------
     lookahead_min: float = 0.4

@@ -211,11 +211,11 @@ def test_a_short_move_the_camera_cannot_see_needs_remembered_free_ground():
         (route(False), PlanStatus.ROTATE),
         (route(True), PlanStatus.GO),
     ):
-        plan = planner().plan(grid, (6.0, 0.0), route=r)
+        plan = planner(memory_vouch=True).plan(grid, (6.0, 0.0), route=r)
         assert plan.status == want, plan.message
     assert "remembered free ground" in plan.message
     assert float(plan.waypoints[:, 0].max()) < 1.0  # short: it never reaches the window
-    assert planner(memory_vouch=False).plan(grid, (6.0, 0.0), route=route(True)).status == PlanStatus.ROTATE
+    assert planner().plan(grid, (6.0, 0.0), route=route(True)).status == PlanStatus.ROTATE  # off by default
 
 
 def test_someone_walking_at_the_robot_suspends_the_turn_toward_the_route():
@@ -225,10 +225,12 @@ def test_someone_walking_at_the_robot_suspends_the_turn_toward_the_route():
     goal = (2.0, -3.5)  # 60 degrees right: outside the 45-degree half field of view
     assert planner().plan(grid, goal).status == PlanStatus.ROTATE
     walking_at = torch.tensor([[1.6, 0.0, -1.0, 0.0]])  # (x, y, vx, vy), body frame
-    assert person_closing_in(walking_at, CFG)
-    assert not person_closing_in(torch.tensor([[1.6, 0.0, 1.0, 0.0]]), CFG)  # walking away
-    assert not person_closing_in(torch.tensor([[6.0, 0.0, -1.0, 0.0]]), CFG)  # still far
-    assert not person_closing_in(None, CFG)
-    plan = planner().plan(grid, goal, people=walking_at)
+    on = dataclasses.replace(CFG, threat_horizon=2.0)
+    assert person_closing_in(walking_at, on) and not person_closing_in(walking_at, CFG)  # off by default
+    assert not person_closing_in(torch.tensor([[1.6, 0.0, 1.0, 0.0]]), on)  # walking away
+    assert not person_closing_in(torch.tensor([[6.0, 0.0, -1.0, 0.0]]), on)  # still far
+    assert not person_closing_in(None, on)
+    assert planner().plan(grid, goal, people=walking_at).status == PlanStatus.ROTATE
+    plan = planner(threat_horizon=2.0).plan(grid, goal, people=walking_at)
     assert plan.status == PlanStatus.GO, plan.message
     assert float(plan.waypoints[:, 1].abs().max()) > 0.3  # it evades, off the person's line
