@@ -3,6 +3,11 @@
     python scripts/eval.py --method=expert --suite=dynanav85 [--limit=N] [--seed-offset=S]
                            [--workers=W] [--video] [--no-people] --out=DIR
                            mpc only: [--judge-noise=X] [--lag=MIN-MAX] [--no-route]
+                                     [--set FIELD=VALUE ...]
+
+`--set` overrides a `NavigatorConfig` field (`--set person_slow_factor=1.0`) or, with the
+prefix `mpc.`, an `MPCConfig` field (`--set mpc.w_people=0.5`); it may repeat. The overrides
+are recorded in summary.json.
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
 interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json
@@ -12,6 +17,7 @@ and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_in
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import multiprocessing as mp
@@ -35,6 +41,7 @@ from envs.protocol import (
     summary_markdown,
 )
 from recast_policy.runtime.method import RecastMPCMethod
+from recast_policy.runtime.navigator import NavigatorConfig
 
 # RECAST's methods join the benchmark's registry here: the environments know nothing of the
 # policy package.
@@ -60,6 +67,45 @@ class Args:
     """RECAST methods: the judge's latency range in Δ, "min-max" (one number: fixed)."""
     no_route: bool = False
     """RECAST methods, ablation: no route memory (the MPC aims at the goal's straight line)."""
+    overrides: tuple[str, ...] = ()
+    """RECAST methods: "FIELD=VALUE" overrides of NavigatorConfig ("mpc.FIELD=VALUE": MPCConfig)."""
+
+
+def _typed(old: object, text: str, name: str) -> object:
+    """`text` as the type of the field's current value `old`."""
+    try:
+        if isinstance(old, bool):
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(text)
+            return text.lower() in ("true", "1")
+        if isinstance(old, int):
+            return int(text)
+        if isinstance(old, float):
+            return float(text)
+        if isinstance(old, str):
+            return text
+    except ValueError:
+        raise SystemExit(f"--set {name}: {text!r} is not a valid {type(old).__name__}") from None
+    raise SystemExit(f"--set {name}: only bool, int, float and str fields can be set")
+
+
+def navigator_config(overrides: tuple[str, ...]) -> NavigatorConfig:
+    """NavigatorConfig with "FIELD=VALUE" / "mpc.FIELD=VALUE" overrides; a clear error otherwise."""
+    nav, mpc = {}, {}
+    base = NavigatorConfig()
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--set takes FIELD=VALUE, got {item!r}")
+        target, cfg, name = (mpc, base.mpc, key[4:]) if key.startswith("mpc.") else (nav, base, key)
+        names = [f.name for f in dataclasses.fields(cfg)]
+        if name not in names:
+            raise SystemExit(f"--set: {type(cfg).__name__} has no field {name!r}; valid: {', '.join(names)}")
+        target[name] = _typed(getattr(cfg, name), text, key)
+    try:
+        return dataclasses.replace(base, mpc=dataclasses.replace(base.mpc, **mpc), **nav)
+    except (TypeError, ValueError) as err:
+        raise SystemExit(f"--set: {err}") from err
 
 
 def parse_lag(text: str) -> tuple[int, int]:
@@ -92,15 +138,19 @@ def main(args: Args) -> dict:
         raise SystemExit(f"unknown suite {args.suite!r}; valid: {', '.join(SUITES)}")
     if args.workers < 1:
         raise SystemExit("--workers must be >= 1")
+    kwargs: dict = {}
+    if args.method in RECAST_METHODS:
+        if args.judge_noise < 0:
+            raise SystemExit("--judge-noise must be >= 0")
+        kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag), "route": not args.no_route}
+        if args.overrides:
+            kwargs["config"] = navigator_config(tuple(args.overrides))
+    elif args.overrides:
+        raise SystemExit(f"--set applies to RECAST methods ({', '.join(RECAST_METHODS)}) only")
     try:
         check_frozen(args.suite)
     except RuntimeError as err:
         raise SystemExit(str(err)) from err
-    kwargs: dict = {}
-    if args.method in RECAST_METHODS:
-        kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag), "route": not args.no_route}
-        if args.judge_noise < 0:
-            raise SystemExit("--judge-noise must be >= 0")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     specs = suite_episodes(args.suite, args.seed_offset, args.limit)
@@ -147,7 +197,10 @@ def main(args: Args) -> dict:
     summary["workers"] = args.workers
     summary["no_people"] = args.no_people
     if kwargs:
-        summary["method_kwargs"] = {k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items()}
+        summary["method_kwargs"] = {
+            k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items() if k != "config"
+        }
+        summary["overrides"] = list(args.overrides)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     (out / "summary.md").write_text(summary_markdown(summary))
     log.info(summary_markdown(summary))
@@ -175,5 +228,13 @@ if __name__ == "__main__":
     p.add_argument("--lag", default=Args.lag, help="RECAST methods: judge latency in Δ, 'min-max'")
     p.add_argument(
         "--no-route", dest="no_route", action="store_true", help="RECAST methods: ablate the route memory"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="RECAST methods: override a NavigatorConfig field (mpc.FIELD: MPCConfig); repeatable",
     )
     main(Args(**vars(p.parse_args())))

@@ -39,3 +39,21 @@ def test_eval_rejects_unknown_names():
         )
         r = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
         assert r.returncode != 0 and "valid" in (r.stderr + r.stdout)
+
+
+def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
+    sys.path.insert(0, str(ROOT))
+    import pytest
+
+    from scripts.eval import navigator_config
+
+    cfg = navigator_config(("person_slow_factor=1.0", "mpc.w_people=0.5", "mpc.memory_vouch=true"))
+    assert cfg.person_slow_factor == 1.0 and cfg.mpc.w_people == 0.5 and cfg.mpc.memory_vouch is True
+    for bad, msg in (
+        ("no_such_field=1", "no field 'no_such_field'"),
+        ("mpc.w_people=lots", "not a valid float"),
+        ("person_slow_factor", "FIELD=VALUE"),
+        ("memory_in_grid=sometimes", "memory_in_grid"),
+    ):
+        with pytest.raises(SystemExit, match=msg):
+            navigator_config((bad,))
