@@ -57,6 +57,12 @@ UNKNOWN, FREE, BLOCKED = 0, 1, 2
 _NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected 8-neighbour edge once
 
 
+def _to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """World (x, y) of body-frame points (N, 2) of the frame at world `pose` (x, y, yaw)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.stack([pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], -1)
+
+
 @dataclass(frozen=True)
 class RouteConfig:
     """Route memory settings (module docstring)."""
@@ -235,10 +241,7 @@ class RouteMemory:
         if not obs.any():
             return 0
         cells = self._cells[obs]
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        world = np.stack(
-            [pose[0] + c * cells[:, 0] - s * cells[:, 1], pose[1] + s * cells[:, 0] + c * cells[:, 1]], -1
-        )
+        world = _to_world(pose, cells)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         ij = ij[ok]
@@ -268,11 +271,8 @@ class RouteMemory:
         if self.origin is None:
             return torch.zeros(shape, dtype=torch.int8), torch.zeros(shape)
         pose = np.asarray(pose, float)
-        c, s = math.cos(pose[2]), math.sin(pose[2])
         cells = self._cells
-        world = np.stack(
-            [pose[0] + c * cells[:, 0] - s * cells[:, 1], pose[1] + s * cells[:, 0] + c * cells[:, 1]], -1
-        )
+        world = _to_world(pose, cells)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         st = np.zeros(len(cells), np.int8)
@@ -291,10 +291,7 @@ class RouteMemory:
         if self.origin is None:
             return np.zeros(len(pts), bool)
         pose = np.asarray(pose, float)
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        world = np.stack(
-            [pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], -1
-        )
+        world = _to_world(pose, pts)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         out = np.zeros(len(pts), bool)

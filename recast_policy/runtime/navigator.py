@@ -487,12 +487,12 @@ class RecastMPCNavigator:
     def _apply_standing(
         self,
         detections: Sequence[Detection],
-        scores: torch.Tensor,
-        obstacle: torch.Tensor,
-        radius: torch.Tensor,
+        scores: torch.Tensor | np.ndarray,
+        obstacle: torch.Tensor | np.ndarray,
+        radius: torch.Tensor | np.ndarray,
     ) -> None:
-        """In place: detections of a label with a standing keep-away verdict get at least its
-        radius and at most its score, as obstacles. The instruction does not change during an
+        """In place (tensors or arrays): detections of a label with a standing keep-away verdict
+        get at least its radius and at most its score, as obstacles. The instruction does not change during an
         episode, but a later pivot whose frame missed the object (or an answer that forgot
         it) would otherwise drop the object from the redetection vocabulary and its hole
         from M^C (measured: RECAST-MPC drove to 0.5 m of a printer it had to keep 1 m from)."""
@@ -523,9 +523,7 @@ class RecastMPCNavigator:
         radius = np.where(people, np.maximum(np.asarray(v.radius, float), cfg.person_radius), v.radius)
         scores, obstacle = np.asarray(v.scores, float).copy(), np.asarray(v.obstacle, bool).copy()
         if cfg.standing_verdicts:
-            sc_t, ob_t, r_t = torch.from_numpy(scores), torch.from_numpy(obstacle), torch.from_numpy(radius)
-            self._apply_standing(redet.detections, sc_t, ob_t, r_t)
-            scores, obstacle, radius = sc_t.numpy(), ob_t.numpy(), r_t.numpy()
+            self._apply_standing(redet.detections, scores, obstacle, radius)
         objects = to_object_set(redet.detections, scores, obstacle, radius)
         near = [
             d.ground_xy
