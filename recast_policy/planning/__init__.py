@@ -36,6 +36,7 @@ from recast_policy.planning.grid import (
     merge_maps,
     transport_grid,
     with_memory,
+    with_zones,
 )
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner
 from recast_policy.planning.planner import (
@@ -80,4 +81,5 @@ __all__ = [
     "transport_grid",
     "unicycle_rollout",
     "with_memory",
+    "with_zones",
 ]

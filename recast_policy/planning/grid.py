@@ -51,6 +51,7 @@ __all__ = [
     "merge_maps",
     "transport_grid",
     "with_memory",
+    "with_zones",
 ]
 
 logger = logging.getLogger(__name__)
@@ -438,4 +439,49 @@ def with_memory(
     new_score = torch.where(block, torch.zeros_like(new_score), new_score)
     return dataclasses.replace(
         grid, score=new_score[None], source=source[None], blocked=(grid.blocked[0] | block)[None]
+    )
+
+
+def with_zones(
+    grid: CostGrid,
+    centres: torch.Tensor,
+    radii: torch.Tensor,
+    *,
+    footprint: torch.Tensor | None = None,
+    clearance: float = 0.05,
+) -> CostGrid:
+    """Block the cells within `radii` (Z,) of body-frame zone `centres` (Z, 2), metres.
+
+    The navigator's keep-away memory (`NavigatorConfig.keep_away_memory`, a named addition):
+    a keep-away object's hole core, remembered in the world frame, stays forbidden after the
+    object leaves the camera's view (the current map no longer holds its hole, and the cells
+    beside the robot are unknown, so the MPC would otherwise cut the corner past it). The MPC
+    checks its footprint disc centres against blocked cells, so a zone is shrunk only where it
+    would cover one of the robot's own disc centres now (`footprint` (F, 2), body frame;
+    default the body origin), to `clearance` inside the nearest: a robot that found itself in
+    a zone's edge may drive out of it but no farther in.
+    """
+    bev = grid.bev
+    c = torch.as_tensor(centres, dtype=torch.float32).reshape(-1, 2)
+    r = torch.as_tensor(radii, dtype=torch.float32).reshape(-1)
+    if c.shape[0] != r.shape[0]:
+        raise ValueError(f"centres {tuple(c.shape)} and radii {tuple(r.shape)} disagree in length")
+    check_finite(c, "zone centres")
+    check_finite(r, "zone radii")
+    if c.shape[0] == 0:
+        return grid
+    fp = (
+        torch.zeros(1, 2)
+        if footprint is None
+        else torch.as_tensor(footprint, dtype=torch.float32).reshape(-1, 2)
+    )
+    own = torch.linalg.norm(c[:, None, :] - fp[None], dim=-1).amin(1)  # (Z,) nearest disc centre
+    r = torch.minimum(r, own - clearance)
+    cells = bev_cell_centres(bev)  # (nx, ny, 2)
+    d = torch.linalg.norm(cells[None] - c[:, None, None, :], dim=-1)  # (Z, nx, ny)
+    inside = (d <= r[:, None, None]).any(0)
+    return dataclasses.replace(
+        grid,
+        score=torch.where(inside, torch.zeros_like(grid.score[0]), grid.score[0])[None],
+        blocked=(grid.blocked[0] | inside)[None],
     )

@@ -213,6 +213,7 @@ class TrainingFreePlanner:
         self._stopped = 0  # consecutive Delta steps stopped by the veto or infeasibility
         self._rot_dir = 0  # the direction of an ongoing search rotation (hysteresis)
         self._search = 0  # consecutive search rotations (< 0: cooling down after a full turn)
+        self._rot_lock = 0  # a rotation direction forced after the other one stalled (until GO)
         self._people: object | None = None
 
     def reset(self, seed: int | None = None) -> None:
@@ -222,6 +223,7 @@ class TrainingFreePlanner:
         self._stopped = 0
         self._rot_dir = 0
         self._search = 0
+        self._rot_lock = 0
 
     def _rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
         c, h = self.cfg, self.cfg.horizon
@@ -241,6 +243,8 @@ class TrainingFreePlanner:
         searching = reason != StopReason.EMPTY_WINDOW
         if self._last_status == PlanStatus.ROTATE and self._rot_dir != 0 and searching:
             s = self._rot_dir  # keep searching the same way (no left-right dithering)
+        if self._rot_lock:
+            s = self._rot_lock  # the other way stalled against something the grid does not hold
         self._rot_dir = s
         # A search lasts until the next GO; turning back toward the goal is part of it.
         self._search = self._search + 1 if (searching or self._search > 0) else 0
@@ -254,6 +258,22 @@ class TrainingFreePlanner:
         return Plan(
             PlanStatus.ROTATE, torch.zeros(h, 2), ctrl, rotate=s, selection_reason=reason, message=message
         )
+
+    def turn(self, grid: CostGrid, direction: int, message: str = "turning in place") -> Plan | None:
+        """A ROTATE plan in `direction` (+1 left, -1 right), or None when the footprint's
+        rotation sweep touches a blocked cell (the navigator's survey turn)."""
+        c, h = self.cfg, self.cfg.horizon
+        if direction not in (-1, 1):
+            raise ValueError(f"direction must be +1 or -1, got {direction}")
+        _, _, sweep = _near_masks(grid.bev, c.rotate_side_radius, max(abs(o) for o in c.footprint_offsets))
+        if bool(grid.blocked[0][sweep].any()):
+            return None
+        self.mpc.reset_warm_start()
+        self._last_status = PlanStatus.ROTATE
+        self._rot_dir = direction
+        ctrl = torch.zeros(h, 2)
+        ctrl[:, 1] = direction * c.rotate_speed
+        return Plan(PlanStatus.ROTATE, torch.zeros(h, 2), ctrl, rotate=direction, message=message)
 
     def _back_off(self, grid: CostGrid) -> Plan | None:
         """A straight reverse of `back_off_distance` when no grid cell under the disc centres'
@@ -308,6 +328,13 @@ class TrainingFreePlanner:
         aim = g if route is None else as_goal(route.aim)
         if stalled >= 2 and self._last_status is not None and self._last_status.moves:
             self.mpc.reset_warm_start()
+            if self._last_status == PlanStatus.ROTATE and self._rot_dir:
+                # A rotation the base refused hit something beside or behind the robot, where
+                # the camera does not look: after any back-off, turn the other way until the
+                # next GO, even the long way round (measured: a robot whose route lay to its
+                # right beside a wall turned right, stalled, backed off, turned back for one
+                # Delta and right again, for 40 s).
+                self._rot_lock = -self._rot_dir
             plan = None
             if self._last_status != PlanStatus.BACK_OFF:
                 plan = self._back_off(grid)
@@ -332,6 +359,7 @@ class TrainingFreePlanner:
             self._stopped = 0
         if plan.status == PlanStatus.GO:
             self._search = 0
+            self._rot_lock = 0
         # Decisions change every few Delta in a crowd: DEBUG, so evaluation logs stay readable.
         if plan.status != self._last_status:
             logger.debug("plan: %s (%s)", plan.status.name, plan.message)

@@ -300,13 +300,20 @@ class RouteMemory:
 
     # -- route ------------------------------------------------------------------------
     def route(
-        self, pose: np.ndarray, goal_world: np.ndarray, fences: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+        self,
+        pose: np.ndarray,
+        goal_world: np.ndarray,
+        fences: tuple[tuple[np.ndarray, np.ndarray], ...] = (),
+        discs: tuple[tuple[np.ndarray, float], ...] = (),
     ) -> RouteGuide | None:
         """The cheapest route from the robot at world `pose` to `goal_world`, or None when the
         memory is empty, the robot or goal lies off the grid, or every way is blocked.
 
         `fences`: world segments (a, b) that are impassable for this route only (the outer
-        sides of a pair the instruction says to pass between, so the route cannot go round)."""
+        sides of a pair the instruction says to pass between, so the route cannot go round).
+        `discs`: world (centre, radius) zones impassable for this route only (the keep-away
+        zones the MPC grid blocks, `grid.with_zones`); a disc is shrunk to leave `free_radius`
+        around the robot, so a robot at a zone's edge can still route out of it."""
         cfg = self.cfg
         pose = np.asarray(pose, float)
         goal = np.asarray(goal_world, float).reshape(2)
@@ -338,6 +345,11 @@ class RouteMemory:
                     q = fij + np.array([di, dj])
                     ok = (q[:, 0] >= 0) & (q[:, 0] < h) & (q[:, 1] >= 0) & (q[:, 1] < w)
                     passable[q[ok, 0], q[ok, 1]] = False
+        for c, r in discs:
+            c = np.asarray(c, float).reshape(2)
+            r = min(float(r), float(np.linalg.norm(c - pose[:2])) - cfg.free_radius)
+            if r > 0:
+                passable &= ((centres - c) ** 2).sum(-1) > r * r
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
         passable = passable | near_robot | near_goal
         idx = np.arange(h * w).reshape(h, w)

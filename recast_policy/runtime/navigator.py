@@ -32,6 +32,7 @@ from recast_policy.acmap.bev import bev_cell_centres, rasterize_ground
 from recast_policy.acmap.config import ACMapConfig, BEVConfig
 from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
+from recast_policy.acmap.objects import ObjectSet
 from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
 from recast_policy.grounding.labels import SAFETY_VOCABULARY, normalize_label
@@ -54,6 +55,7 @@ from recast_policy.planning import (
     depth_ground,
     depth_obstacles,
     with_memory,
+    with_zones,
 )
 from recast_policy.runtime.people import PersonTracker, TrackerConfig
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
@@ -85,6 +87,27 @@ class NavigatorConfig:
     standing_verdicts: bool = True
     """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
     the paper's current-frame refresh carries only the newest pivot's verdicts)."""
+    survey: bool = True
+    """With an instruction, turn once on the spot after the first answer before driving (a
+    named addition): an instruction names things ("pass between the two plants", "stay away
+    from the printer") the judge can only ground once a pivot frame shows them, and the
+    camera sees 90 degrees. Measured without it: of 10 pass-between episodes 5 never saw the
+    pair in one pivot frame, and keep-away objects just outside the first view got their
+    verdict only when the robot was already too close. Skipped when the turn's footprint
+    sweep is unsafe; `survey_turn` radians."""
+    survey_turn: float = 2.0 * math.pi
+    keep_away_memory: bool = True
+    """Remember each keep-away object's hole core in the world frame and keep it blocked in the
+    MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
+    addition: the paper's M^C holds only what the current frame sees). Without it the robot
+    cut the corner past objects beside it: 5 of 15 keep-away episodes violated, all by
+    0.01-0.05 m, and widening the hole (`keep_away_margin` 0.3) left those distances as they
+    were."""
+    zone_gate: float = 1.5
+    """Metres: a keep-away detection within this of a remembered zone of its label moves it."""
+    keep_away_extent: float = 1.25
+    """A keep-away hole's radius grows by this times the object's half-width hw (`_holes`): hw
+    reaches the side faces of a square footprint, sqrt(2) hw its corners."""
     keep_away_margin: float = 0.15
     """Metres added to a judge-given keep-away radius (besides the object's half-width): the
     hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
@@ -192,6 +215,11 @@ class RecastMPCNavigator:
         self._gate_done = False
         self._standing: dict[str, tuple[float, float]] = {}
         """label -> (score, radius) of objects a judge answer gave a keep-away radius."""
+        self._survey: float | None = None
+        """Radians turned by the survey so far (None: not started; inf: done or skipped)."""
+        self._survey_yaw = 0.0
+        self._zones: list[tuple[str, np.ndarray, float]] = []
+        """(label, world ground point, hole core radius) of keep-away objects seen so far."""
         self.pivot: PivotMaps | None = None
         self.plan: Plan | None = None
         self.plan_pose: np.ndarray | None = None
@@ -294,6 +322,9 @@ class RecastMPCNavigator:
             obstacles_pv=pv.obstacles,
             preference_pv=pv.preference if cfg.carry_preferences else None,
         )
+        if cfg.keep_away_memory and self._zones:
+            offsets = torch.tensor([[o, 0.0] for o in cfg.mpc.footprint_offsets])
+            grid = with_zones(grid, *self._zones_body(pose_now), footprint=offsets)
         times["grid"] = _ms(t)
         self.record.grid = grid
         goal = torch.as_tensor(np.asarray(frame.goal, np.float32))
@@ -321,6 +352,13 @@ class RecastMPCNavigator:
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
         times["people"] = _ms(t)
         t = time.perf_counter()
+        survey = self._survey_plan(frame, grid)
+        if survey is not None:
+            self.plan = survey
+            self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
+            times["plan"] = _ms(t)
+            self.record.current, self.record.plan = cur, self.plan
+            return
         self.plan = self.planner.plan(
             grid, goal, self.v_prev, self.w_prev, route=route, people=people, stalled=self._stall
         )
@@ -330,6 +368,26 @@ class RecastMPCNavigator:
         self.record.current, self.record.plan = cur, self.plan
         if self.plan.is_stop:
             log.debug("Δ %d: %s (%s)", tick.delta_index, self.plan.status.name, self.plan.message)
+
+    def _survey_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
+        """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`), else None."""
+        cfg = self.cfg
+        if not cfg.survey or not frame.instruction or self._survey == math.inf:
+            return None
+        yaw = float(frame.pose[2])
+        if self._survey is None:
+            self._survey = 0.0
+        else:
+            self._survey += abs(math.remainder(yaw - self._survey_yaw, 2.0 * math.pi))
+        self._survey_yaw = yaw
+        # Stop half a Delta of rotation early: the last command finishes the turn.
+        if self._survey < cfg.survey_turn - 0.5 * cfg.mpc.rotate_speed * cfg.mpc.delta:
+            plan = self.planner.turn(grid, 1, "surveying: one turn to see what the instruction names")
+            if plan is not None:
+                return plan
+            log.debug("survey skipped: the rotation sweep is unsafe")
+        self._survey = math.inf
+        return None
 
     def _route(
         self,
@@ -358,9 +416,12 @@ class RecastMPCNavigator:
             e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
             target = (a + b) / 2 + cfg.gate_beyond * nrm
             fences = ((a - 0.3 * e, a - 4.0 * e), (b + 0.3 * e, b + 4.0 * e))
-        guide = self.memory.route(pose, target, fences)
+        discs = tuple((xy, r) for _, xy, r in self._zones) if cfg.keep_away_memory else ()
+        guide = self.memory.route(pose, target, fences, discs)
         if guide is None and self._gate is not None:
-            guide = self.memory.route(pose, goal_world)
+            guide = self.memory.route(pose, goal_world, discs=discs)
+        if guide is None and discs:
+            guide = self.memory.route(pose, goal_world)  # no way round a zone: the MPC decides
         self.record.route = guide
         if guide is None:
             return None
@@ -422,27 +483,17 @@ class RecastMPCNavigator:
         )
         o = inputs.objects
         n = len(pivot.detections)
+        raw_radius = o.radius[0, :n]
         if n:
             people = torch.tensor([d.label == "person" for d in pivot.detections])
-            radius = o.radius.clone()
-            r = radius[0, :n]
-            # A keep-away radius is a distance from the object's surface; the hole is centred
-            # on the ground point (the middle of the box's bottom edge, on the near face), so
-            # the object's own extent is added: its half-width across, and as much again for
-            # the depth behind the face the image cannot show (a square footprint assumed).
-            hw = object_half_widths(o, cfg.acmap.camera)[0, :n]
-            keep = ~people & (r > 0)
-            r = torch.where(keep, r + 2.0 * hw + cfg.keep_away_margin, r)
-            radius[0, :n] = torch.where(people, r.clamp_min(cfg.person_radius), r)
-            scores = o.scores.clone()
-            obstacle = o.obstacle.clone()
+            radius, scores, obstacle = o.radius.clone(), o.scores.clone(), o.obstacle.clone()
+            keep = ~people & (radius[0, :n] > 0)
             if cfg.standing_verdicts:
                 self._remember_standing(pivot.detections, scores[0, :n], radius[0, :n], keep)
                 self._apply_standing(pivot.detections, scores[0, :n], obstacle[0, :n], radius[0, :n])
-            inputs = dataclasses.replace(
-                inputs,
-                objects=dataclasses.replace(o, radius=radius, scores=scores, obstacle=obstacle & o.mask),
-            )
+            raw_radius = radius[0, :n]
+            raw = dataclasses.replace(o, radius=radius, scores=scores, obstacle=obstacle & o.mask)
+            inputs = dataclasses.replace(inputs, objects=self._holes(raw, people))
         probs = self._probs(pivot.frame, inputs.labels)
         maps = build_frame_maps(
             probs,
@@ -466,7 +517,7 @@ class RecastMPCNavigator:
             detections=tuple(pivot.detections),
             scores=o.scores[0, :n].numpy().astype(float),
             obstacle=o.obstacle[0, :n].numpy().astype(bool),
-            radius=o.radius[0, :n].numpy().astype(float),
+            radius=raw_radius.numpy().astype(float),
             maps=maps,
             obstacles=depth_obstacles(depth, cfg.acmap, cfg.mpc),
             preference=pref,
@@ -504,6 +555,59 @@ class RecastMPCNavigator:
             radius[j] = max(float(radius[j]), st[1])
             obstacle[j] = True
 
+    def _holes(self, objects: ObjectSet, people: torch.Tensor) -> ObjectSet:
+        """The M^C hole geometry of verdicts (`objects.radius` as the judge gave it).
+
+        A person's hole has at least `person_radius`. A keep-away radius is a distance from the
+        object's surface, but the ground point lies on its near face (the middle of the box's
+        bottom edge), so the hole is centred half a width behind it, on the object's estimated
+        centre (a square footprint of the box's metric half-width hw assumed), with radius
+        r + `keep_away_extent` * hw + `keep_away_margin`.
+        """
+        cfg = self.cfg
+        cam = cfg.acmap.camera
+        r, g = objects.radius[0].to(torch.float32), objects.ground_xy[0].to(torch.float32)
+        if r.numel() == 0:
+            return objects
+        keep = ~people & (r > 0) & objects.mask[0]
+        hw = object_half_widths(objects, cam)[0]
+        ray = g - torch.tensor([cam.mount_x, 0.0])
+        unit = ray / torch.linalg.norm(ray, dim=-1, keepdim=True).clamp_min(1e-6)
+        centre = torch.where(keep[:, None], g + hw[:, None] * unit, g)
+        rk = torch.where(keep, r + cfg.keep_away_extent * hw + cfg.keep_away_margin, r)
+        rk = torch.where(people, rk.clamp_min(cfg.person_radius), rk)
+        return dataclasses.replace(objects, ground_xy=centre[None], radius=rk[None])
+
+    def _remember_zones(self, detections: Sequence[Detection], objects: ObjectSet, pose: np.ndarray) -> None:
+        """Record or move the world-frame zone of every detection with a standing keep-away
+        verdict: its hole's centre and M^C's core radius (`collision.object_radii`)."""
+        acm = self.cfg.acmap
+        c, sn = math.cos(pose[2]), math.sin(pose[2])
+        centres, radii = objects.ground_xy[0].tolist(), objects.radius[0].tolist()
+        for d, (gx, gy), r, ok in zip(detections, centres, radii, objects.mask[0].tolist(), strict=True):
+            key = normalize_label(d.label)
+            if key not in self._standing or not ok:
+                continue
+            world = np.array([pose[0] + c * gx - sn * gy, pose[1] + sn * gx + c * gy])
+            core = max(acm.radius, r) + acm.robot_half_width
+            near = [
+                k
+                for k, (lab, xy, _) in enumerate(self._zones)
+                if lab == key and float(np.linalg.norm(xy - world)) < self.cfg.zone_gate
+            ]
+            if near:
+                k = near[0]
+                self._zones[k] = (key, world, max(self._zones[k][2], core))
+            else:
+                self._zones.append((key, world, core))
+
+    def _zones_body(self, pose: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        """(Z, 2) body-frame centres and (Z,) radii of the remembered keep-away zones."""
+        xy = np.stack([z[1] for z in self._zones]) - pose[:2]
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        body = np.stack([c * xy[:, 0] + s * xy[:, 1], -s * xy[:, 0] + c * xy[:, 1]], -1)
+        return torch.as_tensor(body, dtype=torch.float32), torch.tensor([z[2] for z in self._zones])
+
     def _current_maps(self, frame: Frame, pv: PivotMaps) -> FrameMaps:
         """M^T and M^C of the current frame from the pivot's labels, with no judge call."""
         redet = redetect(
@@ -519,12 +623,14 @@ class RecastMPCNavigator:
         )
         v = redet.verdicts
         cfg = self.cfg
-        people = np.array([d.label == "person" for d in redet.detections], bool)
-        radius = np.where(people, np.maximum(np.asarray(v.radius, float), cfg.person_radius), v.radius)
+        people = torch.tensor([d.label == "person" for d in redet.detections], dtype=torch.bool)
+        radius = np.asarray(v.radius, float).copy()
         scores, obstacle = np.asarray(v.scores, float).copy(), np.asarray(v.obstacle, bool).copy()
         if cfg.standing_verdicts:
             self._apply_standing(redet.detections, scores, obstacle, radius)
-        objects = to_object_set(redet.detections, scores, obstacle, radius)
+        objects = self._holes(to_object_set(redet.detections, scores, obstacle, radius), people)
+        if cfg.keep_away_memory:
+            self._remember_zones(redet.detections, objects, np.asarray(frame.pose, float))
         near = [
             d.ground_xy
             for d in redet.detections

@@ -17,6 +17,7 @@ from recast_policy.planning import (
     dilate,
     merge_maps,
     transport_grid,
+    with_zones,
 )
 
 NX, NY = BEV.nx, BEV.ny
@@ -197,3 +198,40 @@ def test_depth_obstacles_ignore_invalid_depth_and_check_shapes():
         dataclasses.replace(CFG, depth_min_height=2.0, depth_max_height=1.0)
     # stride 1 lifts every pixel and finds the same obstacle
     assert bool((depth_obstacles(depth, ACM, dataclasses.replace(CFG, depth_stride=1)) & out).any())
+
+
+@given(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.floats(0.3, 1.5))
+def test_zones_block_their_discs_and_never_the_robots_own_disc_centres(x, y, r):
+    grid = build_cost_grid(torch.ones(1, NX, NY), torch.ones(NX, NY, dtype=torch.bool), ACM, CFG)
+    fp = torch.tensor([[-0.25, 0.0], [0.0, 0.0], [0.25, 0.0]])
+    out = with_zones(grid, torch.tensor([[x, y]]), torch.tensor([r]), footprint=fp)
+    d = torch.linalg.norm(CELLS - torch.tensor([x, y]), dim=-1)
+    eff = min(r, float(torch.linalg.norm(fp - torch.tensor([x, y]), dim=-1).min()) - 0.05)
+    assert bool(out.blocked[0][d <= eff - 1e-4].all())
+    assert not bool(out.blocked[0][d > eff + 1e-4].any())
+    for p in fp:  # the cells under the disc centres stay free
+        near = torch.linalg.norm(CELLS - p, dim=-1) < 0.05 - 1e-4
+        assert not bool(out.blocked[0][near].any())
+    assert float(out.score[0][out.blocked[0]].abs().sum()) == 0.0
+    # no zones: the grid is returned as it was
+    assert with_zones(grid, torch.zeros(0, 2), torch.zeros(0)) is grid
+
+
+def test_a_zone_ahead_stops_the_front_disc_at_its_edge():
+    """A robot facing a zone 0.3 m beyond its front disc: the zone is not shrunk, so a rollout
+    may bring the front disc no nearer than the zone's radius (no creeping in, Delta by Delta)."""
+    grid = build_cost_grid(torch.ones(1, NX, NY), torch.ones(NX, NY, dtype=torch.bool), ACM, CFG)
+    fp = torch.tensor([[-0.25, 0.0], [0.0, 0.0], [0.25, 0.0]])
+    out = with_zones(grid, torch.tensor([[2.55, 0.0]]), torch.tensor([2.0]), footprint=fp)
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    on_axis = y.abs() < 0.05
+    assert bool(out.blocked[0][on_axis & (x > 0.6) & (x < 2.5)].all())
+    assert not bool(out.blocked[0][on_axis & (x < 0.5)].any())
+
+
+def test_zones_bad_inputs():
+    grid = build_cost_grid(torch.ones(1, NX, NY), torch.ones(NX, NY, dtype=torch.bool), ACM, CFG)
+    with pytest.raises(ValueError, match="disagree"):
+        with_zones(grid, torch.zeros(2, 2), torch.zeros(1))
+    with pytest.raises(ValueError, match="NaN"):
+        with_zones(grid, torch.tensor([[math.nan, 0.0]]), torch.ones(1))

@@ -234,3 +234,23 @@ def test_someone_walking_at_the_robot_suspends_the_turn_toward_the_route():
     plan = planner(threat_horizon=2.0).plan(grid, goal, people=walking_at)
     assert plan.status == PlanStatus.GO, plan.message
     assert float(plan.waypoints[:, 1].abs().max()) > 0.3  # it evades, off the person's line
+
+
+def test_a_stalled_rotation_turns_the_other_way_until_the_next_go():
+    """A rotation the base refused (a wall beside the robot, where the camera cannot look) is
+    not tried again at once: the robot turns the other way, the long way round, until it goes."""
+    x = CELLS[..., 0]
+    grid = current_grid(free)
+    # nothing to back off onto (a wall behind, beyond the rotation sweep)
+    grid = dataclasses.replace(grid, blocked=((x < -0.45) & (x > -0.65))[None].clone())
+    pl = planner()
+    right = (0.0, -5.0)
+    first = pl.plan(grid, right)
+    assert first.status == PlanStatus.ROTATE and first.rotate == -1
+    turn = pl.plan(grid, right, stalled=2)
+    assert turn.status == PlanStatus.ROTATE and turn.rotate == 1
+    for _ in range(3):  # the route still lies to the right: keep turning left
+        p = pl.plan(grid, right)
+        assert p.status == PlanStatus.ROTATE and p.rotate == 1, p.message
+    assert pl.plan(grid, (5.0, 0.0)).status == PlanStatus.GO
+    assert pl.plan(grid, right).rotate == -1  # moving again: the lock is gone

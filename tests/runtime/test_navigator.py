@@ -165,3 +165,69 @@ def test_keep_away_verdicts_stand_for_the_episode_by_label():
     assert radius.tolist() == pytest.approx([1.8, 0.0]) and scores[0] == 0.0 and bool(obstacle[0])
     nav.reset(0)
     assert nav._standing == {}  # a new episode forgets them
+
+
+def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
+    """A keep-away hole is centred half a width behind the near face the ground point lies on,
+    with the object's extent added to the judge's radius; its zone stays in the world frame."""
+    import math
+
+    import torch
+
+    from recast_policy.acmap.gap import object_half_widths
+    from recast_policy.grounding.tracking import to_object_set
+    from recast_policy.perception import Detection
+
+    nav = navigator()
+    nav.reset(0)
+    cfg = nav.cfg
+    dets = [
+        Detection("printer", (100, 40, 160, 90), ground_xy=(3.0, 0.0)),
+        Detection("person", (10, 40, 30, 90), ground_xy=(2.0, 1.0)),
+    ]
+    nav._remember_standing(dets, torch.zeros(2), torch.tensor([1.0, 0.0]), torch.tensor([True, False]))
+    objects = to_object_set(dets, [0.0, 0.0], [True, True], [1.0, 0.1])
+    hw = float(object_half_widths(objects, cfg.acmap.camera)[0, 0])
+    assert hw > 0.1
+    holes = nav._holes(objects, torch.tensor([False, True]))
+    mount = cfg.acmap.camera.mount_x
+    assert float(holes.ground_xy[0, 0, 0]) == pytest.approx(3.0 + hw, abs=1e-4)  # on the ray from the camera
+    assert 3.0 - mount > 0 and float(holes.ground_xy[0, 0, 1]) == pytest.approx(0.0, abs=1e-5)
+    r = float(holes.radius[0, 0])
+    assert r == pytest.approx(1.0 + cfg.keep_away_extent * hw + cfg.keep_away_margin, abs=1e-4)
+    assert float(holes.radius[0, 1]) == pytest.approx(cfg.person_radius)  # people: at least R_person
+    assert holes.ground_xy[0, 1].tolist() == pytest.approx([2.0, 1.0])
+    # the zone, recorded at pose (1, 2, 90 deg), is where the printer is in the world ...
+    nav._remember_zones(dets, holes, np.array([1.0, 2.0, math.pi / 2]))
+    assert len(nav._zones) == 1 and nav._zones[0][0] == "printer"
+    assert nav._zones[0][1].tolist() == pytest.approx([1.0, 2.0 + 3.0 + hw], abs=1e-4)
+    core = nav._zones[0][2]
+    assert core == pytest.approx(max(cfg.acmap.radius, r) + cfg.acmap.robot_half_width, abs=1e-4)
+    # ... and in the body frame of any later pose, e.g. beside it facing +x
+    centres, radii = nav._zones_body(np.array([0.0, 5.0 + hw, 0.0]))
+    assert centres[0].tolist() == pytest.approx([1.0, 0.0], abs=1e-4) and float(radii[0]) == pytest.approx(
+        core
+    )
+    # a second sighting nearby moves the zone instead of adding one
+    nav._remember_zones(dets, holes, np.array([1.2, 2.0, math.pi / 2]))
+    assert len(nav._zones) == 1 and nav._zones[0][1][0] == pytest.approx(1.2)
+    nav.reset(0)
+    assert nav._zones == []
+
+
+def test_with_an_instruction_the_robot_first_turns_once_to_see_what_it_names():
+    """The survey: a printer behind the robot is seen, judged and remembered before it drives;
+    with no instruction the robot sets off at once."""
+    printer = Body("printer", -3.5, 0.5, 0.0, "box", (0.8, 0.6, 1.1), name="printer_1")
+    ins = Instruction(
+        "keep_away", "Stay at least 1.0 m away from the printer.", objects=("printer_1",), distance=1.0
+    )
+    _, actions, statuses, _, nav = run(open_floor(bodies=(printer,), instruction=ins), 150)
+    moving = np.flatnonzero(np.abs(actions[:, 0]) > 0.05)
+    assert len(moving) and PlanStatus.GO in statuses
+    turned = float(np.sum(actions[: moving[0], 1])) * 0.1
+    assert turned > 2.0 * np.pi - 0.6, turned
+    assert [z[0] for z in nav._zones] == ["printer"]
+    _, actions0, *_ = run(open_floor(bodies=(printer,)), 40)
+    moving0 = np.flatnonzero(np.abs(actions0[:, 0]) > 0.05)
+    assert len(moving0) and moving0[0] < 25 and moving0[0] < moving[0] - 40
