@@ -138,9 +138,15 @@ class MPCConfig:
     min_progress: float = 0.2
     """A best plan that brings the robot less than this (m) closer to the goal over the horizon
     is a documented failure, STOP_NO_PROGRESS (goal behind a wall or inside an obstacle)."""
-    fov_margin_deg: float = 0.0
+    fov_margin_deg: float = -30.0
     """The goal counts as in view when |bearing| <= hfov / 2 - margin (camera hfov from
-    ACMapConfig). Outside it the robot rotates in place."""
+    ACMapConfig). Outside it the robot rotates in place. Negative: up to 75 degrees off the
+    heading with the sim camera's 90, the MPC plans a turning arc instead of a turn on the
+    spot (every rollout still stays on known ground beyond `unknown_max_range` and passes the
+    veto on what the camera sees). Measured on the frozen dynanav85, SR / CR / compliance: 0
+    (the camera's own edge) 61.2 / 72.9 / 75.0, -30 64.7 / 72.9 / 75.0 (session 5, before
+    the keep-away and survey changes); most person collisions happened while turning on the
+    spot."""
     stuck_rotate_after: int = 4
     """Delta steps a veto or infeasibility stop may last before the robot turns in place to
     look for another way (a stop that persists is a dead end, not a passing hazard)."""

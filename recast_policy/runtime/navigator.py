@@ -115,6 +115,13 @@ class NavigatorConfig:
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
     person_slow_factor: float = 0.5
+    yield_margin: float = 0.3
+    """Metres beyond a judge-given person radius (a yield instruction) within which a person
+    ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
+    person's near side, and the robot needs a moment to stop."""
+    yield_cone_deg: float = 65.0
+    yield_away_speed: float = 0.3
+    """m/s: a person walking away from the robot faster than this does not hold it."""
     route: RouteConfig | None = field(default_factory=RouteConfig)
     """The route memory (`recast_policy.planning.route`, a named addition to the method): what
     the robot has seen, in the world frame, and a Dijkstra route through it that the MPC
@@ -122,6 +129,9 @@ class NavigatorConfig:
     gate_beyond: float = 1.0
     """Metres past the instructed pass-between pair ("through") the route aims at before it
     turns to the goal."""
+    gate_fence: float = 6.0
+    """Metres of the fences on the pair's outer sides that keep the route from going round
+    (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
     memory_in_grid: str = "off"
     """What of the route memory fills the MPC grid's unknown cells (beside and behind the
     camera's view, its blind strip; needs `route`): "off"; "semantic", only the cells the map
@@ -213,11 +223,14 @@ class RecastMPCNavigator:
         self._decide_pose: np.ndarray | None = None
         self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
         self._gate_done = False
+        self._gate_prev: np.ndarray | None = None
         self._standing: dict[str, tuple[float, float]] = {}
         """label -> (score, radius) of objects a judge answer gave a keep-away radius."""
         self._survey: float | None = None
         """Radians turned by the survey so far (None: not started; inf: done or skipped)."""
         self._survey_yaw = 0.0
+        self._yield_radius = 0.0
+        """The largest radius a judge answer gave a person (a yield instruction), 0 if none."""
         self._zones: list[tuple[str, np.ndarray, float]] = []
         """(label, world ground point, hole core radius) of keep-away objects seen so far."""
         self.pivot: PivotMaps | None = None
@@ -350,6 +363,12 @@ class RecastMPCNavigator:
             )
             self.tracker.update(world, frame.step * cfg.env_dt)
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
+            if self._yield_radius > 0 and _yielding(people, self._yield_radius + cfg.yield_margin, cfg):
+                # A judge that gave people a radius (a yield instruction) asked the robot not to
+                # move toward anyone within it: hold still (turning is allowed) while a tracked
+                # person who is not walking away is there, seen now or a moment ago (the camera's
+                # 90 degrees miss people beside the robot's path).
+                self.person_scale = 0.0
         times["people"] = _ms(t)
         t = time.perf_counter()
         survey = self._survey_plan(frame, grid)
@@ -415,7 +434,7 @@ class RecastMPCNavigator:
             a, b, nrm = self._gate
             e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
             target = (a + b) / 2 + cfg.gate_beyond * nrm
-            fences = ((a - 0.3 * e, a - 4.0 * e), (b + 0.3 * e, b + 4.0 * e))
+            fences = ((a - 0.3 * e, a - cfg.gate_fence * e), (b + 0.3 * e, b + cfg.gate_fence * e))
         discs = tuple((xy, r) for _, xy, r in self._zones) if cfg.keep_away_memory else ()
         guide = self.memory.route(pose, target, fences, discs)
         if guide is None and self._gate is not None:
@@ -462,16 +481,21 @@ class RecastMPCNavigator:
         self._gate = (a, b, nrm)
 
     def _check_gate(self, pose: np.ndarray) -> None:
-        """The gate is done once the robot's centre is past the segment between the pair."""
+        """The gate is done once the robot's centre crossed the segment between the pair
+        (between the last decision and this one). Until then the route aims through the gap
+        from whichever side the robot is on: a robot that went round the pair (the route may
+        leave the fences' ends) comes back through it."""
         if self._gate is None:
             return
         a, b, nrm = self._gate
-        side = float(np.dot(pose[:2] - (a + b) / 2, nrm))
-        e = b - a
-        along = float(np.dot(pose[:2] - a, e)) / max(float(np.dot(e, e)), 1e-9)
-        if side > 0.1 and -0.1 <= along <= 1.1:
+        prev = self._gate_prev if self._gate_prev is not None else pose[:2]
+        self._gate_prev = np.asarray(pose[:2], float).copy()
+        if _segments_cross(prev, pose[:2], a, b):
             log.debug("passed the instructed gap")
             self._gate, self._gate_done = None, True
+            return
+        if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
+            self._gate = (a, b, -nrm)
 
     def _pivot_maps(self, tick: TickState) -> PivotMaps:
         """Grounding + the judge's answer on the pivot frame -> the four components and maps."""
@@ -488,6 +512,13 @@ class RecastMPCNavigator:
             people = torch.tensor([d.label == "person" for d in pivot.detections])
             radius, scores, obstacle = o.radius.clone(), o.scores.clone(), o.obstacle.clone()
             keep = ~people & (radius[0, :n] > 0)
+            if cfg.standing_verdicts and bool(people.any()):
+                judged = float(radius[0, :n][people].max())
+                if judged > cfg.person_radius:
+                    self._yield_radius = max(self._yield_radius, judged)
+                radius[0, :n] = torch.where(
+                    people, radius[0, :n].clamp_min(self._yield_radius), radius[0, :n]
+                )
             if cfg.standing_verdicts:
                 self._remember_standing(pivot.detections, scores[0, :n], radius[0, :n], keep)
                 self._apply_standing(pivot.detections, scores[0, :n], obstacle[0, :n], radius[0, :n])
@@ -628,6 +659,7 @@ class RecastMPCNavigator:
         scores, obstacle = np.asarray(v.scores, float).copy(), np.asarray(v.obstacle, bool).copy()
         if cfg.standing_verdicts:
             self._apply_standing(redet.detections, scores, obstacle, radius)
+            radius = np.where(people.numpy(), np.maximum(radius, self._yield_radius), radius)
         objects = self._holes(to_object_set(redet.detections, scores, obstacle, radius), people)
         if cfg.keep_away_memory:
             self._remember_zones(redet.detections, objects, np.asarray(frame.pose, float))
@@ -669,6 +701,31 @@ def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:
     0.2 m cells may claim the ground under them beside a wall; any farther remembered block
     stands (the camera cannot see a corner the robot is turning around)."""
     return _footprint_zone_cached(cfg.acmap.bev, tuple(cfg.mpc.footprint_offsets), 0.12)
+
+
+def _segments_cross(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+    """True when segment p0-p1 meets segment a-b (touching counts; a zero-length p0-p1 never)."""
+
+    def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> float:
+        return float((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+
+    if float(np.hypot(*(np.asarray(p1) - np.asarray(p0)))) < 1e-9:
+        return False
+    d1, d2 = orient(a, b, p0), orient(a, b, p1)
+    d3, d4 = orient(p0, p1, a), orient(p0, p1, b)
+    return d1 * d2 <= 0 and d3 * d4 <= 0 and not (d1 == d2 == 0)
+
+
+def _yielding(people: torch.Tensor, radius: float, cfg: NavigatorConfig) -> bool:
+    """True when a tracked person (P, 4) body-frame (x, y, vx, vy) is within `radius` ahead
+    (|bearing| < `yield_cone_deg`) and not walking away faster than `yield_away_speed`."""
+    if len(people) == 0:
+        return False
+    x, y, vx, vy = people.unbind(-1)
+    dist = torch.hypot(x, y)
+    ahead = torch.atan2(y, x).abs() < math.radians(cfg.yield_cone_deg)
+    away = (vx * x + vy * y) / dist.clamp_min(1e-6) > cfg.yield_away_speed
+    return bool(((dist < radius) & ahead & ~away).any())
 
 
 def _ms(t0: float) -> float:

@@ -52,7 +52,7 @@ def test_unsafe_right_under_the_robot_is_infeasible():
 
 
 @pytest.mark.parametrize(
-    ("goal", "side"), [((-3.0, 1.0), 1), ((-3.0, -1.0), -1), ((0.5, 4.0), 1), ((1.0, -3.0), -1)]
+    ("goal", "side"), [((-3.0, 1.0), 1), ((-3.0, -1.0), -1), ((0.5, 4.0), 1), ((0.5, -3.0), -1)]
 )
 def test_goal_out_of_view_rotates_toward_it(goal, side):
     plan = planner().plan(current_grid(free), goal)
@@ -223,15 +223,16 @@ def test_someone_walking_at_the_robot_suspends_the_turn_toward_the_route():
 
     grid = current_grid(free)
     goal = (2.0, -3.5)  # 60 degrees right: outside the 45-degree half field of view
-    assert planner().plan(grid, goal).status == PlanStatus.ROTATE
+    edge = {"fov_margin_deg": 0.0}  # the view rule at the camera's own edge
+    assert planner(**edge).plan(grid, goal).status == PlanStatus.ROTATE
     walking_at = torch.tensor([[1.6, 0.0, -1.0, 0.0]])  # (x, y, vx, vy), body frame
     on = dataclasses.replace(CFG, threat_horizon=2.0)
     assert person_closing_in(walking_at, on) and not person_closing_in(walking_at, CFG)  # off by default
     assert not person_closing_in(torch.tensor([[1.6, 0.0, 1.0, 0.0]]), on)  # walking away
     assert not person_closing_in(torch.tensor([[6.0, 0.0, -1.0, 0.0]]), on)  # still far
     assert not person_closing_in(None, on)
-    assert planner().plan(grid, goal, people=walking_at).status == PlanStatus.ROTATE
-    plan = planner(threat_horizon=2.0).plan(grid, goal, people=walking_at)
+    assert planner(**edge).plan(grid, goal, people=walking_at).status == PlanStatus.ROTATE
+    plan = planner(threat_horizon=2.0, **edge).plan(grid, goal, people=walking_at)
     assert plan.status == PlanStatus.GO, plan.message
     assert float(plan.waypoints[:, 1].abs().max()) > 0.3  # it evades, off the person's line
 

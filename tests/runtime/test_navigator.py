@@ -231,3 +231,44 @@ def test_with_an_instruction_the_robot_first_turns_once_to_see_what_it_names():
     _, actions0, *_ = run(open_floor(bodies=(printer,)), 40)
     moving0 = np.flatnonzero(np.abs(actions0[:, 0]) > 0.05)
     assert len(moving0) and moving0[0] < 25 and moving0[0] < moving[0] - 40
+
+
+def test_yield_holds_for_people_ahead_who_are_not_walking_away():
+    import torch
+
+    from recast_policy.runtime.navigator import NavigatorConfig, _yielding
+
+    cfg = NavigatorConfig()
+    people = lambda *rows: torch.tensor(rows, dtype=torch.float32).reshape(-1, 4)  # noqa: E731
+    assert _yielding(people((1.2, 0.3, 0.0, 0.0)), 1.8, cfg)  # standing ahead
+    assert _yielding(people((1.0, 1.2, 0.0, -1.0)), 1.8, cfg)  # crossing in from the left, 50 deg
+    assert not _yielding(people((1.2, 0.0, 1.0, 0.0)), 1.8, cfg)  # walking away ahead
+    assert not _yielding(people((0.0, 1.2, 0.0, 0.0)), 1.8, cfg)  # beside the robot, 90 deg
+    assert not _yielding(people((2.5, 0.0, 0.0, 0.0)), 1.8, cfg)  # beyond the radius
+    assert not _yielding(people(), 1.8, cfg)
+
+
+def test_segments_cross():
+    from recast_policy.runtime.navigator import _segments_cross
+
+    a, b = np.array([0.0, -1.0]), np.array([0.0, 1.0])
+    assert _segments_cross(np.array([-0.5, 0.0]), np.array([0.5, 0.2]), a, b)
+    assert _segments_cross(np.array([0.5, 0.2]), np.array([-0.5, 0.0]), a, b)  # either way
+    assert not _segments_cross(np.array([-0.5, 1.5]), np.array([0.5, 1.5]), a, b)  # past the end
+    assert not _segments_cross(np.array([0.2, 0.0]), np.array([0.5, 0.0]), a, b)  # beyond, no crossing
+    assert not _segments_cross(np.array([0.2, 0.0]), np.array([0.2, 0.0]), a, b)
+
+
+def test_the_gate_counts_only_a_crossing_and_aims_through_from_either_side():
+    nav = navigator()
+    nav.reset(0)
+    a, b = np.array([5.0, -1.0]), np.array([5.0, 1.0])
+    nav._gate = (a, b, np.array([1.0, 0.0]))
+    # the robot went round the pair's end to the far side: not passed; the gate now faces back
+    for p in ((3.0, 3.0), (6.0, 3.0), (7.0, 0.5)):
+        nav._check_gate(np.array([*p, 0.0]))
+    assert nav._gate is not None and not nav._gate_done
+    assert nav._gate[2].tolist() == [-1.0, 0.0]
+    # and through the gap from there
+    nav._check_gate(np.array([4.0, 0.2, np.pi]))
+    assert nav._gate is None and nav._gate_done
