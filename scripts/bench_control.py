@@ -7,9 +7,10 @@ the navigator: the scheduler tick, the current-frame refresh (re-detection, matc
 segmentation, M^T/M^C, M_score,cur), the MPC grid (pivot carried + depth obstacles), the
 route memory (record + Dijkstra + field), the person tracker, the plan (MPPI + veto + rules)
 and the whole decision less the pivot-map build (the control step), plus the pivot-map build
-that runs when a new answer arrives. The env's own time is excluded.
+that runs when a new answer arrives. The env's own time is excluded, and so are the decisions
+of the survey turn (`NavigatorConfig.survey`: no MPC runs while the robot turns on the spot).
 
-    python scripts/bench_control.py [--episodes 8] [--steps 200] [--out outputs/bench_control.json]
+    python scripts/bench_control.py [--episodes 8] [--steps 300] [--out outputs/bench_control.json]
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ log = logging.getLogger("bench_control")
 @dataclass
 class Args:
     episodes: int = 8
-    steps: int = 200
+    steps: int = 300
     out: str = "outputs/bench_control.json"
 
 

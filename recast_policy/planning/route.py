@@ -235,9 +235,9 @@ class RouteMemory:
                 raise ValueError(f"{name} must have shape {shape}, got {tuple(t.shape)}")
         obs = observed.reshape(-1).numpy().astype(bool)
         if people is not None and len(people):
-            pp = np.asarray(people, float).reshape(-1, 2)
-            d2 = ((self._cells[:, None, :] - pp[None]) ** 2).sum(-1).min(1)
-            obs &= d2 > self.cfg.person_clearance**2
+            cx, cy = self._cells[:, 0], self._cells[:, 1]
+            for px, py in np.asarray(people, float).reshape(-1, 2):
+                obs &= (cx - px) ** 2 + (cy - py) ** 2 > self.cfg.person_clearance**2
         if not obs.any():
             return 0
         cells = self._cells[obs]
@@ -250,15 +250,21 @@ class RouteMemory:
         flat = ij[:, 0] * self.n + ij[:, 1]
         blk = blocked.reshape(-1).numpy().astype(np.float64)[obs][ok]
         cst = np.nan_to_num(cost.reshape(-1).numpy().astype(np.float64)[obs][ok], nan=1.0).clip(0.0, 1.0)
-        uniq, inv, cnt = np.unique(flat, return_inverse=True, return_counts=True)
-        share = np.bincount(inv, weights=blk) / cnt
-        mean_cost = np.bincount(inv, weights=cst) / cnt
+        # Per world cell written: how many fine cells fell in it, and their blocked and cost sums
+        # (bincount over the whole grid is cheaper than sorting the cells to group them).
+        size = self.n * self.n
+        cnt_all = np.bincount(flat, minlength=size)
+        uniq = np.flatnonzero(cnt_all)
+        cnt = cnt_all[uniq]
+        share = np.bincount(flat, weights=blk, minlength=size)[uniq] / cnt
+        mean_cost = np.bincount(flat, weights=cst, minlength=size)[uniq] / cnt
         state = self.state.reshape(-1)
         state[uniq] = np.where(share >= self.cfg.blocked_share, BLOCKED, FREE)
         self.cost.reshape(-1)[uniq] = mean_cost
         if semantic is not None:
             sem = semantic.reshape(-1).numpy().astype(np.float64)[obs][ok]
-            self.semantic.reshape(-1)[uniq] = np.bincount(inv, weights=sem) / cnt >= self.cfg.blocked_share
+            sem_share = np.bincount(flat, weights=sem, minlength=size)[uniq] / cnt
+            self.semantic.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
         self._lo = np.minimum(self._lo, ij.min(0))
         self._hi = np.maximum(self._hi, ij.max(0))
         return len(uniq)
@@ -330,10 +336,14 @@ class RouteMemory:
         h, w = st.shape
         weight = np.where(st == FREE, 1.0 + cfg.cost_weight * cs, 1.0 + cfg.cost_weight * cfg.unknown_cost)
         passable = st != BLOCKED
-        ii, jj = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
-        centres = self.centre(np.stack([ii + lo[0], jj + lo[1]], -1))
-        near_robot = ((centres - pose[:2]) ** 2).sum(-1) <= cfg.free_radius**2
-        near_goal = ((centres - goal) ** 2).sum(-1) <= cfg.goal_radius**2
+        xs = self.origin[0] + (np.arange(lo[0], lo[0] + h) + 0.5) * cfg.resolution  # cell centres
+        ys = self.origin[1] + (np.arange(lo[1], lo[1] + w) + 0.5) * cfg.resolution
+
+        def sq_dist(p: np.ndarray) -> np.ndarray:  # (h, w) squared distance of the centres to p
+            return (xs[:, None] - p[0]) ** 2 + (ys[None, :] - p[1]) ** 2
+
+        near_robot = sq_dist(pose[:2]) <= cfg.free_radius**2
+        near_goal = sq_dist(goal) <= cfg.goal_radius**2
         near_robot[tuple(r_ij - lo)] = near_goal[tuple(g_ij - lo)] = True
         for a, b in fences:
             a, b = np.asarray(a, float), np.asarray(b, float)
@@ -349,7 +359,7 @@ class RouteMemory:
             c = np.asarray(c, float).reshape(2)
             r = min(float(r), float(np.linalg.norm(c - pose[:2])) - cfg.free_radius)
             if r > 0:
-                passable &= ((centres - c) ** 2).sum(-1) > r * r
+                passable &= sq_dist(c) > r * r
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
         passable = passable | near_robot | near_goal
         idx = np.arange(h * w).reshape(h, w)
