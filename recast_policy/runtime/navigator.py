@@ -91,10 +91,12 @@ class NavigatorConfig:
     """With an instruction, turn once on the spot after the first answer before driving (a
     named addition): an instruction names things ("pass between the two plants", "stay away
     from the printer") the judge can only ground once a pivot frame shows them, and the
-    camera sees 90 degrees. Measured without it: of 10 pass-between episodes 5 never saw the
-    pair in one pivot frame, and keep-away objects just outside the first view got their
-    verdict only when the robot was already too close. Skipped when the turn's footprint
-    sweep is unsafe; `survey_turn` radians."""
+    camera sees 90 degrees. Measured without it on the frozen dynanav85: 5 of 10 pass-between
+    episodes never passed between the pair (the two traced had never had both in one pivot
+    frame), and a keep-away printer 47 degrees off the first view got its verdict only when
+    the robot was already too close (office 3). With it (and the keep-away and gate changes)
+    compliance went from 75.0 to 85.9. Skipped when the turn's footprint sweep is unsafe;
+    `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
