@@ -708,7 +708,10 @@ def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:
 
 
 def _segments_cross(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
-    """True when segment p0-p1 meets segment a-b (touching counts; a zero-length p0-p1 never)."""
+    """True when segment p0-p1 meets segment a-b (touching counts; a zero-length p0-p1 never).
+
+    The benchmark's metric uses the same test (`envs.metrics.crosses`); the policy does not
+    import the benchmark (DESIGN.md's data flow), hence its own copy."""
 
     def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> float:
         return float((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
