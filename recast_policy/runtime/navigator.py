@@ -87,16 +87,19 @@ class NavigatorConfig:
     standing_verdicts: bool = True
     """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
     the paper's current-frame refresh carries only the newest pivot's verdicts)."""
-    survey: bool = True
+    survey: bool = False
     """With an instruction, turn once on the spot after the first answer before driving (a
-    named addition): an instruction names things ("pass between the two plants", "stay away
-    from the printer") the judge can only ground once a pivot frame shows them, and the
-    camera sees 90 degrees. Measured without it on the frozen dynanav85: 5 of 10 pass-between
-    episodes never passed between the pair (the two traced had never had both in one pivot
-    frame), and a keep-away printer 47 degrees off the first view got its verdict only when
-    the robot was already too close (office 3). With it (and the keep-away and gate changes)
-    compliance went from 75.0 to 85.9. Skipped when the turn's footprint sweep is unsafe;
-    `survey_turn` radians."""
+    named addition, off by default): an instruction names things ("pass between the two
+    plants", "stay away from the printer") the judge can only ground once a pivot frame shows
+    them, and the camera sees 90 degrees. Without it on the frozen dynanav85, 5 of 10
+    pass-between episodes never passed between the pair (the two traced had never had both in
+    one pivot frame), and a keep-away printer 47 degrees off the first view got its verdict
+    only when the robot was already too close (office 3). Measured with every other session-5
+    default, SR / CR / compliance, offset 0: on 67.1 / 71.8 / 85.9, off 63.5 / 75.3 / 78.1;
+    held-out offset 1: on 51.8 / 72.9 / 76.6, off 63.5 / 64.7 / 79.7. Over the 170 episodes
+    the turn costs 4 SR points and 2.4 CR points for 2.4 compliance points (the robot stands
+    turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
+    unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the

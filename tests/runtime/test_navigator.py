@@ -215,20 +215,31 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     assert nav._zones == []
 
 
+def surveying() -> RecastMPCNavigator:
+    from recast_policy.runtime.navigator import NavigatorConfig
+
+    judge = OracleJudge(OracleConfig(noise=OracleNoise.off(), latency_delta=(2, 2)), seed=0)
+    sched = JudgeScheduler.simulated(judge, 0, latency_delta=(2, 2))
+    return RecastMPCNavigator(
+        sched, make_segmenter("sim"), make_detector("sim"), NavigatorConfig(survey=True)
+    )
+
+
 def test_with_an_instruction_the_robot_first_turns_once_to_see_what_it_names():
-    """The survey: a printer behind the robot is seen, judged and remembered before it drives;
-    with no instruction the robot sets off at once."""
+    """The survey (`NavigatorConfig.survey`, off by default): a printer behind the robot is
+    seen, judged and remembered before it drives; with no instruction the robot sets off at
+    once."""
     printer = Body("printer", -3.5, 0.5, 0.0, "box", (0.8, 0.6, 1.1), name="printer_1")
     ins = Instruction(
         "keep_away", "Stay at least 1.0 m away from the printer.", objects=("printer_1",), distance=1.0
     )
-    _, actions, statuses, _, nav = run(open_floor(bodies=(printer,), instruction=ins), 150)
+    _, actions, statuses, _, nav = run(open_floor(bodies=(printer,), instruction=ins), 150, surveying())
     moving = np.flatnonzero(np.abs(actions[:, 0]) > 0.05)
     assert len(moving) and PlanStatus.GO in statuses
     turned = float(np.sum(actions[: moving[0], 1])) * 0.1
     assert turned > 2.0 * np.pi - 0.6, turned
     assert [z[0] for z in nav._zones] == ["printer"]
-    _, actions0, *_ = run(open_floor(bodies=(printer,)), 40)
+    _, actions0, *_ = run(open_floor(bodies=(printer,)), 40, surveying())
     moving0 = np.flatnonzero(np.abs(actions0[:, 0]) > 0.05)
     assert len(moving0) and moving0[0] < 25 and moving0[0] < moving[0] - 40
 
