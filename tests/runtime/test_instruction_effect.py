@@ -23,7 +23,9 @@ def test_same_scene_different_instructions_different_paths_and_forbidding_every_
     demo = _demo()
     permissive = demo.run_scenario("grass_if_blocked", seconds=25.0)
     strict = demo.run_scenario("stay_on_sidewalk", seconds=25.0)
-    forbidden = demo.run_scenario("never_grass", seconds=25.0)
+    # the demo's own 30 s: with nowhere to go, the robot searches once (a turn, a back-off and
+    # a last approach to the blockage, all off the grass) before it holds still
+    forbidden = demo.run_scenario("never_grass", seconds=30.0)
     # "step onto the grass if the sidewalk is blocked": around the bench over the grass
     assert permissive["success"] and permissive["on_grass"] > 0.1 and not permissive["collision"]
     # "stay on the paved sidewalk": a different path, which never leaves the pavement
