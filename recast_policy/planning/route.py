@@ -49,7 +49,7 @@ from scipy.sparse.csgraph import dijkstra
 from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.acmap.config import BEVConfig
 
-__all__ = ["RouteConfig", "RouteGuide", "RouteMemory"]
+__all__ = ["RouteConfig", "RouteGuide", "RouteMemory", "body_to_world"]
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +57,7 @@ UNKNOWN, FREE, BLOCKED = 0, 1, 2
 _NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected 8-neighbour edge once
 
 
-def _to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
+def body_to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """World (x, y) of body-frame points (N, 2) of the frame at world `pose` (x, y, yaw)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
     return np.stack([pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], -1)
@@ -241,7 +241,7 @@ class RouteMemory:
         if not obs.any():
             return 0
         cells = self._cells[obs]
-        world = _to_world(pose, cells)
+        world = body_to_world(pose, cells)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         ij = ij[ok]
@@ -278,7 +278,7 @@ class RouteMemory:
             return torch.zeros(shape, dtype=torch.int8), torch.zeros(shape)
         pose = np.asarray(pose, float)
         cells = self._cells
-        world = _to_world(pose, cells)
+        world = body_to_world(pose, cells)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         st = np.zeros(len(cells), np.int8)
@@ -297,7 +297,7 @@ class RouteMemory:
         if self.origin is None:
             return np.zeros(len(pts), bool)
         pose = np.asarray(pose, float)
-        world = _to_world(pose, pts)
+        world = body_to_world(pose, pts)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
         out = np.zeros(len(pts), bool)

@@ -57,6 +57,7 @@ from recast_policy.planning import (
     with_memory,
     with_zones,
 )
+from recast_policy.planning.route import body_to_world
 from recast_policy.runtime.people import PersonTracker, TrackerConfig
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
 
@@ -361,11 +362,7 @@ class RecastMPCNavigator:
         t = time.perf_counter()
         if self.tracker is not None:
             pose = np.asarray(frame.pose, float)
-            c, sn = math.cos(pose[2]), math.sin(pose[2])
-            pb = self._people
-            world = np.stack(
-                [pose[0] + c * pb[:, 0] - sn * pb[:, 1], pose[1] + sn * pb[:, 0] + c * pb[:, 1]], -1
-            )
+            world = body_to_world(pose, self._people)
             self.tracker.update(world, frame.step * cfg.env_dt)
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
             if self._yield_radius > 0 and _yielding(people, self._yield_radius + cfg.yield_margin, cfg):
@@ -433,9 +430,7 @@ class RecastMPCNavigator:
         cost = 1.0 - score_cur.clamp(0.0, 1.0)
         pose = np.asarray(frame.pose, float)
         self.memory.update(pose, observed, blocked, cost, self._people, semantic=ground & (score_cur < thr))
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        gx, gy = float(goal[0]), float(goal[1])
-        goal_world = np.array([pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy])
+        goal_world = body_to_world(pose, np.array([[float(goal[0]), float(goal[1])]]))[0]
         target, fences = goal_world, ()
         if self._gate is not None:
             a, b, nrm = self._gate
@@ -476,11 +471,7 @@ class RecastMPCNavigator:
         if j >= len(dets) or dets[i].ground_xy is None or dets[j].ground_xy is None:
             return
         pp = np.asarray(pivot.frame.pose, float)
-        c, sn = math.cos(pp[2]), math.sin(pp[2])
-        a, b = (
-            np.array([pp[0] + c * g[0] - sn * g[1], pp[1] + sn * g[0] + c * g[1]])
-            for g in (dets[i].ground_xy, dets[j].ground_xy)
-        )
+        a, b = body_to_world(pp, np.array([dets[i].ground_xy, dets[j].ground_xy], float))
         e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
         nrm = np.array([-e[1], e[0]])
         if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
@@ -620,13 +611,12 @@ class RecastMPCNavigator:
         """Record or move the world-frame zone of every detection with a standing keep-away
         verdict: its hole's centre and M^C's core radius (`collision.object_radii`)."""
         acm = self.cfg.acmap
-        c, sn = math.cos(pose[2]), math.sin(pose[2])
-        centres, radii = objects.ground_xy[0].tolist(), objects.radius[0].tolist()
-        for d, (gx, gy), r, ok in zip(detections, centres, radii, objects.mask[0].tolist(), strict=True):
+        centres = body_to_world(pose, objects.ground_xy[0].numpy().astype(float))
+        radii = objects.radius[0].tolist()
+        for d, world, r, ok in zip(detections, centres, radii, objects.mask[0].tolist(), strict=True):
             key = normalize_label(d.label)
             if key not in self._standing or not ok:
                 continue
-            world = np.array([pose[0] + c * gx - sn * gy, pose[1] + sn * gx + c * gy])
             core = max(acm.radius, r) + acm.robot_half_width
             near = [
                 k
