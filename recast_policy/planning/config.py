@@ -181,6 +181,20 @@ class MPCConfig:
     without either 61.2 / 72.9 / 75.0 (docs/results/dynanav85/mpc_threat_vouch.md)."""
     threat_gap: float = 0.3
     """Footprint-edge to person-edge distance, m, that counts as a threat."""
+    wait_people_distance: float = 2.5
+    """Metres (robot centre to a tracked person ahead, |bearing| < `wait_people_deg`): when
+    the MPC gains no ground, or its trajectory is too short for the camera to vet, while
+    someone is this close ahead, the robot holds still facing them (`PlanStatus.WAIT`, a
+    named addition) instead of turning in place to search: the people are what blocks the
+    way, and turning takes them out of the 90-degree view (0 disables)."""
+    wait_people_deg: float = 70.0
+    wait_back_off: bool = True
+    """While waiting, back off (`back_off_speed`, over cells the grid does not block) when a
+    person ahead walks at the robot faster than 0.3 m/s: standing in a doorway or a narrow
+    aisle, the robot blocks the people who make way for it (they treat it as a wider
+    pedestrian) and is walked into by those who ignore it."""
+    wait_max_delta: int = 8
+    """Consecutive WAIT Delta steps before the search rotations resume (until the next GO)."""
     memory_vouch: bool = False
     """True: a short trajectory no current-frame sample vouches for may still go when the
     route memory observed every sample as free ground (`RouteTarget.free`). False (default,
@@ -237,6 +251,8 @@ class MPCConfig:
             (self.depth_min_height < self.depth_max_height, "depth_min_height < depth_max_height"),
             (self.depth_stride >= 1, "depth_stride must be >= 1"),
             (0 < self.rotate_speed <= self.w_max, "rotate_speed must be in (0, w_max]"),
+            (self.wait_people_distance >= 0, "wait_people_distance must be >= 0"),
+            (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),
             (0 < self.lookahead_min <= self.lookahead_max, "0 < lookahead_min <= lookahead_max"),
             (self.brake_decel > 0, "brake_decel must be > 0"),
             (self.max_frame_age > 0 and self.max_odom_age > 0, "watchdog limits must be > 0"),

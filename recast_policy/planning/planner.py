@@ -86,6 +86,9 @@ class PlanStatus(enum.IntEnum):
     BACK_OFF = 9
     """Recovery: boxed in (rotation blocked, nothing feasible ahead), reverse straight for
     one Delta at `back_off_speed` over cells the grid does not block."""
+    WAIT = 10
+    """People close ahead leave no way toward the goal: hold still facing them instead of
+    turning to search (`MPCConfig.wait_people_distance`, a named addition)."""
 
     @property
     def moves(self) -> bool:
@@ -187,6 +190,22 @@ def person_closing_in(people: torch.Tensor | None, cfg: MPCConfig) -> bool:
     return bool(((gap < cfg.threat_gap) & closing[None]).any())
 
 
+def people_ahead(
+    people: torch.Tensor | None, distance: float, cone_deg: float, closing: float | None = None
+) -> bool:
+    """True when a tracked person (P, 4) body-frame (x, y, vx, vy) stands within `distance`
+    m of the robot's centre and `cone_deg` of its heading (and, with `closing`, walks toward
+    the robot faster than that many m/s)."""
+    if people is None or len(people) == 0 or distance <= 0:
+        return False
+    p = torch.as_tensor(people, dtype=torch.float32).reshape(-1, 4)
+    dist = torch.linalg.norm(p[:, :2], dim=-1)
+    hit = (dist < distance) & (torch.atan2(p[:, 1], p[:, 0]).abs() < math.radians(cone_deg))
+    if closing is not None:
+        hit &= -(p[:, :2] * p[:, 2:]).sum(-1) / dist.clamp_min(1e-6) > closing
+    return bool(hit.any())
+
+
 @functools.lru_cache(maxsize=8)
 def _near_masks(bev: BEVConfig, side_radius: float, sweep_radius: float) -> tuple[torch.Tensor, ...]:
     cells = bev_cell_centres(bev)
@@ -214,6 +233,7 @@ class TrainingFreePlanner:
         self._rot_dir = 0  # the direction of an ongoing search rotation (hysteresis)
         self._search = 0  # consecutive search rotations (< 0: cooling down after a full turn)
         self._rot_lock = 0  # a rotation direction forced after the other one stalled (until GO)
+        self._waited = 0  # WAIT Delta steps since the last GO
         self._people: object | None = None
 
     def reset(self, seed: int | None = None) -> None:
@@ -224,6 +244,26 @@ class TrainingFreePlanner:
         self._rot_dir = 0
         self._search = 0
         self._rot_lock = 0
+        self._waited = 0
+
+    def _wait_or_rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
+        """WAIT while tracked people close ahead are what blocks the way (at most
+        `wait_max_delta` Delta steps between two GOs), else the search rotation."""
+        c = self.cfg
+        if self._waited < c.wait_max_delta and people_ahead(
+            self._people, c.wait_people_distance, c.wait_people_deg
+        ):
+            self._waited += 1
+            self.mpc.reset_warm_start()
+            if c.wait_back_off and people_ahead(
+                self._people, c.wait_people_distance, c.wait_people_deg, closing=0.3
+            ):
+                back = self._back_off(grid)
+                if back is not None:
+                    note = f"people walking at the robot: backing off ({message})"
+                    return dataclasses.replace(back, message=note)
+            return Plan.stopped(PlanStatus.WAIT, c.horizon, f"people ahead: waiting ({message})")
+        return self._rotate(grid, goal, reason, message)
 
     def _rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
         c, h = self.cfg, self.cfg.horizon
@@ -360,6 +400,7 @@ class TrainingFreePlanner:
         if plan.status == PlanStatus.GO:
             self._search = 0
             self._rot_lock = 0
+            self._waited = 0
         # Decisions change every few Delta in a crowd: DEBUG, so evaluation logs stay readable.
         if plan.status != self._last_status:
             logger.debug("plan: %s (%s)", plan.status.name, plan.message)
@@ -406,7 +447,7 @@ class TrainingFreePlanner:
             if d_route > c.explore_distance:
                 # Nothing in view gains ground toward a far goal: turn to look for a way
                 # (DESIGN.md: rotate in place instead of a permanent STOP).
-                return self._rotate(
+                return self._wait_or_rotate(
                     grid, aim, StopReason.ALL_ZERO, f"no progress ({sol.progress:.2f} m): turning to search"
                 )
             return Plan.stopped(
@@ -421,7 +462,9 @@ class TrainingFreePlanner:
         r, n = self._veto_term(grid, pts, sel)
         reach = float(torch.linalg.norm(sol.path, dim=-1).max())
         if n == 0 and reach >= sel.window[0]:
-            return self._rotate(grid, aim, StopReason.EMPTY_WINDOW, "no trusted sample in the r_cur window")
+            return self._wait_or_rotate(
+                grid, aim, StopReason.EMPTY_WINDOW, "no trusted sample in the r_cur window"
+            )
         vouched = False
         if n == 0 and d0 >= sel.window[0]:
             # A short move toward a far goal: vet it on whatever part of it the camera sees.
@@ -433,7 +476,7 @@ class TrainingFreePlanner:
                 vouched = bool(route.free(pts.reshape(-1, 2)).all())
             if n == 0 and not vouched:
                 self.mpc.reset_warm_start()
-                return self._rotate(
+                return self._wait_or_rotate(
                     grid, aim, StopReason.NOTHING_TRUSTED, "short trajectory with no sample in view: turning"
                 )
         if n > 0 and r < acm.selection.tau:

@@ -247,6 +247,7 @@ class RecastMPCNavigator:
         self.v_prev = 0.0
         self.w_prev = 0.0
         self.person_scale = 1.0
+        self._odom: tuple[int, np.ndarray] | None = None
         self.record = StepRecord()
         self._last_step: int | None = None
 
@@ -268,11 +269,31 @@ class RecastMPCNavigator:
             self.plan = Plan.stopped(check.status, self.cfg.mpc.horizon, check.message)
             self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
             return self._command(frame, now)
+        self._measure_velocity(frame)
         first = self._last_step is None
         if first or frame.step // self.cfg.steps_per_delta != self._last_step // self.cfg.steps_per_delta:
             self._decide(frame, now)
         self._last_step = frame.step
         return self._command(frame, now)
+
+    def _measure_velocity(self, frame: Frame) -> None:
+        """The base's (v, w) over the last env step, from two odometry poses (a named addition:
+        the paper does not say what the tracker starts from). The controller's rate limit and
+        the MPC's rollouts start from it, not from the last command: when the base is blocked
+        (in contact) the two differ, and a reverse ramped from the refused forward command
+        drove the robot forward again (measured: a robot wedged in a hospital door frame
+        "backed off" forward for 20 s)."""
+        pose = np.asarray(frame.pose, float)
+        prev = self._odom
+        self._odom = (frame.step, pose.copy())
+        if prev is None or frame.step <= prev[0]:
+            return
+        dt = (frame.step - prev[0]) * self.cfg.env_dt
+        dyaw = math.remainder(float(pose[2] - prev[1][2]), 2.0 * math.pi)
+        mid = float(prev[1][2]) + 0.5 * dyaw
+        d = pose[:2] - prev[1][:2]
+        self.v_prev = float(d[0] * math.cos(mid) + d[1] * math.sin(mid)) / dt
+        self.w_prev = dyaw / dt
 
     def _command(self, frame: Frame, now: float) -> np.ndarray:
         if self.plan is None or self.plan_pose is None or self.speed_scale <= 0.0:
@@ -293,7 +314,11 @@ class RecastMPCNavigator:
         times: dict[str, float] = {}
         t0 = time.perf_counter()
         pose_now = np.asarray(frame.pose, float)
-        if self.plan is not None and self.plan.status.moves and self._decide_pose is not None:
+        # A Δ the navigator itself held the robot (a yield's GO, a stale pivot) is no stall.
+        held = self.speed_scale <= 0.0 or (
+            self.person_scale <= 0.0 and self.plan is not None and self.plan.status == PlanStatus.GO
+        )
+        if self.plan is not None and self.plan.status.moves and self._decide_pose is not None and not held:
             d = pose_now - self._decide_pose
             turned = abs(math.remainder(float(d[2]), 2.0 * math.pi))
             self._stall = 0 if (math.hypot(d[0], d[1]) > 0.02 or turned > 0.03) else self._stall + 1

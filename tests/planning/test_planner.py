@@ -255,3 +255,37 @@ def test_a_stalled_rotation_turns_the_other_way_until_the_next_go():
         assert p.status == PlanStatus.ROTATE and p.rotate == 1, p.message
     assert pl.plan(grid, (5.0, 0.0)).status == PlanStatus.GO
     assert pl.plan(grid, right).rotate == -1  # moving again: the lock is gone
+
+
+def test_people_close_ahead_make_it_wait_facing_them_instead_of_turning_away():
+    """The short-move scene above (nothing the camera sees nearer than 1 m, a hazard at
+    1.0-1.6 m): with nobody near it turns to search; with someone close ahead it holds still
+    facing them (WAIT) for at most `wait_max_delta` Delta steps, then the search resumes."""
+    from recast_policy.planning.planner import people_ahead
+
+    score = torch.where((CELLS[..., 0] > 1.0) & (CELLS[..., 0] < 1.6), 0.0, 1.0) * COV
+    grid = build_cost_grid(score[None], COV & (CELLS[..., 0] >= 1.0), ACM, CFG)
+    ahead = torch.tensor([[1.8, 0.3, 0.0, 0.0]])  # (x, y, vx, vy), body frame
+    behind = torch.tensor([[-1.5, 0.0, 0.0, 0.0]])
+    assert people_ahead(ahead, 2.5, 70.0) and not people_ahead(behind, 2.5, 70.0)
+    assert not people_ahead(ahead, 1.5, 70.0) and not people_ahead(None, 2.5, 70.0)
+    assert planner().plan(grid, (6.0, 0.0)).status == PlanStatus.ROTATE
+    assert planner().plan(grid, (6.0, 0.0), people=behind).status == PlanStatus.ROTATE
+    assert planner(wait_people_distance=0.0).plan(grid, (6.0, 0.0), people=ahead).status == PlanStatus.ROTATE
+    pl = planner(wait_max_delta=3)
+    statuses = [pl.plan(grid, (6.0, 0.0), people=ahead).status for _ in range(5)]
+    assert statuses == [PlanStatus.WAIT] * 3 + [PlanStatus.ROTATE] * 2
+    # Someone walking at the waiting robot: it backs off out of their way (over cells the grid
+    # does not block), unless that is switched off.
+    walking_at = torch.tensor([[1.8, 0.3, -1.0, 0.0]])
+    assert people_ahead(walking_at, 2.5, 70.0, closing=0.3) and not people_ahead(
+        ahead, 2.5, 70.0, closing=0.3
+    )
+    plan = planner().plan(grid, (6.0, 0.0), people=walking_at)
+    assert plan.status == PlanStatus.BACK_OFF and "people walking at the robot" in plan.message
+    assert float(plan.controls[0, 0]) < 0
+    assert planner(wait_back_off=False).plan(grid, (6.0, 0.0), people=walking_at).status == PlanStatus.WAIT
+    wait = type(pl.plan(grid, (6.0, 0.0))).stopped(PlanStatus.WAIT, CFG.horizon)
+    assert not PlanStatus.WAIT.moves
+    v, w = WaypointController(CFG).command(wait, torch.zeros(3), 0.0, 0.5, 0.3)
+    assert v == pytest.approx(0.5 - CFG.a_max * CFG.control_dt) and abs(w) < 0.3  # braking

@@ -283,3 +283,44 @@ def test_the_gate_counts_only_a_crossing_and_aims_through_from_either_side():
     # and through the gap from there
     nav._check_gate(np.array([4.0, 0.2, np.pi]))
     assert nav._gate is None and nav._gate_done
+
+
+def test_the_rate_limit_starts_from_the_measured_motion_not_the_refused_command():
+    import dataclasses
+
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    nav = navigator()
+    for _ in range(40):
+        a = nav.act(frame_from_env(*only_whitelisted(obs, info)))
+        obs, _, _, _, info = env.step(a)
+    env.close()
+    frame = frame_from_env(*only_whitelisted(obs, info))
+    a = nav.act(frame)
+    assert a[0] > 0.5 and nav.v_prev == pytest.approx(env.state.v, abs=0.02)  # driving
+    # The base refuses the motion (in contact): the next frame shows the same pose.
+    blocked = dataclasses.replace(frame, step=frame.step + 1)
+    a = nav.act(blocked)
+    step = nav.cfg.mpc.a_max * nav.cfg.mpc.control_dt
+    assert abs(a[0]) <= step + 1e-6, "the command ramps from the measured standstill"
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_a_delta_the_navigator_held_the_robot_still_is_no_stall(held):
+    import dataclasses
+
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    nav = navigator()
+    for _ in range(40):
+        a = nav.act(frame_from_env(*only_whitelisted(obs, info)))
+        obs, _, _, _, info = env.step(a)
+    env.close()
+    frame = frame_from_env(*only_whitelisted(obs, info))
+    k = nav.cfg.steps_per_delta
+    frame = dataclasses.replace(frame, step=(frame.step // k + 1) * k)
+    nav.act(frame)  # a new Δ: GO, the robot drives on
+    assert nav.plan.status == PlanStatus.GO and nav._stall == 0
+    nav.person_scale = 0.0 if held else 1.0  # a yield holds the GO plan's speed at 0
+    nav.act(dataclasses.replace(frame, step=frame.step + k))  # next Δ, the robot has not moved
+    assert nav._stall == (0 if held else 1)
