@@ -181,12 +181,15 @@ class MPCConfig:
     without either 61.2 / 72.9 / 75.0 (docs/results/dynanav85/mpc_threat_vouch.md)."""
     threat_gap: float = 0.3
     """Footprint-edge to person-edge distance, m, that counts as a threat."""
-    wait_people_distance: float = 2.5
+    wait_people_distance: float = 0.0
     """Metres (robot centre to a tracked person ahead, |bearing| < `wait_people_deg`): when
     the MPC gains no ground, or its trajectory is too short for the camera to vet, while
     someone is this close ahead, the robot holds still facing them (`PlanStatus.WAIT`, a
     named addition) instead of turning in place to search: the people are what blocks the
-    way, and turning takes them out of the 90-degree view (0 disables)."""
+    way, and turning takes them out of the 90-degree view. 0 (the default) disables it: at
+    2.5 it did not pay on dynanav85 (SR / CR / compliance, offset 0: 58.8 / 77.6 / 75.0 on,
+    57.6 / 75.3 / 76.6 off; held-out offset 1: 57.6 / 63.5 / 73.4 on, 57.6 / 65.9 / 78.1
+    off). Traced in the hospital, the robot then waits in a doorway the people need too."""
     wait_people_deg: float = 70.0
     wait_back_off: bool = True
     """While waiting, back off (`back_off_speed`, over cells the grid does not block) when a

@@ -281,8 +281,13 @@ class RecastMPCNavigator:
         the paper does not say what the tracker starts from). The controller's rate limit and
         the MPC's rollouts start from it, not from the last command: when the base is blocked
         (in contact) the two differ, and a reverse ramped from the refused forward command
-        drove the robot forward again (measured: a robot wedged in a hospital door frame
-        "backed off" forward for 20 s)."""
+        drove the robot forward again (traced in hospital 10 of dynanav85: wedged in a door
+        frame, each back-off between 24 and 30 s moved it 3-6 cm forward). Measured on
+        dynanav85 it cost SR all the same (offset 0: 57.6 against 63.5 with the last command,
+        8 episodes lost, 5 of them in the hospital, and 3 won; offset 1: 57.6 against 63.5):
+        the traces suggest (no measurement isolates it) that pushing on with the refused
+        command, and its larger pure-pursuit yaw rate, wriggled the robot through door frames.
+        A correct base model comes first; the door problem stays open."""
         pose = np.asarray(frame.pose, float)
         prev = self._odom
         self._odom = (frame.step, pose.copy())

@@ -18,6 +18,9 @@ from recast_policy.selection import StopReason
 NX, NY = BEV.nx, BEV.ny
 
 
+WAITING = {"wait_people_distance": 2.5}  # the WAIT rule is off by default
+
+
 def planner(**overrides) -> TrainingFreePlanner:
     return TrainingFreePlanner(dataclasses.replace(CFG, **overrides), ACM)
 
@@ -269,10 +272,10 @@ def test_people_close_ahead_make_it_wait_facing_them_instead_of_turning_away():
     behind = torch.tensor([[-1.5, 0.0, 0.0, 0.0]])
     assert people_ahead(ahead, 2.5, 70.0) and not people_ahead(behind, 2.5, 70.0)
     assert not people_ahead(ahead, 1.5, 70.0) and not people_ahead(None, 2.5, 70.0)
-    assert planner().plan(grid, (6.0, 0.0)).status == PlanStatus.ROTATE
-    assert planner().plan(grid, (6.0, 0.0), people=behind).status == PlanStatus.ROTATE
-    assert planner(wait_people_distance=0.0).plan(grid, (6.0, 0.0), people=ahead).status == PlanStatus.ROTATE
-    pl = planner(wait_max_delta=3)
+    assert planner(**WAITING).plan(grid, (6.0, 0.0)).status == PlanStatus.ROTATE
+    assert planner(**WAITING).plan(grid, (6.0, 0.0), people=behind).status == PlanStatus.ROTATE
+    assert planner().plan(grid, (6.0, 0.0), people=ahead).status == PlanStatus.ROTATE  # off by default
+    pl = planner(wait_max_delta=3, **WAITING)
     statuses = [pl.plan(grid, (6.0, 0.0), people=ahead).status for _ in range(5)]
     assert statuses == [PlanStatus.WAIT] * 3 + [PlanStatus.ROTATE] * 2
     # Someone walking at the waiting robot: it backs off out of their way (over cells the grid
@@ -281,10 +284,11 @@ def test_people_close_ahead_make_it_wait_facing_them_instead_of_turning_away():
     assert people_ahead(walking_at, 2.5, 70.0, closing=0.3) and not people_ahead(
         ahead, 2.5, 70.0, closing=0.3
     )
-    plan = planner().plan(grid, (6.0, 0.0), people=walking_at)
+    plan = planner(**WAITING).plan(grid, (6.0, 0.0), people=walking_at)
     assert plan.status == PlanStatus.BACK_OFF and "people walking at the robot" in plan.message
     assert float(plan.controls[0, 0]) < 0
-    assert planner(wait_back_off=False).plan(grid, (6.0, 0.0), people=walking_at).status == PlanStatus.WAIT
+    no_back = planner(wait_back_off=False, **WAITING)
+    assert no_back.plan(grid, (6.0, 0.0), people=walking_at).status == PlanStatus.WAIT
     wait = type(pl.plan(grid, (6.0, 0.0))).stopped(PlanStatus.WAIT, CFG.horizon)
     assert not PlanStatus.WAIT.moves
     v, w = WaypointController(CFG).command(wait, torch.zeros(3), 0.0, 0.5, 0.3)
