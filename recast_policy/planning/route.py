@@ -21,8 +21,11 @@ This module adds the classic remedy of navigation stacks, kept separate and swit
   long after they left.
 * `RouteMemory.route` runs Dijkstra from the goal over that grid (8-connected; per metre
   1 + `cost_weight` * cost on observed ground, 1 + `cost_weight` * `unknown_cost` on ground
-  never seen, blocked cells impassable), optimistic about the unknown as frontier planners are,
-  on the crop that holds every observed cell, the robot and the goal plus `margin`.
+  never seen, plus `clearance_cost` * max(0, 1 - d / `clearance`) at distance d from the
+  nearest blocked cell, blocked cells impassable), optimistic about the unknown as frontier
+  planners are, on the crop that holds every observed cell, the robot and the goal plus
+  `margin`. The clearance term, the decaying inflation of navigation costmaps, keeps the route
+  off walls and through the middle of doors.
 * `RouteGuide.body_field` resamples that cost-to-go into the current BEV grid; the MPC scores
   goal progress on it instead of on the straight-line distance (`MPPIPlanner.solve(field=)`),
   and the planner's view and rotation rules aim at the route point `view_distance` ahead
@@ -79,6 +82,15 @@ class RouteConfig:
     """Cost in [0, 1] of ground never seen (per-metre weight 1 + cost_weight * unknown_cost)."""
     cost_weight: float = 1.0
     """Per-metre weight of a cell's cost 1 - M_score,cur in the route length."""
+    clearance: float = 0.4
+    """Metres from a blocked cell within which ground costs extra, falling linearly from
+    `clearance_cost` at the blocked cell to 0 (a named addition, the decaying inflation of
+    navigation costmaps): without it the cheapest route hugs the inflated walls and cuts
+    round door jambs, and the robot's 0.9 m body, whose middle and rear the camera cannot
+    see, catches the jamb (traced in hospital 10 of dynanav85: 0.35 m off the door's centre,
+    touching its right jamb). 0 disables it."""
+    clearance_cost: float = 1.0
+    """Extra per-metre weight next to a blocked cell (see `clearance`)."""
     blocked_share: float = 0.5
     """A world cell is blocked when this share of this frame's fine cells in it are blocked."""
     person_clearance: float = 1.0
@@ -104,7 +116,15 @@ class RouteConfig:
             raise ValueError(f"RouteConfig.unknown_cost must be in [0, 1], got {self.unknown_cost}")
         if not 0.0 < self.blocked_share <= 1.0:
             raise ValueError(f"RouteConfig.blocked_share must be in (0, 1], got {self.blocked_share}")
-        for name in ("margin", "cost_weight", "person_clearance", "free_radius", "goal_radius"):
+        for name in (
+            "margin",
+            "cost_weight",
+            "person_clearance",
+            "free_radius",
+            "goal_radius",
+            "clearance",
+            "clearance_cost",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"RouteConfig.{name} must be finite and >= 0, got {v}")
@@ -336,6 +356,9 @@ class RouteMemory:
         h, w = st.shape
         weight = np.where(st == FREE, 1.0 + cfg.cost_weight * cs, 1.0 + cfg.cost_weight * cfg.unknown_cost)
         passable = st != BLOCKED
+        if cfg.clearance > 0 and cfg.clearance_cost > 0 and not passable.all():
+            d = distance_transform_edt(passable) * cfg.resolution  # to the nearest blocked cell
+            weight = weight + cfg.clearance_cost * np.clip(1.0 - d / cfg.clearance, 0.0, 1.0)
         xs = self.origin[0] + (np.arange(lo[0], lo[0] + h) + 0.5) * cfg.resolution  # cell centres
         ys = self.origin[1] + (np.arange(lo[1], lo[1] + w) + 0.5) * cfg.resolution
 

@@ -182,3 +182,26 @@ def test_free_at_answers_in_the_body_frame_of_any_pose():
     # The same world points seen from (1, 0) facing +90 degrees: world (x, y) = (1 - by, bx).
     turned = np.array([[0.0, 0.0], [0.0, -2.15], [0.0, -19.0]])
     assert mem.free_at(turned, np.array([1.0, 0.0, math.pi / 2])).tolist() == [True, False, False]
+
+
+def test_the_clearance_cost_centres_the_route_in_a_door():
+    """A wall with a 1.6 m door (y in 0.2..1.8) and the goal beyond it to the upper side: the
+    shortest route cuts round the door's upper jamb; with the clearance cost it passes nearer
+    the door's centre, and it still goes through the door."""
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 8.0
+    wall = (x >= 3.0) & (x < 3.3) & ((y < 0.2) | (y > 1.8)) & (y.abs() < 5.0)
+
+    def crossing(cfg: RouteConfig) -> float:
+        mem = RouteMemory(cfg, BEV)
+        mem.update(np.zeros(3), observed, wall, torch.zeros(SHAPE))
+        guide = mem.route(np.zeros(3), np.array([6.0, 4.0]))
+        assert guide is not None
+        near = guide.path[np.abs(guide.path[:, 0] - 3.15) < 0.15]
+        assert len(near) and np.all((near[:, 1] > 0.2) & (near[:, 1] < 1.8))  # through the door
+        return float(near[:, 1].mean())
+
+    tight, centred = crossing(RouteConfig(clearance=0.0)), crossing(RouteConfig())
+    assert abs(centred - 1.0) < abs(tight - 1.0) - 0.2, (tight, centred)
+    with pytest.raises(ValueError, match="clearance"):
+        RouteConfig(clearance=-1.0)
