@@ -88,7 +88,10 @@ class RouteConfig:
     navigation costmaps): without it the cheapest route hugs the inflated walls and cuts
     round door jambs, and the robot's 0.9 m body, whose middle and rear the camera cannot
     see, catches the jamb (traced in hospital 10 of dynanav85: 0.35 m off the door's centre,
-    touching its right jamb). 0 disables it."""
+    touching its right jamb). 0 disables it. Measured on dynanav85, SR / CR / compliance,
+    offset 0: 60.0 / 65.9 / 78.1 at 0.4, 57.6 / 75.3 / 75.0 without (contact collisions 51
+    to 24), 58.8 / 74.1 / 75.0 at 0.6; held-out offset 1: 62.4 / 62.4 / 78.1 at 0.4,
+    57.6 / 65.9 / 78.1 without."""
     clearance_cost: float = 1.0
     """Extra per-metre weight next to a blocked cell (see `clearance`)."""
     blocked_share: float = 0.5
