@@ -85,6 +85,16 @@ class MPCConfig:
     """Smoothness: mean squared command change per Delta, normalised by the acceleration limits."""
     w_turn: float = 0.02
     """Small yaw-rate effort, mean (w / w_max)^2; breaks ties toward straight paths."""
+    w_clearance: float = 0.0
+    clearance: float = 0.3
+    """Wall clearance (a named addition, the decaying inflation of navigation costmaps):
+    w_clearance times the mean over the rollout and the footprint discs of
+    max(0, 1 - d / clearance), d the distance (m) from a disc centre to the nearest blocked
+    cell of the grid (blocked cells already hold the robot's half-width), so rollouts keep
+    off walls and jambs that will soon be beside the robot, where the camera cannot see
+    them. Off by default (w_clearance 0): on top of the route memory's clearance cost
+    (`RouteConfig.clearance`), w_clearance 0.5 measured SR / CR / compliance 56.5 / 69.4 /
+    78.1 on dynanav85 offset 0, against 60.0 / 65.9 / 78.1 without (office SR 92 to 76)."""
     w_people: float = 2.0
     """Predicted people (`MPPIPlanner.solve(people=)`, a named addition: the tracked people's
     constant-velocity predictions): w_people * sum_t e^(-t / people_decay)
@@ -255,6 +265,7 @@ class MPCConfig:
             (self.depth_stride >= 1, "depth_stride must be >= 1"),
             (0 < self.rotate_speed <= self.w_max, "rotate_speed must be in (0, w_max]"),
             (self.wait_people_distance >= 0, "wait_people_distance must be >= 0"),
+            (self.clearance >= 0 and self.w_clearance >= 0, "clearance and w_clearance must be >= 0"),
             (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),
             (0 < self.lookahead_min <= self.lookahead_max, "0 < lookahead_min <= lookahead_max"),
             (self.brake_decel > 0, "brake_decel must be > 0"),

@@ -9,6 +9,7 @@ noise. The cost of a rollout (every term O(1), see `MPCConfig`):
       + w_map mean_t c(p_t)                                                        map cost
       + w_smooth mean_h [(du_v / a_max Delta)^2 + (du_w / alpha_max Delta)^2]       smoothness
       + w_turn mean_t (w_t / w_max)^2                                              turn effort
+      + w_clearance mean_(f,t) max(0, 1 - d_f(p_t) / clearance)                  wall clearance
 
 plus, with tracked people (`solve(people=)`, a named addition), their constant-velocity
 predictions' intrusion cost (`MPPIPlanner._people_term`), with d_h the distance of waypoint h
@@ -35,8 +36,10 @@ import logging
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 import torch
 import torch.nn.functional as F
+from scipy.ndimage import distance_transform_edt
 
 from recast_policy.acmap._checks import check_finite
 from recast_policy.acmap.config import BEVConfig
@@ -93,19 +96,27 @@ class MPCSolution:
 _FREE, _UNKNOWN, _BLOCKED = 1.0, 2.0, 3.0
 
 
-def _lookup_table(grid: CostGrid, unknown_cost: float) -> torch.Tensor:
-    """(1, 2, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED)."""
+def _lookup_table(grid: CostGrid, unknown_cost: float, clearance: float = 0.0) -> torch.Tensor:
+    """(1, 3, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED),
+    channel 2 the proximity max(0, 1 - d / clearance) at distance d (m) from the nearest
+    blocked cell (all zero when `clearance` is 0 or nothing is blocked)."""
     if grid.score.shape[0] != 1:
         raise ValueError(f"the planner takes one grid (B = 1), got batch {grid.score.shape[0]}")
+    blocked = grid.blocked[0]
     flag = torch.where(grid.known[0], _FREE, _UNKNOWN)
-    flag = torch.where(grid.blocked[0], _BLOCKED, flag)
-    return torch.stack([grid.cell_cost(unknown_cost)[0], flag])[None]
+    flag = torch.where(blocked, _BLOCKED, flag)
+    prox = torch.zeros_like(flag)
+    if clearance > 0 and bool(blocked.any()):
+        d = distance_transform_edt(~blocked.numpy()) * grid.bev.resolution
+        prox = torch.from_numpy(np.clip(1.0 - d / clearance, 0.0, 1.0).astype(np.float32))
+    return torch.stack([grid.cell_cost(unknown_cost)[0], flag, prox])[None]
 
 
 def _sample(
     table: torch.Tensor, bev: BEVConfig, x: torch.Tensor, y: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """Nearest-cell (cost, flag) at metric points with coordinates x, y (any shape, equal).
+) -> tuple[torch.Tensor, ...]:
+    """Nearest-cell (cost, flag, proximity) at metric points with coordinates x, y (any
+    shape, equal).
 
     Off the grid the flag is 0. grid_sample (nearest, align_corners=False) reads the cell
     whose extent holds the point, the same cell as `bev_lookup`'s floor (up to ties on exact
@@ -115,7 +126,7 @@ def _sample(
     row = (x - bev.x_min) * (2.0 / (bev.nx * bev.resolution)) - 1.0
     g = torch.stack([col.reshape(-1), row.reshape(-1)], dim=-1)[None, :, None, :]
     out = F.grid_sample(table, g, mode="nearest", padding_mode="zeros", align_corners=False)
-    return out[0, 0, :, 0].view(x.shape), out[0, 1, :, 0].view(x.shape)
+    return tuple(out[0, k, :, 0].view(x.shape) for k in range(table.shape[1]))
 
 
 def _check_field(field: torch.Tensor | None, bev: BEVConfig) -> torch.Tensor | None:
@@ -222,7 +233,9 @@ class MPPIPlanner:
         """
         return self._evaluate(
             clip_controls(controls, self.cfg),
-            _lookup_table(grid, self.cfg.unknown_cost),
+            _lookup_table(
+                grid, self.cfg.unknown_cost, self.cfg.clearance if self.cfg.w_clearance > 0 else 0.0
+            ),
             grid,
             as_goal(goal),
             v0,
@@ -249,7 +262,7 @@ class MPPIPlanner:
         px, py = roll.xy[..., 0], roll.xy[..., 1]
         fx = px[None] + off * torch.cos(roll.theta)[None]
         fy = py[None] + off * torch.sin(roll.theta)[None]
-        cost_fp, flag = _sample(tab, grid.bev, fx, fy)
+        cost_fp, flag, prox = _sample(tab, grid.bev, fx, fy)
         centre = c.footprint_offsets.index(0.0)
         cost_c, flag_c = cost_fp[centre], flag[centre]
         off_grid = flag_c < 0.5
@@ -277,13 +290,15 @@ class MPPIPlanner:
         ).mean(1)
         turn = c.w_turn * (roll.w / c.w_max).pow(2).mean(1)
         people_term = self._people_term(fx, fy, people)
-        total = goal_term + map_term + smooth + turn + people_term
+        clear_term = c.w_clearance * prox.mean(dim=(0, 2))
+        total = goal_term + map_term + smooth + turn + people_term + clear_term
         terms = {
             "goal": goal_term,
             "map": map_term,
             "smooth": smooth,
             "turn": turn,
             "people": people_term,
+            "clearance": clear_term,
             "progress": d0 - d[:, -1],
         }
         return total, feasible, roll, terms
@@ -333,7 +348,7 @@ class MPPIPlanner:
         people = _check_people(people)
         if not (math.isfinite(v0) and math.isfinite(w0)):
             raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
-        tab = _lookup_table(grid, c.unknown_cost)
+        tab = _lookup_table(grid, c.unknown_cost, c.clearance if c.w_clearance > 0 else 0.0)
         h = c.horizon
         if self._mean is None:
             mean = torch.zeros(h, 2)

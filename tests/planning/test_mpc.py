@@ -102,3 +102,26 @@ def test_goal_beyond_the_grid_and_bad_inputs():
     two = build_cost_grid(torch.ones(2, BEV.nx, BEV.ny), COV, ACM, CFG)
     with pytest.raises(ValueError, match="B = 1"):
         mpc.solve(two, (3.0, 0.0))
+
+
+def test_the_wall_clearance_term_prices_rollouts_beside_a_wall():
+    """A wall along world y = 1.0 (score 0 beyond it): driving straight 1.0 m from it pays no
+    clearance term, 0.2 m from it (the robot at y = 0.8) it does; with clearance 0 neither."""
+    wall = lambda xy: (xy[..., 1] < 1.0).float()  # noqa: E731
+    straight = torch.zeros(CFG.horizon, 2)
+    straight[:, 0] = 0.6
+    assert CFG.w_clearance == 0.0  # off by default
+    for clearance, weight in ((0.3, 0.5), (0.0, 0.0)):
+        cfg = dataclasses.replace(CFG, clearance=clearance, w_clearance=weight)
+        terms = []
+        for y0 in (0.0, 0.8):
+            grid = current_grid(wall, pose=(0.0, y0, 0.0), cfg=cfg)  # the wall 1.0 - y0 to the left
+            _, feasible, _, t = MPPIPlanner(cfg).evaluate(straight[None], grid, (6.0, 0.0), 0.6, 0.0)
+            assert bool(feasible[0])
+            terms.append(float(t["clearance"][0]))
+        if clearance > 0:
+            assert terms[1] > 0.05 and terms[0] == 0.0, terms
+        else:
+            assert terms == [0.0, 0.0]
+    with pytest.raises(ValueError, match="clearance"):
+        dataclasses.replace(CFG, clearance=-0.1)
