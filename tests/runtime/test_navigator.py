@@ -285,19 +285,25 @@ def test_the_gate_counts_only_a_crossing_and_aims_through_from_either_side():
     assert nav._gate is None and nav._gate_done
 
 
-def test_the_rate_limit_starts_from_the_measured_motion_not_the_refused_command():
-    import dataclasses
-
+def driving(steps: int = 40):
+    """A navigator that has driven `steps` env steps across the open floor, the env's last
+    robot speed and the newest frame."""
     env = gym.make("recast_nav/Office-v0").unwrapped
     obs, info = env.reset(options={"layout": open_floor()})
     nav = navigator()
-    for _ in range(40):
+    for _ in range(steps):
         a = nav.act(frame_from_env(*only_whitelisted(obs, info)))
         obs, _, _, _, info = env.step(a)
     env.close()
-    frame = frame_from_env(*only_whitelisted(obs, info))
+    return nav, env.state.v, frame_from_env(*only_whitelisted(obs, info))
+
+
+def test_the_rate_limit_starts_from_the_measured_motion_not_the_refused_command():
+    import dataclasses
+
+    nav, speed, frame = driving()
     a = nav.act(frame)
-    assert a[0] > 0.5 and nav.v_prev == pytest.approx(env.state.v, abs=0.02)  # driving
+    assert a[0] > 0.5 and nav.v_prev == pytest.approx(speed, abs=0.02)  # driving
     # The base refuses the motion (in contact): the next frame shows the same pose.
     blocked = dataclasses.replace(frame, step=frame.step + 1)
     a = nav.act(blocked)
@@ -309,14 +315,7 @@ def test_the_rate_limit_starts_from_the_measured_motion_not_the_refused_command(
 def test_a_delta_the_navigator_held_the_robot_still_is_no_stall(held):
     import dataclasses
 
-    env = gym.make("recast_nav/Office-v0").unwrapped
-    obs, info = env.reset(options={"layout": open_floor()})
-    nav = navigator()
-    for _ in range(40):
-        a = nav.act(frame_from_env(*only_whitelisted(obs, info)))
-        obs, _, _, _, info = env.step(a)
-    env.close()
-    frame = frame_from_env(*only_whitelisted(obs, info))
+    nav, _, frame = driving()
     k = nav.cfg.steps_per_delta
     frame = dataclasses.replace(frame, step=(frame.step // k + 1) * k)
     nav.act(frame)  # a new Δ: GO, the robot drives on
