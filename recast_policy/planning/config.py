@@ -208,10 +208,16 @@ class MPCConfig:
     pedestrian) and is walked into by those who ignore it."""
     wait_max_delta: int = 8
     """Consecutive WAIT Delta steps before the search rotations resume (until the next GO)."""
-    memory_vouch: bool = False
-    """True: a short trajectory no current-frame sample vouches for may still go when the
-    route memory observed every sample as free ground (`RouteTarget.free`). False (default,
-    measured with `threat_horizon` above): it always turns."""
+    memory_vouch: bool = True
+    """True (default): a short trajectory no current-frame sample vouches for may still go
+    when the route memory observed every sample as free ground (`RouteTarget.free`); False:
+    it always turns. "Short trajectory with no sample in view" was the commonest reason to
+    turn in place (12% of all decisions on a 22-episode subset; in the hospital 22%, turning
+    or, with WAIT on, waiting).
+    Measured on dynanav85 with every other session-6 default, SR / CR / compliance, offset
+    0: on 65.9 / 68.2 / 85.9, off 60.0 / 65.9 / 78.1; held-out offset 1: on 63.5 / 62.4 /
+    76.6, off 62.4 / 62.4 / 78.1 (session 4 measured it only together with `threat_horizon`,
+    above)."""
 
     # --- waypoint controller ------------------------------------------------------------
     lookahead_min: float = 0.4

@@ -218,7 +218,8 @@ def test_a_short_move_the_camera_cannot_see_needs_remembered_free_ground():
         assert plan.status == want, plan.message
     assert "remembered free ground" in plan.message
     assert float(plan.waypoints[:, 0].max()) < 1.0  # short: it never reaches the window
-    assert planner().plan(grid, (6.0, 0.0), route=route(True)).status == PlanStatus.ROTATE  # off by default
+    assert planner().plan(grid, (6.0, 0.0), route=route(True)).status == PlanStatus.GO  # on by default
+    assert planner(memory_vouch=False).plan(grid, (6.0, 0.0), route=route(True)).status == PlanStatus.ROTATE
 
 
 def test_someone_walking_at_the_robot_suspends_the_turn_toward_the_route():

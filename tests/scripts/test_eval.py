@@ -47,8 +47,8 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
 
     from scripts.eval import navigator_config
 
-    cfg = navigator_config(("person_slow_factor=1.0", "mpc.w_people=0.5", "mpc.memory_vouch=true"))
-    assert cfg.person_slow_factor == 1.0 and cfg.mpc.w_people == 0.5 and cfg.mpc.memory_vouch is True
+    cfg = navigator_config(("person_slow_factor=1.0", "mpc.w_people=0.5", "mpc.memory_vouch=false"))
+    assert cfg.person_slow_factor == 1.0 and cfg.mpc.w_people == 0.5 and cfg.mpc.memory_vouch is False
     for bad, msg in (
         ("no_such_field=1", "no field 'no_such_field'"),
         ("mpc.w_people=lots", "not a valid float"),
