@@ -195,7 +195,8 @@ def people_ahead(
 ) -> bool:
     """True when a tracked person (P, 4) body-frame (x, y, vx, vy) stands within `distance`
     m of the robot's centre and `cone_deg` of its heading (and, with `closing`, walks toward
-    the robot faster than that many m/s)."""
+    the robot faster than that many m/s; a negative `closing` -s: is not walking away faster
+    than s)."""
     if people is None or len(people) == 0 or distance <= 0:
         return False
     p = torch.as_tensor(people, dtype=torch.float32).reshape(-1, 4)

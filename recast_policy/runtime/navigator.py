@@ -57,6 +57,7 @@ from recast_policy.planning import (
     with_memory,
     with_zones,
 )
+from recast_policy.planning.planner import people_ahead
 from recast_policy.planning.route import body_to_world
 from recast_policy.runtime.people import PersonTracker, TrackerConfig
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
@@ -749,13 +750,7 @@ def _segments_cross(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray
 def _yielding(people: torch.Tensor, radius: float, cfg: NavigatorConfig) -> bool:
     """True when a tracked person (P, 4) body-frame (x, y, vx, vy) is within `radius` ahead
     (|bearing| < `yield_cone_deg`) and not walking away faster than `yield_away_speed`."""
-    if len(people) == 0:
-        return False
-    x, y, vx, vy = people.unbind(-1)
-    dist = torch.hypot(x, y)
-    ahead = torch.atan2(y, x).abs() < math.radians(cfg.yield_cone_deg)
-    away = (vx * x + vy * y) / dist.clamp_min(1e-6) > cfg.yield_away_speed
-    return bool(((dist < radius) & ahead & ~away).any())
+    return people_ahead(people, radius, cfg.yield_cone_deg, closing=-cfg.yield_away_speed)
 
 
 def _ms(t0: float) -> float:
