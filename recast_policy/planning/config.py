@@ -94,7 +94,9 @@ class MPCConfig:
     off walls and jambs that will soon be beside the robot, where the camera cannot see
     them. Off by default (w_clearance 0): on top of the route memory's clearance cost
     (`RouteConfig.clearance`), w_clearance 0.5 measured SR / CR / compliance 56.5 / 69.4 /
-    78.1 on dynanav85 offset 0, against 60.0 / 65.9 / 78.1 without (office SR 92 to 76)."""
+    78.1 on dynanav85 offset 0, against 60.0 / 65.9 / 78.1 without (office SR 92 to 76);
+    with `memory_vouch` on, w_clearance 0.25 gave 67.1 / 64.7 / 79.7 against the defaults'
+    65.9 / 68.2 / 85.9."""
     w_people: float = 2.0
     """Predicted people (`MPPIPlanner.solve(people=)`, a named addition: the tracked people's
     constant-velocity predictions): w_people * sum_t e^(-t / people_decay)
