@@ -39,13 +39,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 import torch.nn.functional as F
-from scipy.ndimage import distance_transform_edt
 
 from recast_policy.acmap._checks import check_finite
 from recast_policy.acmap.config import BEVConfig
 from recast_policy.planning.config import MPCConfig
 from recast_policy.planning.grid import CostGrid
 from recast_policy.planning.rollout import Rollout, clip_controls, unicycle_rollout
+from recast_policy.planning.route import proximity
 
 __all__ = ["MPCSolution", "MPPIPlanner", "as_goal"]
 
@@ -105,10 +105,7 @@ def _lookup_table(grid: CostGrid, unknown_cost: float, clearance: float = 0.0) -
     blocked = grid.blocked[0]
     flag = torch.where(grid.known[0], _FREE, _UNKNOWN)
     flag = torch.where(blocked, _BLOCKED, flag)
-    prox = torch.zeros_like(flag)
-    if clearance > 0 and bool(blocked.any()):
-        d = distance_transform_edt(~blocked.numpy()) * grid.bev.resolution
-        prox = torch.from_numpy(np.clip(1.0 - d / clearance, 0.0, 1.0).astype(np.float32))
+    prox = torch.from_numpy(proximity(~blocked.numpy(), grid.bev.resolution, clearance).astype(np.float32))
     return torch.stack([grid.cell_cost(unknown_cost)[0], flag, prox])[None]
 
 

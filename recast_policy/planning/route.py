@@ -60,6 +60,18 @@ UNKNOWN, FREE, BLOCKED = 0, 1, 2
 _NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected 8-neighbour edge once
 
 
+def proximity(free: np.ndarray, resolution: float, clearance: float) -> np.ndarray:
+    """max(0, 1 - d / clearance) per cell of a 2-D grid, d the distance (m) from the cell to
+    the nearest cell where `free` is False: the decaying inflation of navigation costmaps
+    (the route's clearance cost, the MPC's optional wall-clearance term). All zero when
+    `clearance` is 0 or every cell is free."""
+    free = np.asarray(free, bool)
+    if clearance <= 0 or free.all():
+        return np.zeros(free.shape)
+    d = distance_transform_edt(free) * resolution
+    return np.clip(1.0 - d / clearance, 0.0, 1.0)
+
+
 def body_to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """World (x, y) of body-frame points (N, 2) of the frame at world `pose` (x, y, yaw)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
@@ -359,9 +371,8 @@ class RouteMemory:
         h, w = st.shape
         weight = np.where(st == FREE, 1.0 + cfg.cost_weight * cs, 1.0 + cfg.cost_weight * cfg.unknown_cost)
         passable = st != BLOCKED
-        if cfg.clearance > 0 and cfg.clearance_cost > 0 and not passable.all():
-            d = distance_transform_edt(passable) * cfg.resolution  # to the nearest blocked cell
-            weight = weight + cfg.clearance_cost * np.clip(1.0 - d / cfg.clearance, 0.0, 1.0)
+        if cfg.clearance_cost > 0:
+            weight = weight + cfg.clearance_cost * proximity(passable, cfg.resolution, cfg.clearance)
         xs = self.origin[0] + (np.arange(lo[0], lo[0] + h) + 0.5) * cfg.resolution  # cell centres
         ys = self.origin[1] + (np.arange(lo[1], lo[1] + w) + 0.5) * cfg.resolution
 
