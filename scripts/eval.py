@@ -5,8 +5,9 @@
                            mpc only: [--judge-noise=X] [--lag=MIN-MAX] [--no-route]
                                      [--set FIELD=VALUE ...]
 
-`--set` overrides a `NavigatorConfig` field (`--set person_slow_factor=1.0`) or, with the
-prefix `mpc.`, an `MPCConfig` field (`--set mpc.w_people=0.5`); it may repeat. The overrides
+`--set` overrides a `NavigatorConfig` field (`--set person_slow_factor=1.0`) or, with a
+section prefix, a field of one of its parts: `mpc.` (MPCConfig, `--set mpc.w_people=0.5`),
+`route.` (RouteConfig), `people.` (TrackerConfig), `guard.` (GuardConfig); it may repeat. The overrides
 are recorded in summary.json.
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
@@ -68,7 +69,8 @@ class Args:
     no_route: bool = False
     """RECAST methods, ablation: no route memory (the MPC aims at the goal's straight line)."""
     overrides: tuple[str, ...] = ()
-    """RECAST methods: "FIELD=VALUE" overrides of NavigatorConfig ("mpc.FIELD=VALUE": MPCConfig)."""
+    """RECAST methods: "FIELD=VALUE" overrides of NavigatorConfig ("SECTION.FIELD=VALUE": its
+    mpc, route, people or guard part)."""
 
 
 def _typed(old: object, text: str, name: str) -> object:
@@ -90,20 +92,35 @@ def _typed(old: object, text: str, name: str) -> object:
 
 
 def navigator_config(overrides: tuple[str, ...]) -> NavigatorConfig:
-    """NavigatorConfig with "FIELD=VALUE" / "mpc.FIELD=VALUE" overrides; a clear error otherwise."""
-    nav, mpc = {}, {}
+    """NavigatorConfig with "FIELD=VALUE" / "SECTION.FIELD=VALUE" overrides, SECTION one of its
+    dataclass-valued fields (mpc, route, people, guard); a clear error otherwise."""
+    top: dict = {}
+    nested: dict[str, dict] = {}
     base = NavigatorConfig()
+    sections = {
+        f.name: getattr(base, f.name)
+        for f in dataclasses.fields(base)
+        if dataclasses.is_dataclass(getattr(base, f.name)) and f.name != "acmap"
+    }
     for item in overrides:
         key, sep, text = item.partition("=")
         if not sep:
             raise SystemExit(f"--set takes FIELD=VALUE, got {item!r}")
-        target, cfg, name = (mpc, base.mpc, key[4:]) if key.startswith("mpc.") else (nav, base, key)
+        section, dot, name = key.partition(".")
+        if dot:
+            if section not in sections:
+                raise SystemExit(f"--set {key}: no section {section!r}; valid: {', '.join(sections)}")
+            cfg, target = sections[section], nested.setdefault(section, {})
+        else:
+            cfg, target, name = base, top, key
         names = [f.name for f in dataclasses.fields(cfg)]
         if name not in names:
             raise SystemExit(f"--set: {type(cfg).__name__} has no field {name!r}; valid: {', '.join(names)}")
         target[name] = _typed(getattr(cfg, name), text, key)
     try:
-        return dataclasses.replace(base, mpc=dataclasses.replace(base.mpc, **mpc), **nav)
+        for section, changes in nested.items():
+            top[section] = dataclasses.replace(sections[section], **changes)
+        return dataclasses.replace(base, **top)
     except (TypeError, ValueError) as err:
         raise SystemExit(f"--set: {err}") from err
 

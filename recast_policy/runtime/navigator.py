@@ -57,8 +57,9 @@ from recast_policy.planning import (
     with_memory,
     with_zones,
 )
+from recast_policy.planning.guard import GuardConfig, GuardResult, guard_command
 from recast_policy.planning.planner import people_ahead
-from recast_policy.planning.route import body_to_world
+from recast_policy.planning.route import BLOCKED, body_to_world
 from recast_policy.runtime.people import PersonTracker, TrackerConfig
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
 
@@ -152,6 +153,14 @@ class NavigatorConfig:
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
     the current frame's static M^C holes."""
+    track_every_step: bool = True
+    """Update the person tracker on every control tick's frame (person detections only), not
+    only at the Δ decisions (a named addition): a velocity from displacements 0.5 s apart,
+    smoothed, lagged a walking person by a second or more, and the guard acts on it."""
+    guard: GuardConfig | None = field(default_factory=GuardConfig)
+    """The reactive people guard checked every control tick (`recast_policy.planning.guard`, a
+    named addition): an escape command replaces the controller's when a tracked person would
+    walk into the robot. None: off."""
     carry_preferences: bool = True
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
@@ -249,6 +258,9 @@ class RecastMPCNavigator:
         self.w_prev = 0.0
         self.person_scale = 1.0
         self._odom: tuple[int, np.ndarray] | None = None
+        self._guard_grid: tuple | None = None
+        """(grid, tracked people body frame, world pose, blocked cells or None) of the last decision."""
+        self.guard_result: GuardResult | None = None
         self.record = StepRecord()
         self._last_step: int | None = None
 
@@ -269,13 +281,21 @@ class RecastMPCNavigator:
             log.warning("watchdog: %s", check.message)
             self.plan = Plan.stopped(check.status, self.cfg.mpc.horizon, check.message)
             self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
-            return self._command(frame, now)
+            return self._command(frame, now, guard=False)
         self._measure_velocity(frame)
         first = self._last_step is None
         if first or frame.step // self.cfg.steps_per_delta != self._last_step // self.cfg.steps_per_delta:
             self._decide(frame, now)
+        elif self.cfg.track_every_step and self.tracker is not None:
+            self._track(frame)
         self._last_step = frame.step
         return self._command(frame, now)
+
+    def _track(self, frame: Frame) -> None:
+        """Between decisions: this frame's person detections into the tracker."""
+        pts = [d.ground_xy for d in self.detector.detect(frame, ["person"]) if d.ground_xy is not None]
+        world = body_to_world(np.asarray(frame.pose, float), np.array(pts, float).reshape(-1, 2))
+        self.tracker.update(world, frame.step * self.cfg.env_dt)
 
     def _measure_velocity(self, frame: Frame) -> None:
         """The base's (v, w) over the last env step, from two odometry poses (a named addition:
@@ -301,7 +321,7 @@ class RecastMPCNavigator:
         self.v_prev = float(d[0] * math.cos(mid) + d[1] * math.sin(mid)) / dt
         self.w_prev = dyaw / dt
 
-    def _command(self, frame: Frame, now: float) -> np.ndarray:
+    def _command(self, frame: Frame, now: float, guard: bool = True) -> np.ndarray:
         if self.plan is None or self.plan_pose is None or self.speed_scale <= 0.0:
             v, w = 0.0, 0.0
         else:
@@ -311,10 +331,95 @@ class RecastMPCNavigator:
             ).float()
             v, w = self.controller.command(self.plan, rel, now - self.plan_time, self.v_prev, self.w_prev)
             v *= self.speed_scale * self.person_scale
+        self.guard_result = None
+        if (
+            guard
+            and self.cfg.guard is not None
+            and self.tracker is not None
+            and self.tracker.tracks
+            and self._guard_grid is not None  # no static knowledge yet: no escapes
+        ):
+            v, w = self._guard(frame, now, float(v), float(w))
         self.v_prev, self.w_prev = float(v), float(w)
         return np.array([v, w], np.float32)
 
-    # -- per Δ ------------------------------------------------------------------------
+    def _guard(self, frame: Frame, now: float, v: float, w: float) -> tuple[float, float]:
+        """The reactive people guard on the command about to be sent (`guard_command`)."""
+        gcfg, mpc = self.cfg.guard, self.cfg.mpc
+        pose = np.asarray(frame.pose, float)
+        people = self.tracker.state_body(pose, frame.step * self.cfg.env_dt)
+        rel = None
+        if self._guard_grid is not None:
+            grid_pose = self._guard_grid[2]
+            rel = se2_relative(
+                torch.as_tensor(grid_pose, dtype=torch.float64), torch.as_tensor(pose, dtype=torch.float64)
+            ).numpy()
+        bev = self.cfg.acmap.bev
+        v_hi = mpc.v_max
+        if self._yield_radius > 0 and _yielding(
+            torch.as_tensor(people, dtype=torch.float32), self._yield_radius + self.cfg.yield_margin, self.cfg
+        ):
+            v_hi = 0.1  # a yield instruction: no escape toward the person the robot gives way to
+        res = guard_command(
+            (v, w),
+            self.v_prev,
+            self.w_prev,
+            people,
+            gcfg,
+            dt=self.cfg.env_dt,
+            a_max=mpc.a_max,
+            alpha_max=mpc.alpha_max,
+            v_limits=(min(min(gcfg.speeds), 0.0), v_hi),
+            w_max=mpc.w_max,
+            offsets=tuple(mpc.footprint_offsets),
+            footprint_radius=mpc.footprint_radius,
+            person_radius=mpc.person_radius,
+            blocked=self._guard_blocked,
+            pose_grid_cur=rel,
+            grid_origin=(bev.x_min, bev.y_min),
+            resolution=bev.resolution,
+        )
+        self.guard_result = res
+        if res.intervened:
+            log.debug(
+                "guard: (%.2f, %.2f) -> (%.2f, %.2f), J %.3f -> %.3f",
+                v,
+                w,
+                res.v,
+                res.w,
+                res.intrusion_nominal,
+                res.intrusion,
+            )
+        return res.v, res.w
+
+    def _remember_guard_grid(self, grid: CostGrid, people: torch.Tensor | None, pose: np.ndarray) -> None:
+        """Keep what the guard's static test needs from this decision (built lazily by
+        `_guard_blocked`, only when an escape is looked for)."""
+        if self.cfg.guard is None:
+            return
+        self._guard_grid = (grid, None if people is None else people.numpy().copy(), pose.copy(), None)
+
+    def _guard_blocked(self) -> np.ndarray:
+        """(nx, ny) cells the guard's escapes must not put a footprint disc on, body frame of the
+        last decision: the MPC grid's blocked cells and those costing at least
+        `guard.cost_block` (forbidden terrain, keep-away skirts), plus the cells the route
+        memory holds blocked (beside and behind the robot the camera sees nothing), minus the
+        tracked people's own holes."""
+        grid, people, pose, cached = self._guard_grid
+        if cached is not None:
+            return cached
+        gcfg = self.cfg.guard
+        blocked = grid.blocked[0].numpy() | (grid.cell_cost(0.0)[0].numpy() >= gcfg.cost_block)
+        if self.memory is not None:
+            state, _ = self.memory.body_layers(pose)
+            blocked = blocked | (state.numpy() == BLOCKED)
+        if people is not None and len(people):
+            cells = bev_cell_centres(self.cfg.acmap.bev).numpy()
+            for p in people:
+                blocked &= np.hypot(cells[..., 0] - p[0], cells[..., 1] - p[1]) > gcfg.person_clear
+        self._guard_grid = (grid, people, pose, blocked)
+        return blocked
+
     def _decide(self, frame: Frame, now: float) -> None:
         cfg = self.cfg
         times: dict[str, float] = {}
@@ -402,6 +507,7 @@ class RecastMPCNavigator:
                 # person who is not walking away is there, seen now or a moment ago (the camera's
                 # 90 degrees miss people beside the robot's path).
                 self.person_scale = 0.0
+        self._remember_guard_grid(grid, people, np.asarray(frame.pose, float))
         times["people"] = _ms(t)
         t = time.perf_counter()
         survey = self._survey_plan(frame, grid)

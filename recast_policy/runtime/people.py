@@ -10,9 +10,10 @@ map uses, never simulator truth) into world-frame tracks with a velocity, and th
 predictions.
 
 Association is greedy nearest-neighbour within `gate` metres between consecutive updates;
-a track's velocity is the exponentially smoothed displacement per second; a track not seen
-for `max_missed` updates is dropped (the camera sees only ahead, so a person beside the robot
-lives on briefly at its predicted position).
+a track's velocity is the exponentially smoothed displacement per second, with a weight that
+depends on the time between updates (so the runtime may update every Δ or every control
+tick); a track not seen for more than `max_unseen` seconds is dropped (the camera sees only
+ahead, so a person beside the robot lives on briefly at its predicted position).
 """
 
 from __future__ import annotations
@@ -30,18 +31,25 @@ class TrackerConfig:
     gate: float = 1.2
     """Metres: a detection continues a track whose prediction lies this close."""
     smoothing: float = 0.5
-    """Weight of the newest displacement in the velocity estimate (1: no smoothing)."""
+    """Weight of the newest displacement in the velocity estimate for updates 0.5 s apart (1:
+    no smoothing); updates dt apart weigh it 1 - (1 - smoothing)^(dt / 0.5)."""
     max_speed: float = 2.0
     """m/s: velocity estimates are clamped to this (a mismatch is not a sprint)."""
-    max_missed: int = 2
-    """Updates a track survives unseen (predicted forward) before it is dropped."""
+    max_unseen: float = 1.0
+    """Seconds a track survives unseen (predicted forward) before it is dropped."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.smoothing <= 1.0:
+            raise ValueError(f"TrackerConfig: smoothing must be in (0, 1], got {self.smoothing}")
+        if self.gate <= 0 or self.max_speed <= 0 or self.max_unseen < 0:
+            raise ValueError("TrackerConfig: gate and max_speed must be > 0, max_unseen >= 0")
 
 
 @dataclass
 class _Track:
     pos: np.ndarray
     vel: np.ndarray
-    missed: int = 0
+    unseen: float = 0.0
     age: int = 0
 
 
@@ -77,34 +85,38 @@ class PersonTracker:
                 pairs.append((i, j))
                 used[j] = True
         matched = {i for i, _ in pairs}
+        alpha = 1.0 - (1.0 - cfg.smoothing) ** (dt / 0.5)
         for i, j in pairs:
             tr = self.tracks[i]
             if dt > 0:
                 v = (pts[j] - tr.pos) / dt
                 v = v if tr.age > 0 else v * 0.5  # a first displacement is the least certain
-                tr.vel = (1 - cfg.smoothing) * tr.vel + cfg.smoothing * v
+                tr.vel = (1 - alpha) * tr.vel + alpha * v
                 speed = float(np.linalg.norm(tr.vel))
                 if speed > cfg.max_speed:
                     tr.vel *= cfg.max_speed / speed
             tr.pos = pts[j].copy()
-            tr.missed = 0
+            tr.unseen = 0.0
             tr.age += 1
         kept = []
         for i, tr in enumerate(self.tracks):
             if i not in matched:
                 tr.pos = pred[i]
-                tr.missed += 1
-            if tr.missed <= cfg.max_missed:
+                tr.unseen += dt
+            if tr.unseen <= cfg.max_unseen + 1e-9:
                 kept.append(tr)
         kept += [_Track(pts[j].copy(), np.zeros(2)) for j in range(len(pts)) if not used[j]]
         self.tracks = kept
 
-    def state_body(self, pose: np.ndarray) -> np.ndarray:
-        """(P, 4) tracks as body-frame (x, y, vx, vy) in the frame of world `pose` (x, y, yaw)."""
+    def state_body(self, pose: np.ndarray, t: float | None = None) -> np.ndarray:
+        """(P, 4) tracks as body-frame (x, y, vx, vy) in the frame of world `pose` (x, y, yaw),
+        predicted at constant velocity to time `t` (s; default: the last update's time)."""
         if not self.tracks:
             return np.zeros((0, 4))
         c, s = math.cos(pose[2]), math.sin(pose[2])
         rot = np.array([[c, s], [-s, c]])  # world -> body
-        pos = (np.stack([tr.pos for tr in self.tracks]) - np.asarray(pose[:2], float)) @ rot.T
+        ahead = 0.0 if t is None or self._time is None else max(float(t) - self._time, 0.0)
+        world = np.stack([tr.pos + tr.vel * ahead for tr in self.tracks])
+        pos = (world - np.asarray(pose[:2], float)) @ rot.T
         vel = np.stack([tr.vel for tr in self.tracks]) @ rot.T
         return np.concatenate([pos, vel], 1)

@@ -323,3 +323,28 @@ def test_a_delta_the_navigator_held_the_robot_still_is_no_stall(held):
     nav.person_scale = 0.0 if held else 1.0  # a yield holds the GO plan's speed at 0
     nav.act(dataclasses.replace(frame, step=frame.step + k))  # next Δ, the robot has not moved
     assert nav._stall == (0 if held else 1)
+
+
+def test_the_people_guard_gets_out_of_the_way_of_someone_walking_at_the_robot():
+    """A person who ignores the robot walks head-on at it on the open floor: the MPC alone
+    (the guard off, tracks updated every Δ) is walked into; the guard steps aside."""
+    import dataclasses
+
+    from envs.layout import Pedestrian
+
+    walker = Pedestrian(((7.0, 0.1), (-4.0, 0.1)), 1.2, ignores_robot=True, delay=1.0, loop=False)
+    lay = open_floor(pedestrians=(walker,))
+    results = {}
+    for on in (False, True):
+        nav = navigator()
+        if not on:
+            nav = RecastMPCNavigator(
+                nav.scheduler,
+                nav.segmenter,
+                nav.detector,
+                dataclasses.replace(nav.cfg, guard=None, track_every_step=False),
+            )
+        _, _, _, info, nav = run(lay, 250, nav)
+        results[on] = info
+    assert results[False]["collision"], "the scenario must be one the MPC alone loses"
+    assert results[True]["success"] and not results[True]["collision"]

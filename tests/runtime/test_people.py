@@ -27,7 +27,7 @@ def test_tracker_estimates_velocity_and_keeps_identities():
 
 
 def test_tracker_drops_unseen_tracks_and_clamps_speed():
-    tr = PersonTracker(TrackerConfig(max_missed=2, max_speed=2.0, gate=5.0))
+    tr = PersonTracker(TrackerConfig(max_unseen=1.0, max_speed=2.0, gate=5.0))
     tr.update(np.array([[0.0, 0.0]]), 0.0)
     tr.update(np.array([[4.0, 0.0]]), 0.5)  # 8 m/s: a mismatch, not a sprint
     assert float(np.linalg.norm(tr.tracks[0].vel)) <= 2.0 + 1e-9

@@ -49,7 +49,11 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
 
     cfg = navigator_config(("person_slow_factor=1.0", "mpc.w_people=0.5", "mpc.memory_vouch=false"))
     assert cfg.person_slow_factor == 1.0 and cfg.mpc.w_people == 0.5 and cfg.mpc.memory_vouch is False
+    cfg = navigator_config(("guard.enabled=false", "route.clearance=0.5", "people.max_unseen=2"))
+    assert cfg.guard.enabled is False and cfg.route.clearance == 0.5 and cfg.people.max_unseen == 2.0
     for bad, msg in (
+        ("nosuch.margin=1", "no section 'nosuch'"),
+        ("guard.margin=-1", "margin"),
         ("no_such_field=1", "no field 'no_such_field'"),
         ("mpc.w_people=lots", "not a valid float"),
         ("person_slow_factor", "FIELD=VALUE"),
