@@ -7,8 +7,8 @@
 
 `--set` overrides a `NavigatorConfig` field (`--set person_slow_factor=1.0`) or, with a
 section prefix, a field of one of its parts: `mpc.` (MPCConfig, `--set mpc.w_people=0.5`),
-`route.` (RouteConfig), `people.` (TrackerConfig), `guard.` (GuardConfig); it may repeat. The overrides
-are recorded in summary.json.
+`route.` (RouteConfig), `people.` (TrackerConfig), `guard.` (GuardConfig); it may repeat.
+The overrides are recorded in summary.json.
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
 interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json

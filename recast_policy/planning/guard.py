@@ -22,7 +22,27 @@ where gap_t is the footprint-edge to person-edge distance, among the commands th
 put a footprint disc on more blocked grid cells than standing still would; ties go to the
 command closest to the controller's. It never reads simulator truth: the people are the
 runtime's tracks (`recast_policy.runtime.people`), the static world is the last decision's
-cost grid, carried by odometry.
+cost grid, carried by odometry (`RecastMPCNavigator._guard_blocked`).
+
+**Off by default (`GuardConfig.enabled`): it did not pay.** Measured on the frozen
+`dynanav85` (offset 0) with tracks updated every control tick (`NavigatorConfig.
+track_every_step`), against the defaults' SR / CR / compliance 65.9 / 68.2 / 85.9 and 154
+collisions with people:
+
+* the first version, on every command, escapes held and stopped, static test on the MPC
+  grid's blocked cells only: 64.7 / 65.9 / 75.0, 131 collisions with people;
+* this version on every command (`still_speed` infinite): 63.5 / 72.9 / 76.6, 150;
+* this version only below `still_speed` 0.15 m/s (the default when enabled): 63.5 / 68.2 /
+  75.0, 137.
+
+It lowers the number of collisions with people by 10-15% but not the share of episodes with
+one, and its escapes cost compliance: onto forbidden terrain beside or behind the robot that
+no grid cell holds, toward people a yield instruction gives way to (capped since), and past
+keep-away objects by a few centimetres. In the traces it acts when the person is 1-2 m away,
+and a unicycle base standing still cannot clear a person walking at it at 1 m/s from there:
+its escapes are mostly a reverse at 0.3 m/s. The scenario test
+(`test_the_people_guard_gets_out_of_the_way_of_someone_walking_at_the_robot`) shows what it
+does do: a head-on walker on open ground.
 """
 
 from __future__ import annotations
@@ -40,7 +60,8 @@ __all__ = ["GuardConfig", "GuardResult", "guard_command"]
 class GuardConfig:
     """Settings of the reactive people guard (`guard_command`)."""
 
-    enabled: bool = True
+    enabled: bool = False
+    """Off by default: it did not pay on the frozen dynanav85 (see the module docstring)."""
     horizon: float = 3.0
     """Seconds the people and the commands are predicted ahead."""
     hold: float = 1.5
@@ -59,6 +80,11 @@ class GuardConfig:
     person_clear: float = 0.8
     """Metres: blocked grid cells this close to a tracked person's position at the decision are
     the person's own M^C hole, not a static obstacle, for the guard's feasibility test."""
+    still_speed: float = 0.15
+    """The guard acts only while the controller's command is slower than this (m/s): turning
+    on the spot, stopped, backing off or creeping, when the MPC's people term no longer moves
+    the robot (119 of the 154 collisions with people happened below 0.1 m/s). Infinite: on
+    every command."""
     cost_block: float = 0.9
     """Grid cells costing at least this (1 - M_score / gamma) also count as blocked for the
     escapes (the runtime's `_guard_blocked`): forbidden terrain and keep-away skirts."""
@@ -213,7 +239,7 @@ def guard_command(
     if people.ndim != 2 or people.shape[1] != 4 or not np.isfinite(people).all():
         raise ValueError(f"people must be finite (P, 4) (x, y, vx, vy), got shape {people.shape}")
     v_n, w_n = float(nominal[0]), float(nominal[1])
-    if not cfg.enabled or len(people) == 0:
+    if not cfg.enabled or len(people) == 0 or abs(v_n) >= cfg.still_speed:
         return GuardResult(v_n, w_n, False, 0.0, 0.0)
     steps = max(1, round(cfg.horizon / dt))
     hold = max(1, round(cfg.hold / dt))

@@ -153,14 +153,18 @@ class NavigatorConfig:
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
     the current frame's static M^C holes."""
-    track_every_step: bool = True
+    track_every_step: bool = False
     """Update the person tracker on every control tick's frame (person detections only), not
     only at the Δ decisions (a named addition): a velocity from displacements 0.5 s apart,
-    smoothed, lagged a walking person by a second or more, and the guard acts on it."""
+    smoothed, lags a walking person by a second or more, and the guard acts between
+    decisions. Off by default: alone it changed nothing measurable on the frozen dynanav85
+    (offset 0, SR / CR / compliance 64.7 / 69.4 / 85.9 against 65.9 / 68.2 / 85.9; 155
+    collisions with people against 154) and costs a person detection every 0.1 s."""
     guard: GuardConfig | None = field(default_factory=GuardConfig)
     """The reactive people guard checked every control tick (`recast_policy.planning.guard`, a
     named addition): an escape command replaces the controller's when a tracked person would
-    walk into the robot. None: off."""
+    walk into the robot. Disabled by default (`GuardConfig.enabled`; measured there); None:
+    not even its grid is kept."""
     carry_preferences: bool = True
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
@@ -335,6 +339,7 @@ class RecastMPCNavigator:
         if (
             guard
             and self.cfg.guard is not None
+            and self.cfg.guard.enabled
             and self.tracker is not None
             and self.tracker.tracks
             and self._guard_grid is not None  # no static knowledge yet: no escapes

@@ -37,6 +37,12 @@ class TrackerConfig:
     """m/s: velocity estimates are clamped to this (a mismatch is not a sprint)."""
     max_unseen: float = 1.0
     """Seconds a track survives unseen (predicted forward) before it is dropped."""
+    merge_distance: float = 0.0
+    """Metres: of two tracks closer than this (two people's 0.25 m bodies would overlap) the
+    younger is dropped: a person whose box was split or cut at the image edge, not two. 0 (the
+    default): off. At 0.45 on the frozen dynanav85 (offset 0, session-6 defaults otherwise)
+    SR / CR / compliance 61.2 / 68.2 / 81.2 against 65.9 / 68.2 / 85.9 (1 success won, 5
+    lost)."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.smoothing <= 1.0:
@@ -106,7 +112,17 @@ class PersonTracker:
             if tr.unseen <= cfg.max_unseen + 1e-9:
                 kept.append(tr)
         kept += [_Track(pts[j].copy(), np.zeros(2)) for j in range(len(pts)) if not used[j]]
-        self.tracks = kept
+        self.tracks = self._merge(kept)
+
+    def _merge(self, tracks: list[_Track]) -> list[_Track]:
+        """Drop the younger of any two tracks closer than `merge_distance` (oldest first)."""
+        if len(tracks) < 2 or self.cfg.merge_distance <= 0:
+            return tracks
+        out: list[_Track] = []
+        for tr in sorted(tracks, key=lambda t: (-t.age, t.unseen)):
+            if all(float(np.linalg.norm(tr.pos - o.pos)) >= self.cfg.merge_distance for o in out):
+                out.append(tr)
+        return out
 
     def state_body(self, pose: np.ndarray, t: float | None = None) -> np.ndarray:
         """(P, 4) tracks as body-frame (x, y, vx, vy) in the frame of world `pose` (x, y, yaw),

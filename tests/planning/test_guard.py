@@ -17,7 +17,7 @@ from recast_policy.planning.guard import (
 )
 
 CFG = MPCConfig()
-GUARD = GuardConfig()
+GUARD = GuardConfig(enabled=True)
 OFFSETS = tuple(CFG.footprint_offsets)
 
 
@@ -79,7 +79,10 @@ def test_a_person_walking_at_a_robot_standing_still_makes_it_get_out_of_the_way(
 
 def test_a_person_crossing_ahead_stops_a_robot_driving_into_their_way():
     person = np.array([1.6, 2.0, 0.0, -1.2])  # crossing from the left, in 1.7 s at x = 1.6
-    res = guard((1.0, 0.0), [person], v0=1.0)
+    # By default the guard leaves a moving robot to the MPC ...
+    assert not guard((1.0, 0.0), [person], v0=1.0).intervened
+    # ... and on every command it brakes.
+    res = guard((1.0, 0.0), [person], v0=1.0, cfg=GuardConfig(enabled=True, still_speed=np.inf))
     assert res.intervened and res.v < 1.0
 
 
@@ -150,7 +153,7 @@ def test_bad_guard_settings_name_the_field(kw, name):
 
 def test_a_disabled_guard_or_bad_people_shape():
     person = [[1.5, 0.0, -1.0, 0.0]]
-    assert not guard((0.0, 0.0), person, cfg=GuardConfig(enabled=False)).intervened
+    assert not guard((0.0, 0.0), person, cfg=GuardConfig()).intervened  # off by default
     with pytest.raises(ValueError, match="people"):
         guard((0.0, 0.0), np.zeros((2, 3)))
     with pytest.raises(ValueError, match="people"):

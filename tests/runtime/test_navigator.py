@@ -327,23 +327,23 @@ def test_a_delta_the_navigator_held_the_robot_still_is_no_stall(held):
 
 def test_the_people_guard_gets_out_of_the_way_of_someone_walking_at_the_robot():
     """A person who ignores the robot walks head-on at it on the open floor: the MPC alone
-    (the guard off, tracks updated every Δ) is walked into; the guard steps aside."""
+    (the defaults: the guard off, tracks updated every Δ) is walked into; the guard, with
+    tracks updated every control tick, steps aside."""
     import dataclasses
+    import math
 
     from envs.layout import Pedestrian
+    from recast_policy.planning.guard import GuardConfig
 
     walker = Pedestrian(((7.0, 0.1), (-4.0, 0.1)), 1.2, ignores_robot=True, delay=1.0, loop=False)
     lay = open_floor(pedestrians=(walker,))
     results = {}
     for on in (False, True):
-        nav = navigator()
-        if not on:
-            nav = RecastMPCNavigator(
-                nav.scheduler,
-                nav.segmenter,
-                nav.detector,
-                dataclasses.replace(nav.cfg, guard=None, track_every_step=False),
-            )
+        nav = navigator()  # the defaults: the guard off, tracks updated every Δ
+        if on:
+            guard = GuardConfig(enabled=True, still_speed=math.inf)  # on every command
+            cfg = dataclasses.replace(nav.cfg, guard=guard, track_every_step=True)
+            nav = RecastMPCNavigator(nav.scheduler, nav.segmenter, nav.detector, cfg)
         _, _, _, info, nav = run(lay, 250, nav)
         results[on] = info
     assert results[False]["collision"], "the scenario must be one the MPC alone loses"

@@ -38,6 +38,32 @@ def test_tracker_drops_unseen_tracks_and_clamps_speed():
     assert tr.tracks == []
 
 
+def test_tracks_of_one_person_merge_and_updates_at_any_rate_give_the_same_velocity():
+    tr = PersonTracker(TrackerConfig(merge_distance=0.45))
+    tr.update(np.array([[2.0, 0.0]]), 0.0)
+    tr.update(np.array([[2.1, 0.0], [2.4, 0.1]]), 0.1)  # a split box: one person, not two
+    assert len(tr.tracks) == 1
+    tr.update(np.array([[2.2, 0.0], [3.2, 0.0]]), 0.2)  # two people 1 m apart stay two
+    assert len(tr.tracks) == 2
+    # A person walking at 1 m/s: ten updates a second or two give the same estimate.
+    est = []
+    for dt in (0.1, 0.5):
+        tr = PersonTracker()
+        for k in range(round(3.0 / dt) + 1):
+            tr.update(np.array([[dt * k, 0.0]]), dt * k)
+        est.append(float(tr.tracks[0].vel[0]))
+    assert est[0] == pytest.approx(1.0, abs=0.05) and est[1] == pytest.approx(1.0, abs=0.05)
+
+
+def test_state_body_predicts_to_a_later_time():
+    tr = PersonTracker()
+    for k in range(6):
+        tr.update(np.array([[0.5 * k, 0.0]]), 0.5 * k)  # 1 m/s along +x
+    now = tr.state_body(np.zeros(3))[0]
+    later = tr.state_body(np.zeros(3), t=2.5 + 1.0)[0]
+    assert later[0] - now[0] == pytest.approx(now[2] * 1.0)
+
+
 def test_state_body_rotates_into_the_robot_frame():
     tr = PersonTracker()
     tr.update(np.array([[1.0, 2.0]]), 0.0)
