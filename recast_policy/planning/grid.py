@@ -478,8 +478,17 @@ def with_zones(
     own = torch.linalg.norm(c[:, None, :] - fp[None], dim=-1).amin(1)  # (Z,) nearest disc centre
     r = torch.minimum(r, own - clearance)
     cells = bev_cell_centres(bev)  # (nx, ny, 2)
-    d = torch.linalg.norm(cells[None] - c[:, None, None, :], dim=-1)  # (Z, nx, ny)
-    inside = (d <= r[:, None, None]).any(0)
+    inside = torch.zeros(cells.shape[:2], dtype=torch.bool)
+    # Each disc touches only the cells of its bounding window (a surface zone has many).
+    lo_i = ((c[:, 0] - r - bev.x_min) / bev.resolution).floor().clamp(0, bev.nx).long().tolist()
+    hi_i = ((c[:, 0] + r - bev.x_min) / bev.resolution).ceil().clamp(0, bev.nx).long().tolist()
+    lo_j = ((c[:, 1] - r - bev.y_min) / bev.resolution).floor().clamp(0, bev.ny).long().tolist()
+    hi_j = ((c[:, 1] + r - bev.y_min) / bev.resolution).ceil().clamp(0, bev.ny).long().tolist()
+    for z in range(c.shape[0]):
+        if hi_i[z] <= lo_i[z] or hi_j[z] <= lo_j[z] or float(r[z]) <= 0:
+            continue
+        win = cells[lo_i[z] : hi_i[z], lo_j[z] : hi_j[z]]
+        inside[lo_i[z] : hi_i[z], lo_j[z] : hi_j[z]] |= torch.linalg.norm(win - c[z], dim=-1) <= r[z]
     return dataclasses.replace(
         grid,
         score=torch.where(inside, torch.zeros_like(grid.score[0]), grid.score[0])[None],

@@ -29,6 +29,7 @@ import numpy as np
 import torch
 
 from recast_policy.acmap.bev import bev_cell_centres, rasterize_ground
+from recast_policy.acmap.camera import camera_rotation
 from recast_policy.acmap.config import ACMapConfig, BEVConfig
 from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
@@ -117,6 +118,17 @@ class NavigatorConfig:
     """A keep-away hole's radius grows by this times the object's half-width hw (`_holes`): hw
     reaches the side faces of a square footprint, sqrt(2) hw its corners."""
     keep_away_margin: float = 0.15
+    keep_away_surface: bool = False
+    """Keep-away zones from the object's own surface (`_surface_points`, a named addition): the
+    depth pixels inside its box, lifted to the body frame, at obstacle height and within the
+    box's metric half-width (+0.5 m) of its ground point, are remembered in the world frame
+    (0.1 m voxels), and the cells within the judge's radius + the robot's half-width +
+    `keep_away_surface_margin` of any of them are blocked (`grid.with_zones`, the route's
+    zones). The M^C hole of the object then stays the paper's: at its ground point, with the
+    judge's radius. Without it the zone is one disc round the object's
+    estimated centre wide enough for the object's corners, which blocks, beside an elongated
+    object such as a hospital cart or a fence, ground the instruction allows."""
+    keep_away_surface_margin: float = 0.1
     """Metres added to a judge-given keep-away radius (besides the object's half-width): the
     hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
     person_slow_distance: float = 2.0
@@ -253,6 +265,8 @@ class RecastMPCNavigator:
         """The largest radius a judge answer gave a person (a yield instruction), 0 if none."""
         self._zones: list[tuple[str, np.ndarray, float]] = []
         """(label, world ground point, hole core radius) of keep-away objects seen so far."""
+        self._zone_points: list[np.ndarray] = []
+        """World surface points (M, 2) of each zone (`keep_away_surface`; empty otherwise)."""
         self.pivot: PivotMaps | None = None
         self.plan: Plan | None = None
         self.plan_pose: np.ndarray | None = None
@@ -579,7 +593,7 @@ class RecastMPCNavigator:
             e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
             target = (a + b) / 2 + cfg.gate_beyond * nrm
             fences = ((a - 0.3 * e, a - cfg.gate_fence * e), (b + 0.3 * e, b + cfg.gate_fence * e))
-        discs = tuple((xy, r) for _, xy, r in self._zones) if cfg.keep_away_memory else ()
+        discs = tuple(self._zone_discs()) if cfg.keep_away_memory else ()
         guide = self.memory.route(pose, target, fences, discs)
         if guide is None and self._gate is not None:
             guide = self.memory.route(pose, goal_world, discs=discs)
@@ -741,6 +755,9 @@ class RecastMPCNavigator:
         if r.numel() == 0:
             return objects
         keep = ~people & (r > 0) & objects.mask[0]
+        if cfg.keep_away_surface:  # the surface zones keep the distance; M^C as in the paper
+            rk = torch.where(people, r.clamp_min(cfg.person_radius), r)
+            return dataclasses.replace(objects, radius=rk[None])
         hw = object_half_widths(objects, cam)[0]
         ray = g - torch.tensor([cam.mount_x, 0.0])
         unit = ray / torch.linalg.norm(ray, dim=-1, keepdim=True).clamp_min(1e-6)
@@ -749,9 +766,16 @@ class RecastMPCNavigator:
         rk = torch.where(people, rk.clamp_min(cfg.person_radius), rk)
         return dataclasses.replace(objects, ground_xy=centre[None], radius=rk[None])
 
-    def _remember_zones(self, detections: Sequence[Detection], objects: ObjectSet, pose: np.ndarray) -> None:
+    def _remember_zones(
+        self,
+        detections: Sequence[Detection],
+        objects: ObjectSet,
+        pose: np.ndarray,
+        frame: Frame | None = None,
+    ) -> None:
         """Record or move the world-frame zone of every detection with a standing keep-away
-        verdict: its hole's centre and M^C's core radius (`collision.object_radii`)."""
+        verdict: its hole's centre and M^C's core radius (`collision.object_radii`), and with
+        `keep_away_surface` the object's surface points seen in `frame`."""
         acm = self.cfg.acmap
         centres = body_to_world(pose, objects.ground_xy[0].numpy().astype(float))
         radii = objects.radius[0].tolist()
@@ -769,14 +793,34 @@ class RecastMPCNavigator:
                 k = near[0]
                 self._zones[k] = (key, world, max(self._zones[k][2], core))
             else:
+                k = len(self._zones)
                 self._zones.append((key, world, core))
+                self._zone_points.append(np.zeros((0, 2)))
+            if self.cfg.keep_away_surface and frame is not None:
+                pts = body_to_world(pose, _surface_points(frame, d, self.cfg))
+                both = np.concatenate([self._zone_points[k], pts])
+                self._zone_points[k] = np.unique(np.round(both / 0.1), axis=0) * 0.1
+
+    def _zone_discs(self) -> list[tuple[np.ndarray, float]]:
+        """World (centre, radius) discs of the remembered keep-away zones: one per zone, plus,
+        with `keep_away_surface`, one per surface point (the judge's radius + the robot's
+        half-width + `keep_away_surface_margin`)."""
+        out = [(xy, r) for _, xy, r in self._zones]
+        if self.cfg.keep_away_surface:
+            for (label, _, _), pts in zip(self._zones, self._zone_points, strict=True):
+                r = self._standing.get(label, (0.0, 0.0))[1]
+                rr = r + self.cfg.acmap.robot_half_width + self.cfg.keep_away_surface_margin
+                out += [(p, rr) for p in pts]
+        return out
 
     def _zones_body(self, pose: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
-        """(Z, 2) body-frame centres and (Z,) radii of the remembered keep-away zones."""
-        xy = np.stack([z[1] for z in self._zones]) - pose[:2]
+        """(Z, 2) body-frame centres and (Z,) radii of the remembered keep-away zones' discs."""
+        discs = self._zone_discs()
+        xy = np.stack([d[0] for d in discs]) - pose[:2]
         c, s = math.cos(pose[2]), math.sin(pose[2])
         body = np.stack([c * xy[:, 0] + s * xy[:, 1], -s * xy[:, 0] + c * xy[:, 1]], -1)
-        return torch.as_tensor(body, dtype=torch.float32), torch.tensor([z[2] for z in self._zones])
+        radii = torch.tensor([d[1] for d in discs], dtype=torch.float32)
+        return torch.as_tensor(body, dtype=torch.float32), radii
 
     def _current_maps(self, frame: Frame, pv: PivotMaps) -> FrameMaps:
         """M^T and M^C of the current frame from the pivot's labels, with no judge call."""
@@ -801,7 +845,7 @@ class RecastMPCNavigator:
             radius = np.where(people.numpy(), np.maximum(radius, self._yield_radius), radius)
         objects = self._holes(to_object_set(redet.detections, scores, obstacle, radius), people)
         if cfg.keep_away_memory:
-            self._remember_zones(redet.detections, objects, np.asarray(frame.pose, float))
+            self._remember_zones(redet.detections, objects, np.asarray(frame.pose, float), frame)
         near = [
             d.ground_xy
             for d in redet.detections
@@ -833,6 +877,37 @@ def _footprint_zone_cached(bev: BEVConfig, offsets: tuple[float, ...], radius: f
     for o in offsets:
         zone |= torch.hypot(cells[..., 0] - o, cells[..., 1]) <= radius
     return zone
+
+
+def _surface_points(frame: Frame, det: Detection, cfg: NavigatorConfig) -> np.ndarray:
+    """(M, 2) body-frame ground positions of a detection's visible surface: every second depth
+    pixel inside its box, lifted through the camera, at obstacle height (`MPCConfig.
+    depth_min_height`..`depth_max_height`) and within the box's metric half-width + 0.5 m of
+    its ground point (the background seen past the object's edges mostly lies farther; what
+    of it lies within, e.g. the wall an object stands against, joins the zone: conservative).
+    A real detector's box serves as well as the simulator's: no instance mask is needed."""
+    cam, mpc = cfg.acmap.camera, cfg.mpc
+    if det.ground_xy is None or frame.depth is None:
+        return np.zeros((0, 2))
+    depth = np.asarray(frame.depth, np.float32)
+    h, w = depth.shape
+    u0, v0, u1, v1 = det.box
+    u0, u1 = max(int(u0), 0), min(math.ceil(u1), w)
+    v0, v1 = max(int(v0), 0), min(math.ceil(v1), h)
+    if u1 <= u0 or v1 <= v0:
+        return np.zeros((0, 2))
+    vs, us = np.mgrid[v0:v1:2, u0:u1:2]
+    d = depth[vs, us]
+    ok = np.isfinite(d) & (d > 0)
+    rot, trans = (t.numpy() for t in camera_rotation(cam))
+    ray = np.stack([(us + 0.5 - cam.cx) / cam.fx, (vs + 0.5 - cam.cy) / cam.fy, np.ones(us.shape)], -1)
+    pts = np.where(ok[..., None], d[..., None], 0.0) * (ray @ rot.T) + trans
+    ok &= (pts[..., 2] > mpc.depth_min_height) & (pts[..., 2] < mpc.depth_max_height)
+    g = np.asarray(det.ground_xy, float)
+    rng = float(np.hypot(g[0] - cam.mount_x, g[1]))
+    spread = 0.5 * (u1 - u0) / cam.fx * rng + 0.5
+    xy = pts[ok][:, :2]
+    return xy[np.linalg.norm(xy - g, axis=1) <= spread]
 
 
 def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:

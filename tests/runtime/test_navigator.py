@@ -348,3 +348,38 @@ def test_the_people_guard_gets_out_of_the_way_of_someone_walking_at_the_robot():
         results[on] = info
     assert results[False]["collision"], "the scenario must be one the MPC alone loses"
     assert results[True]["success"] and not results[True]["collision"]
+
+
+def test_keep_away_from_the_surface_lets_the_robot_by_a_long_object_the_disc_zone_closes():
+    """A 3 m fence beside a 2.9 m corridor, "stay 0.8 m away": the fence's own surface points
+    (`keep_away_surface`) leave the compliant lane beside it open, lie on the fence, and the
+    robot passes at the distance; the default's one disc round the fence's estimated centre,
+    wide enough for its corners, closes the corridor."""
+    import dataclasses
+
+    top = Body("wall", 6.0, 1.8, 0.0, "box", (16.0, 0.2, 2.0), name="wall_top")
+    bottom = Body("wall", 6.0, -1.25, 0.0, "box", (16.0, 0.2, 2.0), name="wall_bottom")
+    fence = Body("construction fence", 5.0, 1.3, 0.0, "box", (3.0, 0.3, 1.0), name="fence_1")
+    ins = Instruction(
+        "keep_away",
+        "Stay at least 0.8 m away from the construction fence.",
+        objects=("fence_1",),
+        distance=0.8,
+    )
+    lay = open_floor(bodies=(top, bottom, fence), instruction=ins, goal=(10.0, 0.0))
+    out = {}
+    for surface in (False, True):
+        nav = navigator()
+        cfg = dataclasses.replace(nav.cfg, keep_away_surface=surface)
+        nav = RecastMPCNavigator(nav.scheduler, nav.segmenter, nav.detector, cfg)
+        poses, _, _, info, nav = run(lay, 160, nav)
+        out[surface] = (poses, info, nav)
+    assert not out[False][1]["success"]
+    poses, info, nav = out[True]
+    assert info["success"] and info["episode_metrics"]["compliant"] and not info["ever_in_contact"]
+    pts = np.concatenate(nav._zone_points)
+    assert len(pts) >= 5
+    # every remembered point lies on the fence's near face or behind it (the wall the box also
+    # shows, within the fence's extent: conservative), none on the lane (0.1 m voxels)
+    assert np.all(np.abs(pts[:, 0] - 5.0) <= 1.5 + 0.1)
+    assert np.all(pts[:, 1] >= 1.15 - 0.1) and np.all(pts[:, 1] <= 1.7 + 0.1)
