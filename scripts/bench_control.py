@@ -11,6 +11,10 @@ that runs when a new answer arrives. The env's own time is excluded, and so are 
 of the survey turn (`NavigatorConfig.survey`: no MPC runs while the robot turns on the spot).
 
     python scripts/bench_control.py [--episodes 8] [--steps 300] [--out outputs/bench_control.json]
+                                    [--instruction keep_away]
+
+`--instruction` restricts it to the first episodes with that instruction kind (the cost of a
+stage that only such episodes pay, e.g. the keep-away zones).
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ class Args:
     episodes: int = 8
     steps: int = 300
     out: str = "outputs/bench_control.json"
+    instruction: str | None = None
+    """Only episodes with this instruction kind (e.g. keep_away), the first `episodes` of them."""
 
 
 def main(args: Args) -> dict:
@@ -45,7 +51,16 @@ def main(args: Args) -> dict:
     logging.getLogger("recast_policy").setLevel(logging.WARNING)
     torch.set_num_threads(1)
     stages: dict[str, list[float]] = {}
-    specs = suite_episodes("dynanav85", 0, limit=args.episodes)
+    if args.instruction is None:
+        specs = suite_episodes("dynanav85", 0, limit=args.episodes)
+    else:
+        specs = [
+            s
+            for s in suite_episodes("dynanav85", 0)
+            if (ins := episode_layout(s).instruction) is not None and ins.kind == args.instruction
+        ][: args.episodes]
+        if not specs:
+            raise SystemExit(f"no dynanav85 episode has the instruction kind {args.instruction!r}")
     for spec in tqdm(specs, desc="bench_control"):
         env = RecastNavEnv(spec.family)
         method = RecastMPCMethod()
@@ -85,4 +100,5 @@ if __name__ == "__main__":
     p.add_argument("--episodes", type=int, default=Args.episodes)
     p.add_argument("--steps", type=int, default=Args.steps)
     p.add_argument("--out", default=Args.out)
+    p.add_argument("--instruction", default=None, help="only episodes with this instruction kind")
     main(Args(**vars(p.parse_args())))

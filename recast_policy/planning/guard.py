@@ -26,7 +26,8 @@ cost grid, carried by odometry (`RecastMPCNavigator._guard_blocked`).
 
 **Off by default (`GuardConfig.enabled`): it did not pay.** Measured on the frozen
 `dynanav85` (offset 0) with tracks updated every control tick (`NavigatorConfig.
-track_every_step`), against the defaults' SR / CR / compliance 65.9 / 68.2 / 85.9 and 154
+track_every_step`), against session 6's defaults (before `keep_away_surface`), SR / CR / compliance
+65.9 / 68.2 / 85.9 and 154
 collisions with people:
 
 * the first version, on every command, escapes held and stopped, static test on the MPC

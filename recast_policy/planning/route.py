@@ -395,8 +395,11 @@ class RouteMemory:
         for c, r in discs:
             c = np.asarray(c, float).reshape(2)
             r = min(float(r), float(np.linalg.norm(c - pose[:2])) - cfg.free_radius)
-            if r > 0:
-                passable &= sq_dist(c) > r * r
+            if r > 0:  # only the disc's bounding window (a surface zone has many discs)
+                i0, i1 = np.searchsorted(xs, c[0] - r), np.searchsorted(xs, c[0] + r, side="right")
+                j0, j1 = np.searchsorted(ys, c[1] - r), np.searchsorted(ys, c[1] + r, side="right")
+                d2 = (xs[i0:i1, None] - c[0]) ** 2 + (ys[None, j0:j1] - c[1]) ** 2
+                passable[i0:i1, j0:j1] &= d2 > r * r
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
         passable = passable | near_robot | near_goal
         idx = np.arange(h * w).reshape(h, w)

@@ -118,7 +118,7 @@ class NavigatorConfig:
     """A keep-away hole's radius grows by this times the object's half-width hw (`_holes`): hw
     reaches the side faces of a square footprint, sqrt(2) hw its corners."""
     keep_away_margin: float = 0.15
-    keep_away_surface: bool = False
+    keep_away_surface: bool = True
     """Keep-away zones from the object's own surface (`_surface_points`, a named addition): the
     depth pixels inside its box, lifted to the body frame, at obstacle height and within the
     box's metric half-width (+0.5 m) of its ground point, are remembered in the world frame
@@ -127,7 +127,13 @@ class NavigatorConfig:
     zones). The M^C hole of the object then stays the paper's: at its ground point, with the
     judge's radius. Without it the zone is one disc round the object's
     estimated centre wide enough for the object's corners, which blocks, beside an elongated
-    object such as a hospital cart or a fence, ground the instruction allows."""
+    object such as a hospital cart or a fence, ground the instruction allows (traced in
+    hospital 1 of dynanav85: a cart against the corridor wall closed the corridor, and the
+    route went through the side rooms' unseen space until the timeout). Measured on the
+    frozen dynanav85, SR / CR / compliance, offset 0: 70.6 / 69.4 / 85.9 on, 65.9 / 68.2 /
+    85.9 off (4 successes won, none lost; keep-away violations 2 of 15 either way); held-out
+    offset 1: 65.9 / 64.7 / 76.6 on, 63.5 / 62.4 / 76.6 off (3 won, 1 lost). A margin of
+    0.05 m instead of 0.1 let office 24 pass a printer at 0.95 m of its 1.0 m."""
     keep_away_surface_margin: float = 0.1
     """Metres added to a judge-given keep-away radius (besides the object's half-width): the
     hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
@@ -170,7 +176,8 @@ class NavigatorConfig:
     only at the Δ decisions (a named addition): a velocity from displacements 0.5 s apart,
     smoothed, lags a walking person by a second or more, and the guard acts between
     decisions. Off by default: alone it changed nothing measurable on the frozen dynanav85
-    (offset 0, SR / CR / compliance 64.7 / 69.4 / 85.9 against 65.9 / 68.2 / 85.9; 155
+    (offset 0, session 6's defaults: SR / CR / compliance 64.7 / 69.4 / 85.9 against 65.9 /
+    68.2 / 85.9; 155
     collisions with people against 154) and costs a person detection every 0.1 s."""
     guard: GuardConfig | None = field(default_factory=GuardConfig)
     """The reactive people guard checked every control tick (`recast_policy.planning.guard`, a

@@ -40,7 +40,7 @@ class TrackerConfig:
     merge_distance: float = 0.0
     """Metres: of two tracks closer than this (two people's 0.25 m bodies would overlap) the
     younger is dropped: a person whose box was split or cut at the image edge, not two. 0 (the
-    default): off. At 0.45 on the frozen dynanav85 (offset 0, session-6 defaults otherwise)
+    default): off. At 0.45 on the frozen dynanav85 (offset 0, session 6's defaults otherwise)
     SR / CR / compliance 61.2 / 68.2 / 81.2 against 65.9 / 68.2 / 85.9 (1 success won, 5
     lost)."""
 

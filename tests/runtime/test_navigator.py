@@ -168,8 +168,11 @@ def test_keep_away_verdicts_stand_for_the_episode_by_label():
 
 
 def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
-    """A keep-away hole is centred half a width behind the near face the ground point lies on,
-    with the object's extent added to the judge's radius; its zone stays in the world frame."""
+    """Without `keep_away_surface`, a keep-away hole is centred half a width behind the near face
+    the ground point lies on, with the object's extent added to the judge's radius; its zone
+    stays in the world frame. With it, the hole is the paper's: the judge's radius at the
+    ground point."""
+    import dataclasses
     import math
 
     import torch
@@ -179,6 +182,9 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     from recast_policy.perception import Detection
 
     nav = navigator()
+    nav = RecastMPCNavigator(
+        nav.scheduler, nav.segmenter, nav.detector, dataclasses.replace(nav.cfg, keep_away_surface=False)
+    )
     nav.reset(0)
     cfg = nav.cfg
     dets = [
@@ -212,7 +218,14 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     nav._remember_zones(dets, holes, np.array([1.2, 2.0, math.pi / 2]))
     assert len(nav._zones) == 1 and nav._zones[0][1][0] == pytest.approx(1.2)
     nav.reset(0)
-    assert nav._zones == []
+    assert nav._zones == [] and nav._zone_points == []
+    surface = RecastMPCNavigator(
+        nav.scheduler, nav.segmenter, nav.detector, dataclasses.replace(nav.cfg, keep_away_surface=True)
+    )
+    paper = surface._holes(objects, torch.tensor([False, True]))
+    assert paper.ground_xy[0, 0].tolist() == pytest.approx([3.0, 0.0])
+    assert float(paper.radius[0, 0]) == pytest.approx(1.0)
+    assert float(paper.radius[0, 1]) == pytest.approx(cfg.person_radius)
 
 
 def surveying() -> RecastMPCNavigator:
