@@ -127,17 +127,19 @@ def rollout_commands(
     w0: float,
     dt: float,
     steps: int,
-    hold_steps: int,
+    hold_steps: int | np.ndarray,
     a_max: float,
     alpha_max: float,
     then: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, steps, 3) body-frame (x, y, theta) after each tick of N (v, w) commands (N, 2),
-    each approached from (v0, w0) under the acceleration limits, held for `hold_steps` ticks,
-    then followed by `then` (N, 2) (default: a stop, (0, 0)) under the same limits."""
+    each approached from (v0, w0) under the acceleration limits, held for `hold_steps` ticks
+    (one for all, or (N,)), then followed by `then` (N, 2) (default: a stop, (0, 0)) under
+    the same limits."""
     cmd = np.asarray(commands, float).reshape(-1, 2)
     n = len(cmd)
     after = np.zeros_like(cmd) if then is None else np.asarray(then, float).reshape(n, 2)
+    hold = np.broadcast_to(np.asarray(hold_steps), (n,))[:, None]
     state = np.tile(np.array([v0, w0], float), (n, 1))
     lim = np.array([a_max * dt, alpha_max * dt])
     x = np.zeros(n)
@@ -145,7 +147,7 @@ def rollout_commands(
     th = np.zeros(n)
     out = np.empty((n, steps, 3))
     for k in range(steps):
-        target = cmd if k < hold_steps else after
+        target = np.where(k < hold, cmd, after)
         state = state + np.clip(target - state, -lim, lim)
         mid = th + 0.5 * state[:, 1] * dt
         x = x + state[:, 0] * dt * np.cos(mid)
@@ -256,15 +258,7 @@ def guard_command(
     then[len(cmds) - len(turning) :, 0] = turning[:, 0]
     hold_steps = np.full(len(cmds), hold)
     hold_steps[len(cmds) - len(turning) :] = max(1, round(cfg.hold_turn / dt))
-    states = np.concatenate(
-        [
-            rollout_commands(cmds[m], v0, w0, dt, steps, int(h), a_max, alpha_max, then[m])
-            for h in np.unique(hold_steps)
-            for m in [hold_steps == h]
-        ]
-    )
-    order = np.concatenate([np.flatnonzero(hold_steps == h) for h in np.unique(hold_steps)])
-    states = states[np.argsort(order)]
+    states = rollout_commands(cmds, v0, w0, dt, steps, hold_steps, a_max, alpha_max, then)
     cost = intrusion_cost(states, people, dt, offsets, footprint_radius, person_radius, cfg.margin, cfg.decay)
     if cost[0] <= 0.0:
         return GuardResult(v_n, w_n, False, 0.0, 0.0)
