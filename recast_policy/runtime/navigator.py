@@ -182,8 +182,7 @@ class NavigatorConfig:
     guard: GuardConfig | None = field(default_factory=GuardConfig)
     """The reactive people guard checked every control tick (`recast_policy.planning.guard`, a
     named addition): an escape command replaces the controller's when a tracked person would
-    walk into the robot. Disabled by default (`GuardConfig.enabled`; measured there); None:
-    not even its grid is kept."""
+    walk into the robot. Disabled by default (`GuardConfig.enabled`; measured there)."""
     carry_preferences: bool = True
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
@@ -421,7 +420,7 @@ class RecastMPCNavigator:
     def _remember_guard_grid(self, grid: CostGrid, people: torch.Tensor | None, pose: np.ndarray) -> None:
         """Keep what the guard's static test needs from this decision (built lazily by
         `_guard_blocked`, only when an escape is looked for)."""
-        if self.cfg.guard is None:
+        if self.cfg.guard is None or not self.cfg.guard.enabled:
             return
         self._guard_grid = (grid, None if people is None else people.numpy().copy(), pose.copy(), None)
 
