@@ -22,7 +22,7 @@ import torch
 import torch.nn.functional as F
 
 from recast_policy.acmap._checks import check_finite, check_shape
-from recast_policy.acmap.camera import _rays_body, lift_depth, pixel_centres, project_points
+from recast_policy.acmap.camera import lift_depth, pixel_centres, pixel_rays, project_points
 from recast_policy.acmap.config import BEVConfig, CameraConfig
 
 __all__ = [
@@ -129,12 +129,12 @@ def rasterize_depth(
     cam_xy = torch.tensor([cam.mount_x, 0.0], dtype=torch.float32)
 
     def ground_range(pix: torch.Tensor) -> torch.Tensor:
-        rays = _rays_body(pix, cam)
+        rays = pixel_rays(pix, cam)
         down = rays[:, 2] < -1e-9
         t = torch.where(down, -cam.mount_height / torch.where(down, rays[:, 2], -1.0), 1e9)
         return torch.linalg.norm(rays[:, :2] * t[:, None], dim=-1).clamp(max=bev.max_range).to(torch.float32)
 
-    rays = _rays_body(uv, cam)
+    rays = pixel_rays(uv, cam)
     horiz = (rays[:, :2] / torch.linalg.norm(rays[:, :2], dim=-1, keepdim=True).clamp_min(1e-9)).to(
         torch.float32
     )

@@ -20,6 +20,7 @@ __all__ = [
     "camera_rotation",
     "lift_depth",
     "pixel_centres",
+    "pixel_rays",
     "pixel_to_ground",
     "project_points",
 ]
@@ -76,7 +77,9 @@ def pixel_centres(cam: CameraConfig, dtype: torch.dtype = torch.float32) -> torc
     return torch.stack([u, v], dim=-1)
 
 
-def _rays_body(uv: torch.Tensor, cam: CameraConfig) -> torch.Tensor:
+def pixel_rays(uv: torch.Tensor, cam: CameraConfig) -> torch.Tensor:
+    """Body-frame ray directions (..., 3) of pixels uv (..., 2), scaled so that the camera-frame
+    z component is 1: a pixel at optical-axis depth d lies at d * ray + t_body_cam."""
     rot, _ = _rotation_translation(cam)
     d = torch.stack(
         [(uv[..., 0] - cam.cx) / cam.fx, (uv[..., 1] - cam.cy) / cam.fy, torch.ones_like(uv[..., 0])],
@@ -94,7 +97,7 @@ def pixel_to_ground(uv: torch.Tensor, cam: CameraConfig) -> tuple[torch.Tensor, 
     check_shape(uv, "uv", uv.ndim, (2,))
     check_finite(uv, "uv")
     _, trans = _rotation_translation(cam)
-    d = _rays_body(uv, cam)
+    d = pixel_rays(uv, cam)
     valid = d[..., 2] < -1e-9
     lam = torch.where(valid, -cam.mount_height / torch.where(valid, d[..., 2], -1.0), 0.0)
     x = trans[0].to(uv.dtype) + lam * d[..., 0]

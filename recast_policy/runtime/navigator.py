@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from recast_policy.acmap.bev import bev_cell_centres, rasterize_ground
-from recast_policy.acmap.camera import camera_rotation
+from recast_policy.acmap.camera import camera_rotation, pixel_centres, pixel_rays
 from recast_policy.acmap.config import ACMapConfig, BEVConfig
 from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
@@ -902,12 +902,11 @@ def _surface_points(frame: Frame, det: Detection, cfg: NavigatorConfig) -> np.nd
     v0, v1 = max(int(v0), 0), min(math.ceil(v1), h)
     if u1 <= u0 or v1 <= v0:
         return np.zeros((0, 2))
-    vs, us = np.mgrid[v0:v1:2, u0:u1:2]
-    d = depth[vs, us]
+    d = depth[v0:v1:2, u0:u1:2]
     ok = np.isfinite(d) & (d > 0)
-    rot, trans = (t.numpy() for t in camera_rotation(cam))
-    ray = np.stack([(us + 0.5 - cam.cx) / cam.fx, (vs + 0.5 - cam.cy) / cam.fy, np.ones(us.shape)], -1)
-    pts = np.where(ok[..., None], d[..., None], 0.0) * (ray @ rot.T) + trans
+    ray = pixel_rays(pixel_centres(cam, torch.float64)[v0:v1:2, u0:u1:2], cam).numpy()
+    trans = camera_rotation(cam)[1].numpy()
+    pts = np.where(ok[..., None], d[..., None], 0.0) * ray + trans
     ok &= (pts[..., 2] > mpc.depth_min_height) & (pts[..., 2] < mpc.depth_max_height)
     g = np.asarray(det.ground_xy, float)
     rng = float(np.hypot(g[0] - cam.mount_x, g[1]))

@@ -73,9 +73,9 @@ def test_depth_rasterisation_shadows_behind_an_obstacle():
     xy, valid = pixel_to_ground(uv, CAM)
     beyond = wall_cols & ((~valid) | (xy[..., 0] > 3.0))
     # Depth along the optical axis of a vertical wall at x = 3 m.
-    from recast_policy.acmap.camera import _rays_body
+    from recast_policy.acmap.camera import pixel_rays
 
-    rays = _rays_body(uv.to(torch.float64), CAM)
+    rays = pixel_rays(uv.to(torch.float64), CAM)
     lam = (3.0 - CAM.mount_x) / rays[..., 0]
     z_cam = lam  # the camera-frame ray has unit z, so lam is the optical depth
     depth = torch.where(beyond[None], z_cam.to(torch.float32)[None], depth)
