@@ -80,6 +80,7 @@ class JudgeAnswer:
         zone_scores: the heading query's 7 zone scores on 0..10, left to right (feeds M^H).
         gaps: passable pairs (i, j), i < j (feeds M^P).
         through: the instructed pair to pass between, or None (see the field).
+        named: members of the instructed pair seen in the frame (see the field).
         defaulted: parts that fell back to their default because the judge gave none or
             garbage (names from `PARTS`).
         raw: the judge's raw text per query, when a real model answered (for recording).
@@ -95,6 +96,11 @@ class JudgeAnswer:
     """The pair the instruction asks the robot to pass between (i, j), i < j, when the gap
     query names one (an extension of the paper's gap query: M^P boosts every passable gap
     alike, so "pass between the two plants" needs to say which)."""
+    named: tuple[int, ...] = ()
+    """The objects the instruction names as its pass-between pair, each one that is seen,
+    whether or not its partner is (an extension like `through`: an instructed pair that lies
+    off the robot's way is rarely in one frame, so the runtime remembers the members it is
+    shown one at a time and goes to look; `recast_policy.runtime.navigator`)."""
 
     def __post_init__(self) -> None:
         labels = [s.label for s in self.surfaces]
@@ -125,6 +131,8 @@ class JudgeAnswer:
             len(self.through) == 2 and 0 <= self.through[0] < self.through[1]
         ):
             raise ValueError(f"through must be (i, j) with 0 <= i < j, got {self.through}")
+        if any(k < 0 for k in self.named) or len(set(self.named)) != len(self.named):
+            raise ValueError(f"named must hold distinct object indices >= 0, got {self.named}")
         unknown = set(self.defaulted) - set(PARTS)
         if unknown:
             raise ValueError(f"defaulted names unknown parts {sorted(unknown)}; valid: {PARTS}")
@@ -156,6 +164,8 @@ class JudgeAnswer:
         }
         if self.through is not None:
             d["through"] = list(self.through)
+        if self.named:
+            d["named"] = list(self.named)
         if self.raw:
             d["raw"] = dict(self.raw)
         return d

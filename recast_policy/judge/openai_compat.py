@@ -281,6 +281,12 @@ def _restrict(answer: JudgeAnswer, marks: set[int]) -> JudgeAnswer:
     through = answer.through
     if through is not None and not (through[0] in marks and through[1] in marks):
         through = None
-    if len(objects) == len(answer.objects) and len(gaps) == len(answer.gaps) and through == answer.through:
+    named = tuple(k for k in answer.named if k in marks)
+    if (
+        len(objects) == len(answer.objects)
+        and len(gaps) == len(answer.gaps)
+        and through == answer.through
+        and named == answer.named
+    ):
         return answer
-    return dataclasses.replace(answer, objects=objects, gaps=gaps, through=through)
+    return dataclasses.replace(answer, objects=objects, gaps=gaps, through=through, named=named)

@@ -386,18 +386,24 @@ class OracleJudge:
         if noise.heading_sigma > 0:
             zones = np.clip(zones + rng.normal(0.0, noise.heading_sigma, NUM_ZONES), 0.0, MAX_ZONE_SCORE)
         gaps = self._gaps(detections, matched, free, u, constraint, cam, rng)
-        through = None
+        through, named = None, ()
         if (constraint or {}).get("kind") == "pass_between":
             names = [str(n) for n in ((constraint or {}).get("objects") or [])]
             ks = sorted(k for k, o in matched.items() if str(o.get("name", "")) in names)
             if len(ks) == 2 and rng.random() >= noise.wrong_gap_rate:  # a VLM may miss it too
                 through = (ks[0], ks[1])
+            # Each member seen, with or without its partner, missed as often as the pair (drawn
+            # last, so no other part of the answer changes). The oracle knows a member by its
+            # simulator name; a VLM shown one of several boxes must tell from the instruction
+            # which is meant, which this does not model.
+            named = tuple(k for k in ks if rng.random() >= noise.wrong_gap_rate)
         return JudgeAnswer(
             surfaces=surfaces,
             objects=objects,
             zone_scores=tuple(float(z) for z in zones),
             gaps=gaps,
             through=through,
+            named=named,
         )
 
     # -- parts ------------------------------------------------------------------------------

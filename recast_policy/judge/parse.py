@@ -58,6 +58,7 @@ __all__ = [
     "parse_answer",
     "parse_gaps",
     "parse_heading",
+    "parse_named",
     "parse_through",
     "parse_traversability",
 ]
@@ -75,6 +76,8 @@ _OBJECT_KEYS = ("objects", "obstacles", "object", "marks", "boxes")
 _ZONE_KEYS = ("zones", "zone_scores", "heading", "headings", "zone", "scores")
 _GAP_KEYS = ("gaps", "passable_gaps", "gap", "pairs", "passable_pairs", "passable")
 _THROUGH_KEYS = ("through", "pass_between", "instructed_pair", "instructed_gap")
+_NAMED_KEYS = ("named", "instructed", "instructed_objects", "named_objects")
+MAX_NAMED = 8
 _LABEL_KEYS = ("label", "name", "surface", "terrain", "class", "type")
 _SCORE_KEYS = ("score", "traversability", "value", "s", "cost_score")
 _INDEX_KEYS = ("index", "id", "idx", "mark", "object", "number", "i")
@@ -448,6 +451,34 @@ def parse_gaps(text: object, n_objects: int) -> tuple[tuple[int, int], ...]:
     return gaps
 
 
+def _named(value: Any, n_objects: int) -> tuple[int, ...]:
+    if isinstance(value, str):
+        value = [int(x) for x in re.findall(r"\d+", value[:64])]
+    elif not isinstance(value, list | tuple):
+        value = [value]
+    out: list[int] = []
+    for e in list(value)[:MAX_ITEMS]:
+        if isinstance(e, Mapping):
+            _, e = _find(e, _INDEX_KEYS, depth=0)
+        i = _index(e, n_objects)
+        if i is not None and i not in out:
+            out.append(i)
+    return tuple(sorted(out[:MAX_NAMED]))
+
+
+def parse_named(text: object, n_objects: int) -> tuple[int, ...]:
+    """The gap reply's optional "named" list (the visible members of the instruction's
+    pass-between pair, `JudgeAnswer.named`); never raises (missing or malformed entries are
+    dropped, an index outside the marks included)."""
+    n = _n(n_objects)
+    try:
+        obj = extract_json(text)
+    except JudgeParseError:
+        return ()
+    found, value = _find(obj, _NAMED_KEYS)
+    return _named(value, n) if found and value is not None else ()
+
+
 def parse_through(text: object, n_objects: int) -> tuple[int, int] | None:
     """The gap reply's optional "through" pair (the instruction's pass-between pair) or None;
     never raises (a missing, null or malformed pair is simply no pair)."""
@@ -491,6 +522,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
     if found and isinstance(rec, list):
         defaulted |= {p for p in rec[:8] if p in ("surfaces", "objects", "heading", "gaps")}
     found_t, through = _find(obj, _THROUGH_KEYS)
+    found_n, named = _find(obj, _NAMED_KEYS)
     return JudgeAnswer(
         surfaces=surfaces or (),
         objects=objects or (),
@@ -498,6 +530,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
         gaps=gaps or (),
         defaulted=frozenset(defaulted),
         through=_pair(through, n) if found_t and through is not None else None,
+        named=_named(named, n) if found_n and named is not None else (),
     )
 
 
@@ -533,5 +566,7 @@ def parse_answer(
     except JudgeParseError as err:
         log.warning("gap query: %s; using no gaps", err)
         dflt.add("gaps")
-    through = parse_through(gaps, n_objects) if gaps is not None and "gaps" not in dflt else None
-    return JudgeAnswer(surfaces, objects, zones, pairs, frozenset(dflt), through=through)
+    usable = gaps is not None and "gaps" not in dflt
+    through = parse_through(gaps, n_objects) if usable else None
+    named = parse_named(gaps, n_objects) if usable else ()
+    return JudgeAnswer(surfaces, objects, zones, pairs, frozenset(dflt), through=through, named=named)

@@ -79,10 +79,11 @@ The image is the robot's front camera view. {objects_intro}
 The robot is {width:.1f} m wide. Name the pairs of numbered objects with a passable gap between
 them: free, walkable ground between the two, at least {min_gap:.1f} m wide. If the instruction
 asks to pass between certain objects, include that pair when it is visible and also give it
-as "through" (null otherwise).
+as "through" (null otherwise). List under "named" every visible numbered object that is one
+of the objects the instruction asks to pass between, even when its partner is not visible.
 
 Reply with this JSON (an empty list when there is no such pair):
-{{"gaps": [[<index>, <index>], ...], "through": [<index>, <index>] or null}}"""
+{{"gaps": [[<index>, <index>], ...], "through": [<index>, <index>] or null, "named": [<index>, ...]}}"""
 
 
 @dataclass(frozen=True)

@@ -158,6 +158,22 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
+    seek_named: bool = True
+    """Look for an instructed pass-between pair seen one member at a time (`JudgeAnswer.named`,
+    a named addition; the pair straddles a way off the robot's shortest path, so one frame
+    rarely holds both): members are remembered in the world frame and two of them make the
+    gate; with one, the route goes toward it and, within `seek_look` metres, the robot turns
+    once on the spot to look for its partner, then goes on (a partner seen later still makes
+    the gate)."""
+    seek_look: float = 3.5
+    """Metres from the seen member within which the robot turns to look for the partner
+    (members stand 1.3-1.7 m apart plus their own widths)."""
+    seek_stand: float = 2.0
+    """Metres short of the seen member the route aims at while it is farther than `seek_look`."""
+    named_merge: float = 1.0
+    """Metres: a member seen within this of a remembered one is the same object."""
+    named_max_gap: float = 4.0
+    """Metres: two remembered members farther apart than this are not one pair."""
     memory_in_grid: str = "off"
     """What of the route memory fills the MPC grid's unknown cells (beside and behind the
     camera's view, its blind strip; needs `route`): "off"; "semantic", only the cells the map
@@ -262,6 +278,14 @@ class RecastMPCNavigator:
         self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
         self._gate_done = False
         self._gate_prev: np.ndarray | None = None
+        self._named: list[tuple[np.ndarray, int]] = []
+        """(world ground point, times seen) of instructed pass-between members (`seek_named`)."""
+        self._seek: np.ndarray | None = None
+        """The remembered member the robot goes to look beside (`seek_named`), or None."""
+        self._seek_turn: float | None = None
+        """Radians of the look-around turn so far (None: not started; inf: done)."""
+        self._seek_yaw = 0.0
+        self._seek_dir = 1
         self._standing: dict[str, tuple[float, float]] = {}
         """label -> (score, radius) of objects a judge answer gave a keep-away radius."""
         self._survey: float | None = None
@@ -535,7 +559,7 @@ class RecastMPCNavigator:
         self._remember_guard_grid(grid, people, np.asarray(frame.pose, float))
         times["people"] = _ms(t)
         t = time.perf_counter()
-        survey = self._survey_plan(frame, grid)
+        survey = self._survey_plan(frame, grid) or self._seek_plan(frame, grid)
         if survey is not None:
             # Recorded apart from "plan": the control-step benchmark times MPC decisions only.
             self.plan = survey
@@ -599,9 +623,12 @@ class RecastMPCNavigator:
             e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
             target = (a + b) / 2 + cfg.gate_beyond * nrm
             fences = ((a - 0.3 * e, a - cfg.gate_fence * e), (b + 0.3 * e, b + cfg.gate_fence * e))
+        elif self._seek is not None and not self._gate_done and self._seek_turn is None:
+            away = pose[:2] - self._seek
+            target = self._seek + cfg.seek_stand * away / max(float(np.linalg.norm(away)), 1e-6)
         discs = tuple(self._zone_discs()) if cfg.keep_away_memory else ()
         guide = self.memory.route(pose, target, fences, discs)
-        if guide is None and self._gate is not None:
+        if guide is None and (self._gate is not None or self._seek is not None):
             guide = self.memory.route(pose, goal_world, discs=discs)
         if guide is None and discs:
             guide = self.memory.route(pose, goal_world)  # no way round a zone: the MPC decides
@@ -626,19 +653,79 @@ class RecastMPCNavigator:
         """A pivot answer naming the instruction's pass-between pair ("through") fixes the gate
         the route must cross, in the world frame (the pair's ground points)."""
         pivot = tick.pivot
-        if pivot is None or self._gate_done or pivot.answer.through is None or self.memory is None:
+        if pivot is None or self._gate_done or self.memory is None:
             return
-        i, j = pivot.answer.through
         dets = pivot.detections
-        if j >= len(dets) or dets[i].ground_xy is None or dets[j].ground_xy is None:
-            return
         pp = np.asarray(pivot.frame.pose, float)
-        a, b = body_to_world(pp, np.array([dets[i].ground_xy, dets[j].ground_xy], float))
+        through = pivot.answer.through
+        if through is not None:
+            i, j = through
+            if j < len(dets) and dets[i].ground_xy is not None and dets[j].ground_xy is not None:
+                a, b = body_to_world(pp, np.array([dets[i].ground_xy, dets[j].ground_xy], float))
+                self._set_gate(a, b, pose)
+                return
+        if not self.cfg.seek_named or self._gate is not None:
+            return
+        named = [k for k in pivot.answer.named if k < len(dets)]
+        seen = [dets[k].ground_xy for k in named if dets[k].ground_xy is not None]
+        for xy in body_to_world(pp, np.array(seen, float).reshape(-1, 2)):
+            self._remember_named(xy)
+        pair = self._named_pair()
+        if pair is not None:
+            self._set_gate(*pair, pose)
+            self._seek = None
+        elif self._named and self._seek_turn != math.inf:
+            self._seek = max(self._named, key=lambda m: m[1])[0].copy()
+
+    def _seek_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
+        """Within `seek_look` of the one remembered member of the instructed pair: one turn on
+        the spot (toward the member first) to look for its partner; else None."""
+        cfg = self.cfg
+        if self._seek is None or self._gate is not None or self._gate_done:
+            return None
+        pose = np.asarray(frame.pose, float)
+        if self._seek_turn is None and math.dist(pose[:2], self._seek) > cfg.seek_look:
+            return None
+        yaw = float(pose[2])
+        if self._seek_turn is None:
+            self._seek_turn = 0.0
+            rel = self._seek - pose[:2]
+            side = math.remainder(math.atan2(rel[1], rel[0]) - yaw, 2.0 * math.pi)
+            self._seek_dir = 1 if side >= 0 else -1
+        else:
+            self._seek_turn += abs(math.remainder(yaw - self._seek_yaw, 2.0 * math.pi))
+        self._seek_yaw = yaw
+        if self._seek_turn < 2.0 * math.pi - 0.5 * cfg.mpc.rotate_speed * cfg.mpc.delta:
+            plan = self.planner.turn(grid, self._seek_dir, "looking round for the instructed pair")
+            if plan is not None:
+                return plan
+            log.debug("look-around skipped: the rotation sweep is unsafe")
+        self._seek_turn, self._seek = math.inf, None
+        return None
+
+    def _remember_named(self, xy: np.ndarray) -> None:
+        for k, (p, n) in enumerate(self._named):
+            if float(np.linalg.norm(p - xy)) < self.cfg.named_merge:
+                self._named[k] = ((p * n + xy) / (n + 1), n + 1)
+                return
+        self._named.append((np.asarray(xy, float).copy(), 1))
+
+    def _named_pair(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The closest two remembered members no farther apart than `named_max_gap`, or None."""
+        best, out = math.inf, None
+        for k, (p, _) in enumerate(self._named):
+            for q, _ in self._named[k + 1 :]:
+                d = float(np.linalg.norm(p - q))
+                if d <= self.cfg.named_max_gap and d < best:
+                    best, out = d, (p, q)
+        return out
+
+    def _set_gate(self, a: np.ndarray, b: np.ndarray, pose: np.ndarray) -> None:
         e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
         nrm = np.array([-e[1], e[0]])
         if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
             nrm = -nrm  # from the robot's side through the gap
-        self._gate = (a, b, nrm)
+        self._gate = (np.asarray(a, float), np.asarray(b, float), nrm)
 
     def _check_gate(self, pose: np.ndarray) -> None:
         """The gate is done once the robot's centre crossed the segment between the pair

@@ -263,3 +263,13 @@ def test_config_from_environment(server, request_, monkeypatch):
         make_judge("openai")
     with pytest.raises(ValueError, match="unknown openai judge settings"):
         make_judge("openai", model="m", temperture=0.0)
+
+
+def test_answers_on_unmarked_objects_are_dropped():
+    from recast_policy.judge.answer import JudgeAnswer
+    from recast_policy.judge.openai_compat import _restrict
+
+    a = JudgeAnswer(gaps=((0, 1), (1, 3)), through=(1, 3), named=(1, 3))
+    got = _restrict(a, {0, 1})
+    assert got.gaps == ((0, 1),) and got.through is None and got.named == (1,)
+    assert _restrict(a, {0, 1, 3}) is a

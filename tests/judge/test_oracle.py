@@ -234,3 +234,18 @@ def test_id_counts_any_layout():
     assert sorted(_id_counts(seg)) == [(-1, 1), (0, 2), (7, 3), (100_000, 1), (100_003, 1)]
     spread = np.array([0, 5, 2**30, 2**30, 2**31 - 1], np.int64)  # beyond bincount's range
     assert sorted(_id_counts(spread)) == [(0, 1), (5, 1), (2**30, 2), (2**31 - 1, 1)]
+
+
+def test_the_instructed_pair_and_each_member_seen_alone(scene):
+    pair = {"kind": "pass_between", "objects": ["s1", "s2"]}
+    both = [Thing("stone", 3.0, 2.5, name="s1"), Thing("stone", 3.0, -2.5, name="s2")]
+    frame, dets = scene(both, constraint=pair)
+    a = _ask(frame, dets)
+    assert a.through == (0, 1) and a.named == (0, 1)
+    # Only one member in view (the other one is not in the frame at all): named, no pair.
+    frame, dets = scene([Thing("bench", 3.0, 1.0), Thing("stone", 3.0, -1.0, name="s2")], constraint=pair)
+    a = _ask(frame, dets)
+    assert a.through is None and a.named == (1,)
+    assert _ask(*scene([Thing("stone", 3.0, -1.0, name="s2")])).named == ()  # no such instruction
+    miss = OracleJudge(OracleConfig(noise=dataclasses.replace(OracleNoise.off(), wrong_gap_rate=1.0)))
+    assert _ask(frame, dets, miss).named == ()  # a VLM that misses the pair misses its members too

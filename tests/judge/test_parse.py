@@ -345,3 +345,20 @@ def test_the_instructed_pair_is_read_from_the_gap_reply():
     assert back.through == (0, 2)
     with pytest.raises(ValueError, match="through"):
         JudgeAnswer(through=(2, 1))
+
+
+def test_the_named_members_of_the_instructed_pair_are_read_from_the_gap_reply():
+    trav = '{"surfaces": [], "objects": []}'
+    a = parse_answer(trav, None, '{"gaps": [], "through": null, "named": [2, "#0", 2]}', 3)
+    assert a.named == (0, 2) and a.through is None
+    assert parse_answer(trav, None, '{"gaps": [], "instructed": [{"index": 1}]}', 3).named == (1,)
+    assert parse_answer(trav, None, '{"gaps": [], "named": "object 1"}', 3).named == (1,)
+    for bad in ('{"gaps": [], "named": [9, -1, "x", true]}', '{"gaps": [], "named": null}', '{"gaps": []}'):
+        assert parse_answer(trav, None, bad, 3).named == ()
+    assert parse_answer(trav, None, "garbage", 3).named == ()  # the gap reply defaulted
+    back = answer_from_dict(json.loads(json.dumps(a.to_dict())), 3)
+    assert back.named == (0, 2)
+    assert "named" not in JudgeAnswer().to_dict()
+    for bad_named in ((1, 1), (-1,)):
+        with pytest.raises(ValueError, match="named"):
+            JudgeAnswer(named=bad_named)

@@ -13,14 +13,16 @@ from recast_policy.grounding import make_detector, make_segmenter
 from recast_policy.judge.oracle import OracleConfig, OracleJudge, OracleNoise
 from recast_policy.perception import INFO_KEYS, OBS_KEYS, frame_from_env
 from recast_policy.planning import PlanStatus
-from recast_policy.runtime.navigator import RecastMPCNavigator
+from recast_policy.runtime.navigator import NavigatorConfig, RecastMPCNavigator
 from recast_policy.runtime.scheduler import JudgeScheduler
 
 
-def navigator(seed: int = 0, latency: tuple[int, int] = (2, 2)) -> RecastMPCNavigator:
+def navigator(
+    seed: int = 0, latency: tuple[int, int] = (2, 2), config: NavigatorConfig | None = None
+) -> RecastMPCNavigator:
     judge = OracleJudge(OracleConfig(noise=OracleNoise.off(), latency_delta=latency), seed=seed)
     sched = JudgeScheduler.simulated(judge, seed, latency_delta=latency)
-    return RecastMPCNavigator(sched, make_segmenter("sim"), make_detector("sim"))
+    return RecastMPCNavigator(sched, make_segmenter("sim"), make_detector("sim"), config)
 
 
 def only_whitelisted(obs: dict, info: dict) -> tuple[dict, dict]:
@@ -129,6 +131,24 @@ def test_pass_between_goes_through_the_named_pair():
     poses0, *_ = run(open_floor(bodies=plants, goal=(8.0, 0.0)), 300)
     at = lambda p: float(np.interp(3.5, p[:, 0], p[:, 1]))  # noqa: E731
     assert 1.25 < at(poses) < 2.65 and at(poses0) < 0.75
+
+
+def test_a_pair_seen_one_member_at_a_time_is_looked_for_and_passed_between():
+    """The pair stands off the way to the goal, one member beyond the camera's 90 degrees
+    whenever the other is in view: the judge names the member it sees (`named`), the robot goes
+    toward it, turns once to look, sees both and passes between them. Without the search it
+    never passes between them."""
+    plants = (
+        Body("plant", 4.0, 2.4, 0.0, "cylinder", (0.25, 1.0), name="plant_1"),
+        Body("plant", 4.0, 4.3, 0.0, "cylinder", (0.25, 1.0), name="plant_2"),
+    )
+    ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
+    layout = open_floor(bodies=plants, instruction=ins, goal=(9.0, 0.0))
+    _, _, _, info, nav = run(layout, 450)
+    assert nav._gate_done and nav._seek_turn is not None  # it turned to look, then saw the pair
+    assert info["success"] and info["episode_metrics"]["compliant"] and not info["ever_in_contact"]
+    _, _, _, info0, nav0 = run(layout, 450, navigator(config=NavigatorConfig(seek_named=False)))
+    assert not nav0._gate_done and info0["episode_metrics"]["compliant"] is False
 
 
 def test_a_goal_inside_an_obstacle_is_approached_but_never_entered():
