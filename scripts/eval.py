@@ -12,7 +12,7 @@ The overrides are recorded in summary.json.
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
 interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json
-and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction, mpc.
+and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction, expert_cv, mpc.
 """
 
 from __future__ import annotations
@@ -225,8 +225,11 @@ def main(args: Args) -> dict:
     return summary
 
 
-if __name__ == "__main__":
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def cli(argv: list[str] | None = None, description: str | None = None) -> Args:
+    """The command line -> `Args` (also used by scripts that register a method of their own)."""
+    p = argparse.ArgumentParser(
+        description=description or __doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--method", required=True)
     p.add_argument("--suite", default=Args.suite)
     p.add_argument("--limit", type=int, default=None)
@@ -254,4 +257,8 @@ if __name__ == "__main__":
         metavar="FIELD=VALUE",
         help="RECAST methods: override a NavigatorConfig field (mpc.FIELD: MPCConfig); repeatable",
     )
-    main(Args(**vars(p.parse_args())))
+    return Args(**vars(p.parse_args(argv)))
+
+
+if __name__ == "__main__":
+    main(cli())

@@ -14,7 +14,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from envs.methods.dwa import DWAMethod
-from envs.methods.expert import ExpertMethod
+from envs.methods.expert import ExpertMethod, ExpertParams
 from envs.methods.goal import GoalMethod
 
 __all__ = ["METHODS", "Method", "make_method"]
@@ -34,6 +34,10 @@ METHODS: dict[str, Callable[..., Method]] = {
     "dwa": DWAMethod,
     "expert": ExpertMethod,
     "expert_no_instruction": lambda: ExpertMethod(use_instruction=False),
+    # The expert without foresight: people predicted at constant velocity from their true
+    # present state (no crowd model, no look-ahead along their routes). An upper reference for
+    # any method that predicts people from what it observes now.
+    "expert_cv": lambda: ExpertMethod(ExpertParams(simulate_people=False, w_future=0.0)),
 }
 
 
