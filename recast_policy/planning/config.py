@@ -129,6 +129,19 @@ class MPCConfig:
     hard_threshold: float | None = None
     """A footprint sample on a *current-map* cell with M_score,cur below this is infeasible.
     None: the selection's tau (0.35 sim), so every feasible rollout also clears the veto."""
+    semantic_margin: float = 0.0
+    """Metres: a rollout whose footprint centre comes this close to a cell the *map* blocked
+    (forbidden terrain, an object hole; not a depth obstacle, which is already inflated by
+    the half-width, nor a keep-away zone added after the grid is built) is infeasible, except
+    within `semantic_margin_free` of where the robot stands (so it can leave a margin it
+    stands in). A named addition: the disc centres are checked against 5 cm cells and the
+    pure-pursuit controller cuts corners, so the robot's centre grazed forbidden ground by
+    0-7 cm in every forbidden-terrain violation on dynanav85 (5 over both offsets at session
+    7's defaults). 0, the default: off. At 0.1 on offset 1's 16 forbidden-terrain episodes it
+    removed all 4 rug violations (SR 12/16 as before), but on the whole frozen offset 0 SR /
+    CR / compliance fell to 67.1 / 69.4 / 81.2 from 70.6 / 69.4 / 89.1 (keep-away violations
+    2 -> 6: object holes get the margin too; docs/results/dynanav85/mpc_semantic_margin.md)."""
+    semantic_margin_free: float = 0.3
     pivot_hard_threshold: float = 0.05
     """The same on cells only the carried pivot covers. Lower than tau because the pivot's
     M_score carries the heading preference M^H, which is a preference, not a hazard; 0.05 still
@@ -268,6 +281,8 @@ class MPCConfig:
             (self.temperature > 0, "temperature must be > 0"),
             (0 <= self.unknown_cost <= 1, "unknown_cost must be in [0, 1]"),
             (self.unknown_max_range >= 0, "unknown_max_range must be >= 0"),
+            (self.semantic_margin >= 0, "semantic_margin must be >= 0"),
+            (self.semantic_margin_free >= 0, "semantic_margin_free must be >= 0"),
             (0.0 in self.footprint_offsets, "footprint_offsets must contain 0 (the body centre)"),
             (self.depth_min_height < self.depth_max_height, "depth_min_height < depth_max_height"),
             (self.depth_stride >= 1, "depth_stride must be >= 1"),

@@ -305,6 +305,9 @@ class CostGrid:
         coverage_cur: (B, nx, ny) bool current coverage, for the veto.
         bev: the grid.
         gamma: the gap boost; cell cost is 1 - clamp(score / gamma, 0, 1).
+        margin: (B, nx, ny) bool cells within `MPCConfig.semantic_margin` of a map-blocked
+            cell, not blocked themselves; the footprint's centre may not enter them. None: no
+            margin.
     """
 
     score: torch.Tensor
@@ -314,6 +317,7 @@ class CostGrid:
     coverage_cur: torch.Tensor
     bev: BEVConfig
     gamma: float
+    margin: torch.Tensor | None = None
 
     @property
     def known(self) -> torch.Tensor:
@@ -383,6 +387,7 @@ def build_cost_grid(
     thr_cur = acmap.selection.tau if cfg.hard_threshold is None else cfg.hard_threshold
     blocked = (source == int(GridSource.CURRENT)) & (score < thr_cur)
     blocked |= (source == int(GridSource.PIVOT)) & (score < cfg.pivot_hard_threshold)
+    margin = dilate(blocked, cfg.semantic_margin / bev.resolution) if cfg.semantic_margin > 0 else None
     depth_hit = torch.zeros_like(blocked)
     if obstacles_cur is not None:
         depth_hit |= _expand_mask(obstacles_cur, b, bev, "obstacles_cur")
@@ -406,7 +411,9 @@ def build_cost_grid(
             100 * float((source == int(GridSource.PIVOT)).float().mean()),
             100 * float(blocked.float().mean()),
         )
-    return CostGrid(score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma)
+    if margin is not None:
+        margin &= ~blocked
+    return CostGrid(score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma, margin)
 
 
 def with_memory(

@@ -97,16 +97,18 @@ _FREE, _UNKNOWN, _BLOCKED = 1.0, 2.0, 3.0
 
 
 def _lookup_table(grid: CostGrid, unknown_cost: float, clearance: float = 0.0) -> torch.Tensor:
-    """(1, 3, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED),
+    """(1, 4, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED),
     channel 2 the proximity max(0, 1 - d / clearance) at distance d (m) from the nearest
-    blocked cell (all zero when `clearance` is 0 or nothing is blocked)."""
+    blocked cell (all zero when `clearance` is 0 or nothing is blocked), channel 3 1 on the
+    grid's margin cells (`CostGrid.margin`), else 0."""
     if grid.score.shape[0] != 1:
         raise ValueError(f"the planner takes one grid (B = 1), got batch {grid.score.shape[0]}")
     blocked = grid.blocked[0]
     flag = torch.where(grid.known[0], _FREE, _UNKNOWN)
     flag = torch.where(blocked, _BLOCKED, flag)
     prox = torch.from_numpy(proximity(~blocked.numpy(), grid.bev.resolution, clearance).astype(np.float32))
-    return torch.stack([grid.cell_cost(unknown_cost)[0], flag, prox])[None]
+    margin = torch.zeros_like(prox) if grid.margin is None else grid.margin[0].to(torch.float32)
+    return torch.stack([grid.cell_cost(unknown_cost)[0], flag, prox, margin])[None]
 
 
 def _sample(
@@ -259,14 +261,17 @@ class MPPIPlanner:
         px, py = roll.xy[..., 0], roll.xy[..., 1]
         fx = px[None] + off * torch.cos(roll.theta)[None]
         fy = py[None] + off * torch.sin(roll.theta)[None]
-        cost_fp, flag, prox = _sample(tab, grid.bev, fx, fy)
+        cost_fp, flag, prox, margin = _sample(tab, grid.bev, fx, fy)
         centre = c.footprint_offsets.index(0.0)
         cost_c, flag_c = cost_fp[centre], flag[centre]
         off_grid = flag_c < 0.5
         cost_c = torch.where(off_grid, c.unknown_cost, cost_c)
         unknown_c = off_grid | ((flag_c > 1.5) & (flag_c < 2.5))
-        far = torch.hypot(px, py) > c.unknown_max_range
-        feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1))
+        reach = torch.hypot(px, py)
+        far = reach > c.unknown_max_range
+        # The centre in a margin cell (`MPCConfig.semantic_margin`), away from where it stands.
+        grazing = (margin[centre] > 0.5) & (reach > c.semantic_margin_free)
+        feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1) | grazing.any(1))
 
         wp = roll.waypoints(c.substeps)
         if field is None:

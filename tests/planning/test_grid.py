@@ -136,6 +136,24 @@ def test_cost_grid_thresholds_and_depth_override():
     assert float(grid.cell_cost(0.5)[0][unknown & ~grid.blocked[0]].unique()) == 0.5
 
 
+def test_the_margin_rings_map_blocked_cells_and_not_depth_obstacles():
+    cfg = dataclasses.replace(CFG, semantic_margin=0.1)
+    score = torch.ones(1, NX, NY) * COV
+    score[0, 100:110, 60:70] = 0.0  # a forbidden patch, within the current coverage
+    obst = torch.zeros(1, NX, NY, dtype=torch.bool)
+    obst[0, 140, 100] = True  # a depth obstacle
+    grid = build_cost_grid(score, COV, ACM, cfg, obstacles_cur=obst)
+    assert grid.margin is not None
+    m, blocked = grid.margin[0], grid.blocked[0]
+    assert not bool((m & blocked).any())
+    r = 0.1 / BEV.resolution
+    want = dilate((score < ACM.selection.tau) & COV.bool(), r)[0] & ~blocked
+    assert torch.equal(m, want)
+    assert bool(m[99, 65]) and bool(m[98, 65]) and not bool(m[97, 65])  # two 5 cm cells wide
+    assert not bool(m[141, 100]) and not bool(m[139, 100])  # depth obstacles get no margin
+    assert build_cost_grid(score, COV, ACM, CFG).margin is None  # off by default
+
+
 def test_cost_grid_bad_inputs():
     good = torch.ones(1, NX, NY)
     with pytest.raises(ValueError, match="together"):

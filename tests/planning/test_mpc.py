@@ -125,3 +125,18 @@ def test_the_wall_clearance_term_prices_rollouts_beside_a_wall():
             assert terms == [0.0, 0.0]
     with pytest.raises(ValueError, match="clearance"):
         dataclasses.replace(CFG, clearance=-0.1)
+
+
+def test_the_semantic_margin_keeps_the_centre_off_forbidden_ground_it_would_graze():
+    # Forbidden ground from 4 cm left of the straight line to the goal: the disc centres clear
+    # it, so without a margin the robot drives along its edge; with 0.1 m it keeps off.
+    strip = lambda xy: torch.where((xy[..., 1] > 0.04) & (xy[..., 1] < 1.5), 0.0, 1.0)  # noqa: E731
+    cfg = dataclasses.replace(CFG, semantic_margin=0.1)
+    edge = lambda sol: float(sol.path[..., 1].max())  # noqa: E731
+    loose = MPPIPlanner(CFG).solve(current_grid(strip), (6.0, 0.0))
+    tight = MPPIPlanner(cfg).solve(current_grid(strip, cfg=cfg), (6.0, 0.0))
+    assert loose.feasible and tight.feasible
+    assert edge(loose) > 0.04 - 0.1 - 1e-6 and float(loose.path[-1, 0]) > 3.0
+    path = tight.path[torch.linalg.norm(tight.path, dim=-1) > cfg.semantic_margin_free]
+    assert float(path[:, 1].max()) < 0.04 - 0.1 + BEV.resolution  # 0.1 m off the edge, to a cell
+    assert float(tight.path[-1, 0]) > 2.0  # and still goes for the goal
