@@ -392,10 +392,12 @@ class OracleJudge:
             ks = sorted(k for k, o in matched.items() if str(o.get("name", "")) in names)
             if len(ks) == 2 and rng.random() >= noise.wrong_gap_rate:  # a VLM may miss it too
                 through = (ks[0], ks[1])
-            # Each member seen, with or without its partner, missed as often as the pair (drawn
-            # last, so no other part of the answer changes). The oracle knows a member by its
-            # simulator name; a VLM shown one of several boxes must tell from the instruction
-            # which is meant, which this does not model.
+            # Each member seen, with or without its partner, each missed independently at the
+            # pair's rate (drawn last, so no other part of the answer changes); a pair whose
+            # "through" was missed still makes the runtime's gate from its two named members
+            # unless one of them is missed too. The oracle knows a member by its simulator
+            # name; a VLM shown one of several boxes must tell from the instruction which is
+            # meant, which this does not model.
             named = tuple(k for k in ks if rng.random() >= noise.wrong_gap_rate)
         return JudgeAnswer(
             surfaces=surfaces,

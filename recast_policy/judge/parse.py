@@ -51,6 +51,7 @@ from recast_policy.judge.vocabulary import normalize_label
 __all__ = [
     "MAX_GAPS",
     "MAX_ITEMS",
+    "MAX_NAMED",
     "MAX_SURFACES",
     "MAX_TEXT_CHARS",
     "answer_from_dict",
@@ -463,7 +464,9 @@ def _named(value: Any, n_objects: int) -> tuple[int, ...]:
         i = _index(e, n_objects)
         if i is not None and i not in out:
             out.append(i)
-    return tuple(sorted(out[:MAX_NAMED]))
+            if len(out) == MAX_NAMED:
+                break
+    return tuple(sorted(out))
 
 
 def parse_named(text: object, n_objects: int) -> tuple[int, ...]:
@@ -559,14 +562,17 @@ def parse_answer(
     except JudgeParseError as err:
         log.warning("heading query: %s; using neutral zones", err)
         dflt.add("heading")
+    through, named = None, ()
     try:
         if gaps is None:
             raise JudgeParseError("no gap reply")
-        pairs = parse_gaps(gaps, n_objects)
+        gap_obj = extract_json(gaps)
+        pairs = parse_gaps(gap_obj, n_objects)
+        found_t, value_t = _find(gap_obj, _THROUGH_KEYS)
+        through = _pair(value_t, _n(n_objects)) if found_t and value_t is not None else None
+        found_n, value_n = _find(gap_obj, _NAMED_KEYS)
+        named = _named(value_n, _n(n_objects)) if found_n and value_n is not None else ()
     except JudgeParseError as err:
         log.warning("gap query: %s; using no gaps", err)
         dflt.add("gaps")
-    usable = gaps is not None and "gaps" not in dflt
-    through = parse_through(gaps, n_objects) if usable else None
-    named = parse_named(gaps, n_objects) if usable else ()
     return JudgeAnswer(surfaces, objects, zones, pairs, frozenset(dflt), through=through, named=named)

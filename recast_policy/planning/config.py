@@ -142,6 +142,9 @@ class MPCConfig:
     CR / compliance fell to 67.1 / 69.4 / 81.2 from 70.6 / 69.4 / 89.1 (keep-away violations
     2 -> 6: object holes get the margin too; docs/results/dynanav85/mpc_semantic_margin.md)."""
     semantic_margin_free: float = 0.3
+    """Metres round the robot's own position where `semantic_margin` does not apply. A margin
+    under one BEV cell (0.05 m sim) is none: the dilation works in whole cells. Cells the
+    carried pivot blocked get the margin too."""
     pivot_hard_threshold: float = 0.05
     """The same on cells only the carried pivot covers. Lower than tau because the pivot's
     M_score carries the heading preference M^H, which is a preference, not a hazard; 0.05 still

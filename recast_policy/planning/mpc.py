@@ -97,25 +97,27 @@ _FREE, _UNKNOWN, _BLOCKED = 1.0, 2.0, 3.0
 
 
 def _lookup_table(grid: CostGrid, unknown_cost: float, clearance: float = 0.0) -> torch.Tensor:
-    """(1, 4, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED),
+    """(1, C, nx, ny): channel 0 the cell cost, channel 1 the flag (_FREE, _UNKNOWN, _BLOCKED),
     channel 2 the proximity max(0, 1 - d / clearance) at distance d (m) from the nearest
-    blocked cell (all zero when `clearance` is 0 or nothing is blocked), channel 3 1 on the
-    grid's margin cells (`CostGrid.margin`), else 0."""
+    blocked cell (all zero when `clearance` is 0 or nothing is blocked) and, only when the
+    grid has a margin (`CostGrid.margin`), channel 3: 1 on its cells, else 0."""
     if grid.score.shape[0] != 1:
         raise ValueError(f"the planner takes one grid (B = 1), got batch {grid.score.shape[0]}")
     blocked = grid.blocked[0]
     flag = torch.where(grid.known[0], _FREE, _UNKNOWN)
     flag = torch.where(blocked, _BLOCKED, flag)
     prox = torch.from_numpy(proximity(~blocked.numpy(), grid.bev.resolution, clearance).astype(np.float32))
-    margin = torch.zeros_like(prox) if grid.margin is None else grid.margin[0].to(torch.float32)
-    return torch.stack([grid.cell_cost(unknown_cost)[0], flag, prox, margin])[None]
+    channels = [grid.cell_cost(unknown_cost)[0], flag, prox]
+    if grid.margin is not None:
+        channels.append(grid.margin[0].to(torch.float32))
+    return torch.stack(channels)[None]
 
 
 def _sample(
     table: torch.Tensor, bev: BEVConfig, x: torch.Tensor, y: torch.Tensor
 ) -> tuple[torch.Tensor, ...]:
-    """Nearest-cell (cost, flag, proximity) at metric points with coordinates x, y (any
-    shape, equal).
+    """Nearest-cell values of every channel of `table` (cost, flag, proximity and the margin
+    when there is one) at metric points with coordinates x, y (any shape, equal).
 
     Off the grid the flag is 0. grid_sample (nearest, align_corners=False) reads the cell
     whose extent holds the point, the same cell as `bev_lookup`'s floor (up to ties on exact
@@ -261,7 +263,7 @@ class MPPIPlanner:
         px, py = roll.xy[..., 0], roll.xy[..., 1]
         fx = px[None] + off * torch.cos(roll.theta)[None]
         fy = py[None] + off * torch.sin(roll.theta)[None]
-        cost_fp, flag, prox, margin = _sample(tab, grid.bev, fx, fy)
+        cost_fp, flag, prox, *margin = _sample(tab, grid.bev, fx, fy)
         centre = c.footprint_offsets.index(0.0)
         cost_c, flag_c = cost_fp[centre], flag[centre]
         off_grid = flag_c < 0.5
@@ -269,9 +271,9 @@ class MPPIPlanner:
         unknown_c = off_grid | ((flag_c > 1.5) & (flag_c < 2.5))
         reach = torch.hypot(px, py)
         far = reach > c.unknown_max_range
-        # The centre in a margin cell (`MPCConfig.semantic_margin`), away from where it stands.
-        grazing = (margin[centre] > 0.5) & (reach > c.semantic_margin_free)
-        feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1) | grazing.any(1))
+        feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1))
+        if margin:  # the centre in a margin cell (`MPCConfig.semantic_margin`), off its start
+            feasible &= ~((margin[0][centre] > 0.5) & (reach > c.semantic_margin_free)).any(1)
 
         wp = roll.waypoints(c.substeps)
         if field is None:

@@ -209,6 +209,15 @@ class NavigatorConfig:
             raise ValueError(
                 f"memory_in_grid must be 'off', 'semantic' or 'all', got {self.memory_in_grid!r}"
             )
+        if not 0.0 <= self.seek_stand < self.seek_look:
+            raise ValueError(
+                f"seek_stand must be in [0, seek_look), got {self.seek_stand} (seek_look {self.seek_look})"
+            )
+        if not 0.0 < self.named_merge < self.named_max_gap:
+            raise ValueError(
+                f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
+                f"(named_max_gap {self.named_max_gap})"
+            )
 
 
 @dataclass(frozen=True)
@@ -584,19 +593,35 @@ class RecastMPCNavigator:
         if not cfg.survey or not frame.instruction or self._survey == math.inf:
             return None
         yaw = float(frame.pose[2])
-        if self._survey is None:
-            self._survey = 0.0
-        else:
-            self._survey += abs(math.remainder(yaw - self._survey_yaw, 2.0 * math.pi))
+        self._survey, plan = self._turn_step(
+            self._survey, self._survey_yaw, yaw, cfg.survey_turn, 1, grid,
+            "surveying: one turn to see what the instruction names", "survey",
+        )  # fmt: skip
         self._survey_yaw = yaw
+        return plan
+
+    def _turn_step(
+        self,
+        turned: float | None,
+        prev_yaw: float,
+        yaw: float,
+        total: float,
+        direction: int,
+        grid: CostGrid,
+        message: str,
+        what: str,
+    ) -> tuple[float, Plan | None]:
+        """One Delta of a turn on the spot of `total` radians (the survey, the look-around):
+        the radians turned so far (None: starting now) and the ROTATE plan, or (inf, None) once
+        the turn is done or its footprint sweep is unsafe."""
+        turned = 0.0 if turned is None else turned + abs(math.remainder(yaw - prev_yaw, 2.0 * math.pi))
         # Stop half a Delta of rotation early: the last command finishes the turn.
-        if self._survey < cfg.survey_turn - 0.5 * cfg.mpc.rotate_speed * cfg.mpc.delta:
-            plan = self.planner.turn(grid, 1, "surveying: one turn to see what the instruction names")
+        if turned < total - 0.5 * self.cfg.mpc.rotate_speed * self.cfg.mpc.delta:
+            plan = self.planner.turn(grid, direction, message)
             if plan is not None:
-                return plan
-            log.debug("survey skipped: the rotation sweep is unsafe")
-        self._survey = math.inf
-        return None
+                return turned, plan
+            log.debug("%s skipped: the rotation sweep is unsafe", what)
+        return math.inf, None
 
     def _route(
         self,
@@ -617,7 +642,7 @@ class RecastMPCNavigator:
         pose = np.asarray(frame.pose, float)
         self.memory.update(pose, observed, blocked, cost, self._people, semantic=ground & (score_cur < thr))
         goal_world = body_to_world(pose, np.array([[float(goal[0]), float(goal[1])]]))[0]
-        target, fences = goal_world, ()
+        target, fences, aimed = goal_world, (), True
         if self._gate is not None:
             a, b, nrm = self._gate
             e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
@@ -626,9 +651,11 @@ class RecastMPCNavigator:
         elif self._seek is not None and not self._gate_done and self._seek_turn is None:
             away = pose[:2] - self._seek
             target = self._seek + cfg.seek_stand * away / max(float(np.linalg.norm(away)), 1e-6)
+        else:
+            aimed = False
         discs = tuple(self._zone_discs()) if cfg.keep_away_memory else ()
         guide = self.memory.route(pose, target, fences, discs)
-        if guide is None and (self._gate is not None or self._seek is not None):
+        if guide is None and aimed:  # no way to the gate or the look-out: the goal's
             guide = self.memory.route(pose, goal_world, discs=discs)
         if guide is None and discs:
             guide = self.memory.route(pose, goal_world)  # no way round a zone: the MPC decides
@@ -688,20 +715,17 @@ class RecastMPCNavigator:
             return None
         yaw = float(pose[2])
         if self._seek_turn is None:
-            self._seek_turn = 0.0
             rel = self._seek - pose[:2]
             side = math.remainder(math.atan2(rel[1], rel[0]) - yaw, 2.0 * math.pi)
             self._seek_dir = 1 if side >= 0 else -1
-        else:
-            self._seek_turn += abs(math.remainder(yaw - self._seek_yaw, 2.0 * math.pi))
+        self._seek_turn, plan = self._turn_step(
+            self._seek_turn, self._seek_yaw, yaw, 2.0 * math.pi, self._seek_dir, grid,
+            "looking round for the instructed pair", "look-around",
+        )  # fmt: skip
         self._seek_yaw = yaw
-        if self._seek_turn < 2.0 * math.pi - 0.5 * cfg.mpc.rotate_speed * cfg.mpc.delta:
-            plan = self.planner.turn(grid, self._seek_dir, "looking round for the instructed pair")
-            if plan is not None:
-                return plan
-            log.debug("look-around skipped: the rotation sweep is unsafe")
-        self._seek_turn, self._seek = math.inf, None
-        return None
+        if plan is None:
+            self._seek = None
+        return plan
 
     def _remember_named(self, xy: np.ndarray) -> None:
         for k, (p, n) in enumerate(self._named):
