@@ -728,19 +728,25 @@ class RecastMPCNavigator:
         return plan
 
     def _remember_named(self, xy: np.ndarray) -> None:
-        for k, (p, n) in enumerate(self._named):
-            if float(np.linalg.norm(p - xy)) < self.cfg.named_merge:
-                self._named[k] = ((p * n + xy) / (n + 1), n + 1)
-                return
-        self._named.append((np.asarray(xy, float).copy(), 1))
+        """Fold a sighting into the nearest remembered member within `named_merge` (running
+        mean), else remember a new one."""
+        xy = np.asarray(xy, float)
+        d = [float(np.linalg.norm(p - xy)) for p, _ in self._named]
+        k = int(np.argmin(d)) if d else -1
+        if k >= 0 and d[k] < self.cfg.named_merge:
+            p, n = self._named[k]
+            self._named[k] = ((p * n + xy) / (n + 1), n + 1)
+        else:
+            self._named.append((xy.copy(), 1))
 
     def _named_pair(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """The closest two remembered members no farther apart than `named_max_gap`, or None."""
+        """The closest two remembered members between `named_merge` (closer, they are one
+        object whose sightings drifted) and `named_max_gap` apart, or None."""
         best, out = math.inf, None
         for k, (p, _) in enumerate(self._named):
             for q, _ in self._named[k + 1 :]:
                 d = float(np.linalg.norm(p - q))
-                if d <= self.cfg.named_max_gap and d < best:
+                if self.cfg.named_merge <= d <= self.cfg.named_max_gap and d < best:
                     best, out = d, (p, q)
         return out
 

@@ -145,10 +145,32 @@ def test_a_pair_seen_one_member_at_a_time_is_looked_for_and_passed_between():
     ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
     layout = open_floor(bodies=plants, instruction=ins, goal=(9.0, 0.0))
     _, _, _, info, nav = run(layout, 450)
-    assert nav._gate_done and nav._seek_turn is not None  # it turned to look, then saw the pair
+    assert nav._gate_done and 0.0 < nav._seek_turn < float("inf")  # it turned to look, saw the pair
     assert info["success"] and info["episode_metrics"]["compliant"] and not info["ever_in_contact"]
     _, _, _, info0, nav0 = run(layout, 450, navigator(config=NavigatorConfig(seek_named=False)))
     assert not nav0._gate_done and info0["episode_metrics"]["compliant"] is False
+
+
+def test_named_members_merge_by_distance_and_pair_only_as_two_objects():
+    nav = navigator()
+    nav.reset(0)
+    for xy in ((2.0, 0.0), (2.6, 0.0), (3.2, 0.0)):  # one plant, sightings drifting by 0.6 m
+        nav._remember_named(np.array(xy))
+    assert len(nav._named) == 1 and nav._named[0][1] == 3  # each folded into the running mean
+    nav._named = [(np.array([2.0, 0.0]), 1), (np.array([2.9, 0.0]), 1)]  # drifted apart
+    assert nav._named_pair() is None  # 0.9 m apart: one object, not a pair
+    nav._remember_named(np.array([2.8, 0.0]))
+    assert nav._named[1][1] == 2  # into the nearest, not the first in reach
+    nav._named = [(np.array([2.3, 0.0]), 2)]
+    nav._remember_named(np.array([2.3, 1.9]))  # the partner, 1.9 m away
+    a, b = nav._named_pair()
+    assert {tuple(a), tuple(b)} == {(2.3, 0.0), (2.3, 1.9)}
+    nav._remember_named(np.array([2.3, 6.5]))  # too far from either to pair
+    assert len(nav._named) == 3 and nav._named_pair() is not None
+    with pytest.raises(ValueError, match="seek_stand"):
+        NavigatorConfig(seek_stand=4.0)
+    with pytest.raises(ValueError, match="named_merge"):
+        NavigatorConfig(named_merge=5.0)
 
 
 def test_a_goal_inside_an_obstacle_is_approached_but_never_entered():
