@@ -140,7 +140,10 @@ class MPCConfig:
     7's defaults). 0, the default: off. At 0.1 on offset 1's 16 forbidden-terrain episodes it
     removed all 4 rug violations (SR 12/16 as before), but on the whole frozen offset 0 SR /
     CR / compliance fell to 67.1 / 69.4 / 81.2 from 70.6 / 69.4 / 89.1 (keep-away violations
-    2 -> 6: object holes get the margin too; docs/results/dynanav85/mpc_semantic_margin.md)."""
+    2 -> 6: object holes got the margin too; docs/results/dynanav85/mpc_semantic_margin.md).
+    With object holes excluded (`NavigatorConfig.margin_object_clear`, terrain only), on the
+    16 forbidden-terrain episodes of each offset, SR / compliant: offset 0 13 / 15 of 16 as
+    without it, offset 1 9 / 14 against 12 / 11 (3 rug violations fewer, 3 successes lost)."""
     semantic_margin_free: float = 0.3
     """Metres round the robot's own position where `semantic_margin` does not apply. A margin
     under one BEV cell (0.05 m sim) is none: the dilation works in whole cells. Cells the

@@ -344,6 +344,7 @@ def build_cost_grid(
     obstacles_cur: torch.Tensor | None = None,
     obstacles_pv: torch.Tensor | None = None,
     preference_pv: torch.Tensor | None = None,
+    margin_exclude: torch.Tensor | None = None,
 ) -> CostGrid:
     """Build the MPC grid of DESIGN.md from the current map and (optionally) the pivot map.
 
@@ -363,6 +364,9 @@ def build_cost_grid(
             gap preferences survive inside the current view, where the current map (M^T, M^C
             only) replaces the pivot map. It shapes the cost only: `blocked` comes from
             M^T and M^C alone, so a disliked heading is never a wall.
+        margin_exclude: optional (B, nx, ny) bool cells whose blocking earns no margin
+            (`MPCConfig.semantic_margin`; the runtime passes the ground round detected
+            objects, so the margin rings forbidden terrain, not object holes).
     """
     bev = acmap.bev
     check_shape(score_cur, "score_cur", 3, (bev.nx, bev.ny))
@@ -387,7 +391,12 @@ def build_cost_grid(
     thr_cur = acmap.selection.tau if cfg.hard_threshold is None else cfg.hard_threshold
     blocked = (source == int(GridSource.CURRENT)) & (score < thr_cur)
     blocked |= (source == int(GridSource.PIVOT)) & (score < cfg.pivot_hard_threshold)
-    margin = dilate(blocked, cfg.semantic_margin / bev.resolution) if cfg.semantic_margin > 0 else None
+    margin = None
+    if cfg.semantic_margin > 0:
+        source_cells = blocked
+        if margin_exclude is not None:
+            source_cells = blocked & ~_expand_mask(margin_exclude, b, bev, "margin_exclude")
+        margin = dilate(source_cells, cfg.semantic_margin / bev.resolution)
     depth_hit = torch.zeros_like(blocked)
     if obstacles_cur is not None:
         depth_hit |= _expand_mask(obstacles_cur, b, bev, "obstacles_cur")

@@ -158,6 +158,11 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
+    margin_object_clear: float = 1.0
+    """Metres round every detected object's ground point (current frame and pivot) where a
+    blocked cell earns no `MPCConfig.semantic_margin`: the margin is for forbidden terrain,
+    whose edge the controller grazed, not for object holes (with holes too it cost SR and
+    keep-away compliance on dynanav85)."""
     seek_named: bool = True
     """Look for an instructed pass-between pair seen one member at a time (`JudgeAnswer.named`,
     a named addition; the pair straddles a way off the robot's shortest path, so one frame
@@ -282,6 +287,7 @@ class RecastMPCNavigator:
         if self.tracker is not None:
             self.tracker.reset()
         self._people: np.ndarray = np.zeros((0, 2))
+        self._detections: list[Detection] = []
         self._stall = 0
         self._decide_pose: np.ndarray | None = None
         self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
@@ -534,6 +540,7 @@ class RecastMPCNavigator:
             obstacles_cur=obstacles,
             obstacles_pv=pv.obstacles,
             preference_pv=pv.preference if cfg.carry_preferences else None,
+            margin_exclude=self._near_objects(pv, pose_now) if cfg.mpc.semantic_margin > 0 else None,
         )
         if cfg.keep_away_memory and self._zones:
             offsets = torch.tensor([[o, 0.0] for o in cfg.mpc.footprint_offsets])
@@ -960,6 +967,7 @@ class RecastMPCNavigator:
         )
         v = redet.verdicts
         cfg = self.cfg
+        self._detections = list(redet.detections)
         people = torch.tensor([d.label == "person" for d in redet.detections], dtype=torch.bool)
         radius = np.asarray(v.radius, float).copy()
         scores, obstacle = np.asarray(v.scores, float).copy(), np.asarray(v.obstacle, bool).copy()
@@ -984,6 +992,23 @@ class RecastMPCNavigator:
         ).reshape(-1, 2)
         probs = self._probs(frame, pv.labels)
         return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
+
+    def _near_objects(self, pv: PivotMaps, pose: np.ndarray) -> torch.Tensor:
+        """(nx, ny) bool BEV cells within `margin_object_clear` of a ground point of this
+        frame's detections or the pivot's (carried into this body frame)."""
+        cfg = self.cfg
+        pts = [np.asarray(d.ground_xy, float) for d in self._detections if d.ground_xy is not None]
+        piv = [d.ground_xy for d in pv.detections if d.ground_xy is not None]
+        if piv:
+            world = body_to_world(np.asarray(pv.pose, float), np.array(piv, float))
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            rel = world - pose[:2]
+            pts += list(np.stack([rel[:, 0] * c + rel[:, 1] * s, -rel[:, 0] * s + rel[:, 1] * c], 1))
+        cells = bev_cell_centres(cfg.acmap.bev)
+        near = torch.zeros(cells.shape[:2], dtype=torch.bool)
+        for x, y in pts:
+            near |= torch.hypot(cells[..., 0] - float(x), cells[..., 1] - float(y)) < cfg.margin_object_clear
+        return near
 
     def _probs(self, frame: Frame, labels: list[str]) -> torch.Tensor:
         cam = self.cfg.acmap.camera

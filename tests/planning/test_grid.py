@@ -152,6 +152,13 @@ def test_the_margin_rings_map_blocked_cells_and_not_depth_obstacles():
     assert bool(m[99, 65]) and bool(m[98, 65]) and not bool(m[97, 65])  # two 5 cm cells wide
     assert not bool(m[141, 100]) and not bool(m[139, 100])  # depth obstacles get no margin
     assert build_cost_grid(score, COV, ACM, CFG).margin is None  # off by default
+    # Blocked cells the caller excludes (the ground round detected objects) earn no margin.
+    exclude = torch.zeros(NX, NY, dtype=torch.bool)
+    exclude[95:115, 55:75] = True
+    grid = build_cost_grid(score, COV, ACM, cfg, obstacles_cur=obst, margin_exclude=exclude)
+    assert not bool(grid.margin.any())
+    with pytest.raises(ValueError, match="margin_exclude"):
+        build_cost_grid(score, COV, ACM, cfg, margin_exclude=torch.zeros(3, 3, dtype=torch.bool))
 
 
 def test_cost_grid_bad_inputs():

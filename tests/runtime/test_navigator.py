@@ -173,6 +173,28 @@ def test_named_members_merge_by_distance_and_pair_only_as_two_objects():
         NavigatorConfig(named_merge=5.0)
 
 
+def test_the_ground_round_objects_of_this_frame_and_the_pivot_is_kept_from_the_margin():
+    from types import SimpleNamespace
+
+    import torch
+
+    from recast_policy.acmap.bev import bev_cell_centres
+
+    ns = SimpleNamespace
+    nav = navigator()
+    nav.reset(0)
+    nav._detections = [ns(ground_xy=(3.0, 0.0)), ns(ground_xy=None)]
+    # The pivot, 1 m behind and turned 90 degrees left, saw an object 2 m ahead and 1 m to
+    # its right: world (0, 2), also (0, 2) in the body frame of the robot at the origin.
+    pv = ns(pose=np.array([-1.0, 0.0, np.pi / 2]), detections=(ns(ground_xy=(2.0, -1.0)),))
+    near = nav._near_objects(pv, np.array([0.0, 0.0, 0.0]))
+    cells = bev_cell_centres(nav.cfg.acmap.bev)
+    r = nav.cfg.margin_object_clear
+    for x, y in ((3.0, 0.0), (0.0, 2.0)):
+        d = torch.hypot(cells[..., 0] - x, cells[..., 1] - y)
+        assert bool(near[d < r - 0.05].all()) and not bool(near[(d > r + 0.05) & (d < r + 0.3)].any())
+
+
 def test_a_goal_inside_an_obstacle_is_approached_but_never_entered():
     crate = Body("box", 6.0, 0.0, 0.0, "box", (1.2, 1.2, 1.0), name="box_1")
     poses, _, _, info, _ = run(open_floor(bodies=(crate,), goal=(6.0, 0.0)), 250)
