@@ -1,0 +1,94 @@
+"""Figure: the pass-between search (`NavigatorConfig.seek_named`) on dynanav85 outdoor 6.
+
+Runs RECAST-MPC with and without the search for a whole episode and draws, in the world frame,
+the bodies (the instructed pair in red), the segment between the pair the metric counts a
+crossing of, the robot's path, the start and the goal. Without the search no pivot frame holds
+both stones and the robot never passes between them; with it the judge names the one stone it
+sees, the robot goes toward it, turns to look, and passes between.
+
+    python scripts/fig_pass_between_search.py [--out docs/results/pass_between_search.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import torch
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.transforms import Affine2D
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
+
+import eval as _eval  # noqa: E402, F401  (registers the mpc method)
+
+from envs.nav_env import RecastNavEnv  # noqa: E402
+from envs.protocol import episode_layout, make_method, suite_episodes  # noqa: E402
+from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
+
+
+def _draw_bodies(ax: plt.Axes, layout, pair: tuple[str, ...]) -> None:
+    for b in layout.bodies:
+        color = "tab:red" if b.name in pair else "0.55"
+        if b.shape == "box":
+            patch = plt.Rectangle((-b.size[0] / 2, -b.size[1] / 2), b.size[0], b.size[1], color=color)
+            patch.set_transform(Affine2D().rotate(b.yaw).translate(b.x, b.y) + ax.transData)
+        else:
+            patch = plt.Circle((b.x, b.y), b.size[0], color=color)
+        ax.add_patch(patch)
+
+
+def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
+    torch.set_num_threads(1)
+    spec = next(s for s in suite_episodes("dynanav85", 0) if s.family == family and s.index == index)
+    layout = episode_layout(spec)
+    ins = layout.instruction
+    a, b = (layout.body_named(n) for n in ins.objects)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    for ax, seek in zip(axes, (False, True), strict=True):
+        env = RecastNavEnv(spec.family)
+        method = make_method("mpc", config=NavigatorConfig(seek_named=seek))
+        obs, info = env.reset(options={"layout": layout})
+        method.reset(obs, info, None)
+        path, done = [(env.state.x, env.state.y)], False
+        while not done:
+            obs, _, term, trunc, info = env.step(method.act(obs, info))
+            path.append((env.state.x, env.state.y))
+            done = term or trunc
+        env.close()
+        m = info["episode_metrics"]
+        path = np.array(path)
+        _draw_bodies(ax, layout, ins.objects)
+        ax.plot([a.x, b.x], [a.y, b.y], "r--", lw=1, label="between the pair")
+        ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
+        ax.plot(*layout.start[:2], "ko", ms=6, label="start")
+        ax.plot(*layout.goal, "y*", ms=14, mec="k", label="goal")
+        lo = np.minimum(path.min(0), [a.x, a.y]) - 2.0
+        hi = np.maximum(path.max(0), [a.x, a.y]) + 2.0
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        verdict = "passed between" if m["compliant"] else "never passed between"
+        ax.set_title(f"{'with' if seek else 'without'} the search: {verdict}, success {m['success']}")
+        ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
+    axes[1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8)
+    fig.suptitle(f'{family} {index}: "{ins.text}"')
+    fig.tight_layout()
+    out_path = Path(out)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_path, dpi=100)
+    print(f"wrote {out_path}")
+    return out_path
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="docs/results/pass_between_search.png")
+    main(p.parse_args().out)
