@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
+from figures import finish_side_by_side  # noqa: E402
 
 from envs.nav_env import RecastNavEnv  # noqa: E402
 from envs.protocol import episode_layout, make_method, suite_episodes  # noqa: E402
@@ -77,15 +78,9 @@ def main(steps: int, out: str) -> Path:
         ax.set_aspect("equal")
         ax.set_title("one disc (session 6)" if not surface else "from the object's surface")
         ax.set_xlabel("x (m)")
-    axes[0].set_ylabel("y (m)")
-    axes[1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8)
-    fig.suptitle(f'hospital 1: "{ins.text}", the remembered zone after {steps * 0.1:.1f} s')
-    fig.tight_layout()
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    print(f"wrote {path}")
-    return path
+    return finish_side_by_side(
+        fig, axes, f'hospital 1: "{ins.text}", the remembered zone after {steps * 0.1:.1f} s', out, dpi=110
+    )
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
+from figures import finish_side_by_side  # noqa: E402
 
 from envs.nav_env import RecastNavEnv  # noqa: E402
 from envs.protocol import episode_layout, make_method, suite_episodes  # noqa: E402
@@ -77,15 +78,7 @@ def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
         verdict = "passed between" if m["compliant"] else "never passed between"
         ax.set_title(f"{'with' if seek else 'without'} the search: {verdict}, success {m['success']}")
         ax.set_xlabel("x (m)")
-    axes[0].set_ylabel("y (m)")
-    axes[1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8)
-    fig.suptitle(f'{family} {index}: "{ins.text}"')
-    fig.tight_layout()
-    out_path = Path(out)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path, dpi=100)
-    print(f"wrote {out_path}")
-    return out_path
+    return finish_side_by_side(fig, axes, f'{family} {index}: "{ins.text}"', out, dpi=100)
 
 
 if __name__ == "__main__":
