@@ -61,3 +61,10 @@ def test_it_gets_out_of_the_way_of_someone_who_ignores_it():
     walker = Pedestrian(((9.0, 0.0), (-1.5, 0.0)), speed=1.2, ignores_robot=True, loop=False)
     m = rollout(floor(pedestrians=(walker,)))
     assert m["success"] and not m["collision"] and m["min_person_dist"] > 0.2
+
+
+def test_the_constant_velocity_expert_is_the_expert_without_foresight():
+    m = make_method("expert_cv")
+    assert not m.p.simulate_people and m.p.w_future == 0.0 and m.use_instruction
+    crossing = Pedestrian(((4.5, -3.0), (4.5, 3.0)), speed=1.0, ignores_robot=True, loop=False)
+    assert rollout(floor(pedestrians=(crossing,)), method="expert_cv")["success"]
