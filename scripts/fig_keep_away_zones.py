@@ -26,10 +26,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
-from figures import finish_side_by_side  # noqa: E402
+from figures import finish_side_by_side, start_mpc  # noqa: E402
 
-from envs.nav_env import RecastNavEnv  # noqa: E402
-from envs.protocol import episode_layout, make_method, suite_episodes  # noqa: E402
+from envs.protocol import episode_layout, suite_episodes  # noqa: E402
 from envs.robot import FOOTPRINT_RADIUS  # noqa: E402
 from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
 
@@ -47,10 +46,7 @@ def main(steps: int, out: str) -> Path:
     )
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
     for ax, surface in zip(axes, (False, True), strict=True):
-        env = RecastNavEnv(spec.family)
-        method = make_method("mpc", config=NavigatorConfig(keep_away_surface=surface))
-        obs, info = env.reset(options={"layout": layout})
-        method.reset(obs, info, None)
+        env, method, obs, info = start_mpc(spec.family, layout, NavigatorConfig(keep_away_surface=surface))
         for _ in range(steps):
             obs, _, _, _, info = env.step(method.act(obs, info))
         env.close()

@@ -27,10 +27,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
-from figures import finish_side_by_side  # noqa: E402
+from figures import finish_side_by_side, start_mpc  # noqa: E402
 
-from envs.nav_env import RecastNavEnv  # noqa: E402
-from envs.protocol import episode_layout, make_method, suite_episodes  # noqa: E402
+from envs.protocol import episode_layout, suite_episodes  # noqa: E402
 from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
 
 
@@ -53,10 +52,7 @@ def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
     a, b = (layout.body_named(n) for n in ins.objects)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for ax, seek in zip(axes, (False, True), strict=True):
-        env = RecastNavEnv(spec.family)
-        method = make_method("mpc", config=NavigatorConfig(seek_named=seek))
-        obs, info = env.reset(options={"layout": layout})
-        method.reset(obs, info, None)
+        env, method, obs, info = start_mpc(spec.family, layout, NavigatorConfig(seek_named=seek))
         path, done = [(env.state.x, env.state.y)], False
         while not done:
             obs, _, term, trunc, info = env.step(method.act(obs, info))

@@ -6,6 +6,9 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
+from envs.nav_env import RecastNavEnv
+from envs.protocol import make_method
+
 
 def finish_side_by_side(fig: plt.Figure, axes, title: str, out: str, dpi: int) -> Path:
     """Label a row of world-frame panels (x, y in metres; the legend beside the last one),
@@ -19,3 +22,13 @@ def finish_side_by_side(fig: plt.Figure, axes, title: str, out: str, dpi: int) -
     fig.savefig(path, dpi=dpi)
     print(f"wrote {path}")
     return path
+
+
+def start_mpc(family: str, layout, config) -> tuple[RecastNavEnv, object, dict, dict]:
+    """A fresh environment of `family` reset to `layout` and RECAST-MPC at `config` reset on it
+    (the caller's script must have imported `eval`, which registers the method)."""
+    env = RecastNavEnv(family)
+    method = make_method("mpc", config=config)
+    obs, info = env.reset(options={"layout": layout})
+    method.reset(obs, info, None)
+    return env, method, obs, info
