@@ -287,6 +287,7 @@ def _constraint_dict(layout: SceneLayout) -> dict:
         "kind": ins.kind,
         "terrain": ins.terrain,
         "objects": list(ins.objects),
+        "labels": [layout.body_named(n).label for n in ins.objects],
         "distance": ins.distance,
         "tolerance": ins.tolerance,
     }

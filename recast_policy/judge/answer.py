@@ -81,6 +81,7 @@ class JudgeAnswer:
         gaps: passable pairs (i, j), i < j (feeds M^P).
         through: the instructed pair to pass between, or None (see the field).
         named: members of the instructed pair seen in the frame (see the field).
+        keep_away: object classes the instruction keeps the robot away from (see the field).
         defaulted: parts that fell back to their default because the judge gave none or
             garbage (names from `PARTS`).
         raw: the judge's raw text per query, when a real model answered (for recording).
@@ -101,6 +102,13 @@ class JudgeAnswer:
     whether or not its partner is (an extension like `through`: an instructed pair that lies
     off the robot's way is rarely in one frame, so the runtime remembers the members it is
     shown one at a time and goes to look; `recast_policy.runtime.navigator`)."""
+    keep_away: tuple[tuple[str, float], ...] = ()
+    """(object class, metres) for every kind of object the instruction asks to keep a distance
+    from, stated from the instruction whether or not such an object is in view (an extension
+    like `through`: the paper's radius rides on a verdict on a *seen* object, so an object
+    that first comes into view between two answers got its distance only one judge lag
+    later, when the robot had already come too close; the runtime applies it to every
+    detection of the class at once)."""
 
     def __post_init__(self) -> None:
         labels = [s.label for s in self.surfaces]
@@ -133,6 +141,14 @@ class JudgeAnswer:
             raise ValueError(f"through must be (i, j) with 0 <= i < j, got {self.through}")
         if any(k < 0 for k in self.named) or len(set(self.named)) != len(self.named):
             raise ValueError(f"named must hold distinct object indices >= 0, got {self.named}")
+        labels_k = [lab for lab, _ in self.keep_away]
+        if len(set(labels_k)) != len(labels_k):
+            raise ValueError(f"keep_away repeats a class: {labels_k}")
+        for lab, dist in self.keep_away:
+            if not (isinstance(lab, str) and lab.strip()):
+                raise ValueError(f"keep_away classes must be non-empty strings, got {lab!r}")
+            if not (math.isfinite(dist) and 0.0 < dist <= MAX_RADIUS):
+                raise ValueError(f"keep_away distance for {lab!r} must be in (0, {MAX_RADIUS}], got {dist}")
         unknown = set(self.defaulted) - set(PARTS)
         if unknown:
             raise ValueError(f"defaulted names unknown parts {sorted(unknown)}; valid: {PARTS}")
@@ -166,6 +182,8 @@ class JudgeAnswer:
             d["through"] = list(self.through)
         if self.named:
             d["named"] = list(self.named)
+        if self.keep_away:
+            d["keep_away"] = [{"label": lab, "distance": dist} for lab, dist in self.keep_away]
         if self.raw:
             d["raw"] = dict(self.raw)
         return d

@@ -64,7 +64,8 @@ class OracleNoise:
     """How wrong the oracle is, per answer (all rates are probabilities in [0, 1]).
 
     Attributes:
-        drop_rate: each matched object is left out of the answer (0.1).
+        drop_rate: each matched object is left out of the answer, and each class of the
+            instruction's keep-away list (0.1).
         hallucination_rate: each matched object is judged as a random guide class instead of
             its own; and, once per answer, a surface from the guide that is not in view is named
             with a random score (0.05).
@@ -399,6 +400,7 @@ class OracleJudge:
             # name; a VLM shown one of several boxes must tell from the instruction which is
             # meant, which this does not model.
             named = tuple(k for k in ks if rng.random() >= noise.wrong_gap_rate)
+        keep_away = self._keep_away(constraint, rng)
         return JudgeAnswer(
             surfaces=surfaces,
             objects=objects,
@@ -406,9 +408,31 @@ class OracleJudge:
             gaps=gaps,
             through=through,
             named=named,
+            keep_away=keep_away,
         )
 
     # -- parts ------------------------------------------------------------------------------
+    def _keep_away(
+        self, constraint: Mapping[str, Any] | None, rng: np.random.Generator
+    ) -> tuple[tuple[str, float], ...]:
+        """The keep-away instruction's object classes with its distance, as a VLM reads them
+        from the instruction whatever is in view; each class is left out at `drop_rate`
+        (drawn last, so no other part of the answer changes)."""
+        if (constraint or {}).get("kind") != "keep_away":
+            return ()
+        try:
+            dist = float((constraint or {}).get("distance") or 0.0)
+        except (TypeError, ValueError):
+            return ()
+        if not (math.isfinite(dist) and dist > 0.0):
+            return ()
+        labels = [normalize_label(str(lab)) for lab in ((constraint or {}).get("labels") or [])]
+        out = []
+        for lab in dict.fromkeys(x for x in labels if x):
+            if rng.random() >= self.config.noise.drop_rate:
+                out.append((lab, min(dist, MAX_RADIUS)))
+        return tuple(out)
+
     def _surfaces(
         self,
         sim: Mapping[str, Any],

@@ -20,6 +20,9 @@ The rules, in one place:
   an obstacle flag -> obstacle; heading -> every zone `NEUTRAL_ZONE_SCORE`; gaps -> none (M^P
   only boosts, so no gap is the safe reading). A zone list of the wrong length counts as
   missing; a non-numeric zone takes the mean of the valid ones.
+* Instruction-level keep-away classes ("keep_away": [{"label", "distance"}], `JudgeAnswer.
+  keep_away`) are optional and never raise: an entry without a class or a positive distance
+  is dropped, distances are capped at MAX_RADIUS, a repeated class keeps its largest one.
 * Sizes: at most `MAX_ITEMS` entries per list are read, `MAX_SURFACES` surfaces and
   `MAX_GAPS` gaps kept, labels cut to 64 characters.
 """
@@ -59,6 +62,7 @@ __all__ = [
     "parse_answer",
     "parse_gaps",
     "parse_heading",
+    "parse_keep_away",
     "parse_named",
     "parse_through",
     "parse_traversability",
@@ -79,6 +83,10 @@ _GAP_KEYS = ("gaps", "passable_gaps", "gap", "pairs", "passable_pairs", "passabl
 _THROUGH_KEYS = ("through", "pass_between", "instructed_pair", "instructed_gap")
 _NAMED_KEYS = ("named", "instructed", "instructed_objects", "named_objects")
 MAX_NAMED = 8
+_KEEP_AWAY_KEYS = ("keep_away", "keep_away_from", "keep_distance_from", "stay_away_from")
+_KEEP_LABEL_KEYS = ("label", "object", "class", "name", "type")
+_KEEP_DISTANCE_KEYS = ("distance", "distance_m", "metres", "meters", "m", "radius")
+MAX_KEEP_AWAY = 8
 _LABEL_KEYS = ("label", "name", "surface", "terrain", "class", "type")
 _SCORE_KEYS = ("score", "traversability", "value", "s", "cost_score")
 _INDEX_KEYS = ("index", "id", "idx", "mark", "object", "number", "i")
@@ -482,6 +490,41 @@ def parse_named(text: object, n_objects: int) -> tuple[int, ...]:
     return _named(value, n) if found and value is not None else ()
 
 
+def _keep_away(value: Any) -> tuple[tuple[str, float], ...]:
+    """(class, metres) entries of a "keep_away" value: a list of {"label", "distance"} entries
+    or [label, distance] pairs, or a {label: distance} mapping. An entry without a class or a
+    positive number is dropped; a distance above `MAX_RADIUS` is capped there; a class named
+    twice keeps its largest distance."""
+    best: dict[str, float] = {}
+    for key, payload in _entries(value, _KEEP_LABEL_KEYS):
+        label, dist = _label(key), None
+        if isinstance(payload, Mapping):
+            found, lab = _find(payload, _KEEP_LABEL_KEYS, depth=0)
+            label = _label(lab) if found and label is None else label
+            found, val = _find(payload, _KEEP_DISTANCE_KEYS, depth=0)
+            dist = _number(val) if found and not isinstance(val, Mapping) else None
+        else:
+            dist = _number(payload)
+        if label is None or dist is None or dist <= 0.0:
+            continue
+        best[label] = max(best.get(label, 0.0), min(dist, MAX_RADIUS))
+        if len(best) == MAX_KEEP_AWAY:
+            break
+    return tuple(best.items())
+
+
+def parse_keep_away(text: object) -> tuple[tuple[str, float], ...]:
+    """The traversability reply's optional "keep_away" list (object classes the instruction
+    keeps the robot away from, with the distance, `JudgeAnswer.keep_away`); never raises
+    (missing or malformed entries are dropped)."""
+    try:
+        obj = extract_json(text)
+    except JudgeParseError:
+        return ()
+    found, value = _find(obj, _KEEP_AWAY_KEYS)
+    return _keep_away(value) if found and value is not None else ()
+
+
 def parse_through(text: object, n_objects: int) -> tuple[int, int] | None:
     """The gap reply's optional "through" pair (the instruction's pass-between pair) or None;
     never raises (a missing, null or malformed pair is simply no pair)."""
@@ -526,6 +569,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
         defaulted |= {p for p in rec[:8] if p in ("surfaces", "objects", "heading", "gaps")}
     found_t, through = _find(obj, _THROUGH_KEYS)
     found_n, named = _find(obj, _NAMED_KEYS)
+    found_k, keep = _find(obj, _KEEP_AWAY_KEYS)
     return JudgeAnswer(
         surfaces=surfaces or (),
         objects=objects or (),
@@ -534,6 +578,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
         defaulted=frozenset(defaulted),
         through=_pair(through, n) if found_t and through is not None else None,
         named=_named(named, n) if found_n and named is not None else (),
+        keep_away=_keep_away(keep) if found_k and keep is not None else (),
     )
 
 
@@ -552,6 +597,7 @@ def parse_answer(
         JudgeParseError: the traversability reply is garbage.
     """
     surfaces, objects, defaulted = parse_traversability(traversability, n_objects)
+    keep_away = parse_keep_away(traversability)
     dflt = set(defaulted)
     zones: tuple[float, ...] = (NEUTRAL_ZONE_SCORE,) * NUM_ZONES
     pairs: tuple[tuple[int, int], ...] = ()
@@ -575,4 +621,6 @@ def parse_answer(
     except JudgeParseError as err:
         log.warning("gap query: %s; using no gaps", err)
         dflt.add("gaps")
-    return JudgeAnswer(surfaces, objects, zones, pairs, frozenset(dflt), through=through, named=named)
+    return JudgeAnswer(
+        surfaces, objects, zones, pairs, frozenset(dflt), through=through, named=named, keep_away=keep_away
+    )

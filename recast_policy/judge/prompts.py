@@ -54,11 +54,14 @@ every other surface a low score.
 always 0) to 1 (can be walked over, like a flat rug); set "obstacle" to true when the robot must
 go around it; set "radius" to a distance in metres only when the instruction asks to keep that
 distance from the object, otherwise 0.
+3. Under "keep_away", list every kind of object the instruction asks to keep a distance from,
+with that distance in metres, whether or not one is in view (an empty list when there is none).
 
 Reply with this JSON:
 {{"surfaces": [{{"label": "<surface>", "score": <0 to 1>}}],
  "objects": [{{"index": <number>, "label": "<what it is>", "score": <0 to 1>, "obstacle": <true or false>, \
-"radius": <metres>}}]}}"""
+"radius": <metres>}}],
+ "keep_away": [{{"label": "<kind of object>", "distance": <metres>}}]}}"""
 
 _HEADING = """{instruction}
 The image is the robot's front camera view, divided into {zones} vertical zones of equal width,

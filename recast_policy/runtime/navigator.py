@@ -91,6 +91,23 @@ class NavigatorConfig:
     standing_verdicts: bool = True
     """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
     the paper's current-frame refresh carries only the newest pivot's verdicts)."""
+    instruction_keep_away: bool = True
+    """Take the keep-away classes the judge states from the instruction (`JudgeAnswer.
+    keep_away`, a named addition) as standing verdicts at once, before any pivot frame shows
+    such an object: the current-frame refresh then redetects the class, gives every
+    detection the distance as its hole radius and remembers its zone (`_remember_zones`).
+    Without it an object that first came into view between two answers got its distance one
+    judge lag later: on the frozen dynanav85 both keep-away violations (office 3, warehouse
+    11) came before any verdict on the object (traced: warehouse 11's forklift verdict
+    arrived at t = 7.0 s, the robot had come within 1.19 m of its 1.2 m at 5.8 s).
+    The class stands for every object of it, as a verdict does (an instruction naming "the
+    fence" among four is read conservatively). Measured with people's pixels kept out of
+    surface zones (`_surface_points`), SR / CR / compliance on the frozen dynanav85, offset 0:
+    69.4 / 71.8 / 90.6 on, against 70.6 / 69.4 / 89.1 at session 8 (keep-away violations 2
+    -> 1, office 3 and warehouse 11 mended, office 24 grazed its printer by 2 cm; outdoor 3,
+    four fences of which the instruction means one, lost its success at the timeout);
+    held-out offset 1: 68.2 / 63.5 / 82.8 against 65.9 / 64.7 / 81.2 (3 successes won, 1
+    lost; keep-away violations 3 -> 2). Needs `standing_verdicts`."""
     survey: bool = False
     """With an instruction, turn once on the spot after the first answer before driving (a
     named addition, off by default): an instruction names things ("pass between the two
@@ -791,6 +808,11 @@ class RecastMPCNavigator:
         )
         o = inputs.objects
         n = len(pivot.detections)
+        if cfg.standing_verdicts and cfg.instruction_keep_away:
+            for label, dist in pivot.answer.keep_away:
+                key = normalize_label(label)
+                old = self._standing.get(key)
+                self._standing[key] = (0.0, dist) if old is None else (0.0, max(old[1], dist))
         raw_radius = o.radius[0, :n]
         if n:
             people = torch.tensor([d.label == "person" for d in pivot.detections])
@@ -907,6 +929,7 @@ class RecastMPCNavigator:
         verdict: its hole's centre and M^C's core radius (`collision.object_radii`), and with
         `keep_away_surface` the object's surface points seen in `frame`."""
         acm = self.cfg.acmap
+        people_boxes = [d.box for d in detections if d.label == "person"]
         centres = body_to_world(pose, objects.ground_xy[0].numpy().astype(float))
         radii = objects.radius[0].tolist()
         for d, world, r, ok in zip(detections, centres, radii, objects.mask[0].tolist(), strict=True):
@@ -927,7 +950,7 @@ class RecastMPCNavigator:
                 self._zones.append((key, world, core))
                 self._zone_points.append(np.zeros((0, 2)))
             if self.cfg.keep_away_surface and frame is not None:
-                pts = body_to_world(pose, _surface_points(frame, d, self.cfg))
+                pts = body_to_world(pose, _surface_points(frame, d, self.cfg, people_boxes))
                 both = np.concatenate([self._zone_points[k], pts])
                 self._zone_points[k] = np.unique(np.round(both / 0.1), axis=0) * 0.1
 
@@ -1027,13 +1050,17 @@ def _footprint_zone_cached(bev: BEVConfig, offsets: tuple[float, ...], radius: f
     return zone
 
 
-def _surface_points(frame: Frame, det: Detection, cfg: NavigatorConfig) -> np.ndarray:
+def _surface_points(
+    frame: Frame, det: Detection, cfg: NavigatorConfig, exclude: Sequence[tuple[float, ...]] = ()
+) -> np.ndarray:
     """(M, 2) body-frame ground positions of a detection's visible surface: every second depth
     pixel inside its box, lifted through the camera, at obstacle height (`MPCConfig.
     depth_min_height`..`depth_max_height`) and within the box's metric half-width + 0.5 m of
     its ground point (the background seen past the object's edges mostly lies farther; what
     of it lies within, e.g. the wall an object stands against, joins the zone: conservative).
-    A real detector's box serves as well as the simulator's: no instance mask is needed."""
+    A real detector's box serves as well as the simulator's: no instance mask is needed.
+    Pixels inside any box of `exclude` (the frame's people: someone walking past the object is
+    not part of it) are left out."""
     cam, mpc = cfg.acmap.camera, cfg.mpc
     if det.ground_xy is None or frame.depth is None:
         return np.zeros((0, 2))
@@ -1046,6 +1073,10 @@ def _surface_points(frame: Frame, det: Detection, cfg: NavigatorConfig) -> np.nd
         return np.zeros((0, 2))
     d = depth[v0:v1:2, u0:u1:2]
     ok = np.isfinite(d) & (d > 0)
+    if len(exclude):
+        uu, vv = np.meshgrid(np.arange(u0, u1, 2) + 0.5, np.arange(v0, v1, 2) + 0.5)
+        for e0, f0, e1, f1 in exclude:
+            ok &= ~((uu >= e0) & (uu <= e1) & (vv >= f0) & (vv <= f1))
     ray = pixel_rays(pixel_centres(cam, torch.float64)[v0:v1:2, u0:u1:2], cam).numpy()
     trans = camera_rotation(cam)[1].numpy()
     pts = np.where(ok[..., None], d[..., None], 0.0) * ray + trans

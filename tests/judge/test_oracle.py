@@ -249,3 +249,22 @@ def test_the_instructed_pair_and_each_member_seen_alone(scene):
     assert _ask(*scene([Thing("stone", 3.0, -1.0, name="s2")])).named == ()  # no such instruction
     miss = OracleJudge(OracleConfig(noise=dataclasses.replace(OracleNoise.off(), wrong_gap_rate=1.0)))
     assert _ask(frame, dets, miss).named == ()  # a VLM that misses the pair misses its members too
+
+
+def test_a_keep_away_instruction_names_its_class_and_distance_whatever_is_in_view(scene):
+    keep = {"kind": "keep_away", "objects": ["p1"], "labels": ["Printer"], "distance": 1.3}
+    frame, dets = scene([Thing("bench", 3.0, 1.0)], constraint=keep)  # no printer in view
+    a = _ask(frame, dets)
+    assert a.keep_away == (("printer", 1.3),)
+    assert all(o.radius == 0.0 for o in a.objects)  # the bench gets no distance
+    assert _ask(*scene([Thing("bench", 3.0, 1.0)])).keep_away == ()  # no instruction
+    pair = {"kind": "pass_between", "objects": ["p1", "p2"], "labels": ["stone", "stone"]}
+    assert _ask(*scene([], constraint=pair)).keep_away == ()
+    for broken in ({**keep, "distance": None}, {**keep, "distance": 0.0}, {**keep, "labels": None}):
+        assert _ask(*scene([], constraint=broken)).keep_away == ()
+    deaf = OracleJudge(OracleConfig(noise=dataclasses.replace(OracleNoise.off(), drop_rate=1.0)))
+    assert _ask(frame, dets, deaf).keep_away == ()  # a VLM may miss it, like an object
+    # drawn last: the rest of a noisy answer is the same with or without the instruction
+    noisy = OracleJudge(OracleConfig(noise=OracleNoise()), seed=3)
+    with_ins, without = _ask(frame, dets, noisy), _ask(scene([Thing("bench", 3.0, 1.0)])[0], dets, noisy)
+    assert dataclasses.replace(with_ins, keep_away=()) == without

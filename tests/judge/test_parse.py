@@ -19,7 +19,8 @@ from recast_policy.judge import (
     parse_heading,
     parse_traversability,
 )
-from recast_policy.judge.parse import MAX_GAPS, MAX_SURFACES
+from recast_policy.judge.answer import MAX_RADIUS
+from recast_policy.judge.parse import MAX_GAPS, MAX_SURFACES, parse_keep_away
 
 GOOD_TRAV = {
     "surfaces": [{"label": "carpet", "score": 1.0}, {"label": "rug", "score": 0.0}],
@@ -362,3 +363,34 @@ def test_the_named_members_of_the_instructed_pair_are_read_from_the_gap_reply():
     for bad_named in ((1, 1), (-1,)):
         with pytest.raises(ValueError, match="named"):
             JudgeAnswer(named=bad_named)
+
+
+def test_the_instructions_keep_away_classes_are_read_from_the_traversability_reply():
+    base = '{"surfaces": [], "objects": [], "keep_away": %s}'
+    a = parse_answer(
+        base % '[{"label": "Forklift", "distance": "1.2"}, {"label": "cart", "distance": 0.8}]', None, None, 0
+    )
+    assert a.keep_away == (("forklift", 1.2), ("cart", 0.8))
+    assert parse_answer(base % '{"printer": 1.0, "Printer": 1.5}', None, None, 0).keep_away == (
+        ("printer", 1.5),
+    )
+    assert parse_answer(base % '[["fence", 2.0]]', None, None, 0).keep_away == (("fence", 2.0),)
+    assert parse_answer(base % '[{"object": "pole", "metres": 99}]', None, None, 0).keep_away == (
+        ("pole", MAX_RADIUS),
+    )
+    for bad in (
+        '[{"label": "cart"}]',
+        '[{"distance": 1.0}]',
+        '[{"label": "cart", "distance": -1}]',
+        "null",
+        '"x"',
+    ):
+        assert parse_answer(base % bad, None, None, 0).keep_away == ()
+    assert parse_answer('{"surfaces": [], "objects": []}', None, None, 0).keep_away == ()
+    assert parse_keep_away("garbage") == ()  # never raises
+    back = answer_from_dict(json.loads(json.dumps(a.to_dict())), 0)
+    assert back.keep_away == a.keep_away
+    assert "keep_away" not in JudgeAnswer().to_dict()
+    for bad_keep in ((("cart", 1.0), ("cart", 2.0)), (("", 1.0),), (("cart", 0.0),), (("cart", math.nan),)):
+        with pytest.raises(ValueError, match="keep_away"):
+            JudgeAnswer(keep_away=bad_keep)

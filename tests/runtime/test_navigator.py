@@ -292,6 +292,47 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     assert float(paper.radius[0, 1]) == pytest.approx(cfg.person_radius)
 
 
+def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_its_verdict():
+    """The judge states the instruction's keep-away class and distance whatever is in view
+    (`JudgeAnswer.keep_away`): a printer out of the first pivot frame gets its zone from the
+    first current frame that shows it, one judge lag (3 s here) before any verdict on it.
+    Without it (`instruction_keep_away=False`) the robot heads past the printer's corner
+    before the verdict arrives."""
+    import dataclasses
+    import math
+
+    from envs.robot import FOOTPRINT_RADIUS, footprint_centres
+
+    printer = Body("printer", 4.0, 1.2, 0.0, "box", (0.8, 0.6, 1.1), name="printer_1")
+    ins = Instruction(
+        "keep_away", "Stay at least 1.0 m away from the printer.", objects=("printer_1",), distance=1.0
+    )
+    layout = open_floor(bodies=(printer,), instruction=ins, start=(0.0, 0.0, math.pi / 2))
+    fp = dataclasses.replace(layout, bodies=(printer,)).footprints()
+
+    def closest(flag: bool) -> tuple[float, RecastMPCNavigator]:
+        nav = navigator(latency=(6, 6), config=NavigatorConfig(instruction_keep_away=flag))
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": layout})
+        d = math.inf
+        for _ in range(160):
+            o, i = only_whitelisted(obs, info)
+            obs, _, term, _, info = env.step(nav.act(frame_from_env(o, i)))
+            s = env.state
+            d = min(d, float(fp.sdf(footprint_centres(s.x, s.y, s.yaw)).min()) - FOOTPRINT_RADIUS)
+            if nav.scheduler.counters.answered == 1:  # the first answer: no printer in its frame
+                assert nav._standing == ({"printer": (0.0, 1.0)} if flag else {})
+            if term:
+                break
+        env.close()
+        return d, nav
+
+    d_on, nav = closest(True)
+    assert [z[0] for z in nav._zones] == ["printer"]
+    d_off, _ = closest(False)
+    assert d_on > 0.7 and d_off < 0.3, (d_on, d_off)
+
+
 def surveying() -> RecastMPCNavigator:
     from recast_policy.runtime.navigator import NavigatorConfig
 
