@@ -501,3 +501,23 @@ def test_keep_away_from_the_surface_lets_the_robot_by_a_long_object_the_disc_zon
     # shows, within the fence's extent: conservative), none on the lane (0.1 m voxels)
     assert np.all(np.abs(pts[:, 0] - 5.0) <= 1.5 + 0.1)
     assert np.all(pts[:, 1] >= 1.15 - 0.1) and np.all(pts[:, 1] <= 1.7 + 0.1)
+
+
+def test_an_objects_surface_zone_leaves_out_the_pixels_of_people_in_front_of_it():
+    """`_surface_points` lifts the depth pixels in an object's box; someone standing in that box
+    is not part of the object, so the pixels inside a person's box are left out."""
+    from recast_policy.perception import Detection, Frame
+    from recast_policy.runtime.navigator import _surface_points
+
+    cfg = NavigatorConfig()
+    cam = cfg.acmap.camera
+    depth = np.full((cam.height, cam.width), 3.0, np.float32)  # a flat face 3 m down the axis
+    frame = Frame(np.zeros((cam.height, cam.width, 3), np.uint8), depth, np.zeros(3), np.array([5.0, 0.0]))
+    box = (80.0, 20.0, 144.0, 110.0)
+    det = Detection("printer", box, ground_xy=(3.0, 0.0))
+    every = _surface_points(frame, det, cfg)
+    assert len(every) > 50
+    left = _surface_points(frame, det, cfg, [(60.0, 0.0, 112.0, 224.0)])  # a person over its left half
+    assert 0 < len(left) < len(every)
+    assert left[:, 1].max() < every[:, 1].max() - 0.2  # the left (+y) side is gone
+    assert len(_surface_points(frame, det, cfg, [(0.0, 0.0, 224.0, 224.0)])) == 0
