@@ -165,6 +165,17 @@ class NavigatorConfig:
     yield_cone_deg: float = 65.0
     yield_away_speed: float = 0.3
     """m/s: a person walking away from the robot faster than this does not hold it."""
+    yield_creep: float = 0.0
+    """m/s of the robot's speed *toward* a person it yields to (v cos(bearing), at every
+    command from the tracks carried to its pose) that a yield still allows (a named addition;
+    the metric counts a yield broken above 0.2 m/s toward someone within the instruction's
+    distance ahead): the robot creeps and may leave sideways instead of standing still. 0,
+    the default: hold still while anyone is there. Off because it did not pay: at 0.1 on the
+    frozen dynanav85 (offset 0) the 13 yield episodes gave SR 4 of 13 as without it
+    (warehouse 20 won, warehouse 4 lost at the timeout), yield violations 3 as without it, one
+    collided episode more (SR / CR / compliance 69.4 / 72.9 / 90.6 against 69.4 / 71.8 /
+    90.6); on offset 1's 13, SR 3 and compliance 13 of 13 either way. The yield episodes fail
+    for other reasons: crowds at the start (hospital) and the short-move rotation rule."""
     route: RouteConfig | None = field(default_factory=RouteConfig)
     """The route memory (`recast_policy.planning.route`, a named addition to the method): what
     the robot has seen, in the world frame, and a Dijkstra route through it that the MPC
@@ -240,6 +251,8 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if not (math.isfinite(self.yield_creep) and self.yield_creep >= 0.0):
+            raise ValueError(f"yield_creep must be a finite speed >= 0 m/s, got {self.yield_creep}")
 
 
 @dataclass(frozen=True)
@@ -337,6 +350,8 @@ class RecastMPCNavigator:
         self.v_prev = 0.0
         self.w_prev = 0.0
         self.person_scale = 1.0
+        self._yield_hold = False
+        """A yield caps this Δ's speed toward the people held for (`NavigatorConfig.yield_creep`)."""
         self._odom: tuple[int, np.ndarray] | None = None
         self._guard_grid: tuple | None = None
         """(grid, tracked people body frame, world pose, blocked cells or None) of the last decision."""
@@ -411,6 +426,8 @@ class RecastMPCNavigator:
             ).float()
             v, w = self.controller.command(self.plan, rel, now - self.plan_time, self.v_prev, self.w_prev)
             v *= self.speed_scale * self.person_scale
+            if self._yield_hold and v > 0.0:
+                v = min(v, self._yield_cap(frame))
         self.guard_result = None
         if (
             guard
@@ -423,6 +440,24 @@ class RecastMPCNavigator:
             v, w = self._guard(frame, now, float(v), float(w))
         self.v_prev, self.w_prev = float(v), float(w)
         return np.array([v, w], np.float32)
+
+    def _yield_cap(self, frame: Frame) -> float:
+        """Highest forward speed (m/s) that moves the robot toward no held-for person faster
+        than `yield_creep`: the tracks carried to this command's pose and time."""
+        cfg = self.cfg
+        if self.tracker is None:
+            return cfg.yield_creep
+        pose = np.asarray(frame.pose, float)
+        p = torch.as_tensor(self.tracker.state_body(pose, frame.step * cfg.env_dt), dtype=torch.float32)
+        p = p.reshape(-1, 4)
+        dist = torch.linalg.norm(p[:, :2], dim=-1)
+        cos_b = p[:, 0] / dist.clamp_min(1e-6)
+        away = (p[:, :2] * p[:, 2:]).sum(-1) / dist.clamp_min(1e-6) > cfg.yield_away_speed
+        held = (dist < self._yield_radius + cfg.yield_margin) & ~away
+        held &= cos_b > max(math.cos(math.radians(cfg.yield_cone_deg)), 1e-3)
+        if not bool(held.any()):
+            return math.inf
+        return float((cfg.yield_creep / cos_b[held]).min())
 
     def _guard(self, frame: Frame, now: float, v: float, w: float) -> tuple[float, float]:
         """The reactive people guard on the command about to be sent (`guard_command`)."""
@@ -508,7 +543,9 @@ class RecastMPCNavigator:
         pose_now = np.asarray(frame.pose, float)
         # A Δ the navigator itself held the robot (a yield's GO, a stale pivot) is no stall.
         held = self.speed_scale <= 0.0 or (
-            self.person_scale <= 0.0 and self.plan is not None and self.plan.status == PlanStatus.GO
+            (self.person_scale <= 0.0 or self._yield_hold)
+            and self.plan is not None
+            and self.plan.status == PlanStatus.GO
         )
         if self.plan is not None and self.plan.status.moves and self._decide_pose is not None and not held:
             d = pose_now - self._decide_pose
@@ -577,6 +614,7 @@ class RecastMPCNavigator:
                 self.record.grid = grid
             times["route"] = _ms(t)
         people = None
+        self._yield_hold = False
         t = time.perf_counter()
         if self.tracker is not None:
             pose = np.asarray(frame.pose, float)
@@ -587,8 +625,12 @@ class RecastMPCNavigator:
                 # A judge that gave people a radius (a yield instruction) asked the robot not to
                 # move toward anyone within it: hold still (turning is allowed) while a tracked
                 # person who is not walking away is there, seen now or a moment ago (the camera's
-                # 90 degrees miss people beside the robot's path).
-                self.person_scale = 0.0
+                # 90 degrees miss people beside the robot's path); with `yield_creep`, move
+                # toward none of them faster than that.
+                if cfg.yield_creep > 0:
+                    self._yield_hold = True
+                else:
+                    self.person_scale = 0.0
         self._remember_guard_grid(grid, people, np.asarray(frame.pose, float))
         times["people"] = _ms(t)
         t = time.perf_counter()

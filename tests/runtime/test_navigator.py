@@ -377,6 +377,39 @@ def test_yield_holds_for_people_ahead_who_are_not_walking_away():
     assert not _yielding(people(), 1.8, cfg)
 
 
+def test_a_yield_lets_the_robot_creep_toward_no_one_faster_than_yield_creep():
+    """With a yield radius, every command's forward speed is capped so that its component
+    toward each held-for person (within the radius + margin, in the cone, not walking away)
+    is at most `yield_creep` (off by default: with 0 the robot holds still)."""
+    import math
+
+    from recast_policy.perception import Frame
+
+    nav = navigator(config=NavigatorConfig(yield_creep=0.1))
+    nav.reset(0)
+    cfg = nav.cfg
+    nav._yield_radius = 1.5
+    frame = Frame(np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4), np.float32), np.zeros(3), np.ones(2))
+
+    def cap(*rows: tuple[float, float, float, float]) -> float:
+        nav.tracker.state_body = lambda pose, t=None: np.array(rows, float).reshape(-1, 4)
+        return nav._yield_cap(frame)
+
+    assert cap((1.0, 0.0, 0.0, 0.0)) == pytest.approx(cfg.yield_creep)  # standing dead ahead
+    b = math.radians(60.0)
+    assert cap((math.cos(b), math.sin(b), 0.0, 0.0)) == pytest.approx(cfg.yield_creep / math.cos(b))
+    assert cap((1.0, 0.0, 0.0, 0.0), (1.0, 0.5, 0.0, 0.0)) == pytest.approx(
+        cfg.yield_creep
+    )  # the nearest way
+    assert cap((1.0, 0.0, 1.0, 0.0)) == math.inf  # walking away
+    assert cap((2.0, 0.0, 0.0, 0.0)) == math.inf  # beyond 1.5 + yield_margin
+    assert cap((0.2, 1.0, 0.0, 0.0)) == math.inf  # beside, outside the cone
+    assert cap() == math.inf
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="yield_creep"):
+            NavigatorConfig(yield_creep=bad)
+
+
 def test_segments_cross():
     from recast_policy.runtime.navigator import _segments_cross
 
