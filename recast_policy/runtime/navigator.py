@@ -852,9 +852,7 @@ class RecastMPCNavigator:
         n = len(pivot.detections)
         if cfg.standing_verdicts and cfg.instruction_keep_away:
             for label, dist in pivot.answer.keep_away:
-                key = normalize_label(label)
-                old = self._standing.get(key)
-                self._standing[key] = (0.0, dist) if old is None else (0.0, max(old[1], dist))
+                self._stand(normalize_label(label), 0.0, dist)
         raw_radius = o.radius[0, :n]
         if n:
             people = torch.tensor([d.label == "person" for d in pivot.detections])
@@ -910,9 +908,13 @@ class RecastMPCNavigator:
         for d, sc, r, k in zip(detections, scores.tolist(), radius.tolist(), keep.tolist(), strict=True):
             if not k:
                 continue
-            key = normalize_label(d.label)
-            old = self._standing.get(key)
-            self._standing[key] = (sc, r) if old is None else (min(old[0], sc), max(old[1], r))
+            self._stand(normalize_label(d.label), sc, r)
+
+    def _stand(self, key: str, score: float, radius: float) -> None:
+        """Record a standing keep-away verdict on label `key`: the lowest score and the largest
+        radius given it in the episode."""
+        old = self._standing.get(key)
+        self._standing[key] = (score, radius) if old is None else (min(old[0], score), max(old[1], radius))
 
     def _apply_standing(
         self,
