@@ -87,7 +87,11 @@ class NavigatorConfig:
     of the odometry-carried ground point."""
     person_radius: float = 0.5
     """Minimum hole radius R (m) of a detected person: people move ~0.6 m per Δ, so the
-    paper's static R = 0.25 m hole is too tight for a map refreshed every Δ."""
+    paper's static R = 0.25 m hole is too tight for a map refreshed every Δ. Measured at the
+    paper's 0.25 on the frozen dynanav85 (offset 0, session 9's defaults otherwise): SR / CR /
+    compliance 71.8 / 68.2 / 79.7 against 69.4 / 71.8 / 90.6, 143 collisions with people
+    against 162; 9 episodes newly broke their instruction (4 forbidden-terrain, 3 keep-away
+    grazes, a pass-between and a yield), so it stays 0.5."""
     standing_verdicts: bool = True
     """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
     the paper's current-frame refresh carries only the newest pivot's verdicts)."""
