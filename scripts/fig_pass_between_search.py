@@ -21,27 +21,15 @@ import torch
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from matplotlib.transforms import Affine2D
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
-from figures import finish_side_by_side, start_mpc  # noqa: E402
+from figures import draw_bodies, finish_side_by_side, run_path, start_mpc  # noqa: E402
 
 from envs.protocol import episode_layout, suite_episodes  # noqa: E402
 from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
-
-
-def _draw_bodies(ax: plt.Axes, layout, pair: tuple[str, ...]) -> None:
-    for b in layout.bodies:
-        color = "tab:red" if b.name in pair else "0.55"
-        if b.shape == "box":
-            patch = plt.Rectangle((-b.size[0] / 2, -b.size[1] / 2), b.size[0], b.size[1], color=color)
-            patch.set_transform(Affine2D().rotate(b.yaw).translate(b.x, b.y) + ax.transData)
-        else:
-            patch = plt.Circle((b.x, b.y), b.size[0], color=color)
-        ax.add_patch(patch)
 
 
 def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
@@ -52,16 +40,9 @@ def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
     a, b = (layout.body_named(n) for n in ins.objects)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for ax, seek in zip(axes, (False, True), strict=True):
-        env, method, obs, info = start_mpc(spec.family, layout, NavigatorConfig(seek_named=seek))
-        path, done = [(env.state.x, env.state.y)], False
-        while not done:
-            obs, _, term, trunc, info = env.step(method.act(obs, info))
-            path.append((env.state.x, env.state.y))
-            done = term or trunc
-        env.close()
-        m = info["episode_metrics"]
+        path, m = run_path(*start_mpc(spec.family, layout, NavigatorConfig(seek_named=seek)))
         path = np.array(path)
-        _draw_bodies(ax, layout, ins.objects)
+        draw_bodies(ax, layout, ins.objects)
         ax.plot([a.x, b.x], [a.y, b.y], "r--", lw=1, label="between the pair")
         ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
         ax.plot(*layout.start[:2], "ko", ms=6, label="start")

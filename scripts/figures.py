@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+from matplotlib.transforms import Affine2D
 
 from envs.nav_env import RecastNavEnv
 from envs.protocol import make_method
@@ -32,3 +33,26 @@ def start_mpc(family: str, layout, config) -> tuple[RecastNavEnv, object, dict, 
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info, None)
     return env, method, obs, info
+
+
+def draw_bodies(ax: plt.Axes, layout, highlight: tuple[str, ...]) -> None:
+    """The layout's static bodies in the world frame, those named in `highlight` in red."""
+    for b in layout.bodies:
+        color = "tab:red" if b.name in highlight else "0.55"
+        if b.shape == "box":
+            patch = plt.Rectangle((-b.size[0] / 2, -b.size[1] / 2), b.size[0], b.size[1], color=color)
+            patch.set_transform(Affine2D().rotate(b.yaw).translate(b.x, b.y) + ax.transData)
+        else:
+            patch = plt.Circle((b.x, b.y), b.size[0], color=color)
+        ax.add_patch(patch)
+
+
+def run_path(env, method, obs: dict, info: dict) -> tuple[list[tuple[float, float]], dict]:
+    """Drive `method` to the episode's end: the robot's (x, y) path and the episode metrics."""
+    path, done = [(env.state.x, env.state.y)], False
+    while not done:
+        obs, _, term, trunc, info = env.step(method.act(obs, info))
+        path.append((env.state.x, env.state.y))
+        done = term or trunc
+    env.close()
+    return path, info["episode_metrics"]
