@@ -1,0 +1,74 @@
+"""Figure: keeping away from an instructed class before any verdict on it
+(`NavigatorConfig.instruction_keep_away`) on dynanav85 warehouse 11.
+
+Runs RECAST-MPC with and without the judge's instruction-level keep-away classes for a whole
+episode and draws, in the world frame, the bodies (the instructed forklift in red), the band
+within the instruction's distance of it, the robot's path, where the instruction was first
+broken, the start and the goal. Without it the forklift comes into view between two answers
+and the robot drives to within the distance before the verdict arrives; with it the first
+current frame that shows a forklift gives it its zone.
+
+    python scripts/fig_instruction_keep_away.py [--out docs/results/instruction_keep_away.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import torch
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
+
+import eval as _eval  # noqa: E402, F401  (registers the mpc method)
+from figures import draw_bodies, finish_side_by_side, run_path, start_mpc  # noqa: E402
+
+from envs.protocol import episode_layout, suite_episodes  # noqa: E402
+from envs.robot import FOOTPRINT_RADIUS  # noqa: E402
+from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
+
+
+def main(out: str, family: str = "warehouse", index: int = 11) -> Path:
+    torch.set_num_threads(1)
+    spec = next(s for s in suite_episodes("dynanav85", 0) if s.family == family and s.index == index)
+    layout = episode_layout(spec)
+    ins = layout.instruction
+    named = dataclasses.replace(layout, bodies=tuple(layout.body_named(n) for n in ins.objects)).footprints()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    for ax, on in zip(axes, (False, True), strict=True):
+        path, m = run_path(*start_mpc(spec.family, layout, NavigatorConfig(instruction_keep_away=on)))
+        path = np.array(path)
+        lo, hi = path.min(0) - 2.0, path.max(0) + 2.0
+        xs, ys = np.meshgrid(np.linspace(lo[0], hi[0], 300), np.linspace(lo[1], hi[1], 300))
+        sdf = named.sdf(np.stack([xs.ravel(), ys.ravel()], 1)).reshape(xs.shape)
+        # The robot's centre this close to the object puts its footprint within the distance.
+        band = [0.0, ins.distance + FOOTPRINT_RADIUS]
+        ax.contourf(xs, ys, sdf, levels=band, colors=["tab:red"], alpha=0.15)
+        draw_bodies(ax, layout, ins.objects)
+        ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
+        where = m["violation"]["where"] if m["violation"] is not None else ([], [])
+        ax.plot(*where, "rx", ms=10, mew=2, label="first broken")
+        ax.plot(*layout.start[:2], "ko", ms=6, label="start")
+        ax.plot(*layout.goal, "y*", ms=14, mec="k", label="goal")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        kept = "kept" if m["compliant"] else f"broken at t = {m['violation']['t']:.1f} s"
+        ax.set_title(f"{'with' if on else 'without'} the instruction's class: {kept}, success {m['success']}")
+        ax.set_xlabel("x (m)")
+    title = f'{family} {index}: "{ins.text}" (shaded: centre within {ins.distance} m + the footprint radius)'
+    return finish_side_by_side(fig, axes, title, out, dpi=100)
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="docs/results/instruction_keep_away.png")
+    main(p.parse_args().out)
