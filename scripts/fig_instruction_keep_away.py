@@ -20,29 +20,23 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-import torch
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
-from figures import draw_bodies, finish_side_by_side, run_path, start_mpc  # noqa: E402
+from figures import draw_bodies, finish_side_by_side, run_path, side_by_side_episode, start_mpc  # noqa: E402
 
-from envs.protocol import episode_layout, suite_episodes  # noqa: E402
 from envs.robot import FOOTPRINT_RADIUS  # noqa: E402
 from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
 
 
 def main(out: str, family: str = "warehouse", index: int = 11) -> Path:
-    torch.set_num_threads(1)
-    spec = next(s for s in suite_episodes("dynanav85", 0) if s.family == family and s.index == index)
-    layout = episode_layout(spec)
+    spec, layout, fig, axes = side_by_side_episode(family, index)
     ins = layout.instruction
     named = dataclasses.replace(layout, bodies=tuple(layout.body_named(n) for n in ins.objects)).footprints()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for ax, on in zip(axes, (False, True), strict=True):
         path, m = run_path(*start_mpc(spec.family, layout, NavigatorConfig(instruction_keep_away=on)))
         path = np.array(path)

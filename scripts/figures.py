@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt
 from matplotlib.transforms import Affine2D
 
 from envs.nav_env import RecastNavEnv
-from envs.protocol import make_method
+from envs.protocol import episode_layout, make_method, suite_episodes
 
 
 def finish_side_by_side(fig: plt.Figure, axes, title: str, out: str, dpi: int) -> Path:
@@ -56,3 +56,14 @@ def run_path(env, method, obs: dict, info: dict) -> tuple[list[tuple[float, floa
         done = term or trunc
     env.close()
     return path, info["episode_metrics"]
+
+
+def side_by_side_episode(family: str, index: int) -> tuple[object, object, plt.Figure, object]:
+    """The frozen suite's (offset 0) episode `family` `index`: its spec and layout, and a row
+    of two panels to draw it in (one torch thread, as the benchmark runs)."""
+    import torch
+
+    torch.set_num_threads(1)
+    spec = next(s for s in suite_episodes("dynanav85", 0) if s.family == family and s.index == index)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    return spec, episode_layout(spec), fig, axes
