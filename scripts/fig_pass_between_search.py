@@ -15,15 +15,11 @@ import argparse
 import sys
 from pathlib import Path
 
-import matplotlib
 import numpy as np
-
-matplotlib.use("Agg")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
-import eval as _eval  # noqa: E402, F401  (registers the mpc method)
 from figures import draw_bodies, finish_side_by_side, run_path, side_by_side_episode, start_mpc  # noqa: E402
 
 from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402

@@ -1,9 +1,14 @@
-"""Shared finishing of the world-frame comparison figures (`fig_*.py` scripts)."""
+"""Shared parts of the world-frame comparison figures (`fig_*.py` scripts): importing it selects
+matplotlib's file backend and registers the mpc method (`scripts/eval.py`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
+
+matplotlib.use("Agg")
+import eval as _eval  # noqa: F401  (registers the mpc method)
 import matplotlib.pyplot as plt
 from matplotlib.transforms import Affine2D
 
@@ -26,8 +31,7 @@ def finish_side_by_side(fig: plt.Figure, axes, title: str, out: str, dpi: int) -
 
 
 def start_mpc(family: str, layout, config) -> tuple[RecastNavEnv, object, dict, dict]:
-    """A fresh environment of `family` reset to `layout` and RECAST-MPC at `config` reset on it
-    (the caller's script must have imported `eval`, which registers the method)."""
+    """A fresh environment of `family` reset to `layout` and RECAST-MPC at `config` reset on it."""
     env = RecastNavEnv(family)
     method = make_method("mpc", config=config)
     obs, info = env.reset(options={"layout": layout})
