@@ -23,19 +23,16 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
-from figures import draw_bodies, finish_side_by_side, run_path, side_by_side_episode, start_mpc  # noqa: E402
+from figures import compare_runs, draw_bodies, finish_side_by_side  # noqa: E402
 
 from envs.robot import FOOTPRINT_RADIUS  # noqa: E402
-from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
 
 
 def main(out: str, family: str = "warehouse", index: int = 11) -> Path:
-    spec, layout, fig, axes = side_by_side_episode(family, index)
+    layout, fig, runs = compare_runs(family, index, "instruction_keep_away")
     ins = layout.instruction
     named = dataclasses.replace(layout, bodies=tuple(layout.body_named(n) for n in ins.objects)).footprints()
-    for ax, on in zip(axes, (False, True), strict=True):
-        path, m = run_path(*start_mpc(spec.family, layout, NavigatorConfig(instruction_keep_away=on)))
-        path = np.array(path)
+    for ax, on, path, m in runs:
         lo, hi = path.min(0) - 2.0, path.max(0) + 2.0
         xs, ys = np.meshgrid(np.linspace(lo[0], hi[0], 300), np.linspace(lo[1], hi[1], 300))
         sdf = named.sdf(np.stack([xs.ravel(), ys.ravel()], 1)).reshape(xs.shape)
@@ -55,7 +52,7 @@ def main(out: str, family: str = "warehouse", index: int = 11) -> Path:
         ax.set_title(f"{'with' if on else 'without'} the instruction's class: {kept}, success {m['success']}")
         ax.set_xlabel("x (m)")
     title = f'{family} {index}: "{ins.text}" (shaded: centre within {ins.distance} m + the footprint radius)'
-    return finish_side_by_side(fig, axes, title, out, dpi=100)
+    return finish_side_by_side(fig, [r[0] for r in runs], title, out, dpi=100)
 
 
 if __name__ == "__main__":

@@ -20,18 +20,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
-from figures import draw_bodies, finish_side_by_side, run_path, side_by_side_episode, start_mpc  # noqa: E402
-
-from recast_policy.runtime.navigator import NavigatorConfig  # noqa: E402
+from figures import compare_runs, draw_bodies, finish_side_by_side  # noqa: E402
 
 
 def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
-    spec, layout, fig, axes = side_by_side_episode(family, index)
+    layout, fig, runs = compare_runs(family, index, "seek_named")
     ins = layout.instruction
     a, b = (layout.body_named(n) for n in ins.objects)
-    for ax, seek in zip(axes, (False, True), strict=True):
-        path, m = run_path(*start_mpc(spec.family, layout, NavigatorConfig(seek_named=seek)))
-        path = np.array(path)
+    for ax, seek, path, m in runs:
         draw_bodies(ax, layout, ins.objects)
         ax.plot([a.x, b.x], [a.y, b.y], "r--", lw=1, label="between the pair")
         ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
@@ -45,6 +41,7 @@ def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
         verdict = "passed between" if m["compliant"] else "never passed between"
         ax.set_title(f"{'with' if seek else 'without'} the search: {verdict}, success {m['success']}")
         ax.set_xlabel("x (m)")
+    axes = [r[0] for r in runs]
     return finish_side_by_side(fig, axes, f'{family} {index}: "{ins.text}"', out, dpi=100)
 
 
