@@ -22,6 +22,7 @@ from envs.layout import SceneLayout
 from envs.methods import make_method
 from envs.nav_env import RecastNavEnv
 from envs.scenes import SPECS, generate
+from envs.stats import wilson_interval
 
 __all__ = [
     "FROZEN",
@@ -270,7 +271,16 @@ def _block(recs: list[dict]) -> dict:
         "min_person_dist": _mean([r["min_person_dist"] for r in recs]),
         "env_steps_per_s_median": float(np.median(rates)),
         "env_steps_per_s_p5": float(np.percentile(rates, 5)),
+        # 95 % Wilson intervals, in percent (`envs.stats`): one episode of 85 is 1.2 points.
+        "SR_ci95": _ci([r["success"] for r in recs]),
+        "CR_ci95": _ci([r["collision"] for r in recs]),
+        "compliance_ci95": _ci([r["compliant"] for r in ins]) if ins else None,
     }
+
+
+def _ci(outcomes: list[bool]) -> list[float]:
+    lo, hi = wilson_interval(int(sum(bool(x) for x in outcomes)), len(outcomes))
+    return [100.0 * lo, 100.0 * hi]
 
 
 def summarize(method: str, suite: str, offset: int, recs: list[dict], suite_hash_value: str) -> dict:
@@ -310,4 +320,12 @@ def summary_markdown(summary: dict) -> str:
     ]
     for name, block in [*summary["per_scene"].items(), ("overall", summary["overall"])]:
         lines.append(f"| {name} | " + " | ".join(fmt(block.get(c)) for c in cols) + " |")
+    overall = summary["overall"]
+    ci = [
+        f"{key} [{overall[f'{key}_ci95'][0]:.1f}, {overall[f'{key}_ci95'][1]:.1f}]"
+        for key in ("SR", "CR", "compliance")
+        if overall.get(f"{key}_ci95") is not None
+    ]
+    if ci:
+        lines += ["", "95 % Wilson intervals, overall: " + ", ".join(ci) + "."]
     return "\n".join(lines) + "\n"

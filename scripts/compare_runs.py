@@ -1,0 +1,101 @@
+"""Compare two evaluation runs on the same episodes, paired (`envs.stats`).
+
+    python scripts/compare_runs.py A B [--out FILE]
+
+A and B are `scripts/eval.py` output folders or their `episodes.jsonl` files. Episodes are
+paired by (suite, offset, family, index); only episodes both runs hold count. For success,
+collision and compliance (instructed episodes only) it prints how many episodes each run alone
+got, the exact McNemar p-value of the difference and the rates with their 95 % Wilson
+intervals, then every episode whose outcome changed. A p-value well above 0.05 says the two
+runs differ by no more than the churn of flipped episodes would give by chance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from envs.stats import paired_count, wilson_interval
+
+OUTCOMES = (("success", "SR"), ("collision", "CR"), ("compliant", "compliance"))
+
+
+def load(path: str) -> dict[tuple, dict]:
+    """Records of a run (folder or episodes.jsonl) by (suite, offset, family, index)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "episodes.jsonl"
+    if not p.is_file():
+        raise FileNotFoundError(f"compare_runs: no episodes.jsonl at {path}")
+    out: dict[tuple, dict] = {}
+    for n, line in enumerate(p.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            r = json.loads(line)
+            key = (r["suite"], r["offset"], r["family"], r["index"])
+        except (json.JSONDecodeError, KeyError) as e:
+            raise ValueError(f"compare_runs: {p}, line {n} is not an episode record ({e})") from e
+        out[key] = r
+    return out
+
+
+def _interval(k: int, n: int) -> str:
+    lo, hi = wilson_interval(k, n)
+    return f"[{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
+def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
+    """The markdown report of runs a and b (records by key, `load`)."""
+    keys = sorted(set(a) & set(b))
+    if not keys:
+        raise ValueError("compare_runs: the two runs share no episode")
+    lines = [
+        f"{len(keys)} paired episodes.",
+        "",
+        "| outcome | episodes | A | B | A only | B only | McNemar p | A 95 % | B 95 % |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for field, name in OUTCOMES:
+        ks = [k for k in keys if a[k].get(field) is not None and b[k].get(field) is not None]
+        pc = paired_count([a[k][field] for k in ks], [b[k][field] for k in ks])
+        n = pc.n
+        if n == 0:
+            continue
+        ka, kb = pc.both + pc.a_only, pc.both + pc.b_only
+        lines.append(
+            f"| {name} | {n} | {100 * ka / n:.1f} | {100 * kb / n:.1f} | {pc.a_only} | {pc.b_only} | "
+            f"{pc.p_value:.3f} | {_interval(ka, n)} | {_interval(kb, n)} |"
+        )
+    lines += ["", "Changed episodes (A -> B):", ""]
+    for k in keys:
+        diffs = [
+            f"{name} {a[k].get(field)} -> {b[k].get(field)}"
+            for field, name in OUTCOMES
+            if a[k].get(field) != b[k].get(field)
+        ]
+        if diffs:
+            ins = a[k].get("instruction") or "none"
+            lines.append(f"- {k[2]} {k[3]} (offset {k[1]}, {ins}): " + "; ".join(diffs))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> str:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("a", help="run A: an eval.py output folder or its episodes.jsonl")
+    ap.add_argument("b", help="run B, the same")
+    ap.add_argument("--out", help="also write the report to this file")
+    args = ap.parse_args(argv)
+    report = compare(load(args.a), load(args.b))
+    if args.out:
+        Path(args.out).write_text(report)
+    return report
+
+
+if __name__ == "__main__":
+    try:
+        sys.stdout.write(main())
+    except (FileNotFoundError, ValueError) as e:
+        sys.exit(str(e))
