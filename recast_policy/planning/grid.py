@@ -49,6 +49,7 @@ __all__ = [
     "depth_obstacles",
     "dilate",
     "merge_maps",
+    "select_memory",
     "transport_grid",
     "with_memory",
     "with_zones",
@@ -423,6 +424,47 @@ def build_cost_grid(
     if margin is not None:
         margin &= ~blocked
     return CostGrid(score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma, margin)
+
+
+MEMORY_MODES = ("all", "blocked", "near", "clear")
+
+
+def select_memory(
+    state: torch.Tensor,
+    score: torch.Tensor,
+    mode: str,
+    bev: BEVConfig,
+    *,
+    near_radius: float = 1.0,
+    clear_score: float = 0.8,
+) -> torch.Tensor:
+    """Which remembered cells (`RouteMemory.body_layers`: 0 unknown, 1 free, 2 blocked) may
+    fill the grid (`with_memory`); the others become unknown (0).
+
+    "all": every one; "blocked": the blocked cells only (remembered walls and forbidden ground
+    beside and behind the view, none of the remembered free ground); "near": the blocked cells
+    within `near_radius` m of the robot's centre (the strip beside the footprint that the
+    forward camera never sees while it drives past a door jamb); "clear": the blocked cells
+    and the free ones remembered with score >= `clear_score` (a 0.2 m memory cell that is
+    partly forbidden ground keeps the mean of its fine cells' scores and may be free)."""
+    check_shape(state, "state", 2, (bev.nx, bev.ny))
+    check_shape(score, "score", 2, (bev.nx, bev.ny))
+    if mode not in MEMORY_MODES:
+        raise ValueError(f"select_memory: mode must be one of {MEMORY_MODES}, got {mode!r}")
+    if not (near_radius >= 0 and 0.0 <= clear_score <= 1.0):
+        raise ValueError(
+            "select_memory: need near_radius >= 0 and clear_score in [0, 1], "
+            f"got {near_radius}, {clear_score}"
+        )
+    unknown = torch.zeros_like(state)
+    if mode == "all":
+        return state
+    if mode == "blocked":
+        return torch.where(state == 2, state, unknown)
+    if mode == "near":
+        near = torch.linalg.norm(bev_cell_centres(bev, torch.float32), dim=-1) <= near_radius
+        return torch.where((state == 2) & near, state, unknown)
+    return torch.where((state == 2) | ((state == 1) & (score >= clear_score)), state, unknown)
 
 
 def with_memory(

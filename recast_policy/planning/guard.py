@@ -36,6 +36,11 @@ collisions with people:
 * this version only below `still_speed` 0.15 m/s (the default when enabled): 63.5 / 68.2 /
   75.0, 137.
 
+Measured again at session 10's defaults (`--set guard.enabled=true --set track_every_step=true`,
+docs/results/dynanav85/mpc_guard_track.*): 65.9 / 67.1 / 82.8 against 69.4 / 71.8 / 90.6, 138
+collisions with people against 162 (paired: SR 4 episodes won, 7 lost; CR 8 better, 4 worse,
+McNemar p = 0.39; compliance 2 won, 7 lost).
+
 It lowers the number of collisions with people by 10-15% but not the share of episodes with
 one, and its escapes cost compliance: onto forbidden terrain beside or behind the robot that
 no grid cell holds, toward people a yield instruction gives way to (capped since), and past

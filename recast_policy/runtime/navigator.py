@@ -55,6 +55,7 @@ from recast_policy.planning import (
     build_cost_grid,
     depth_ground,
     depth_obstacles,
+    select_memory,
     with_memory,
     with_zones,
 )
@@ -213,13 +214,27 @@ class NavigatorConfig:
     """Metres: two remembered members farther apart than this are not one pair."""
     memory_in_grid: str = "off"
     """What of the route memory fills the MPC grid's unknown cells (beside and behind the
-    camera's view, its blind strip; needs `route`): "off"; "semantic", only the cells the map
-    itself blocked (keep-away zones, obstacle holes, forbidden ground), so the robot does not
-    cut into them once they leave the view; "all", every remembered cell, free and blocked.
-    Measured on dynanav85 (suite 7094f5739af51aff), SR / compliance: "off" 61.2 / 71.9,
-    "semantic" 56.5 / 68.8, "all" 45.9 / 76.6 (an earlier build, "off" 63.5 / 68.8 then). With
-    "all" the memory's 0.2 m cells next to racks and walls block the rotation sweep and the
-    robot backs off again and again in aisles; "semantic" gained nothing either. Off."""
+    camera's view, its blind strip; needs `route`; `select_memory`): "off"; "semantic", only
+    the cells the map itself blocked (keep-away zones, obstacle holes, forbidden ground);
+    "blocked", every remembered blocked cell; "near", the blocked cells within
+    `memory_near_radius` of the robot; "clear", the blocked cells and the free ones remembered
+    with score >= `memory_clear_score`; "all", every remembered cell, free and blocked.
+    Measured on an early draft of the suite (7094f5739af51aff), SR / compliance: "off" 61.2 /
+    71.9, "semantic" 56.5 / 68.8, "all" 45.9 / 76.6. Measured again on the frozen dynanav85
+    (offset 0, session 10, `--set memory_in_grid=...`), SR / CR / compliance and contacts with
+    static obstacles, against "off" 69.4 / 71.8 / 90.6 and 39 contacts (in 8 episodes, mostly
+    hospital door jambs beside the camera's view): "all" 68.2 / 67.1 / 87.5, 2; "blocked"
+    67.1 / 68.2 / 85.9, 0; "near" 69.4 / 68.2 / 82.8, 2; "clear" 64.7 / 61.2 / 85.9, 3 (CR
+    12 episodes better, 3 worse: McNemar p = 0.035; SR p = 0.34). Every mode all but ends the
+    contacts, but none gains SR and each loses compliance at offset 0 (no loss significant
+    alone: `scripts/compare_runs.py`). "near" at the held-out offset 1: 65.9 / 60.0 / 89.1
+    and 8 contacts against 68.2 / 63.5 / 82.8 and 28; over both offsets 67.6 / 64.1 / 85.9
+    against 68.8 / 67.6 / 86.7. It stays off: no gain in SR, the target furthest from
+    chance, and the contacts it ends touch 8 of 85 episodes at offset 0."""
+    memory_near_radius: float = 1.0
+    """Metres: the reach of `memory_in_grid="near"`."""
+    memory_clear_score: float = 0.8
+    """The least remembered score of a free cell `memory_in_grid="clear"` recalls."""
     people: TrackerConfig | None = field(default_factory=TrackerConfig)
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
@@ -242,9 +257,15 @@ class NavigatorConfig:
     camera does not look, so the instruction's heading and gap guidance would be lost)."""
 
     def __post_init__(self) -> None:
-        if self.memory_in_grid not in ("off", "semantic", "all"):
+        if self.memory_in_grid not in ("off", "semantic", "blocked", "near", "clear", "all"):
             raise ValueError(
-                f"memory_in_grid must be 'off', 'semantic' or 'all', got {self.memory_in_grid!r}"
+                "memory_in_grid must be 'off', 'semantic', 'blocked', 'near', 'clear' or 'all', "
+                f"got {self.memory_in_grid!r}"
+            )
+        if not (self.memory_near_radius >= 0 and 0.0 <= self.memory_clear_score <= 1.0):
+            raise ValueError(
+                "memory_near_radius must be >= 0 and memory_clear_score in [0, 1], got "
+                f"{self.memory_near_radius}, {self.memory_clear_score}"
             )
         if not 0.0 <= self.seek_stand < self.seek_look:
             raise ValueError(
@@ -614,6 +635,15 @@ class RecastMPCNavigator:
                 state, score = self.memory.body_layers(
                     np.asarray(frame.pose, float), semantic_only=cfg.memory_in_grid == "semantic"
                 )
+                if cfg.memory_in_grid != "semantic":
+                    state = select_memory(
+                        state,
+                        score,
+                        cfg.memory_in_grid,
+                        cfg.acmap.bev,
+                        near_radius=cfg.memory_near_radius,
+                        clear_score=cfg.memory_clear_score,
+                    )
                 grid = with_memory(grid, state, score, keep_clear=_footprint_zone(cfg))
                 self.record.grid = grid
             times["route"] = _ms(t)

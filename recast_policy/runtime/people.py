@@ -36,7 +36,11 @@ class TrackerConfig:
     max_speed: float = 2.0
     """m/s: velocity estimates are clamped to this (a mismatch is not a sprint)."""
     max_unseen: float = 1.0
-    """Seconds a track survives unseen (predicted forward) before it is dropped."""
+    """Seconds a track survives unseen (predicted forward) before it is dropped. At 2.0 on the
+    frozen dynanav85 (offset 0, session 10's defaults otherwise; docs/results/dynanav85/
+    mpc_unseen2.*) SR / CR / compliance 69.4 / 67.1 / 84.4 against 69.4 / 71.8 / 90.6: four
+    instructions newly broken by a few centimetres (two keep-away grazes, a rug, a missed
+    pass-between), 156 collisions with people against 162."""
     merge_distance: float = 0.0
     """Metres: of two tracks closer than this (two people's 0.25 m bodies would overlap) the
     younger is dropped: a person whose box was split or cut at the image edge, not two. 0 (the

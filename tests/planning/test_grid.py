@@ -16,6 +16,7 @@ from recast_policy.planning import (
     depth_obstacles,
     dilate,
     merge_maps,
+    select_memory,
     transport_grid,
     with_zones,
 )
@@ -260,3 +261,34 @@ def test_zones_bad_inputs():
         with_zones(grid, torch.zeros(2, 2), torch.zeros(1))
     with pytest.raises(ValueError, match="NaN"):
         with_zones(grid, torch.tensor([[math.nan, 0.0]]), torch.ones(1))
+
+
+@given(st.integers(0, 10_000), st.floats(0.0, 3.0), st.floats(0.0, 1.0))
+def test_memory_selection_only_forgets_cells_and_keeps_what_its_mode_names(seed, radius, threshold):
+    g = torch.Generator().manual_seed(seed)
+    state = torch.randint(0, 3, (NX, NY), generator=g, dtype=torch.int8)
+    score = torch.rand(NX, NY, generator=g)
+    dist = torch.linalg.norm(CELLS, dim=-1)
+    out = {
+        m: select_memory(state, score, m, BEV, near_radius=radius, clear_score=threshold)
+        for m in ("all", "blocked", "near", "clear")
+    }
+    assert torch.equal(out["all"], state)
+    for o in out.values():
+        assert o.dtype == state.dtype and bool(((o == state) | (o == 0)).all())  # never invents
+    assert torch.equal(out["blocked"] == 2, state == 2) and not bool((out["blocked"] == 1).any())
+    assert torch.equal(out["near"] == 2, (state == 2) & (dist <= radius))
+    assert torch.equal(out["clear"] == 2, state == 2)
+    assert torch.equal(out["clear"] == 1, (state == 1) & (score >= threshold))
+
+
+def test_memory_selection_rejects_bad_modes_and_settings():
+    state, score = torch.zeros(NX, NY, dtype=torch.int8), torch.zeros(NX, NY)
+    with pytest.raises(ValueError, match="mode must be one of"):
+        select_memory(state, score, "semantic", BEV)
+    with pytest.raises(ValueError, match="near_radius >= 0"):
+        select_memory(state, score, "near", BEV, near_radius=-1.0)
+    with pytest.raises(ValueError, match="clear_score in"):
+        select_memory(state, score, "clear", BEV, clear_score=1.5)
+    with pytest.raises(ValueError, match="state"):
+        select_memory(state[:-1], score, "all", BEV)

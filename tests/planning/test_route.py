@@ -170,6 +170,12 @@ def test_navigator_config_names_a_bad_memory_mode():
 
     with pytest.raises(ValueError, match="memory_in_grid"):
         NavigatorConfig(memory_in_grid="sometimes")
+    with pytest.raises(ValueError, match="memory_near_radius"):
+        NavigatorConfig(memory_in_grid="near", memory_near_radius=-0.5)
+    with pytest.raises(ValueError, match="memory_clear_score"):
+        NavigatorConfig(memory_in_grid="clear", memory_clear_score=2.0)
+    for mode in ("off", "semantic", "blocked", "near", "clear", "all"):
+        assert NavigatorConfig(memory_in_grid=mode).memory_in_grid == mode
 
 
 def test_free_at_answers_in_the_body_frame_of_any_pose():
