@@ -243,6 +243,27 @@ def _write_video(path: str, frames: list[np.ndarray], fps: int = 10) -> None:
     out.release()
 
 
+def load_records(path: str | Path) -> dict[tuple, dict]:
+    """The episode records of a run (an eval output folder or its episodes.jsonl) by (suite,
+    offset, family, index)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "episodes.jsonl"
+    if not p.is_file():
+        raise FileNotFoundError(f"no episodes.jsonl at {path}")
+    out: dict[tuple, dict] = {}
+    for n, line in enumerate(p.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            r = json.loads(line)
+            key = (r["suite"], r["offset"], r["family"], r["index"])
+        except (json.JSONDecodeError, KeyError) as e:
+            raise ValueError(f"{p}, line {n} is not an episode record ({e})") from e
+        out[key] = r
+    return out
+
+
 def _mean(xs: list[float]) -> float | None:
     xs = [x for x in xs if x is not None]
     return float(np.mean(xs)) if xs else None

@@ -13,33 +13,16 @@ runs differ by no more than the churn of flipped episodes would give by chance.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
+from envs.protocol import load_records
 from envs.stats import paired_count, wilson_interval
 
 OUTCOMES = (("success", "SR"), ("collision", "CR"), ("compliant", "compliance"))
 
 
-def load(path: str) -> dict[tuple, dict]:
-    """Records of a run (folder or episodes.jsonl) by (suite, offset, family, index)."""
-    p = Path(path)
-    if p.is_dir():
-        p = p / "episodes.jsonl"
-    if not p.is_file():
-        raise FileNotFoundError(f"compare_runs: no episodes.jsonl at {path}")
-    out: dict[tuple, dict] = {}
-    for n, line in enumerate(p.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            r = json.loads(line)
-            key = (r["suite"], r["offset"], r["family"], r["index"])
-        except (json.JSONDecodeError, KeyError) as e:
-            raise ValueError(f"compare_runs: {p}, line {n} is not an episode record ({e})") from e
-        out[key] = r
-    return out
+load = load_records  # records of a run (folder or episodes.jsonl) by (suite, offset, family, index)
 
 
 def _interval(k: int, n: int) -> str:

@@ -24,18 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from envs.geometry import segment_blocked
-from envs.protocol import episode_layout, suite_episodes
+from envs.protocol import episode_layout, load_records, suite_episodes
 from envs.robot import FOOTPRINT_RADIUS
 from envs.scenes import INSTRUCTION_KINDS
 
 
 def _records(d: str, offset: int) -> dict[tuple[str, int], dict]:
-    out = {}
-    for line in (Path(d) / "episodes.jsonl").read_text().splitlines():
-        r = json.loads(line)
-        if r["offset"] == offset:
-            out[(r["family"], r["index"])] = r
-    return out
+    return {(k[2], k[3]): r for k, r in load_records(Path(d) / "episodes.jsonl").items() if k[1] == offset}
 
 
 def _dist(xs: list[float]) -> dict[str, float]:
