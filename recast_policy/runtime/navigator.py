@@ -225,7 +225,9 @@ class NavigatorConfig:
     static obstacles, against "off" 69.4 / 71.8 / 90.6 and 39 contacts (in 8 episodes, mostly
     hospital door jambs beside the camera's view): "all" 68.2 / 67.1 / 87.5, 2; "blocked"
     67.1 / 68.2 / 85.9, 0; "near" 69.4 / 68.2 / 82.8, 2; "clear" 64.7 / 61.2 / 85.9, 3 (CR
-    12 episodes better, 3 worse: McNemar p = 0.035; SR p = 0.34). Every mode all but ends the
+    12 episodes better, 3 worse: McNemar p = 0.035; SR p = 0.34; at the held-out offset 1 it
+    is 64.7 / 63.5 / 84.4 against 68.2 / 63.5 / 82.8, CR 9 better and 9 worse: the offset-0
+    gain was chance among the 18 comparisons of this sweep). Every mode all but ends the
     contacts, but none gains SR and each loses compliance at offset 0 (no loss significant
     alone: `scripts/compare_runs.py`). "near" at the held-out offset 1: 65.9 / 60.0 / 89.1
     and 8 contacts against 68.2 / 63.5 / 82.8 and 28; over both offsets 67.6 / 64.1 / 85.9
