@@ -23,7 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
-from figures import compare_runs, draw_bodies, finish_side_by_side  # noqa: E402
+from figures import compare_runs, draw_bodies, draw_start_goal, finish_side_by_side, frame_panel  # noqa: E402
 
 from envs.robot import FOOTPRINT_RADIUS  # noqa: E402
 
@@ -43,14 +43,10 @@ def main(out: str, family: str = "warehouse", index: int = 11) -> Path:
         ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
         where = m["violation"]["where"] if m["violation"] is not None else ([], [])
         ax.plot(*where, "rx", ms=10, mew=2, label="first broken")
-        ax.plot(*layout.start[:2], "ko", ms=6, label="start")
-        ax.plot(*layout.goal, "y*", ms=14, mec="k", label="goal")
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal")
+        draw_start_goal(ax, layout)
+        frame_panel(ax, lo, hi)
         kept = "kept" if m["compliant"] else f"broken at t = {m['violation']['t']:.1f} s"
         ax.set_title(f"{'with' if on else 'without'} the instruction's class: {kept}, success {m['success']}")
-        ax.set_xlabel("x (m)")
     title = f'{family} {index}: "{ins.text}" (shaded: centre within {ins.distance} m + the footprint radius)'
     return finish_side_by_side(fig, [r[0] for r in runs], title, out, dpi=100)
 

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
 import eval as _eval  # noqa: E402, F401  (registers the mpc method)
-from figures import finish_side_by_side, start_mpc  # noqa: E402
+from figures import finish_side_by_side, frame_panel, start_mpc  # noqa: E402
 
 from envs.protocol import episode_layout, suite_episodes  # noqa: E402
 from envs.robot import FOOTPRINT_RADIUS  # noqa: E402
@@ -69,11 +69,8 @@ def main(steps: int, out: str) -> Path:
         ax.plot(pose[0], pose[1], "g^", ms=9, label="robot")
         for y in (y_wall, -y_wall):
             ax.axhline(y, c="k", lw=2)
-        ax.set_xlim(cart.x - 4.5, cart.x + 3.5)
-        ax.set_ylim(-2.0, 2.0)
-        ax.set_aspect("equal")
+        frame_panel(ax, (cart.x - 4.5, -2.0), (cart.x + 3.5, 2.0))
         ax.set_title("one disc (session 6)" if not surface else "from the object's surface")
-        ax.set_xlabel("x (m)")
     return finish_side_by_side(
         fig, axes, f'hospital 1: "{ins.text}", the remembered zone after {steps * 0.1:.1f} s', out, dpi=110
     )

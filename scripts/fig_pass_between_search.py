@@ -20,7 +20,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
-from figures import compare_runs, draw_bodies, finish_side_by_side  # noqa: E402
+from figures import compare_runs, draw_bodies, draw_start_goal, finish_side_by_side, frame_panel  # noqa: E402
 
 
 def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
@@ -31,16 +31,10 @@ def main(out: str, family: str = "outdoor", index: int = 6) -> Path:
         draw_bodies(ax, layout, ins.objects)
         ax.plot([a.x, b.x], [a.y, b.y], "r--", lw=1, label="between the pair")
         ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
-        ax.plot(*layout.start[:2], "ko", ms=6, label="start")
-        ax.plot(*layout.goal, "y*", ms=14, mec="k", label="goal")
-        lo = np.minimum(path.min(0), [a.x, a.y]) - 2.0
-        hi = np.maximum(path.max(0), [a.x, a.y]) + 2.0
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal")
+        draw_start_goal(ax, layout)
+        frame_panel(ax, np.minimum(path.min(0), [a.x, a.y]) - 2.0, np.maximum(path.max(0), [a.x, a.y]) + 2.0)
         verdict = "passed between" if m["compliant"] else "never passed between"
         ax.set_title(f"{'with' if seek else 'without'} the search: {verdict}, success {m['success']}")
-        ax.set_xlabel("x (m)")
     axes = [r[0] for r in runs]
     return finish_side_by_side(fig, axes, f'{family} {index}: "{ins.text}"', out, dpi=100)
 

@@ -51,6 +51,20 @@ def draw_bodies(ax: plt.Axes, layout, highlight: tuple[str, ...]) -> None:
         ax.add_patch(patch)
 
 
+def draw_start_goal(ax: plt.Axes, layout) -> None:
+    """The episode's start (black dot) and goal (yellow star)."""
+    ax.plot(*layout.start[:2], "ko", ms=6, label="start")
+    ax.plot(*layout.goal, "y*", ms=14, mec="k", label="goal")
+
+
+def frame_panel(ax: plt.Axes, lo, hi) -> None:
+    """A world-frame panel over [lo, hi] (x, y), metres, at equal scale."""
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+
+
 def run_path(env, method, obs: dict, info: dict) -> tuple[list[tuple[float, float]], dict]:
     """Drive `method` to the episode's end: the robot's (x, y) path and the episode metrics."""
     path, done = [(env.state.x, env.state.y)], False
