@@ -121,11 +121,8 @@ class RouteConfig:
     image-space smoothing (Eq. 1, `sigma_terrain_px`) spans more ground the farther a pixel
     looks, so a 1.2 m door seen obliquely from 3 m scores below tau across its whole width; the
     memory then walls the robot in, and a robot with no route aims at the goal's bearing, into
-    a wall (traced in hospital 8 of dynanav85: no route for 15 s, twice; with the recovery it
-    leaves the start room at 29 s instead of never). The MPC's grid still blocks what the
-    current map blocks. Measured on dynanav85 (SR / CR / compliance), offset 0: 69.4 / 72.9 /
-    90.6 against 69.4 / 71.8 / 90.6 without (one episode's CR differs); held-out offset 1:
-    69.4 / 64.7 / 82.8 against 68.2 / 63.5 / 82.8 (7 episodes differ, none significantly)."""
+    a wall (traced in hospital 8 of dynanav85: no route for 15 s, twice). The MPC's grid still
+    blocks what the current map blocks."""
     view_distance: float = 1.5
     """The route point this far (m of path) ahead aims the view and rotation rules."""
     blocked_slope: float = 3.0
@@ -301,26 +298,24 @@ class RouteMemory:
         flat = ij[:, 0] * self.n + ij[:, 1]
         blk = blocked.reshape(-1).numpy().astype(np.float64)[obs][ok]
         cst = np.nan_to_num(cost.reshape(-1).numpy().astype(np.float64)[obs][ok], nan=1.0).clip(0.0, 1.0)
-        # Per world cell written: how many fine cells fell in it (one bincount over the whole
-        # grid is cheaper than sorting the cells to group them), then their blocked and cost
-        # sums over the written cells only.
+        # Per world cell written: how many fine cells fell in it, and their blocked and cost sums
+        # (bincount over the whole grid is cheaper than sorting the cells to group them).
         size = self.n * self.n
         cnt_all = np.bincount(flat, minlength=size)
         uniq = np.flatnonzero(cnt_all)
         cnt = cnt_all[uniq]
-        inv = np.searchsorted(uniq, flat)  # each fine cell's position in `uniq`: short sums
-        share = np.bincount(inv, weights=blk, minlength=len(uniq)) / cnt
-        mean_cost = np.bincount(inv, weights=cst, minlength=len(uniq)) / cnt
+        share = np.bincount(flat, weights=blk, minlength=size)[uniq] / cnt
+        mean_cost = np.bincount(flat, weights=cst, minlength=size)[uniq] / cnt
         state = self.state.reshape(-1)
         state[uniq] = np.where(share >= self.cfg.blocked_share, BLOCKED, FREE)
         self.cost.reshape(-1)[uniq] = mean_cost
         if semantic is not None:
             sem = semantic.reshape(-1).numpy().astype(np.float64)[obs][ok]
-            sem_share = np.bincount(inv, weights=sem, minlength=len(uniq)) / cnt
+            sem_share = np.bincount(flat, weights=sem, minlength=size)[uniq] / cnt
             self.semantic.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
             if obstacles is not None:
                 sem = sem * ~obstacles.reshape(-1).numpy().astype(bool)[obs][ok]
-                sem_share = np.bincount(inv, weights=sem, minlength=len(uniq)) / cnt
+                sem_share = np.bincount(flat, weights=sem, minlength=size)[uniq] / cnt
             self.score_only.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
         self._lo = np.minimum(self._lo, ij.min(0))
         self._hi = np.maximum(self._hi, ij.max(0))
