@@ -115,14 +115,6 @@ class RouteConfig:
     there; inflated walls may claim its cell when it hugs one)."""
     goal_radius: float = 0.3
     """Cells within this distance (m) of the goal are passable (a goal next to furniture)."""
-    enclosed_recovery: bool = True
-    """When no route exists, ask once more with the cells blocked by the map's score alone
-    (M_score,cur below tau with no depth obstacle: `score_only`) counted as never seen. M^T's
-    image-space smoothing (Eq. 1, `sigma_terrain_px`) spans more ground the farther a pixel
-    looks, so a 1.2 m door seen obliquely from 3 m scores below tau across its whole width; the
-    memory then walls the robot in, and a robot with no route aims at the goal's bearing, into
-    a wall (traced in hospital 8 of dynanav85: no route for 15 s, twice). The MPC's grid still
-    blocks what the current map blocks."""
     view_distance: float = 1.5
     """The route point this far (m of path) ahead aims the view and rotation rules."""
     blocked_slope: float = 3.0
@@ -225,8 +217,6 @@ class RouteMemory:
         self.semantic = np.zeros((self.n, self.n), bool)
         """Blocked by the map itself (an obstacle hole, a keep-away zone, forbidden ground), not
         by a depth obstacle."""
-        self.score_only = np.zeros((self.n, self.n), bool)
-        """Blocked by the map's score on ground no depth obstacle covers (`update(obstacles=)`)."""
         self._lo = np.array([self.n, self.n])
         self._hi = np.array([-1, -1])
 
@@ -255,7 +245,6 @@ class RouteMemory:
         cost: torch.Tensor,
         people: np.ndarray | None = None,
         semantic: torch.Tensor | None = None,
-        obstacles: torch.Tensor | None = None,
     ) -> int:
         """Record one frame.
 
@@ -268,8 +257,6 @@ class RouteMemory:
             people: (P, 2) body-frame ground points of detected people (nothing recorded near).
             semantic: optional (nx, ny) bool body-frame cells blocked by the map itself (not by
                 depth), recorded as `semantic` with the same share rule.
-            obstacles: optional (nx, ny) bool body-frame depth-obstacle cells: `semantic`
-                cells outside them are recorded as `score_only` (same share rule).
         Returns:
             the number of world cells written.
         """
@@ -313,10 +300,6 @@ class RouteMemory:
             sem = semantic.reshape(-1).numpy().astype(np.float64)[obs][ok]
             sem_share = np.bincount(flat, weights=sem, minlength=size)[uniq] / cnt
             self.semantic.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
-            if obstacles is not None:
-                sem = sem * ~obstacles.reshape(-1).numpy().astype(bool)[obs][ok]
-                sem_share = np.bincount(flat, weights=sem, minlength=size)[uniq] / cnt
-            self.score_only.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
         self._lo = np.minimum(self._lo, ij.min(0))
         self._hi = np.maximum(self._hi, ij.max(0))
         return len(uniq)
@@ -363,7 +346,6 @@ class RouteMemory:
         goal_world: np.ndarray,
         fences: tuple[tuple[np.ndarray, np.ndarray], ...] = (),
         discs: tuple[tuple[np.ndarray, float], ...] = (),
-        ignore_score_only: bool = False,
     ) -> RouteGuide | None:
         """The cheapest route from the robot at world `pose` to `goal_world`, or None when the
         memory is empty, the robot or goal lies off the grid, or every way is blocked.
@@ -372,9 +354,7 @@ class RouteMemory:
         sides of a pair the instruction says to pass between, so the route cannot go round).
         `discs`: world (centre, radius) zones impassable for this route only (the keep-away
         zones the MPC grid blocks, `grid.with_zones`); a disc is shrunk to leave `free_radius`
-        around the robot, so a robot at a zone's edge can still route out of it.
-        `ignore_score_only`: cells blocked by the map's score alone (`score_only`) count as
-        never seen, for this route only (`RouteConfig.enclosed_recovery`)."""
+        around the robot, so a robot at a zone's edge can still route out of it."""
         cfg = self.cfg
         pose = np.asarray(pose, float)
         goal = np.asarray(goal_world, float).reshape(2)
@@ -388,8 +368,6 @@ class RouteMemory:
         hi = np.minimum(np.maximum.reduce([self._hi, r_ij, g_ij]) + m, self.n - 1)
         st = self.state[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
         cs = self.cost[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
-        if ignore_score_only:
-            st = np.where(self.score_only[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1], UNKNOWN, st)
         h, w = st.shape
         weight = np.where(st == FREE, 1.0 + cfg.cost_weight * cs, 1.0 + cfg.cost_weight * cfg.unknown_cost)
         passable = st != BLOCKED

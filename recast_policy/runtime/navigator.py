@@ -742,15 +742,7 @@ class RecastMPCNavigator:
         blocked = obstacles | (ground & (score_cur < thr))
         cost = 1.0 - score_cur.clamp(0.0, 1.0)
         pose = np.asarray(frame.pose, float)
-        self.memory.update(
-            pose,
-            observed,
-            blocked,
-            cost,
-            self._people,
-            semantic=ground & (score_cur < thr),
-            obstacles=obstacles,
-        )
+        self.memory.update(pose, observed, blocked, cost, self._people, semantic=ground & (score_cur < thr))
         goal_world = body_to_world(pose, np.array([[float(goal[0]), float(goal[1])]]))[0]
         target, fences, aimed = goal_world, (), True
         if self._gate is not None:
@@ -769,9 +761,6 @@ class RecastMPCNavigator:
             guide = self.memory.route(pose, goal_world, discs=discs)
         if guide is None and discs:
             guide = self.memory.route(pose, goal_world)  # no way round a zone: the MPC decides
-        if guide is None and self.memory.cfg.enclosed_recovery:
-            # Walled in by the map's score alone (a far door smoothed below tau): forget it.
-            guide = self.memory.route(pose, goal_world, discs=discs, ignore_score_only=True)
         self.record.route = guide
         if guide is None:
             return None

@@ -211,28 +211,3 @@ def test_the_clearance_cost_centres_the_route_in_a_door():
     assert abs(centred - 1.0) < abs(tight - 1.0) - 0.2, (tight, centred)
     with pytest.raises(ValueError, match="clearance"):
         RouteConfig(clearance=-1.0)
-
-
-def test_score_only_blocks_are_forgotten_only_on_request():
-    """`route(ignore_score_only=)`: a ring closed by the map's score alone (a far door scored
-    below tau) is passable for that route only; a ring a depth obstacle closes stays shut."""
-    mem = RouteMemory(RouteConfig(), BEV)
-    x, y = CELLS[..., 0], CELLS[..., 1]
-    observed = torch.ones(SHAPE, dtype=torch.bool)
-    ring = (torch.hypot(x - 6.0, y) > 0.8) & (torch.hypot(x - 6.0, y) < 1.3)
-    door = ring & (x < 6.0) & (y.abs() < 0.5)  # the ring's side facing the robot
-    wall = ring & ~door
-    mem.update(np.zeros(3), observed, ring, torch.zeros(SHAPE), semantic=ring, obstacles=wall)
-    assert mem.route(np.zeros(3), np.array([6.0, 0.0])) is None
-    guide = mem.route(np.zeros(3), np.array([6.0, 0.0]), ignore_score_only=True)
-    assert guide is not None
-    crossing = guide.path[np.abs(np.hypot(guide.path[:, 0] - 6.0, guide.path[:, 1]) - 1.05) < 0.2]
-    assert len(crossing) and np.all(crossing[:, 0] < 6.0) and np.all(np.abs(crossing[:, 1]) < 0.6)
-    ij = tuple(mem.index(np.array([4.95, 0.0])))
-    assert mem.state[ij] == BLOCKED and mem.score_only[ij]  # the memory itself is unchanged
-    # Without `obstacles` every semantic cell counts as score-only; with all of them depth
-    # obstacles, nothing does.
-    shut = RouteMemory(RouteConfig(), BEV)
-    shut.update(np.zeros(3), observed, ring, torch.zeros(SHAPE), semantic=ring, obstacles=ring)
-    assert not shut.score_only.any()
-    assert shut.route(np.zeros(3), np.array([6.0, 0.0]), ignore_score_only=True) is None
