@@ -109,7 +109,12 @@ class RouteConfig:
     blocked_share: float = 0.5
     """A world cell is blocked when this share of this frame's fine cells in it are blocked."""
     person_clearance: float = 1.0
-    """Nothing within this distance (m) of a detected person's ground point is recorded."""
+    """Nothing within this distance (m) of a detected person's ground point is recorded.
+    Known limit (session 11, `scripts/diag_route.py`): under a yield instruction a person's
+    M^C hole reaches about 2 m, and the ring between 1 and 2 m is remembered as blocked ground;
+    it walls the robot in (8 of the 11 dynanav85 episodes at offset 0 with a route outage of
+    5 s or more are yield episodes, all failed). Clearing each person's whole hole instead was
+    measured and not adopted (compliance 79.7 against 90.6)."""
     free_radius: float = 0.45
     """Cells within this distance (m) of the robot are passable for routing (the robot is
     there; inflated walls may claim its cell when it hugs one)."""
