@@ -1,4 +1,3 @@
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -11,17 +10,9 @@ from envs.layout import Body
 from envs.protocol import EpisodeSpec
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
 
-
-def _module():
-    sys.path.insert(0, str(ROOT / "scripts"))
-    spec = importlib.util.spec_from_file_location("diag_route", ROOT / "scripts" / "diag_route.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-MOD = _module()
+import diag_route as MOD  # noqa: E402
 
 
 @given(st.lists(st.booleans(), max_size=60), st.sampled_from([0.1, 0.5]))
