@@ -36,7 +36,7 @@ import torch.nn.functional as F
 from recast_policy.acmap._checks import check_finite, check_shape
 from recast_policy.acmap.bev import bev_cell_centres, rasterize_depth
 from recast_policy.acmap.camera import camera_rotation, lift_depth, pixel_centres
-from recast_policy.acmap.config import ACMapConfig, BEVConfig
+from recast_policy.acmap.config import ACMapConfig, BEVConfig, CameraConfig
 from recast_policy.geometry import se2_apply
 from recast_policy.planning.config import MPCConfig
 
@@ -48,6 +48,7 @@ __all__ = [
     "depth_ground",
     "depth_obstacles",
     "dilate",
+    "lift_depth_strided",
     "merge_maps",
     "select_memory",
     "transport_grid",
@@ -212,7 +213,12 @@ def dilate(mask: torch.Tensor, radius_cells: float) -> torch.Tensor:
 
 
 def depth_obstacles(
-    depth: torch.Tensor, acm: ACMapConfig, cfg: MPCConfig, *, shadows: bool = False
+    depth: torch.Tensor,
+    acm: ACMapConfig,
+    cfg: MPCConfig,
+    *,
+    shadows: bool = False,
+    lifted: tuple[torch.Tensor, torch.Tensor] | None = None,
 ) -> torch.Tensor:
     """Depth-lifted obstacle layer (B, nx, ny) bool in the frame's body frame.
 
@@ -229,37 +235,59 @@ def depth_obstacles(
     ground-plane projection already shadows it. Several times slower (a ray march per pixel),
     so it suits the pivot frame, lifted once per judge answer, more than the per-step current
     frame.
+
+    `lifted`: this depth's `lift_depth_strided` (the control step lifts the current frame once
+    for this layer and `depth_ground`); ignored with `shadows`.
     """
     cam, bev = acm.camera, acm.bev
     check_shape(depth, "depth", 3, (cam.height, cam.width))
     stride, min_height, max_height = cfg.depth_stride, cfg.depth_min_height, cfg.depth_max_height
     inflate = acm.robot_half_width + cfg.depth_margin
-    d = depth.to(torch.float32)
-    d = torch.where(torch.isfinite(d) & (d > 0), d, torch.full_like(d, _FAR_DEPTH))
     if shadows:
+        d = _valid_depth(depth)
         pts = lift_depth(d, cam)
         obstacle = (pts[..., 2] > min_height) & (pts[..., 2] < max_height)
         vals = torch.where(obstacle, 0.0, 1.0)
         grid, cov = rasterize_depth(vals, d, cam, bev, stride=stride, ground_tolerance=min_height)
         hit = cov & (grid < 0.5)
     else:
-        pts, rng = _lift_strided(d, acm, stride)
+        pts, rng = lift_depth_strided(depth, acm, cfg) if lifted is None else lifted
         keep = (pts[..., 2] > min_height) & (pts[..., 2] < max_height) & (rng <= bev.max_range)
         hit = _mark_cells(pts, keep, bev)
     return dilate(hit, inflate / bev.resolution)
 
 
-def _lift_strided(d: torch.Tensor, acm: ACMapConfig, stride: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Body-frame points (B, P, 3) of every `stride`-th pixel of depth (B, H, W) and their
-    range from the camera (B, P). Lifts only the strided pixels (lift_depth would lift all)."""
-    cam = acm.camera
-    b = d.shape[0]
+def _valid_depth(depth: torch.Tensor) -> torch.Tensor:
+    """float32 depth with non-finite or non-positive pixels (no return) pushed to _FAR_DEPTH."""
+    d = depth.to(torch.float32)
+    return torch.where(torch.isfinite(d) & (d > 0), d, torch.full_like(d, _FAR_DEPTH))
+
+
+@functools.lru_cache(maxsize=8)
+def _strided_rays(cam: CameraConfig, stride: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Body-frame rays (h, w, 3) of every `stride`-th pixel (z = 1 along the optical axis),
+    the camera's body-frame position (3,) and its mount (x, 0) (2,), float32, cached per camera."""
     rot, trans = camera_rotation(cam)
     uv = pixel_centres(cam, torch.float32)[::stride, ::stride]
     ray = torch.stack([(uv[..., 0] - cam.cx) / cam.fx, (uv[..., 1] - cam.cy) / cam.fy], -1)
-    ray = torch.cat([ray, torch.ones_like(ray[..., :1])], -1) @ rot.to(torch.float32).T  # (h, w, 3)
-    pts = (d[:, ::stride, ::stride, None] * ray + trans.to(torch.float32)).reshape(b, -1, 3)
-    rng = torch.linalg.norm(pts[..., :2] - torch.tensor([cam.mount_x, 0.0]), dim=-1)
+    ray = torch.cat([ray, torch.ones_like(ray[..., :1])], -1) @ rot.to(torch.float32).T
+    return ray, trans.to(torch.float32), torch.tensor([cam.mount_x, 0.0])
+
+
+def lift_depth_strided(
+    depth: torch.Tensor, acm: ACMapConfig, cfg: MPCConfig
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Body-frame points (B, P, 3) of every `cfg.depth_stride`-th pixel of metric depth
+    (B, H, W) and their horizontal range from the camera (B, P), invalid pixels pushed far
+    away: what `depth_obstacles` and `depth_ground` read (lift once, pass it to both as
+    `lifted`). Lifts only the strided pixels (`lift_depth` would lift all)."""
+    cam = acm.camera
+    check_shape(depth, "depth", 3, (cam.height, cam.width))
+    d = _valid_depth(depth)
+    stride = cfg.depth_stride
+    ray, trans, mount = _strided_rays(cam, stride)
+    pts = (d[:, ::stride, ::stride, None] * ray + trans).reshape(d.shape[0], -1, 3)
+    rng = torch.linalg.norm(pts[..., :2] - mount, dim=-1)
     return pts, rng
 
 
@@ -275,19 +303,24 @@ def _mark_cells(pts: torch.Tensor, keep: torch.Tensor, bev: BEVConfig) -> torch.
     return hit.view(b, bev.nx, bev.ny)
 
 
-def depth_ground(depth: torch.Tensor, acm: ACMapConfig, cfg: MPCConfig) -> torch.Tensor:
+def depth_ground(
+    depth: torch.Tensor,
+    acm: ACMapConfig,
+    cfg: MPCConfig,
+    *,
+    lifted: tuple[torch.Tensor, torch.Tensor] | None = None,
+) -> torch.Tensor:
     """(B, nx, ny) bool: cells where a depth pixel (every `cfg.depth_stride`-th) meets the
     ground (height within +-`cfg.depth_min_height` of z = 0) within the BEV range.
 
     The ground the camera really sees, unlike the AC map's coverage (which counts the
     conservative shadow behind obstacles as covered): what the route memory
-    (`recast_policy.planning.route`) may record as observed. Not dilated.
+    (`recast_policy.planning.route`) may record as observed. Not dilated. `lifted`: this
+    depth's `lift_depth_strided`, as for `depth_obstacles`.
     """
     cam, bev = acm.camera, acm.bev
     check_shape(depth, "depth", 3, (cam.height, cam.width))
-    d = depth.to(torch.float32)
-    d = torch.where(torch.isfinite(d) & (d > 0), d, torch.full_like(d, _FAR_DEPTH))
-    pts, rng = _lift_strided(d, acm, cfg.depth_stride)
+    pts, rng = lift_depth_strided(depth, acm, cfg) if lifted is None else lifted
     return _mark_cells(pts, (pts[..., 2].abs() <= cfg.depth_min_height) & (rng <= bev.max_range), bev)
 
 

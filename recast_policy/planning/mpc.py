@@ -242,7 +242,7 @@ class MPPIPlanner:
             v0,
             w0,
             _check_field(field, grid.bev),
-            _check_people(people),
+            self._predict_people(_check_people(people)),
         )
 
     def _evaluate(
@@ -254,8 +254,11 @@ class MPPIPlanner:
         v0: float,
         w0: float,
         field: torch.Tensor | None = None,
-        people: torch.Tensor | None = None,
+        predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
+        d0_field: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+        """`predicted`: `_predict_people`; `d0_field`: `field` at the robot (both computed once
+        per `solve`; `d0_field` is looked up here when None)."""
         c = self.cfg
         roll = unicycle_rollout(u, v0, w0, c)
         # Footprint disc centres (F, N, T) along every rollout, looked up in one kernel.
@@ -280,7 +283,9 @@ class MPPIPlanner:
             d0 = torch.linalg.norm(goal)
             d = torch.hypot(wp[..., 0] - goal[0], wp[..., 1] - goal[1])  # (N, H)
         else:  # the route's cost-to-go (`recast_policy.planning.route`) instead of the crow's flight
-            d0 = _field_at(field, grid.bev, torch.zeros(()), torch.zeros(()))
+            d0 = d0_field
+            if d0 is None:
+                d0 = _field_at(field, grid.bev, torch.zeros(()), torch.zeros(()))
             d = _field_at(field, grid.bev, wp[..., 0], wp[..., 1])
         scale = c.v_max * c.horizon * c.delta
         goal_term = c.w_goal * ((d[:, -1] - d0) + c.w_goal_path * (d - d0).mean(1)) / scale
@@ -293,7 +298,7 @@ class MPPIPlanner:
             (du[..., 0] / (c.a_max * c.delta)) ** 2 + (du[..., 1] / (c.alpha_max * c.delta)) ** 2
         ).mean(1)
         turn = c.w_turn * (roll.w / c.w_max).pow(2).mean(1)
-        people_term = self._people_term(fx, fy, people)
+        people_term = self._people_term(fx, fy, predicted)
         clear_term = c.w_clearance * prox.mean(dim=(0, 2))
         total = goal_term + map_term + smooth + turn + people_term + clear_term
         terms = {
@@ -307,18 +312,34 @@ class MPPIPlanner:
         }
         return total, feasible, roll, terms
 
-    def _people_term(self, fx: torch.Tensor, fy: torch.Tensor, people: torch.Tensor | None) -> torch.Tensor:
-        """(N,) cost of coming near predicted people; footprint discs fx, fy (F, N, T)."""
-        c = self.cfg
-        n, t_steps = fx.shape[1], fx.shape[2]
+    def _predict_people(
+        self, people: torch.Tensor | None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None:
+        """Constant-velocity predictions of people (P, 4) at the rollouts' T substeps: x (T, P),
+        y (T, P) and the time weight (T,); None without people. Once per `solve`."""
         if people is None or people.shape[0] == 0:
-            return torch.zeros(n)
-        t = (torch.arange(t_steps, dtype=torch.float32) + 1.0) * c.dt  # (T,)
+            return None
+        c = self.cfg
+        t = (torch.arange(c.horizon * c.substeps, dtype=torch.float32) + 1.0) * c.dt  # (T,)
         px = people[:, 0:1] + people[:, 2:3] * t[None]  # (P, T)
         py = people[:, 1:2] + people[:, 3:4] * t[None]
-        dist = torch.hypot(fx[..., None] - px.T[None, None], fy[..., None] - py.T[None, None])
-        gap = dist.amin(0) - (c.footprint_radius + c.person_radius)  # (N, T, P)
         wt = torch.exp(-t / c.people_decay) * (t <= c.people_horizon)  # (T,)
+        return px.T, py.T, wt
+
+    def _people_term(
+        self,
+        fx: torch.Tensor,
+        fy: torch.Tensor,
+        predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None,
+    ) -> torch.Tensor:
+        """(N,) cost of coming near predicted people (`_predict_people`); footprint discs
+        fx, fy (F, N, T)."""
+        c = self.cfg
+        if predicted is None:
+            return torch.zeros(fx.shape[1])
+        px, py, wt = predicted
+        dist = torch.hypot(fx[..., None] - px[None, None], fy[..., None] - py[None, None])
+        gap = dist.amin(0) - (c.footprint_radius + c.person_radius)  # (N, T, P)
         soft = (c.people_soft - gap).clamp_min(0.0)
         hard = (c.people_hard - gap).clamp_min(0.0)
         per = (c.w_people * soft + c.w_people_hard * hard).sum(2)  # (N, T)
@@ -353,6 +374,12 @@ class MPPIPlanner:
         if not (math.isfinite(v0) and math.isfinite(w0)):
             raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
         tab = _lookup_table(grid, c.unknown_cost, c.clearance if c.w_clearance > 0 else 0.0)
+        predicted = self._predict_people(people)
+        d0 = None if field is None else _field_at(field, grid.bev, torch.zeros(()), torch.zeros(()))
+
+        def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+            return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0)
+
         h = c.horizon
         if self._mean is None:
             mean = torch.zeros(h, 2)
@@ -369,7 +396,7 @@ class MPPIPlanner:
             white = torch.randn(n_rand, h, 2, generator=self._gen)
             noise = torch.einsum("hk,nkc->nhc", self._noise_filter, white) * sig * (c.sigma_decay**it)
             u = clip_controls(torch.cat([mean[None], fixed, mean[None] + noise], 0), c)
-            cost, feas, roll_it, _ = self._evaluate(u, tab, grid, g, v0, w0, field, people)
+            cost, feas, roll_it, _ = evaluate(u)
             n_feasible = int(feas.sum())
             if n_feasible == 0:
                 continue
@@ -381,15 +408,17 @@ class MPPIPlanner:
                 best_cost, best_u = float(cost_f[k]), u[k].clone()
             wts = torch.softmax(-(cost_f - cost_f[k]) / c.temperature, dim=0)
             mean = (wts[:, None, None] * torch.where(feas[:, None, None], u, 0.0)).sum(0)
-        cost_m, feas_m, _, _ = self._evaluate(
-            clip_controls(mean, c)[None], tab, grid, g, v0, w0, field, people
-        )
-        if bool(feas_m[0]) and float(cost_m[0]) <= best_cost:
-            best_u, best_cost = clip_controls(mean, c), float(cost_m[0])
-        feasible = best_u is not None
-        if not feasible:
-            best_u = torch.zeros(h, 2)  # brake: nothing is feasible, the caller stops
-        cost, feas, roll, terms = self._evaluate(best_u[None], tab, grid, g, v0, w0, field, people)
+        mean_u = clip_controls(mean, c)
+        final = evaluate(mean_u[None])
+        if bool(final[1][0]) and float(final[0][0]) <= best_cost:
+            best_u, best_cost = mean_u, float(final[0][0])  # `final` is already its evaluation
+            feasible = True
+        else:
+            feasible = best_u is not None
+            if best_u is None:
+                best_u = torch.zeros(h, 2)  # brake: nothing is feasible, the caller stops
+            final = evaluate(best_u[None])
+        cost, feas, roll, terms = final
         self._mean = best_u.clone() if feasible else None
         sol = MPCSolution(
             controls=best_u,

@@ -273,37 +273,42 @@ class RouteMemory:
         for name, t in (("observed", observed), ("blocked", blocked), ("cost", cost)):
             if tuple(t.shape) != shape:
                 raise ValueError(f"{name} must have shape {shape}, got {tuple(t.shape)}")
-        obs = observed.reshape(-1).numpy().astype(bool)
-        if people is not None and len(people):
-            cx, cy = self._cells[:, 0], self._cells[:, 1]
+        sel = np.flatnonzero(observed.reshape(-1).numpy())  # the observed fine cells only
+        cells = self._cells[sel]
+        if people is not None and len(people) and len(sel):
+            keep = np.ones(len(sel), bool)
             for px, py in np.asarray(people, float).reshape(-1, 2):
-                obs &= (cx - px) ** 2 + (cy - py) ** 2 > self.cfg.person_clearance**2
-        if not obs.any():
+                keep &= (cells[:, 0] - px) ** 2 + (cells[:, 1] - py) ** 2 > self.cfg.person_clearance**2
+            sel, cells = sel[keep], cells[keep]
+        if not len(sel):
             return 0
-        cells = self._cells[obs]
         world = body_to_world(pose, cells)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
-        ij = ij[ok]
+        ij, sel = ij[ok], sel[ok]
         if not len(ij):
             return 0
-        flat = ij[:, 0] * self.n + ij[:, 1]
-        blk = blocked.reshape(-1).numpy().astype(np.float64)[obs][ok]
-        cst = np.nan_to_num(cost.reshape(-1).numpy().astype(np.float64)[obs][ok], nan=1.0).clip(0.0, 1.0)
+        blk = blocked.reshape(-1).numpy()[sel].astype(np.float64)
+        cst = np.nan_to_num(cost.reshape(-1).numpy()[sel].astype(np.float64), nan=1.0).clip(0.0, 1.0)
         # Per world cell written: how many fine cells fell in it, and their blocked and cost sums
-        # (bincount over the whole grid is cheaper than sorting the cells to group them).
-        size = self.n * self.n
+        # (bincount over the frame's bounding box of world cells is cheaper than sorting the
+        # cells to group them; the box's row-major order is the grid's).
+        lo_ij = ij.min(0)
+        box_w = int(ij[:, 1].max() - lo_ij[1]) + 1
+        flat = (ij[:, 0] - lo_ij[0]) * box_w + (ij[:, 1] - lo_ij[1])
+        size = (int(ij[:, 0].max() - lo_ij[0]) + 1) * box_w
         cnt_all = np.bincount(flat, minlength=size)
-        uniq = np.flatnonzero(cnt_all)
-        cnt = cnt_all[uniq]
-        share = np.bincount(flat, weights=blk, minlength=size)[uniq] / cnt
-        mean_cost = np.bincount(flat, weights=cst, minlength=size)[uniq] / cnt
+        box = np.flatnonzero(cnt_all)
+        uniq = (box // box_w + lo_ij[0]) * self.n + box % box_w + lo_ij[1]
+        cnt = cnt_all[box]
+        share = np.bincount(flat, weights=blk, minlength=size)[box] / cnt
+        mean_cost = np.bincount(flat, weights=cst, minlength=size)[box] / cnt
         state = self.state.reshape(-1)
         state[uniq] = np.where(share >= self.cfg.blocked_share, BLOCKED, FREE)
         self.cost.reshape(-1)[uniq] = mean_cost
         if semantic is not None:
-            sem = semantic.reshape(-1).numpy().astype(np.float64)[obs][ok]
-            sem_share = np.bincount(flat, weights=sem, minlength=size)[uniq] / cnt
+            sem = semantic.reshape(-1).numpy()[sel].astype(np.float64)
+            sem_share = np.bincount(flat, weights=sem, minlength=size)[box] / cnt
             self.semantic.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
         self._lo = np.minimum(self._lo, ij.min(0))
         self._hi = np.maximum(self._hi, ij.max(0))

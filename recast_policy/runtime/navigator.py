@@ -55,6 +55,7 @@ from recast_policy.planning import (
     build_cost_grid,
     depth_ground,
     depth_obstacles,
+    lift_depth_strided,
     select_memory,
     with_memory,
     with_zones,
@@ -609,7 +610,8 @@ class RecastMPCNavigator:
             torch.as_tensor(np.asarray(frame.pose, float), dtype=torch.float64),
         ).float()[None]
         depth = torch.from_numpy(np.nan_to_num(np.asarray(frame.depth, np.float32), nan=0.0))[None]
-        obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc)
+        lifted = lift_depth_strided(depth, cfg.acmap, cfg.mpc)  # for the obstacles and the route's ground
+        obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted)
         grid = build_cost_grid(
             cur.score,
             cur.coverage,
@@ -632,7 +634,7 @@ class RecastMPCNavigator:
         route = None
         if self.memory is not None:
             t = time.perf_counter()
-            route = self._route(frame, depth, obstacles[0], cur.score[0], goal)
+            route = self._route(frame, depth, lifted, obstacles[0], cur.score[0], goal)
             if cfg.memory_in_grid != "off":
                 state, score = self.memory.body_layers(
                     np.asarray(frame.pose, float), semantic_only=cfg.memory_in_grid == "semantic"
@@ -729,14 +731,16 @@ class RecastMPCNavigator:
         self,
         frame: Frame,
         depth: torch.Tensor,
+        lifted: tuple[torch.Tensor, torch.Tensor],
         obstacles: torch.Tensor,
         score_cur: torch.Tensor,
         goal: torch.Tensor,
     ) -> RouteTarget | None:
-        """Record the current frame in the route memory and route to the goal through it."""
+        """Record the current frame in the route memory and route to the goal through it.
+        `lifted`: the frame depth's `lift_depth_strided`."""
         cfg = self.cfg
         assert self.memory is not None
-        ground = depth_ground(depth, cfg.acmap, cfg.mpc)[0]
+        ground = depth_ground(depth, cfg.acmap, cfg.mpc, lifted=lifted)[0]
         thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold
         observed = ground | obstacles
         blocked = obstacles | (ground & (score_cur < thr))

@@ -8,13 +8,16 @@ from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, COV, render_depth
 
 from recast_policy.acmap import bev_lookup
+from recast_policy.acmap.camera import lift_depth
 from recast_policy.geometry import se2_apply, se2_inverse
 from recast_policy.planning import (
     GridSource,
     build_cost_grid,
     carry_pivot,
+    depth_ground,
     depth_obstacles,
     dilate,
+    lift_depth_strided,
     merge_maps,
     select_memory,
     transport_grid,
@@ -224,6 +227,28 @@ def test_depth_obstacles_ignore_invalid_depth_and_check_shapes():
         dataclasses.replace(CFG, depth_min_height=2.0, depth_max_height=1.0)
     # stride 1 lifts every pixel and finds the same obstacle
     assert bool((depth_obstacles(depth, ACM, dataclasses.replace(CFG, depth_stride=1)) & out).any())
+
+
+@pytest.mark.parametrize("stride", [1, 2, 3])
+def test_the_strided_lift_is_the_full_lift_at_its_pixels_and_feeds_both_layers(stride):
+    """`lift_depth_strided` (the control step lifts the current frame once for the obstacle
+    layer and the route's ground) gives the AC map core's `lift_depth` points at every
+    stride-th pixel, invalid pixels pushed out of range, and either layer built from it is the
+    layer built from the depth itself."""
+    depth = render_depth([(3.0, 0.5, 0.3), (2.0, -1.0, 0.2)])
+    depth[:, :20] = float("nan")
+    cfg = dataclasses.replace(CFG, depth_stride=stride)
+    pts, rng = lift_depth_strided(depth, ACM, cfg)
+    valid = torch.isfinite(depth) & (depth > 0)
+    full = lift_depth(torch.where(valid, depth, torch.ones_like(depth)), ACM.camera)[:, ::stride, ::stride]
+    ok = valid[:, ::stride, ::stride].reshape(1, -1)
+    assert torch.allclose(pts[ok], full.reshape(1, -1, 3)[ok], atol=1e-4)
+    assert bool((rng[~ok] > ACM.bev.max_range).all())  # no return: beyond every grid
+    lifted = (pts, rng)
+    assert torch.equal(depth_obstacles(depth, ACM, cfg, lifted=lifted), depth_obstacles(depth, ACM, cfg))
+    assert torch.equal(depth_ground(depth, ACM, cfg, lifted=lifted), depth_ground(depth, ACM, cfg))
+    with pytest.raises(ValueError, match="depth"):
+        lift_depth_strided(depth[0], ACM, cfg)
 
 
 @given(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.floats(0.3, 1.5))
