@@ -140,17 +140,38 @@ def carry_pivot(
         `(score (B, nx, ny), valid (B, nx, ny) bool, obstacles (B, nx, ny) bool or None)` in the
         current body frame; invalid cells (not covered by the pivot, or off its grid) read 0.
     """
+    score, valid, obstacles, _ = _carry_pivot(score_pv, coverage_pv, pose_pv_cur, bev, obstacles_pv)
+    return score, valid, obstacles
+
+
+def _carry_pivot(
+    score_pv: torch.Tensor,
+    coverage_pv: torch.Tensor,
+    pose_pv_cur: torch.Tensor,
+    bev: BEVConfig,
+    obstacles_pv: torch.Tensor | None = None,
+    preference_pv: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
+    """`carry_pivot`, plus the carried preference (B, nx, ny) (1 off the pivot's grid) when
+    `preference_pv` is given: every layer in one transport (nearest cells are copied, so a
+    layer reads the same whichever others travel with it)."""
     check_shape(score_pv, "score_pv", 3, (bev.nx, bev.ny))
     check_finite(score_pv, "score_pv")
     b = score_pv.shape[0]
     chans = [score_pv.to(torch.float32), _expand_mask(coverage_pv, b, bev, "coverage_pv").to(torch.float32)]
     if obstacles_pv is not None:
         chans.append(_expand_mask(obstacles_pv, b, bev, "obstacles_pv").to(torch.float32))
+    if preference_pv is not None:
+        check_shape(preference_pv, "preference_pv", 3, (bev.nx, bev.ny))
+        check_finite(preference_pv, "preference_pv")
+        # Carry (pref - 1): cells off the pivot's grid pad with 0, i.e. preference 1.
+        chans.append(preference_pv.to(torch.float32) - 1.0)
     out = transport_grid(torch.stack(chans, dim=1), pose_pv_cur, bev)
     valid = out[:, 1] > 0.5
     score = torch.where(valid, out[:, 0], torch.zeros_like(out[:, 0]))
     obstacles = out[:, 2] > 0.5 if obstacles_pv is not None else None
-    return score, valid, obstacles
+    preference = out[:, -1] + 1.0 if preference_pv is not None else None
+    return score, valid, obstacles, preference
 
 
 def merge_maps(
@@ -412,11 +433,15 @@ def build_cost_grid(
         raise ValueError("score_pv, coverage_pv and pose_pv_cur must be given together")
     if obstacles_pv is not None and score_pv is None:
         raise ValueError("obstacles_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
-    obst_pv = None
+    if preference_pv is not None and score_pv is None:
+        raise ValueError("preference_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
+    obst_pv = carried = None
     if score_pv is not None:
         if score_pv.shape[0] != b:
             raise ValueError(f"score_pv batch {score_pv.shape[0]} != score_cur batch {b}")
-        pv, valid_pv, obst_pv = carry_pivot(score_pv, coverage_pv, pose_pv_cur, bev, obstacles_pv)
+        pv, valid_pv, obst_pv, carried = _carry_pivot(
+            score_pv, coverage_pv, pose_pv_cur, bev, obstacles_pv, preference_pv
+        )
     else:
         pv = torch.zeros_like(score_cur, dtype=torch.float32)
         valid_pv = torch.zeros_like(cov_cur)
@@ -438,14 +463,7 @@ def build_cost_grid(
         depth_hit |= obst_pv & ~cov_cur  # the current frame refreshes where things are
     blocked |= depth_hit
     score = torch.where(depth_hit, torch.zeros_like(score), score)
-    if preference_pv is not None:
-        if score_pv is None:
-            raise ValueError("preference_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
-        check_shape(preference_pv, "preference_pv", 3, (bev.nx, bev.ny))
-        check_finite(preference_pv, "preference_pv")
-        # Carry (pref - 1): cells off the pivot's grid pad with 0, i.e. preference 1.
-        shifted = (preference_pv.to(torch.float32) - 1.0)[:, None]
-        carried = transport_grid(shifted, pose_pv_cur, bev)[:, 0] + 1.0
+    if carried is not None:  # the pivot's preference, carried with its map
         score = (score * carried).clamp(0.0, acmap.gamma)
     if logger.isEnabledFor(logging.DEBUG):
         logger.debug(
