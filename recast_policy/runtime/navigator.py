@@ -164,6 +164,9 @@ class NavigatorConfig:
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
     person_slow_factor: float = 0.5
+    """Measured on dynanav85 (offset 0, session 12): 1.0 (no slowing) gives SR / CR /
+    compliance 69.4 / 68.2 / 81.2 against 69.4 / 71.8 / 90.6 at 0.5 (compliance 8 episodes
+    lost, 2 won; `docs/results/dynanav85/mpc_person_slow_off.md`)."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
