@@ -160,6 +160,11 @@ def _field_at(field: torch.Tensor, bev: BEVConfig, x: torch.Tensor, y: torch.Ten
     return out[0, 0, :, 0].view(x.shape)
 
 
+def _field_at_robot(field: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
+    """The field (nx, ny) at the body frame's origin, where the robot stands (a 0-d tensor)."""
+    return _field_at(field, bev, torch.zeros(()), torch.zeros(()))
+
+
 class MPPIPlanner:
     """MPPI over unicycle rollouts on a `CostGrid` (B = 1). Stateful only in its warm start
     and its generator; `reset` clears both."""
@@ -283,9 +288,7 @@ class MPPIPlanner:
             d0 = torch.linalg.norm(goal)
             d = torch.hypot(wp[..., 0] - goal[0], wp[..., 1] - goal[1])  # (N, H)
         else:  # the route's cost-to-go (`recast_policy.planning.route`) instead of the crow's flight
-            d0 = d0_field
-            if d0 is None:
-                d0 = _field_at(field, grid.bev, torch.zeros(()), torch.zeros(()))
+            d0 = _field_at_robot(field, grid.bev) if d0_field is None else d0_field
             d = _field_at(field, grid.bev, wp[..., 0], wp[..., 1])
         scale = c.v_max * c.horizon * c.delta
         goal_term = c.w_goal * ((d[:, -1] - d0) + c.w_goal_path * (d - d0).mean(1)) / scale
@@ -375,7 +378,7 @@ class MPPIPlanner:
             raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
         tab = _lookup_table(grid, c.unknown_cost, c.clearance if c.w_clearance > 0 else 0.0)
         predicted = self._predict_people(people)
-        d0 = None if field is None else _field_at(field, grid.bev, torch.zeros(()), torch.zeros(()))
+        d0 = None if field is None else _field_at_robot(field, grid.bev)
 
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
             return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0)
