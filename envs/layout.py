@@ -15,7 +15,35 @@ import numpy as np
 
 from envs.geometry import Footprints
 
-__all__ = ["Body", "Instruction", "Pedestrian", "SceneLayout", "TerrainPatch"]
+__all__ = ["DIGEST_DECIMALS", "Body", "Instruction", "Pedestrian", "SceneLayout", "TerrainPatch", "canonical"]
+
+DIGEST_DECIMALS = 6
+"""Decimal places a layout's numbers keep in its digest (metres, seconds, m/s: 1 micrometre,
+1 microsecond). The generators' arithmetic is not bit-identical across CPUs: numpy's
+`linalg.norm` (BLAS) gave warehouse 0's walkway patch lengths of dynanav85 (offset 0) a
+last-bit difference on an AMD EPYC (AVX2) against the machines the suite was frozen on, and
+the unrounded digest, hence the suite hash, differed there although the expert's run on the
+episode was bit-identical (session 13)."""
+
+
+def canonical(value: object) -> object:
+    """`value` (nested dicts, lists, tuples, numbers, strings) with every float rounded to
+    `DIGEST_DECIMALS` places (-0.0 as 0.0) and numpy scalars as Python ones: a form whose JSON
+    is the same wherever the last bits of the floats came out differently."""
+    if isinstance(value, dict):
+        return {str(k): canonical(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [canonical(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return round(float(value), DIGEST_DECIMALS) + 0.0
+    if value is None or isinstance(value, str):
+        return value
+    raise TypeError(f"cannot put a {type(value).__name__} into a layout digest")
+
 
 Rgba = tuple[float, float, float, float]
 
@@ -148,7 +176,8 @@ class SceneLayout:
         return labels
 
     def digest(self) -> str:
-        """A stable hash of everything that defines the episode."""
+        """A stable hash of everything that defines the episode, its numbers rounded to
+        `DIGEST_DECIMALS` places (`canonical`): the same layout hashes the same on every CPU."""
         d = asdict(self)
         d.pop("meta", None)
-        return hashlib.sha256(json.dumps(d, sort_keys=True, default=float).encode()).hexdigest()[:16]
+        return hashlib.sha256(json.dumps(canonical(d), sort_keys=True).encode()).hexdigest()[:16]

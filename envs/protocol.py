@@ -38,11 +38,19 @@ __all__ = [
 SUITES: dict[str, dict[str, int]] = {
     "dynanav85": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10}
 }
-FROZEN: dict[str, str] = {"dynanav85": "ee76e497651cf640"}
+FROZEN: dict[str, str] = {"dynanav85": "c8f50277ccdb38e3"}
 """Frozen suites and their `suite_hash` at seed offset 0 (frozen 2026-12-13). The hash covers
 every episode's layout and the dynamics and metrics they run under, so any change to the
 generators, the robot, the pedestrians or the metrics changes it: such a change is a new suite
-name in `SUITES`, never a silent edit of a frozen one (`check_frozen`)."""
+name in `SUITES`, never a silent edit of a frozen one (`check_frozen`).
+
+The value changed once without the suite changing: until session 13 the layout digest hashed
+the floats' full precision, and dynanav85 hashed to ee76e497651cf640 on the machines it was
+frozen on but to 5ab177988a50998a on an AMD EPYC (AVX2), where one episode's walkway patch
+lengths (warehouse 0) came out a last bit apart. With the digest's numbers rounded to
+`envs.layout.DIGEST_DECIMALS` places the suite hashes to the value above; its 85 layouts are
+those it was frozen with (84 digests equal to the records' at full precision, and the
+expert's run on warehouse 0 bit-identical to its record)."""
 FAMILY_ORDER = ("hospital", "office", "warehouse", "outdoor")
 KIND_ORDER = ("preferred_terrain", "pass_between", "forbidden_terrain", "keep_away", "yield")
 

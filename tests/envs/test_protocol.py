@@ -60,3 +60,31 @@ def test_a_drifted_frozen_suite_is_refused(monkeypatch):
     monkeypatch.setattr(protocol, "suite_hash", lambda suite, offset=0: "0123456789abcdef")
     with pytest.raises(RuntimeError, match=r"frozen at hash .* new suite name"):
         protocol.check_frozen("dynanav85")
+
+
+def test_the_layout_digest_ignores_last_bit_differences_but_not_real_changes():
+    """The walkway patch lengths of warehouse 0 came out a last bit apart on another CPU;
+    the digest must not see that, but must see a change a robot could feel (0.1 mm)."""
+    import dataclasses
+
+    import numpy as np
+
+    from envs.layout import canonical
+    from envs.protocol import episode_layout
+
+    spec = next(s for s in suite_episodes("dynanav85") if s.family == "warehouse" and s.index == 0)
+    lay = episode_layout(spec)
+    patch = lay.terrain[-1]
+    nudged = dataclasses.replace(
+        lay,
+        terrain=(*lay.terrain[:-1], dataclasses.replace(patch, sx=float(np.nextafter(patch.sx, np.inf)))),
+    )
+    moved = dataclasses.replace(
+        lay, terrain=(*lay.terrain[:-1], dataclasses.replace(patch, sx=patch.sx + 1e-4))
+    )
+    assert nudged.terrain[-1].sx != patch.sx
+    assert nudged.digest() == lay.digest()
+    assert moved.digest() != lay.digest()
+    assert canonical({"a": (np.float64(-0.0), np.int64(3), True, None)}) == {"a": [0.0, 3, True, None]}
+    with pytest.raises(TypeError, match="set"):
+        canonical({1, 2})
