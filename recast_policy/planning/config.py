@@ -111,6 +111,17 @@ class MPCConfig:
     """Seconds people are predicted ahead (constant velocity grows wrong beyond)."""
     people_decay: float = 1.5
     """Seconds: the near future of a prediction counts most."""
+    w_yield: float = 20.0
+    """A yield instruction inside the MPC (`MPPIPlanner.solve(yield_zone=)`, a named addition;
+    used with `NavigatorConfig.yield_in_mpc`): w_yield * sum_t max(0, v_t cos(b_t) -
+    yield_speed) dt over the first `yield_horizon` seconds, for every predicted person within
+    the zone's radius and cone of the rollout's heading (b_t the bearing) who is not walking
+    away: moving toward someone the robot yields to costs, moving aside or waiting does not."""
+    yield_speed: float = 0.1
+    """m/s of speed toward a yielded-to person the yield term allows (the metric's 0.2 less
+    slack)."""
+    yield_horizon: float = 1.5
+    """Seconds of each rollout the yield term checks."""
     person_radius: float = 0.25
     """A person's body radius, m."""
     footprint_radius: float = 0.25

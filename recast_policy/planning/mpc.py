@@ -165,6 +165,19 @@ def _field_at_robot(field: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
     return _field_at(field, bev, torch.zeros(()), torch.zeros(()))
 
 
+def _yielding(
+    people: torch.Tensor | None, zone: tuple[float, float, float] | None
+) -> tuple[torch.Tensor, tuple[float, float, float]] | None:
+    """What `_evaluate`'s yield term needs: the people's (P, 2) velocities and the checked
+    zone (radius m, cone degrees, away m/s); None without a zone or without people."""
+    if zone is None or people is None or people.shape[0] == 0:
+        return None
+    z = tuple(float(v) for v in zone)
+    if len(z) != 3 or not all(math.isfinite(v) for v in z) or z[0] <= 0 or not 0 < z[1] <= 180:
+        raise ValueError(f"yield_zone must be (radius > 0 m, cone in (0, 180] degrees, away m/s), got {zone}")
+    return people[:, 2:4], z
+
+
 class MPPIPlanner:
     """MPPI over unicycle rollouts on a `CostGrid` (B = 1). Stateful only in its warm start
     and its generator; `reset` clears both."""
@@ -232,11 +245,14 @@ class MPPIPlanner:
         w0: float,
         field: torch.Tensor | None = None,
         people: object | None = None,
+        yield_zone: tuple[float, float, float] | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
-        """Cost (N,), feasibility (N,), rollout and per-term costs of commands (N, H, 2).
+        """Cost (N,), feasibility (N,), rollout and per-term costs of commands (N, H, 2)
+        (`people` and `yield_zone` as in `solve`).
 
         Public so tests and diagnostics can score arbitrary sequences on a grid.
         """
+        people = _check_people(people)
         return self._evaluate(
             clip_controls(controls, self.cfg),
             _lookup_table(
@@ -247,7 +263,8 @@ class MPPIPlanner:
             v0,
             w0,
             _check_field(field, grid.bev),
-            self._predict_people(_check_people(people)),
+            self._predict_people(people),
+            yielding=_yielding(people, yield_zone),
         )
 
     def _evaluate(
@@ -261,9 +278,11 @@ class MPPIPlanner:
         field: torch.Tensor | None = None,
         predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
         d0_field: torch.Tensor | None = None,
+        yielding: tuple[torch.Tensor, tuple[float, float, float]] | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         """`predicted`: `_predict_people`; `d0_field`: `field` at the robot (both computed once
-        per `solve`; `d0_field` is looked up here when None)."""
+        per `solve`; `d0_field` is looked up here when None); `yielding`: the people's (P, 2)
+        velocities and `solve`'s `yield_zone`, or None."""
         c = self.cfg
         roll = unicycle_rollout(u, v0, w0, c)
         # Footprint disc centres (F, N, T) along every rollout, looked up in one kernel.
@@ -304,6 +323,11 @@ class MPPIPlanner:
         people_term = self._people_term(fx, fy, predicted)
         clear_term = c.w_clearance * prox.mean(dim=(0, 2))
         total = goal_term + map_term + smooth + turn + people_term + clear_term
+        if yielding is not None and predicted is not None:
+            yield_term = self._yield_term(roll, predicted, *yielding)
+            total = total + yield_term
+        else:
+            yield_term = torch.zeros_like(total)
         terms = {
             "goal": goal_term,
             "map": map_term,
@@ -311,6 +335,7 @@ class MPPIPlanner:
             "turn": turn,
             "people": people_term,
             "clearance": clear_term,
+            "yield": yield_term,
             "progress": d0 - d[:, -1],
         }
         return total, feasible, roll, terms
@@ -328,6 +353,32 @@ class MPPIPlanner:
         py = people[:, 1:2] + people[:, 3:4] * t[None]
         wt = torch.exp(-t / c.people_decay) * (t <= c.people_horizon)  # (T,)
         return px.T, py.T, wt
+
+    def _yield_term(
+        self,
+        roll: Rollout,
+        predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor],
+        vel: torch.Tensor,
+        zone: tuple[float, float, float],
+    ) -> torch.Tensor:
+        """(N,) cost of moving toward people the robot yields to (`MPCConfig.w_yield`): the
+        yield instruction's own test (within `radius` m and `cone_deg` of the heading, not
+        walking away faster than `away` m/s) on each rollout's pose and each person's
+        prediction, over the first `yield_horizon` seconds."""
+        c = self.cfg
+        radius, cone_deg, away = zone
+        n_t = max(1, min(roll.xy.shape[1], round(c.yield_horizon / c.dt)))
+        px, py, _ = predicted
+        rx = px[None, :n_t] - roll.xy[:, :n_t, 0, None]  # (N, n_t, P)
+        ry = py[None, :n_t] - roll.xy[:, :n_t, 1, None]
+        dist = torch.hypot(rx, ry).clamp_min(1e-6)
+        th = roll.theta[:, :n_t, None]
+        cos_b = (rx * torch.cos(th) + ry * torch.sin(th)) / dist
+        leaving = (rx * vel[:, 0] + ry * vel[:, 1]) / dist > away
+        held = (dist < radius) & (cos_b > math.cos(math.radians(cone_deg))) & ~leaving
+        toward = roll.v[:, :n_t, None] * cos_b
+        excess = torch.where(held, (toward - c.yield_speed).clamp_min(0.0), 0.0)
+        return c.w_yield * excess.sum(dim=(1, 2)) * c.dt
 
     def _people_term(
         self,
@@ -356,6 +407,7 @@ class MPPIPlanner:
         w0: float = 0.0,
         field: torch.Tensor | None = None,
         people: object | None = None,
+        yield_zone: tuple[float, float, float] | None = None,
     ) -> MPCSolution:
         """Optimise the command sequence for one planning step.
 
@@ -369,6 +421,9 @@ class MPPIPlanner:
             people: optional (P, 4) tracked people, body frame (x, y, vx, vy) in m and m/s
                 (`recast_policy.runtime.people`); rollouts are costed against their
                 constant-velocity predictions.
+            yield_zone: optional (radius m, cone degrees, away m/s) of a yield instruction:
+                rollouts are charged for moving toward the predicted people in it
+                (`MPCConfig.w_yield`).
         """
         c = self.cfg
         g = as_goal(goal)
@@ -379,9 +434,10 @@ class MPPIPlanner:
         tab = _lookup_table(grid, c.unknown_cost, c.clearance if c.w_clearance > 0 else 0.0)
         predicted = self._predict_people(people)
         d0 = None if field is None else _field_at_robot(field, grid.bev)
+        yielding = _yielding(people, yield_zone)
 
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
-            return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0)
+            return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding)
 
         h = c.horizon
         if self._mean is None:

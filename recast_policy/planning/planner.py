@@ -236,6 +236,7 @@ class TrainingFreePlanner:
         self._rot_lock = 0  # a rotation direction forced after the other one stalled (until GO)
         self._waited = 0  # WAIT Delta steps since the last GO
         self._people: object | None = None
+        self._yield_zone: tuple[float, float, float] | None = None
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: forget the warm start and reseed."""
@@ -251,14 +252,13 @@ class TrainingFreePlanner:
         """WAIT while tracked people close ahead are what blocks the way (at most
         `wait_max_delta` Delta steps between two GOs), else the search rotation."""
         c = self.cfg
-        if self._waited < c.wait_max_delta and people_ahead(
-            self._people, c.wait_people_distance, c.wait_people_deg
-        ):
+        distance, cone = c.wait_people_distance, c.wait_people_deg
+        if self._yield_zone is not None:  # a yield instruction: wait for the people it names
+            distance, cone = max(distance, self._yield_zone[0]), max(cone, self._yield_zone[1])
+        if self._waited < c.wait_max_delta and people_ahead(self._people, distance, cone):
             self._waited += 1
             self.mpc.reset_warm_start()
-            if c.wait_back_off and people_ahead(
-                self._people, c.wait_people_distance, c.wait_people_deg, closing=0.3
-            ):
+            if c.wait_back_off and people_ahead(self._people, distance, cone, closing=0.3):
                 back = self._back_off(grid)
                 if back is not None:
                     note = f"people walking at the robot: backing off ({message})"
@@ -351,6 +351,7 @@ class TrainingFreePlanner:
         route: RouteTarget | None = None,
         people: object | None = None,
         stalled: int = 0,
+        yield_zone: tuple[float, float, float] | None = None,
     ) -> Plan:
         """One planning step (call every Delta).
 
@@ -364,6 +365,9 @@ class TrainingFreePlanner:
             stalled: consecutive Delta steps the robot did not move although the last plan
                 moved it (it is in contact: the base refuses the motion). From 2 on, the
                 planner backs off, or turns the other way when backing off is unsafe.
+            yield_zone: optional (radius m, cone degrees, away m/s) of a yield instruction
+                (`MPPIPlanner.solve`); while people stand in it, a plan that gains no ground
+                waits facing them instead of turning to search.
         """
         g = as_goal(goal)
         aim = g if route is None else as_goal(route.aim)
@@ -389,6 +393,7 @@ class TrainingFreePlanner:
             self._last_status = plan.status
             return plan
         self._people = people
+        self._yield_zone = yield_zone
         plan = self._decide(grid, g, v0, w0, route)
         if plan.status in (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_VETOED):
             self._stopped += 1
@@ -437,7 +442,13 @@ class TrainingFreePlanner:
             )
 
         sol = self.mpc.solve(
-            grid, aim, v0, w0, field=None if route is None else route.field, people=self._people
+            grid,
+            aim,
+            v0,
+            w0,
+            field=None if route is None else route.field,
+            people=self._people,
+            yield_zone=self._yield_zone,
         )
         if not sol.feasible:
             self.mpc.reset_warm_start()

@@ -174,17 +174,30 @@ class NavigatorConfig:
     yield_cone_deg: float = 65.0
     yield_away_speed: float = 0.3
     """m/s: a person walking away from the robot faster than this does not hold it."""
-    yield_creep: float = 0.0
+    yield_creep: float = 0.15
     """m/s of the robot's speed *toward* a person it yields to (v cos(bearing), at every
     command from the tracks carried to its pose) that a yield still allows (a named addition;
     the metric counts a yield broken above 0.2 m/s toward someone within the instruction's
-    distance ahead): the robot creeps and may leave sideways instead of standing still. 0,
-    the default: hold still while anyone is there. Off because it did not pay: at 0.1 on the
+    distance ahead): the robot creeps and may leave sideways instead of standing still. 0:
+    hold still while anyone is there. 0.15 (the default since session 13) is the cap of
+    `yield_in_mpc`. Before, with the hold, it did not pay: at 0.1 on the
     frozen dynanav85 (offset 0) the 13 yield episodes gave SR 4 of 13 as without it
     (warehouse 20 won, warehouse 4 lost at the timeout), yield violations 3 as without it, one
     collided episode more (SR / CR / compliance 69.4 / 72.9 / 90.6 against 69.4 / 71.8 /
     90.6); on offset 1's 13, SR 3 and compliance 13 of 13 either way. The yield episodes fail
     for other reasons: crowds at the start (hospital) and the short-move rotation rule."""
+    yield_in_mpc: bool = True
+    """A yield instruction inside the MPC instead of a hold (a named addition, session 13):
+    rollouts are charged for moving toward the people it names (`MPCConfig.w_yield`), a plan
+    that gains no ground while they stand ahead waits facing them (backing off from those
+    walking at the robot) instead of turning away to search, and each command's speed toward
+    them is capped at `yield_creep`. False: the hold above (with `yield_creep=0`, session
+    12's behaviour). Measured on session 13's machine (AMD EPYC, AVX2) against that behaviour:
+    on dynanav85 offset 0, SR / CR / compliance 68.2 / 74.1 / 92.2 against 67.1 / 74.1 / 90.6
+    (only the 13 yield episodes differ: outdoor 4 won, hospital 14 kept its instruction and
+    lost its collisions, hospital 2 gained one); on the 39 yield episodes of offsets 0, 1 and
+    2, SR 8 against 5 (none lost), compliant 36 against 33, episodes with a collision 32 as
+    before (`docs/results/dynanav85_epyc/`)."""
     route: RouteConfig | None = field(default_factory=RouteConfig)
     """The route memory (`recast_policy.planning.route`, a named addition to the method): what
     the robot has seen, in the world frame, and a Dijkstra route through it that the MPC
@@ -656,13 +669,18 @@ class RecastMPCNavigator:
             times["route"] = _ms(t)
         people = None
         self._yield_hold = False
+        yield_zone = None
         t = time.perf_counter()
         if self.tracker is not None:
             pose = np.asarray(frame.pose, float)
             world = body_to_world(pose, self._people)
             self.tracker.update(world, frame.step * cfg.env_dt)
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
-            if self._yield_radius > 0 and _yielding(people, self._yield_radius + cfg.yield_margin, cfg):
+            if self._yield_radius > 0 and cfg.yield_in_mpc:
+                yield_zone = (self._yield_radius + cfg.yield_margin, cfg.yield_cone_deg, cfg.yield_away_speed)
+                # the command-time cap (`_yield_cap`) while someone is in the zone
+                self._yield_hold = _yielding(people, yield_zone[0], cfg)
+            elif self._yield_radius > 0 and _yielding(people, self._yield_radius + cfg.yield_margin, cfg):
                 # A judge that gave people a radius (a yield instruction) asked the robot not to
                 # move toward anyone within it: hold still (turning is allowed) while a tracked
                 # person who is not walking away is there, seen now or a moment ago (the camera's
@@ -685,7 +703,14 @@ class RecastMPCNavigator:
             self.record.current, self.record.plan = cur, self.plan
             return
         self.plan = self.planner.plan(
-            grid, goal, self.v_prev, self.w_prev, route=route, people=people, stalled=self._stall
+            grid,
+            goal,
+            self.v_prev,
+            self.w_prev,
+            route=route,
+            people=people,
+            stalled=self._stall,
+            yield_zone=yield_zone,
         )
         times["plan"] = _ms(t)
         self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now

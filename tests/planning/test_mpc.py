@@ -140,3 +140,55 @@ def test_the_semantic_margin_keeps_the_centre_off_forbidden_ground_it_would_graz
     path = tight.path[torch.linalg.norm(tight.path, dim=-1) > cfg.semantic_margin_free]
     assert float(path[:, 1].max()) < 0.04 - 0.1 + BEV.resolution  # 0.1 m off the edge, to a cell
     assert float(tight.path[-1, 0]) > 2.0  # and still goes for the goal
+
+
+def test_the_yield_term_charges_moving_toward_a_yielded_to_person_only():
+    """A named addition, no equation of the paper (`MPCConfig.w_yield`): a person standing
+    1.2 m ahead inside a yield zone makes driving at them cost, turning aside or holding still
+    cost nothing, and a person walking away, outside the cone or beyond the radius costs
+    nothing."""
+    corridor = lambda xy: (xy[..., 1].abs() < 3.0).float()  # noqa: E731
+    grid = current_grid(corridor)
+    pl = MPPIPlanner(CFG)
+    h = CFG.horizon
+    ahead = torch.zeros(h, 2)
+    ahead[:, 0] = 0.8
+    still = torch.zeros(h, 2)
+    aside = torch.zeros(h, 2)
+    aside[:, 0], aside[:, 1] = 0.3, 1.0  # a hard left turn: the person soon leaves the cone
+    u = torch.stack([ahead, still, aside])
+    zone = (1.8, 65.0, 0.3)
+
+    def yield_cost(person):
+        people = torch.tensor([person], dtype=torch.float32)
+        *_, terms = pl.evaluate(u, grid, (8.0, 0.0), 0.0, 0.0, people=people, yield_zone=zone)
+        return terms["yield"]
+
+    standing = yield_cost([1.2, 0.0, 0.0, 0.0])
+    assert float(standing[0]) > 0.5 and float(standing[1]) == 0.0
+    assert float(standing[2]) < 0.25 * float(standing[0])
+    for person in ([1.2, 0.0, 1.0, 0.0], [0.0, -1.2, 0.0, 0.0], [4.0, 0.0, 0.0, 0.0]):
+        # walking away; beside on the right (the turn is to the left); far
+        assert float(yield_cost(person).abs().max()) < 1e-6, person
+    # without a zone the term is absent, and the solution never drives at the person
+    *_, terms = pl.evaluate(u, grid, (8.0, 0.0), 0.0, 0.0, people=torch.tensor([[1.2, 0.0, 0.0, 0.0]]))
+    assert float(terms["yield"].abs().max()) == 0.0
+    with pytest.raises(ValueError, match="yield_zone"):
+        pl.evaluate(
+            u,
+            grid,
+            (8.0, 0.0),
+            0.0,
+            0.0,
+            people=torch.tensor([[1.2, 0.0, 0.0, 0.0]]),
+            yield_zone=(0, 65, 0.3),
+        )
+    sol = MPPIPlanner(CFG).solve(
+        grid, (8.0, 0.0), people=torch.tensor([[1.2, 0.0, 0.0, 0.0]]), yield_zone=zone
+    )
+    roll = unicycle_rollout(sol.controls[None], 0.0, 0.0, CFG)
+    n = round(CFG.yield_horizon / CFG.dt)
+    toward = roll.v[0, :n] * torch.cos(
+        torch.atan2(-roll.xy[0, :n, 1], 1.2 - roll.xy[0, :n, 0]) - roll.theta[0, :n]
+    )
+    assert float(toward.max()) < 0.3

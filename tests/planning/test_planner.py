@@ -294,3 +294,20 @@ def test_people_close_ahead_make_it_wait_facing_them_instead_of_turning_away():
     assert not PlanStatus.WAIT.moves
     v, w = WaypointController(CFG).command(wait, torch.zeros(3), 0.0, 0.5, 0.3)
     assert v == pytest.approx(0.5 - CFG.a_max * CFG.control_dt) and abs(w) < 0.3  # braking
+
+
+def test_a_yield_zone_makes_it_wait_for_the_people_in_it_with_the_wait_rule_off():
+    """`plan(yield_zone=)`: in the short-move scene above (the MPC finds nothing to vouch
+    for), a person standing inside the yield zone holds the robot facing them (WAIT) instead
+    of a search turn that would take them out of view; one walking at it makes it back off;
+    nobody in the zone: the search turn as before."""
+    score = torch.where((CELLS[..., 0] > 1.0) & (CELLS[..., 0] < 1.6), 0.0, 1.0) * COV
+    grid = build_cost_grid(score[None], COV & (CELLS[..., 0] >= 1.0), ACM, CFG)
+    zone = (1.8, 65.0, 0.3)
+    standing = torch.tensor([[1.5, 0.2, 0.0, 0.0]])
+    assert planner().plan(grid, (6.0, 0.0), people=standing).status == PlanStatus.ROTATE
+    assert planner().plan(grid, (6.0, 0.0), people=standing, yield_zone=zone).status == PlanStatus.WAIT
+    far = torch.tensor([[2.5, 0.2, 0.0, 0.0]])
+    assert planner().plan(grid, (6.0, 0.0), people=far, yield_zone=zone).status == PlanStatus.ROTATE
+    walking_at = torch.tensor([[1.5, 0.2, -1.0, 0.0]])
+    assert planner().plan(grid, (6.0, 0.0), people=walking_at, yield_zone=zone).status == PlanStatus.BACK_OFF

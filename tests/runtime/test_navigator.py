@@ -380,7 +380,7 @@ def test_yield_holds_for_people_ahead_who_are_not_walking_away():
 def test_a_yield_lets_the_robot_creep_toward_no_one_faster_than_yield_creep():
     """With a yield radius, every command's forward speed is capped so that its component
     toward each held-for person (within the radius + margin, in the cone, not walking away)
-    is at most `yield_creep` (off by default: with 0 the robot holds still)."""
+    is at most `yield_creep` (with 0 the robot holds still)."""
     import math
 
     from recast_policy.perception import Frame
