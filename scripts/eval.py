@@ -1,14 +1,16 @@
 """Evaluate a navigation method on a benchmark suite (DESIGN.md "Contracts").
 
     python scripts/eval.py --method=expert --suite=dynanav85 [--limit=N] [--seed-offset=S]
-                           [--workers=W] [--video] [--no-people] --out=DIR
+                           [--instruction=KIND] [--workers=W] [--video] [--no-people] --out=DIR
                            mpc only: [--judge-noise=X] [--lag=MIN-MAX] [--no-route]
                                      [--set FIELD=VALUE ...]
 
 `--set` overrides a `NavigatorConfig` field (`--set person_slow_factor=1.0`) or, with a
 section prefix, a field of one of its parts: `mpc.` (MPCConfig, `--set mpc.w_people=0.5`),
 `route.` (RouteConfig), `people.` (TrackerConfig), `guard.` (GuardConfig); it may repeat.
-The overrides are recorded in summary.json.
+The overrides are recorded in summary.json. `--instruction` keeps only the episodes of one
+instruction kind (`none`: those without one), after `--limit`; summary.json records it, and
+its figures are that subset's, not the suite's.
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
 interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json
@@ -58,6 +60,8 @@ class Args:
     suite: str = "dynanav85"
     limit: int | None = None
     seed_offset: int = 0
+    instruction: str | None = None
+    """Only the episodes with this instruction kind ("none": without one)."""
     workers: int = 1
     video: bool = False
     no_people: bool = False
@@ -147,6 +151,21 @@ def _run(job: tuple[EpisodeSpec, str, str | None, bool, dict]) -> dict:
     return run_episode(spec, method, video=video, remove_people=no_people, method_kwargs=kwargs)
 
 
+def select_episodes(
+    suite: str, offset: int = 0, limit: int | None = None, instruction: str | None = None
+) -> list[EpisodeSpec]:
+    """The suite's episodes (`suite_episodes`), only those of `instruction`'s kind when given
+    ("none": the episodes without an instruction); an unknown kind is refused with the valid
+    ones."""
+    specs = suite_episodes(suite, offset, limit)
+    if instruction is None:
+        return specs
+    kinds = sorted({str(s.instruction).lower() for s in suite_episodes(suite, offset)})
+    if instruction not in kinds:
+        raise SystemExit(f"unknown --instruction {instruction!r}; valid: {', '.join(kinds)}")
+    return [s for s in specs if str(s.instruction).lower() == instruction]
+
+
 def main(args: Args) -> dict:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.method not in METHODS:
@@ -170,7 +189,7 @@ def main(args: Args) -> dict:
         raise SystemExit(str(err)) from err
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    specs = suite_episodes(args.suite, args.seed_offset, args.limit)
+    specs = select_episodes(args.suite, args.seed_offset, args.limit, args.instruction)
     path = out / "episodes.jsonl"
     done: dict[tuple[str, int], dict] = {}
     if path.exists():  # resume: keep finished episodes of the same method/offset
@@ -213,6 +232,8 @@ def main(args: Args) -> dict:
     summary["wall_seconds"] = wall
     summary["workers"] = args.workers
     summary["no_people"] = args.no_people
+    if args.instruction is not None:
+        summary["instruction"] = args.instruction
     if kwargs:
         summary["method_kwargs"] = {
             k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items() if k != "config"
@@ -234,6 +255,9 @@ def cli(argv: list[str] | None = None, description: str | None = None) -> Args:
     p.add_argument("--suite", default=Args.suite)
     p.add_argument("--limit", type=int, default=None)
     p.add_argument("--seed-offset", dest="seed_offset", type=int, default=0)
+    p.add_argument(
+        "--instruction", default=None, help="only episodes of this instruction kind ('none': without one)"
+    )
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--video", action="store_true")
     p.add_argument("--no-people", dest="no_people", action="store_true", help="remove all pedestrians")

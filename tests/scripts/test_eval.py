@@ -61,3 +61,21 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
     ):
         with pytest.raises(SystemExit, match=msg):
             navigator_config((bad,))
+
+
+def test_eval_selects_one_instruction_kind_and_refuses_an_unknown_one():
+    import importlib.util
+
+    import pytest
+
+    spec = importlib.util.spec_from_file_location("eval_script", ROOT / "scripts" / "eval.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses resolve their module by name
+    spec.loader.exec_module(mod)
+    yields = mod.select_episodes("dynanav85", 0, None, "yield")
+    assert len(yields) == 13 and {s.instruction for s in yields} == {"yield"}
+    plain = mod.select_episodes("dynanav85", 1, None, "none")
+    assert plain and all(s.instruction is None for s in plain)
+    assert len(mod.select_episodes("dynanav85", 0, None, None)) == 85
+    with pytest.raises(SystemExit, match="valid: forbidden_terrain, keep_away, none"):
+        mod.select_episodes("dynanav85", 0, None, "dance")
