@@ -165,7 +165,7 @@ def _field_at_robot(field: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
     return _field_at(field, bev, torch.zeros(()), torch.zeros(()))
 
 
-def _yielding(
+def _yield_inputs(
     people: torch.Tensor | None, zone: tuple[float, float, float] | None
 ) -> tuple[torch.Tensor, tuple[float, float, float]] | None:
     """What `_evaluate`'s yield term needs: the people's (P, 2) velocities and the checked
@@ -264,7 +264,7 @@ class MPPIPlanner:
             w0,
             _check_field(field, grid.bev),
             self._predict_people(people),
-            yielding=_yielding(people, yield_zone),
+            yielding=_yield_inputs(people, yield_zone),
         )
 
     def _evaluate(
@@ -434,7 +434,7 @@ class MPPIPlanner:
         tab = _lookup_table(grid, c.unknown_cost, c.clearance if c.w_clearance > 0 else 0.0)
         predicted = self._predict_people(people)
         d0 = None if field is None else _field_at_robot(field, grid.bev)
-        yielding = _yielding(people, yield_zone)
+        yielding = _yield_inputs(people, yield_zone)
 
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
             return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding)
