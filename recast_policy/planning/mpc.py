@@ -178,6 +178,20 @@ def _yield_inputs(
     return people[:, 2:4], z
 
 
+def _row(
+    cost: torch.Tensor, feas: torch.Tensor, roll: Rollout, terms: dict[str, torch.Tensor], k: int
+) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+    """Sample k of an `_evaluate` result, as the result of evaluating that sample alone (B = 1;
+    every term is computed per sample, so the values are those of a one-sample call)."""
+    sl = slice(k, k + 1)
+    return (
+        cost[sl],
+        feas[sl],
+        Rollout(roll.xy[sl], roll.theta[sl], roll.v[sl], roll.w[sl]),
+        {name: v[sl] for name, v in terms.items()},
+    )
+
+
 class MPPIPlanner:
     """MPPI over unicycle rollouts on a `CostGrid` (B = 1). Stateful only in its warm start
     and its generator; `reset` clears both."""
@@ -449,13 +463,14 @@ class MPPIPlanner:
         n_rand = c.num_samples - fixed.shape[0] - 1
         sig = torch.tensor([c.sigma_v, c.sigma_w])
         best_u, best_cost = None, math.inf
+        best_eval: tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]] | None = None
         n_feasible = 0
         candidates = torch.zeros(0, h, 2)
         for it in range(c.iterations):
             white = torch.randn(n_rand, h, 2, generator=self._gen)
             noise = torch.einsum("hk,nkc->nhc", self._noise_filter, white) * sig * (c.sigma_decay**it)
             u = clip_controls(torch.cat([mean[None], fixed, mean[None] + noise], 0), c)
-            cost, feas, roll_it, _ = evaluate(u)
+            cost, feas, roll_it, terms_it = evaluate(u)
             n_feasible = int(feas.sum())
             if n_feasible == 0:
                 continue
@@ -465,6 +480,7 @@ class MPPIPlanner:
             k = int(torch.argmin(cost_f))
             if float(cost_f[k]) < best_cost:
                 best_cost, best_u = float(cost_f[k]), u[k].clone()
+                best_eval = _row(cost, feas, roll_it, terms_it, k)
             wts = torch.softmax(-(cost_f - cost_f[k]) / c.temperature, dim=0)
             mean = (wts[:, None, None] * torch.where(feas[:, None, None], u, 0.0)).sum(0)
         mean_u = clip_controls(mean, c)
@@ -474,9 +490,11 @@ class MPPIPlanner:
             feasible = True
         else:
             feasible = best_u is not None
-            if best_u is None:
+            if best_eval is not None:  # the best sample's own row of its iteration's evaluation
+                final = best_eval
+            else:
                 best_u = torch.zeros(h, 2)  # brake: nothing is feasible, the caller stops
-            final = evaluate(best_u[None])
+                final = evaluate(best_u[None])
         cost, feas, roll, terms = final
         self._mean = best_u.clone() if feasible else None
         sol = MPCSolution(

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from recast_policy.acmap._checks import check_finite, check_shape
@@ -58,24 +59,57 @@ def unicycle_rollout(controls: torch.Tensor, v0: float, w0: float, cfg: MPCConfi
     """
     check_shape(controls, "controls", 3, (None, 2))
     check_finite(controls, "controls")
-    n, h, _ = controls.shape
     s, dt = cfg.substeps, cfg.dt
-    steps = torch.arange(1, s + 1, dtype=torch.float32)[:, None]
-    ramp = steps * torch.tensor([cfg.a_max * dt, cfg.alpha_max * dt])  # (S, 2): reachable change
-    state = torch.tensor([float(v0), float(w0)]).expand(n, 2)
-    subs = []
-    for k in range(h):
-        # (v, w) after 1..S steps of rate-limited approach to the command of step k: (N, S, 2)
-        sub = state[:, None, :] + torch.clamp((controls[:, k] - state)[:, None, :], min=-ramp, max=ramp)
-        subs.append(sub)
-        state = sub[:, -1]
-    vw = torch.cat(subs, dim=1)  # (N, T, 2)
+    if controls.requires_grad:
+        vw = _rate_limited_torch(controls, v0, w0, s, dt, cfg)
+    else:  # the same float32 operations in numpy: a tenth of torch's per-call overhead per step
+        vw = torch.from_numpy(_rate_limited_numpy(controls.numpy(), v0, w0, s, dt, cfg))
     v_all, w_all = vw[..., 0], vw[..., 1]
     theta = torch.cumsum(w_all * dt, dim=1)
     mid = theta - 0.5 * w_all * dt
     step = v_all * dt
     xy = torch.stack([torch.cumsum(step * torch.cos(mid), 1), torch.cumsum(step * torch.sin(mid), 1)], -1)
     return Rollout(xy, theta, v_all, w_all)
+
+
+def _rate_limited_torch(
+    controls: torch.Tensor, v0: float, w0: float, s: int, dt: float, cfg: MPCConfig
+) -> torch.Tensor:
+    """(N, T, 2) (v, w) at the end of every internal step (differentiable in `controls`)."""
+    steps = torch.arange(1, s + 1, dtype=torch.float32)[:, None]
+    ramp = steps * torch.tensor([cfg.a_max * dt, cfg.alpha_max * dt])  # (S, 2): reachable change
+    state = torch.tensor([float(v0), float(w0)]).expand(controls.shape[0], 2)
+    subs = []
+    for k in range(controls.shape[1]):
+        # (v, w) after 1..S steps of rate-limited approach to the command of step k: (N, S, 2)
+        sub = state[:, None, :] + torch.clamp((controls[:, k] - state)[:, None, :], min=-ramp, max=ramp)
+        subs.append(sub)
+        state = sub[:, -1]
+    return torch.cat(subs, dim=1)
+
+
+def _rate_limited_numpy(
+    controls: np.ndarray, v0: float, w0: float, s: int, dt: float, cfg: MPCConfig
+) -> np.ndarray:
+    """`_rate_limited_torch` on a float32 array, operation for operation (so bit for bit: IEEE
+    float32 subtraction, addition, min and max), laid out (H, S, 2, N) so every operation
+    runs over the N samples contiguously."""
+    n, h, _ = controls.shape
+    ramp = (
+        np.arange(1, s + 1, dtype=np.float32)[:, None, None]
+        * np.array([cfg.a_max * dt, cfg.alpha_max * dt], np.float32)[:, None]
+    )  # (S, 2, 1)
+    neg = -ramp
+    ctrl = np.ascontiguousarray(controls.transpose(1, 2, 0))  # (H, 2, N)
+    out = np.empty((h, s, 2, n), np.float32)
+    state = np.empty((2, n), np.float32)
+    state[0], state[1] = np.float32(v0), np.float32(w0)
+    for k in range(h):
+        sub = out[k]  # (S, 2, N): after 1..S steps toward the command of step k
+        np.minimum(np.maximum(ctrl[k] - state, neg), ramp, out=sub)
+        sub += state
+        state = sub[-1]
+    return np.ascontiguousarray(out.transpose(3, 0, 1, 2)).reshape(n, h * s, 2)
 
 
 def footprint_points(roll: Rollout, offsets: tuple[float, ...]) -> torch.Tensor:

@@ -412,7 +412,16 @@ class RecastMPCNavigator:
             now: the current time in seconds (default: the frame's own time, as in the
                 simulator, where frames are never stale); the watchdog stops the robot when
                 the frame or its odometry is older than its limits.
+
+        Runs under `torch.inference_mode()` (nothing of the loop is differentiated; it saves
+        the autograd bookkeeping of every tensor op, about 2 ms per decision on one thread), so
+        the tensors it keeps (`record`, `pivot`, the planner's warm start) are inference
+        tensors: read them freely, clone them before an in-place change outside this mode.
         """
+        with torch.inference_mode():
+            return self._act(frame, now)
+
+    def _act(self, frame: Frame, now: float | None) -> np.ndarray:
         t_frame = frame.step * self.cfg.env_dt
         now = t_frame if now is None else float(now)
         check = self.watchdog.check(now, t_frame, t_frame)

@@ -1,4 +1,5 @@
 import dataclasses
+import itertools
 import math
 
 import pytest
@@ -73,6 +74,24 @@ def test_same_seed_same_plan_and_warm_start_is_shifted():
     sc = c.solve(grid, (8.0, 0.0), 0.4, 0.0)
     a.reset()
     assert not torch.equal(a.solve(grid, (8.0, 0.0), 0.4, 0.0).controls, sc.controls)
+
+
+def test_the_solution_reports_the_evaluation_of_its_own_controls():
+    # The chosen sample's evaluation is taken from its iteration's batch, not recomputed: it
+    # must equal evaluating the chosen controls alone, term for term and point for point.
+    # A huge temperature averages all feasible samples (a mean worse than the best sample, so
+    # the best sample is returned); a tiny one makes the mean the best sample (the mean wins).
+    grid = current_grid(lambda xy: disc_score(xy, [(3.0, 0.3, 0.4), (2.0, -1.2, 0.3)]))
+    people = torch.tensor([[2.5, 1.0, 0.0, -0.4]])
+    for temperature, v0 in itertools.product((1e6, 1e-6), (0.0, 0.4, 0.8)):
+        mpc = MPPIPlanner(dataclasses.replace(CFG, temperature=temperature))
+        sol = mpc.solve(grid, (8.0, 0.0), v0, 0.1, people=people)
+        cost, feas, roll, terms = mpc.evaluate(sol.controls[None], grid, (8.0, 0.0), v0, 0.1, people=people)
+        assert sol.feasible and bool(feas[0])
+        assert sol.cost == float(cost[0]) and sol.progress == float(terms["progress"][0])
+        assert sol.terms == {k: float(v[0]) for k, v in terms.items()}
+        assert torch.equal(sol.path, roll.xy[0])
+        assert torch.equal(sol.waypoints, roll.waypoints(CFG.substeps)[0])
 
 
 def test_warm_start_keeps_the_previous_solution_in_the_sample_set():

@@ -60,6 +60,28 @@ def test_rollout_respects_limits_and_shapes():
     assert float(step.max()) <= CFG.v_max * CFG.dt + 1e-6
 
 
+@given(
+    st.integers(1, 40),
+    st.floats(-0.5, 1.5),
+    st.floats(-1.5, 1.5),
+    st.integers(0, 2**31 - 1),
+)
+def test_the_numpy_rate_limit_equals_the_differentiable_one_bit_for_bit(n, v0, w0, seed):
+    # The MPC's rollouts take the numpy path (cheaper per call); a rollout of controls that
+    # require grad takes the torch one. Both must give the very same floats.
+    u = torch.randn(n, CFG.horizon, 2, generator=torch.Generator().manual_seed(seed)) * 2.0
+    fast = unicycle_rollout(u, v0, w0, CFG)
+    slow = unicycle_rollout(u.clone().requires_grad_(True), v0, w0, CFG)
+    for a, b in ((fast.xy, slow.xy), (fast.theta, slow.theta), (fast.v, slow.v), (fast.w, slow.w)):
+        assert torch.equal(a, b.detach())
+
+
+def test_the_rollout_is_differentiable_in_its_controls():
+    u = torch.full((2, CFG.horizon, 2), 0.3, requires_grad=True)
+    unicycle_rollout(u, 0.0, 0.0, CFG).xy[..., 0].sum().backward()
+    assert u.grad is not None and float(u.grad[..., 0].abs().sum()) > 0
+
+
 def test_footprint_points_lie_on_the_body_axis():
     u = torch.tensor([[[0.8, 0.5]] * CFG.horizon])
     roll = unicycle_rollout(u, 0.0, 0.0, CFG)
