@@ -60,7 +60,7 @@ def unicycle_rollout(controls: torch.Tensor, v0: float, w0: float, cfg: MPCConfi
     check_shape(controls, "controls", 3, (None, 2))
     check_finite(controls, "controls")
     s, dt = cfg.substeps, cfg.dt
-    if controls.requires_grad:
+    if controls.requires_grad or controls.dtype != torch.float32:
         vw = _rate_limited_torch(controls, v0, w0, s, dt, cfg)
     else:  # the same float32 operations in numpy: a tenth of torch's per-call overhead per step
         vw = torch.from_numpy(_rate_limited_numpy(controls.numpy(), v0, w0, s, dt, cfg))
