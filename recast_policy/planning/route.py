@@ -60,6 +60,36 @@ UNKNOWN, FREE, BLOCKED = 0, 1, 2
 _NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected 8-neighbour edge once
 
 
+def grid_graph(passable: np.ndarray, weight: np.ndarray, resolution: float) -> csr_matrix:
+    """The route's 8-connected graph of a (h, w) window, each undirected edge once: an edge
+    joins two passable neighbours (row-major cell indices), weighted by its length (m) times
+    the mean of its ends' `weight`.
+
+    Built straight in canonical CSR form (column indices sorted within each row, no
+    duplicates): from cell i the edges of `_NEIGHBOURS` go to i + di w + dj, all greater
+    than i, so sorting the directions by that offset sorts every row. These are the very
+    arrays `csr_matrix((data, (rows, cols)))` builds through COO and a sort, without them.
+    """
+    h, w = passable.shape
+    if w < 2:  # the offsets' order below needs w >= 2; a one-column window has no sideways edges
+        raise ValueError(f"the route window must be at least 2 cells wide, got shape {passable.shape}")
+    dirs = sorted(_NEIGHBOURS, key=lambda d: d[0] * w + d[1])
+    ok = np.zeros((h, w, len(dirs)), bool)
+    wt = np.zeros((h, w, len(dirs)))
+    for k, (di, dj) in enumerate(dirs):
+        a = (slice(0, h - di), slice(max(0, -dj), w - max(0, dj)))  # cell (i, j)
+        b = (slice(di, h), slice(max(0, dj), w + min(0, dj)))  # its neighbour (i + di, j + dj)
+        ok[(*a, k)] = passable[a] & passable[b]
+        wt[(*a, k)] = math.hypot(di, dj) * resolution * 0.5 * (weight[a] + weight[b])
+    ok = ok.reshape(h * w, len(dirs))
+    cols = (np.arange(h * w)[:, None] + np.array([di * w + dj for di, dj in dirs]))[ok]
+    indptr = np.concatenate([[0], np.cumsum(ok.sum(1))])
+    itype = np.int32 if h * w < 2**31 else np.int64
+    return csr_matrix(
+        (wt.reshape(h * w, len(dirs))[ok], cols.astype(itype), indptr.astype(itype)), shape=(h * w, h * w)
+    )
+
+
 def proximity(free: np.ndarray, resolution: float, clearance: float) -> np.ndarray:
     """max(0, 1 - d / clearance) per cell of a 2-D grid, d the distance (m) from the cell to
     the nearest cell where `free` is False: the decaying inflation of navigation costmaps
@@ -413,17 +443,7 @@ class RouteMemory:
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
         passable = passable | near_robot | near_goal
         idx = np.arange(h * w).reshape(h, w)
-        rows, cols, wts = [], [], []
-        for di, dj in _NEIGHBOURS:
-            a = (slice(0, h - di), slice(max(0, -dj), w - max(0, dj)))  # cell (i, j)
-            b = (slice(di, h), slice(max(0, dj), w + min(0, dj)))  # its neighbour (i + di, j + dj)
-            both = passable[a] & passable[b]
-            rows.append(idx[a][both])
-            cols.append(idx[b][both])
-            wts.append(math.hypot(di, dj) * cfg.resolution * 0.5 * (weight[a][both] + weight[b][both]))
-        graph = csr_matrix(
-            (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)
-        )
+        graph = grid_graph(passable, weight, cfg.resolution)
         src = int(idx[tuple(g_ij - lo)])
         dist, pred = dijkstra(graph, directed=False, indices=src, return_predecessors=True)
         start = int(idx[tuple(r_ij - lo)])

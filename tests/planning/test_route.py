@@ -5,7 +5,10 @@ import math
 import numpy as np
 import pytest
 import torch
+from hypothesis import given
+from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, current_grid, disc_score
+from scipy.sparse import csr_matrix
 
 from recast_policy.planning import (
     PlanStatus,
@@ -15,7 +18,7 @@ from recast_policy.planning import (
     TrainingFreePlanner,
     depth_ground,
 )
-from recast_policy.planning.route import BLOCKED, FREE, UNKNOWN
+from recast_policy.planning.route import _NEIGHBOURS, BLOCKED, FREE, UNKNOWN, grid_graph
 
 SHAPE = (BEV.nx, BEV.ny)
 
@@ -211,3 +214,32 @@ def test_the_clearance_cost_centres_the_route_in_a_door():
     assert abs(centred - 1.0) < abs(tight - 1.0) - 0.2, (tight, centred)
     with pytest.raises(ValueError, match="clearance"):
         RouteConfig(clearance=-1.0)
+
+
+@given(st.integers(1, 12), st.integers(2, 12), st.floats(0.0, 1.0), st.integers(0, 2**31 - 1))
+def test_the_route_graph_is_the_canonical_csr_of_its_edge_list(h, w, p_blocked, seed):
+    # grid_graph builds the CSR arrays directly; they must be exactly those of the edge list
+    # through COO (which sorts and sums duplicates), so Dijkstra sees the very same graph.
+    rng = np.random.default_rng(seed)
+    passable = rng.random((h, w)) >= p_blocked
+    weight = 1.0 + rng.random((h, w))
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols, wts = [], [], []
+    for di, dj in _NEIGHBOURS:
+        a = (slice(0, h - di), slice(max(0, -dj), w - max(0, dj)))
+        b = (slice(di, h), slice(max(0, dj), w + min(0, dj)))
+        both = passable[a] & passable[b]
+        rows.append(idx[a][both])
+        cols.append(idx[b][both])
+        wts.append(math.hypot(di, dj) * 0.2 * 0.5 * (weight[a][both] + weight[b][both]))
+    ref = csr_matrix(
+        (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)
+    )
+    got = grid_graph(passable, weight, 0.2)
+    assert np.array_equal(got.indptr, ref.indptr) and np.array_equal(got.indices, ref.indices)
+    assert np.array_equal(got.data, ref.data) and got.has_sorted_indices
+
+
+def test_the_route_graph_refuses_a_one_column_window():
+    with pytest.raises(ValueError, match="2 cells wide"):
+        grid_graph(np.ones((3, 1), bool), np.ones((3, 1)), 0.2)
