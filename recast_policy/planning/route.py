@@ -152,6 +152,19 @@ class RouteConfig:
     """Cells within this distance (m) of the goal are passable (a goal next to furniture)."""
     view_distance: float = 1.5
     """The route point this far (m of path) ahead aims the view and rotation rules."""
+    stale_after: int = 0
+    """When no route exists, route once more with the blocked cells not observed in the last
+    `stale_after` updates (the navigator updates once per Delta decision, 0.5 s) taken as
+    never seen, the map's own blocks (`semantic`) excepted; 0 (the default) never retries.
+    A named addition, measured and not adopted: a person the detector missed is remembered
+    as an obstacle where it stood, and one in a doorway seals the room in the memory until
+    the robot looks at the door again (hospital 8 of dynanav85, offset 0: no route from 11 s
+    on, for 66 % of the decisions; 9 of the 17 failed hospital episodes had such outages).
+    At 10 the outages vanish (hospital 8: 2 %) and the robots leave more rooms, but on
+    dynanav85 offset 0 (session 14, AMD EPYC) SR / CR / compliance went from 68.2 / 74.1 /
+    92.2 to 68.2 / 75.3 / 89.1: no episode changed its success, and two hospital yield
+    episodes lost compliance. The retried routes change from one decision to the next (a
+    door forgiven, then re-seen blocked), and the robot wanders between exits."""
     blocked_slope: float = 3.0
     """Cost-to-go growth per metre into blocked cells in the MPC's field (they are infeasible
     anyway; a finite slope keeps the field smooth where inflated walls and the coarse grid
@@ -174,6 +187,7 @@ class RouteConfig:
             "goal_radius",
             "clearance",
             "clearance_cost",
+            "stale_after",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -252,6 +266,10 @@ class RouteMemory:
         self.semantic = np.zeros((self.n, self.n), bool)
         """Blocked by the map itself (an obstacle hole, a keep-away zone, forbidden ground), not
         by a depth obstacle."""
+        self.updates = 0
+        """Frames recorded so far (`update` calls that wrote cells)."""
+        self.stamp = np.zeros((self.n, self.n), np.int32)
+        """The value of `updates` when each cell was last written (0: never)."""
         self._lo = np.array([self.n, self.n])
         self._hi = np.array([-1, -1])
 
@@ -335,6 +353,8 @@ class RouteMemory:
         mean_cost = np.bincount(flat, weights=cst, minlength=size)[box] / cnt
         state = self.state.reshape(-1)
         state[uniq] = np.where(share >= self.cfg.blocked_share, BLOCKED, FREE)
+        self.updates += 1
+        self.stamp.reshape(-1)[uniq] = self.updates
         self.cost.reshape(-1)[uniq] = mean_cost
         if semantic is not None:
             sem = semantic.reshape(-1).numpy()[sel].astype(np.float64)
@@ -394,7 +414,11 @@ class RouteMemory:
         sides of a pair the instruction says to pass between, so the route cannot go round).
         `discs`: world (centre, radius) zones impassable for this route only (the keep-away
         zones the MPC grid blocks, `grid.with_zones`); a disc is shrunk to leave `free_radius`
-        around the robot, so a robot at a zone's edge can still route out of it."""
+        around the robot, so a robot at a zone's edge can still route out of it.
+
+        When every way is blocked, it routes once more with the stale blocks (blocked cells
+        not observed in the last `RouteConfig.stale_after` updates, the map's own excepted)
+        taken as never seen."""
         cfg = self.cfg
         pose = np.asarray(pose, float)
         goal = np.asarray(goal_world, float).reshape(2)
@@ -408,6 +432,35 @@ class RouteMemory:
         hi = np.minimum(np.maximum.reduce([self._hi, r_ij, g_ij]) + m, self.n - 1)
         st = self.state[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
         cs = self.cost[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
+        guide = self._route_in(st, cs, lo, pose, goal, r_ij, g_ij, fences, discs)
+        if guide is None and cfg.stale_after > 0:
+            win = (slice(lo[0], hi[0] + 1), slice(lo[1], hi[1] + 1))
+            stale = (
+                (st == BLOCKED) & ~self.semantic[win] & (self.stamp[win] <= self.updates - cfg.stale_after)
+            )
+            if stale.any():
+                log.debug("route: retrying with %d stale blocked cells as never seen", int(stale.sum()))
+                guide = self._route_in(
+                    np.where(stale, UNKNOWN, st), cs, lo, pose, goal, r_ij, g_ij, fences, discs
+                )
+        return guide
+
+    def _route_in(
+        self,
+        st: np.ndarray,
+        cs: np.ndarray,
+        lo: np.ndarray,
+        pose: np.ndarray,
+        goal: np.ndarray,
+        r_ij: np.ndarray,
+        g_ij: np.ndarray,
+        fences: tuple[tuple[np.ndarray, np.ndarray], ...],
+        discs: tuple[tuple[np.ndarray, float], ...],
+    ) -> RouteGuide | None:
+        """`route` on the window of states `st` and costs `cs` whose cell (0, 0) is the grid's
+        cell `lo`; None when the goal is unreachable in it."""
+        cfg = self.cfg
+        assert self.origin is not None
         h, w = st.shape
         weight = np.where(st == FREE, 1.0 + cfg.cost_weight * cs, 1.0 + cfg.cost_weight * cfg.unknown_cost)
         passable = st != BLOCKED

@@ -69,6 +69,38 @@ def test_unknown_space_is_passable_and_a_closed_box_is_not():
     )
 
 
+def test_a_room_sealed_by_a_stale_block_is_routed_through_its_door():
+    # A ring of wall round the goal whose door a missed person blocked in the first frame;
+    # the next frames see only the walls. Once the door's block is `stale_after` updates old,
+    # the failed route is retried with it as never seen; a fresh block or the map's own
+    # (semantic) block is never forgiven.
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    r = torch.hypot(x - 6.0, y)
+    ring = (r > 0.8) & (r < 1.3)
+    door = ring & (y.abs() < 0.4) & (x < 6.0)
+    everything = torch.hypot(x, y) < 8.0
+    no = torch.zeros(SHAPE, dtype=torch.bool)
+    goal = np.array([6.0, 0.0])
+
+    def memory(cfg: RouteConfig, later: int, semantic: torch.Tensor | None = None) -> RouteMemory:
+        mem = RouteMemory(cfg, BEV)
+        mem.update(np.zeros(3), everything, ring, torch.zeros(SHAPE), semantic=semantic)
+        for _ in range(later):  # the walls again, the door not
+            mem.update(np.zeros(3), ring & ~door, ring & ~door, torch.zeros(SHAPE), semantic=no)
+        return mem
+
+    cfg = RouteConfig(stale_after=10)
+    guide = memory(cfg, cfg.stale_after).route(np.zeros(3), goal)
+    assert guide is not None
+    crossing = guide.path[np.abs(np.hypot(guide.path[:, 0] - 6.0, guide.path[:, 1]) - 1.05) < 0.25]
+    assert len(crossing) and np.all(np.abs(crossing[:, 1]) < 0.5)  # through the door
+    assert memory(cfg, cfg.stale_after - 1).route(np.zeros(3), goal) is None  # not stale yet
+    assert memory(RouteConfig(), 50).route(np.zeros(3), goal) is None  # the default: no retry
+    assert memory(cfg, 50, semantic=door).route(np.zeros(3), goal) is None  # the map's own block
+    with pytest.raises(ValueError, match="stale_after"):
+        RouteConfig(stale_after=-1)
+
+
 def test_people_are_not_remembered_and_newer_observations_win():
     mem = RouteMemory(RouteConfig(), BEV)
     x, y = CELLS[..., 0], CELLS[..., 1]
