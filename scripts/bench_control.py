@@ -33,6 +33,7 @@ from envs.nav_env import RecastNavEnv
 from envs.protocol import episode_layout, suite_episodes
 from recast_policy.perception import frame_from_env
 from recast_policy.runtime.method import RecastMPCMethod
+from recast_policy.utils.machine import machine_info
 
 log = logging.getLogger("bench_control")
 
@@ -90,7 +91,7 @@ def main(args: Args) -> dict:
         log.info("%-32s median %6.2f ms   p90 %6.2f ms   (n=%d)", k, v["median_ms"], v["p90_ms"], v["n"])
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"threads": 1, "stages": result}, indent=2))
+    out.write_text(json.dumps({"threads": 1, "machine": machine_info(), "stages": result}, indent=2))
     log.info("wrote %s", out)
     return result
 

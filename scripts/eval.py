@@ -45,6 +45,7 @@ from envs.protocol import (
 )
 from recast_policy.runtime.method import RecastMPCMethod
 from recast_policy.runtime.navigator import NavigatorConfig
+from recast_policy.utils.machine import machine_info
 
 # RECAST's methods join the benchmark's registry here: the environments know nothing of the
 # policy package.
@@ -231,6 +232,7 @@ def main(args: Args) -> dict:
     summary["frozen"] = args.suite in FROZEN
     summary["wall_seconds"] = wall
     summary["workers"] = args.workers
+    summary["machine"] = machine_info()
     summary["no_people"] = args.no_people
     if args.instruction is not None:
         summary["instruction"] = args.instruction

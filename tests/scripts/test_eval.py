@@ -22,6 +22,8 @@ def test_eval_contract_and_resume(tmp_path):
     for key in ("SR", "NE", "SPL", "CR", "compliance"):
         assert key in summary["overall"]
     assert set(summary["per_scene"]) == {"hospital"}
+    machine = summary["machine"]  # records say which CPU made them (episodes differ across CPUs)
+    assert machine["cpu"] and machine["cores"] >= 1 and machine["torch_cpu_capability"]
     lines = (out / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 1 and json.loads(lines[0])["family"] == "hospital"
     assert (out / "summary.md").read_text().startswith("# expert on dynanav85")
