@@ -37,10 +37,10 @@ the AC-map cost grid of the current step; the memory only tells the MPC which wa
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -108,7 +108,7 @@ def body_to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return np.stack([pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], -1)
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class RouteConfig:
     """Route memory settings (module docstring)."""
 
@@ -164,7 +164,8 @@ class RouteConfig:
     dynanav85 offset 0 (session 14, AMD EPYC) SR / CR / compliance went from 68.2 / 74.1 /
     92.2 to 68.2 / 75.3 / 89.1: no episode changed its success, and two hospital yield
     episodes lost compliance. The retried routes change from one decision to the next (a
-    door forgiven, then re-seen blocked), and the robot wanders between exits."""
+    door forgiven, then re-seen blocked), and the robot wanders between exits. Following the
+    last route on instead (`NavigatorConfig.route_hold`) changed no success either."""
     blocked_slope: float = 3.0
     """Cost-to-go growth per metre into blocked cells in the MPC's field (they are infeasible
     anyway; a finite slope keeps the field smooth where inflated walls and the coarse grid
@@ -194,7 +195,7 @@ class RouteConfig:
                 raise ValueError(f"RouteConfig.{name} must be finite and >= 0, got {v}")
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class RouteGuide:
     """A route from the robot to the goal, in the world frame.
 
@@ -221,6 +222,19 @@ class RouteGuide:
         c, s = math.cos(pose[2]), math.sin(pose[2])
         d = np.asarray(points_world, float) - np.asarray(pose[:2], float)
         return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
+
+    def seen_from(self, xy: np.ndarray, view_distance: float) -> RouteGuide:
+        """This route followed on from world point `xy` (the robot has moved since it was
+        found): the view point `view_distance` m along the path from its point nearest `xy`,
+        and the distance the field's cell under `xy` holds (the crop's edge cell beyond it)."""
+        xy = np.asarray(xy, float).reshape(2)
+        k = int(np.argmin(np.linalg.norm(self.path - xy, axis=1)))
+        ahead = np.concatenate([xy[None], self.path[k:]])
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ahead, axis=0), axis=1))])
+        view = ahead[min(int(np.searchsorted(arc, view_distance)), len(ahead) - 1)]
+        ij = np.floor((xy - np.asarray(self.origin)) / self.resolution).astype(np.int64)
+        ij = np.clip(ij, 0, np.array(self.field.shape) - 1)
+        return dataclasses.replace(self, distance=float(self.field[ij[0], ij[1]]), view_point=view)
 
     def body_field(self, pose: np.ndarray, bev: BEVConfig) -> torch.Tensor:
         """(nx, ny) float32 cost-to-go at the BEV cell centres of the body frame at `pose`

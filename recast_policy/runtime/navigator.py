@@ -270,6 +270,17 @@ class NavigatorConfig:
     """The reactive people guard checked every control tick (`recast_policy.planning.guard`, a
     named addition): an escape command replaces the controller's when a tracked person would
     walk into the robot. Disabled by default (`GuardConfig.enabled`; measured there)."""
+    route_hold: float = 0.0
+    """Seconds a route stands in for a failed one (a named addition, off by default): when the
+    route memory finds no way, the last route found is followed on, from the robot's position
+    along its path (`RouteGuide.seen_from`), for up to this long; at 0 a failed route falls
+    back on the straight line to the goal. A person the detector missed in a doorway is
+    remembered as an obstacle and seals the room in the memory until the robot looks at the
+    door again, and the straight line then leads into a wall (hospital 8 of dynanav85: no
+    route from 11 s on, 66 % of the decisions). Measured at 10 s on dynanav85 offset 0
+    (session 14, AMD EPYC): SR / CR / compliance 68.2 / 75.3 / 89.1 against 68.2 / 74.1 /
+    92.2, no success changed (hospital 8 left its room and still ran out of time); not
+    adopted, like `RouteConfig.stale_after`, which removes the same outages another way."""
     carry_preferences: bool = True
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
@@ -295,6 +306,8 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
+            raise ValueError(f"route_hold must be a finite number of seconds >= 0, got {self.route_hold}")
         if not (math.isfinite(self.yield_creep) and self.yield_creep >= 0.0):
             raise ValueError(f"yield_creep must be a finite speed >= 0 m/s, got {self.yield_creep}")
 
@@ -366,6 +379,8 @@ class RecastMPCNavigator:
         self._decide_pose: np.ndarray | None = None
         self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
         self._gate_done = False
+        self._last_route: tuple[RouteGuide, float] | None = None
+        """(the last route the memory found, its time in s) for `NavigatorConfig.route_hold`."""
         self._gate_prev: np.ndarray | None = None
         self._named: list[tuple[np.ndarray, int]] = []
         """(world ground point, times seen) of instructed pass-between members (`seek_named`)."""
@@ -802,6 +817,16 @@ class RecastMPCNavigator:
             guide = self.memory.route(pose, goal_world, discs=discs)
         if guide is None and discs:
             guide = self.memory.route(pose, goal_world)  # no way round a zone: the MPC decides
+        now = frame.step * cfg.env_dt
+        if guide is not None:
+            self._last_route = (guide, now)
+        elif (
+            cfg.route_hold > 0
+            and self._last_route is not None
+            and now - self._last_route[1] <= cfg.route_hold
+        ):
+            guide = self._last_route[0].seen_from(pose[:2], self.memory.cfg.view_distance)
+            log.debug("route: none found; following the one of %.1f s ago", now - self._last_route[1])
         self.record.route = guide
         if guide is None:
             return None

@@ -101,6 +101,24 @@ def test_a_room_sealed_by_a_stale_block_is_routed_through_its_door():
         RouteConfig(stale_after=-1)
 
 
+def test_a_route_followed_on_from_a_point_along_it():
+    mem = RouteMemory(RouteConfig(), BEV)
+    observed, blocked, cost = wall_obs(3.0, -2.0, 2.0)
+    mem.update(np.zeros(3), observed, blocked, cost)
+    guide = mem.route(np.zeros(3), np.array([6.0, 0.0]))
+    assert guide is not None
+    k = len(guide.path) // 2
+    on = guide.seen_from(guide.path[k] + np.array([0.05, 0.0]), 1.5)
+    # The view point is the path's point about 1.5 m further along, the distance the field's there.
+    at = [j for j in range(k + 1, len(guide.path)) if np.allclose(on.view_point, guide.path[j])]
+    assert len(at) == 1
+    along = np.linalg.norm(np.diff(guide.path[k : at[0] + 1], axis=0), axis=1).sum()
+    assert 1.3 <= along <= 1.9
+    assert 0.0 < on.distance < guide.distance and np.array_equal(on.path, guide.path)
+    far = guide.seen_from(np.array([-50.0, 0.0]), 1.5)  # off the crop: its edge cell
+    assert np.isfinite(far.distance)
+
+
 def test_people_are_not_remembered_and_newer_observations_win():
     mem = RouteMemory(RouteConfig(), BEV)
     x, y = CELLS[..., 0], CELLS[..., 1]

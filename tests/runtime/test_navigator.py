@@ -76,6 +76,35 @@ def test_a_short_wall_is_driven_round_without_touching_it():
     assert info["success"]
 
 
+def test_a_route_the_memory_no_longer_finds_is_followed_on_for_route_hold_seconds():
+    wall = Body("wall", 3.0, -1.0, 0.0, "box", (0.2, 6.0, 2.0), name="wall_1")
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor(bodies=(wall,))})
+    nav = navigator(config=NavigatorConfig(route_hold=1.0))
+
+    def steps(n: int) -> None:
+        nonlocal obs, info
+        for _ in range(n):
+            o, i = only_whitelisted(obs, info)
+            obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
+
+    steps(40)
+    found = nav.record.route
+    assert found is not None
+    nav.memory.route = lambda *args, **kwargs: None  # from now on the memory finds no way
+    steps(5)  # the next decision, 0.5 s on: the last route, followed on from the robot
+    held = nav.record.route
+    assert held is not None and np.array_equal(held.path, found.path)
+    here = np.array([env.state.x, env.state.y])
+    assert np.isfinite(held.distance) and held.distance < found.distance + 0.5
+    assert np.linalg.norm(held.view_point - here) <= NavigatorConfig().route.view_distance + 0.3
+    steps(10)  # past route_hold: no route, the straight line to the goal again
+    assert nav.record.route is None
+    env.close()
+    with pytest.raises(ValueError, match="route_hold"):
+        NavigatorConfig(route_hold=-1.0)
+
+
 def test_forbidden_terrain_across_the_whole_way_makes_it_stop_short():
     grass = TerrainPatch("grass", 3.5, 0.0, 1.5, 30.0, color=(0.1, 0.6, 0.1, 1))  # no way round
     ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
