@@ -90,6 +90,13 @@ def grid_graph(passable: np.ndarray, weight: np.ndarray, resolution: float) -> c
     )
 
 
+def _point_along(path: np.ndarray, distance: float) -> np.ndarray:
+    """The first vertex of the polyline `path` (K, 2) at least `distance` m along it from its
+    start (its last vertex when it is shorter)."""
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    return path[min(int(np.searchsorted(arc, distance)), len(path) - 1)]
+
+
 def proximity(free: np.ndarray, resolution: float, clearance: float) -> np.ndarray:
     """max(0, 1 - d / clearance) per cell of a 2-D grid, d the distance (m) from the cell to
     the nearest cell where `free` is False: the decaying inflation of navigation costmaps
@@ -229,9 +236,7 @@ class RouteGuide:
         and the distance the field's cell under `xy` holds (the crop's edge cell beyond it)."""
         xy = np.asarray(xy, float).reshape(2)
         k = int(np.argmin(np.linalg.norm(self.path - xy, axis=1)))
-        ahead = np.concatenate([xy[None], self.path[k:]])
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ahead, axis=0), axis=1))])
-        view = ahead[min(int(np.searchsorted(arc, view_distance)), len(ahead) - 1)]
+        view = _point_along(np.concatenate([xy[None], self.path[k:]]), view_distance)
         ij = np.floor((xy - np.asarray(self.origin)) / self.resolution).astype(np.int64)
         ij = np.clip(ij, 0, np.array(self.field.shape) - 1)
         return dataclasses.replace(self, distance=float(self.field[ij[0], ij[1]]), view_point=view)
@@ -524,10 +529,7 @@ class RouteMemory:
         ij_path = np.stack([np.array(nodes) // w, np.array(nodes) % w], -1) + lo
         path = self.centre(ij_path)
         path[0], path[-1] = pose[:2], goal
-        seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-        arc = np.concatenate([[0.0], np.cumsum(seg)])
-        k = int(np.searchsorted(arc, cfg.view_distance))
-        view = path[min(k, len(path) - 1)]
+        view = _point_along(path, cfg.view_distance)
         field = dist.reshape(h, w)
         bad = ~np.isfinite(field)
         if bad.any():
