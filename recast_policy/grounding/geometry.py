@@ -26,7 +26,7 @@ import numpy as np
 from recast_policy.acmap.camera import camera_rotation
 from recast_policy.acmap.config import CameraConfig
 
-__all__ = ["box_ground_points", "camera_for_frame", "camera_from_info"]
+__all__ = ["box_ground_points", "camera_for_frame", "camera_from_info", "row_nanmedian"]
 
 logger = logging.getLogger(__name__)
 
@@ -35,6 +35,24 @@ logger = logging.getLogger(__name__)
 def _rt(cam: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
     rot, trans = camera_rotation(cam)
     return rot.numpy(), trans.numpy()
+
+
+def row_nanmedian(z: np.ndarray) -> np.ndarray:
+    """The median of each row's non-NaN values of a (N, S) float array, every row holding at
+    least one: `np.nanmedian(z, axis=1)`, bit for bit (the mean of the two middle values,
+    (a + b) / 2, for an even count, as numpy's masked median takes it), without its masked-array
+    machinery (1.3 ms of the stand-in detector's 2.2 ms per frame, measured)."""
+    z = np.asarray(z, dtype=np.float64)
+    if z.ndim != 2:
+        raise ValueError(f"z must be (N, S), got shape {z.shape}")
+    zs = np.sort(z, axis=1)  # NaN sorts last
+    k = np.count_nonzero(~np.isnan(zs), axis=1)
+    if (k == 0).any():
+        raise ValueError("every row needs at least one non-NaN value")
+    hi = k // 2
+    lo = np.where(k % 2 == 1, hi, hi - 1)
+    r = np.arange(len(zs))
+    return (zs[r, lo] + zs[r, hi]) / 2.0
 
 
 def box_ground_points(
@@ -103,7 +121,7 @@ def box_ground_points(
     zr = np.where(ok[np.arange(n), first], z[np.arange(n), first], np.nan)  # (N, S)
     zm = np.full(n, np.nan)
     if valid.any():
-        zm[valid] = np.nanmedian(zr[valid], axis=1)
+        zm[valid] = row_nanmedian(zr[valid])
     uc = 0.5 * (u0 + u1)
     vc = ri[np.arange(n), first] + 0.5
     rot, trans = _rt(cam)

@@ -3,10 +3,17 @@ import math
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from recast_policy.acmap.camera import camera_rotation, pixel_to_ground
 from recast_policy.acmap.config import CameraConfig
-from recast_policy.grounding.geometry import box_ground_points, camera_for_frame, camera_from_info
+from recast_policy.grounding.geometry import (
+    box_ground_points,
+    camera_for_frame,
+    camera_from_info,
+    row_nanmedian,
+)
 
 CAM = CameraConfig()
 
@@ -101,3 +108,34 @@ def test_camera_from_info_and_frame_size_checks():
     assert (small.height, small.width, small.hfov_deg) == (48, 64, CAM.hfov_deg)
     with pytest.raises(ValueError, match="frame is 48x64"):
         camera_for_frame(CAM, {}, 48, 64)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(1, 6).flatmap(
+        lambda n: st.integers(1, 10).flatmap(
+            lambda s: st.lists(
+                st.lists(
+                    st.one_of(
+                        st.just(math.nan), st.floats(0.01, 40.0), st.sampled_from([1.0, 2.5, 2.5000001])
+                    ),
+                    min_size=s,
+                    max_size=s,
+                ),
+                min_size=n,
+                max_size=n,
+            )
+        )
+    )
+)
+def test_row_nanmedian_equals_numpys_bit_for_bit(rows):
+    z = np.array(rows, dtype=np.float64)
+    z[np.isnan(z).all(1), 0] = 3.0  # every row holds a value
+    np.testing.assert_array_equal(row_nanmedian(z), np.nanmedian(z, axis=1))
+
+
+def test_row_nanmedian_rejects_an_empty_row_and_a_bad_shape():
+    with pytest.raises(ValueError, match="at least one non-NaN"):
+        row_nanmedian(np.array([[1.0, 2.0], [math.nan, math.nan]]))
+    with pytest.raises(ValueError, match=r"\(N, S\)"):
+        row_nanmedian(np.array([1.0, 2.0]))
