@@ -81,13 +81,13 @@ def grid_graph(passable: np.ndarray, weight: np.ndarray, resolution: float) -> c
         b = (slice(di, h), slice(max(0, dj), w + min(0, dj)))  # its neighbour (i + di, j + dj)
         ok[(*a, k)] = passable[a] & passable[b]
         wt[(*a, k)] = math.hypot(di, dj) * resolution * 0.5 * (weight[a] + weight[b])
-    ok = ok.reshape(h * w, len(dirs))
-    cols = (np.arange(h * w)[:, None] + np.array([di * w + dj for di, dj in dirs]))[ok]
-    indptr = np.concatenate([[0], np.cumsum(ok.sum(1))])
+    flat = ok.reshape(-1)  # cell-major, then direction: the CSR order
     itype = np.int32 if h * w < 2**31 else np.int64
-    return csr_matrix(
-        (wt.reshape(h * w, len(dirs))[ok], cols.astype(itype), indptr.astype(itype)), shape=(h * w, h * w)
-    )
+    offsets = np.array([di * w + dj for di, dj in dirs], dtype=itype)
+    cols = (np.arange(h * w, dtype=itype)[:, None] + offsets).reshape(-1)[flat]
+    indptr = np.zeros(h * w + 1, itype)
+    indptr[1:] = np.cumsum(flat, dtype=itype)[len(dirs) - 1 :: len(dirs)]  # edges before each row's end
+    return csr_matrix((wt.reshape(-1)[flat], cols, indptr), shape=(h * w, h * w))
 
 
 def _point_along(path: np.ndarray, distance: float) -> np.ndarray:
@@ -244,15 +244,16 @@ class RouteGuide:
     def body_field(self, pose: np.ndarray, bev: BEVConfig) -> torch.Tensor:
         """(nx, ny) float32 cost-to-go at the BEV cell centres of the body frame at `pose`
         (bilinear; beyond the crop its border values)."""
-        cells = _cells(bev)
+        cx, cy = _cell_columns(bev)
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        wx = pose[0] + c * cells[:, 0] - s * cells[:, 1]
-        wy = pose[1] + s * cells[:, 0] + c * cells[:, 1]
+        wx = pose[0] + c * cx - s * cy
+        wy = pose[1] + s * cx + c * cy
         h, w = self.field.shape
         # grid_sample, align_corners=False: -1 and 1 are the crop's outer edges.
-        gi = (wx - self.origin[0]) / (h * self.resolution) * 2.0 - 1.0  # rows: world x
-        gj = (wy - self.origin[1]) / (w * self.resolution) * 2.0 - 1.0  # cols: world y
-        g = torch.from_numpy(np.stack([gj, gi], -1).astype(np.float32)).view(1, bev.nx, bev.ny, 2)
+        g = np.empty((len(cx), 2), np.float32)  # (gj, gi), rounded to float32 on assignment
+        g[:, 1] = (wx - self.origin[0]) / (h * self.resolution) * 2.0 - 1.0  # rows: world x
+        g[:, 0] = (wy - self.origin[1]) / (w * self.resolution) * 2.0 - 1.0  # cols: world y
+        g = torch.from_numpy(g).view(1, bev.nx, bev.ny, 2)
         f = torch.from_numpy(self.field.astype(np.float32))[None, None]
         out = F.grid_sample(f, g, mode="bilinear", padding_mode="border", align_corners=False)
         return out[0, 0]
@@ -263,6 +264,16 @@ def _cells(bev: BEVConfig) -> np.ndarray:
     """(nx * ny, 2) float64 body-frame BEV cell centres (read-only)."""
     out = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
     out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def _cell_columns(bev: BEVConfig) -> tuple[np.ndarray, np.ndarray]:
+    """`_cells`' x and y columns, each contiguous (nx * ny,) float64 (read-only)."""
+    cells = _cells(bev)
+    out = np.ascontiguousarray(cells[:, 0]), np.ascontiguousarray(cells[:, 1])
+    for a in out:
+        a.setflags(write=False)
     return out
 
 

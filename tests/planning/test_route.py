@@ -288,6 +288,7 @@ def test_the_route_graph_is_the_canonical_csr_of_its_edge_list(h, w, p_blocked, 
     got = grid_graph(passable, weight, 0.2)
     assert np.array_equal(got.indptr, ref.indptr) and np.array_equal(got.indices, ref.indices)
     assert np.array_equal(got.data, ref.data) and got.has_sorted_indices
+    assert (got.indptr.dtype, got.indices.dtype) == (ref.indptr.dtype, ref.indices.dtype)
 
 
 def test_the_route_graph_refuses_a_one_column_window():
