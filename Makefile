@@ -1,6 +1,7 @@
 # The README's two commands: `make demo` (main job) and `make test` (test suite).
 # Both create or update the Python 3.12 virtual environment in .venv themselves; the
-# install re-runs only when pyproject.toml changes, so a second run installs nothing.
+# install (scripts/install_venv.sh) re-runs only when pyproject.toml or the install scripts
+# change, so a second run installs nothing.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -8,7 +9,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint bench
 
-$(STAMP): pyproject.toml scripts/install_venv.sh
+$(STAMP): pyproject.toml scripts/install_venv.sh scripts/split_requirements.py
 	PYTHON=$(PYTHON) VENV=$(VENV) bash scripts/install_venv.sh
 	@touch $(STAMP)
 

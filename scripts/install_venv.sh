@@ -26,20 +26,7 @@ test -x "$PY" || "$PYTHON" -m venv "$VENV"
 
 # The project's requirements (with the dev extra) other than pybullet, and pybullet's own.
 reqs=$VENV/requirements-but-pybullet.txt
-pybullet_req=$("$PY" - "$reqs" <<'EOF'
-import sys
-import tomllib
-
-project = tomllib.load(open("pyproject.toml", "rb"))["project"]
-reqs = project["dependencies"] + project["optional-dependencies"]["dev"]
-pybullet = [r for r in reqs if r.replace(" ", "").lower().startswith("pybullet=")]
-if len(pybullet) != 1:
-    sys.exit(f"pyproject.toml must pin pybullet exactly once (pybullet==X), found {pybullet}")
-with open(sys.argv[1], "w") as f:
-    f.write("\n".join(r for r in reqs if r not in pybullet) + "\n")
-print(pybullet[0])
-EOF
-)
+pybullet_req=$("$PY" scripts/split_requirements.py "$reqs")
 held=$VENV/constraints-build.txt
 "$PY" -m pip freeze --all | grep -i -E '^(numpy|setuptools|wheel)==' > "$held"
 
