@@ -44,6 +44,7 @@ from recast_policy.acmap._checks import check_finite
 from recast_policy.acmap.config import BEVConfig
 from recast_policy.planning.config import MPCConfig
 from recast_policy.planning.grid import CostGrid
+from recast_policy.planning.kernel import TERM_NAMES, evaluate_rollouts
 from recast_policy.planning.rollout import Rollout, clip_controls, unicycle_rollout
 from recast_policy.planning.route import proximity
 
@@ -91,6 +92,9 @@ class MPCSolution:
     """(K, H, 2) waypoints of the K cheapest feasible samples of the last iteration that had
     any (for pictures: the alternatives the MPC weighed)."""
 
+
+_NO_FIELD = np.zeros((0, 0), np.float32)
+"""The kernel's stand-in for "no route field" (the crow's-flight goal distance)."""
 
 # Flag channel of the lookup table; 0 is what grid_sample pads with off the grid.
 _FREE, _UNKNOWN, _BLOCKED = 1.0, 2.0, 3.0
@@ -203,6 +207,27 @@ class MPPIPlanner:
         self._primitives = self._make_primitives()
         self._offsets = torch.tensor(self.cfg.footprint_offsets, dtype=torch.float32)
         self._noise_filter = self._make_noise_filter()
+        c = self.cfg
+        self._kernel_weights = np.array(
+            [
+                c.w_goal,
+                c.w_goal_path,
+                c.v_max * c.horizon * c.delta,
+                c.w_map,
+                c.w_smooth,
+                c.a_max * c.delta,
+                c.alpha_max * c.delta,
+                c.w_turn,
+                c.w_max,
+                c.w_people,
+                c.w_people_hard,
+                c.people_soft,
+                c.people_hard,
+                c.footprint_radius + c.person_radius,
+                c.w_clearance,
+            ],
+            np.float64,
+        )
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the warm start and reseed (default: the config's seed)."""
@@ -296,7 +321,91 @@ class MPPIPlanner:
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         """`predicted`: `_predict_people`; `d0_field`: `field` at the robot (both computed once
         per `solve`; `d0_field` is looked up here when None); `yielding`: the people's (P, 2)
-        velocities and `solve`'s `yield_zone`, or None."""
+        velocities and `solve`'s `yield_zone`, or None.
+
+        The compiled kernel (`recast_policy.planning.kernel`) computes what
+        `_evaluate_reference` does, up to float rounding; the yield term stays in torch."""
+        c = self.cfg
+        if u.requires_grad or u.dtype != torch.float32:
+            return self._evaluate_reference(u, tab, grid, goal, v0, w0, field, predicted, d0_field, yielding)
+        bev = grid.bev
+        n, t_all = u.shape[0], c.horizon * c.substeps
+        if field is None:
+            d0 = float(torch.linalg.norm(goal))
+            field_np = _NO_FIELD
+        else:
+            d0 = float(_field_at_robot(field, bev) if d0_field is None else d0_field)
+            field_np = np.ascontiguousarray(field.numpy())
+        if predicted is None:
+            ppx = ppy = np.zeros((t_all, 0), np.float32)
+            pwt = np.zeros(t_all, np.float32)
+        else:
+            ppx, ppy, pwt = (np.ascontiguousarray(a.numpy()) for a in predicted)
+        xy = np.empty((n, t_all, 2), np.float32)
+        theta, vel, yaw = (np.empty((n, t_all), np.float32) for _ in range(3))
+        cost = np.empty(n, np.float64)
+        feasible = np.empty(n, np.bool_)
+        terms = np.empty((len(TERM_NAMES), n), np.float64)
+        evaluate_rollouts(
+            np.ascontiguousarray(u.detach().numpy()),
+            float(v0),
+            float(w0),
+            c.substeps,
+            c.dt,
+            c.a_max,
+            c.alpha_max,
+            self._offsets.numpy(),
+            c.footprint_offsets.index(0.0),
+            np.ascontiguousarray(tab[0].numpy()),
+            bev.x_min,
+            bev.y_min,
+            2.0 / (bev.nx * bev.resolution),
+            2.0 / (bev.ny * bev.resolution),
+            c.unknown_cost,
+            c.unknown_max_range,
+            c.semantic_margin_free,
+            field_np,
+            float(goal[0]),
+            float(goal[1]),
+            d0,
+            self._kernel_weights,
+            ppx,
+            ppy,
+            pwt,
+            xy,
+            theta,
+            vel,
+            yaw,
+            cost,
+            feasible,
+            terms,
+        )
+        roll = Rollout(*(torch.from_numpy(a) for a in (xy, theta, vel, yaw)))
+        out = {name: torch.from_numpy(terms[k]).to(torch.float32) for k, name in enumerate(TERM_NAMES)}
+        total = torch.from_numpy(cost).to(torch.float32)
+        if yielding is not None and predicted is not None:
+            out["yield"] = self._yield_term(roll, predicted, *yielding)
+            total = total + out["yield"]
+        else:
+            out["yield"] = torch.zeros_like(total)
+        return total, torch.from_numpy(feasible), roll, out
+
+    def _evaluate_reference(
+        self,
+        u: torch.Tensor,
+        tab: torch.Tensor,
+        grid: CostGrid,
+        goal: torch.Tensor,
+        v0: float,
+        w0: float,
+        field: torch.Tensor | None = None,
+        predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
+        d0_field: torch.Tensor | None = None,
+        yielding: tuple[torch.Tensor, tuple[float, float, float]] | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+        """`_evaluate` in torch operations: the readable specification of the cost (the module
+        docstring), the tests' reference for the compiled kernel, and the path taken for
+        commands that need gradients."""
         c = self.cfg
         roll = unicycle_rollout(u, v0, w0, c)
         # Footprint disc centres (F, N, T) along every rollout, looked up in one kernel.

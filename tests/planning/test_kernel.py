@@ -1,0 +1,121 @@
+"""The compiled rollout cost (`recast_policy.planning.kernel`) against its torch reference
+(`MPPIPlanner._evaluate_reference`): same rollouts, same feasibility, same cost terms up to
+float rounding, on random worlds, commands, route fields, margins and people."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from planning_helpers import CFG, current_grid, disc_score
+
+from recast_policy.planning import MPPIPlanner
+from recast_policy.planning.mpc import _check_field, _lookup_table, as_goal
+from recast_policy.planning.rollout import clip_controls
+
+
+def _compare(cfg, grid, goal, v0, w0, u, field=None, people=None, yield_zone=None):
+    pl = MPPIPlanner(cfg)
+    tab = _lookup_table(grid, cfg.unknown_cost, cfg.clearance if cfg.w_clearance > 0 else 0.0)
+    g = as_goal(goal)
+    f = _check_field(field, grid.bev)
+    pred = pl._predict_people(people)
+    yielding = None if yield_zone is None or people is None else (people[:, 2:4], yield_zone)
+    fast = pl._evaluate(u, tab, grid, g, v0, w0, f, pred, None, yielding)
+    ref = pl._evaluate_reference(u, tab, grid, g, v0, w0, f, pred, None, yielding)
+    torch.testing.assert_close(fast[2].xy, ref[2].xy, atol=2e-5, rtol=0)
+    torch.testing.assert_close(fast[2].theta, ref[2].theta, atol=2e-5, rtol=0)
+    assert torch.equal(fast[2].v, ref[2].v) and torch.equal(fast[2].w, ref[2].w)
+    # feasibility may differ only where a disc centre lies within rounding of a cell border
+    assert int((fast[1] != ref[1]).sum()) <= max(1, u.shape[0] // 50)
+    same = fast[1] == ref[1]
+    torch.testing.assert_close(fast[0][same], ref[0][same], atol=1e-4, rtol=1e-4)
+    assert set(fast[3]) == set(ref[3])
+    for name in ref[3]:
+        torch.testing.assert_close(fast[3][name][same], ref[3][name][same], atol=1e-4, rtol=1e-4)
+    return fast, ref
+
+
+discs = st.lists(
+    st.tuples(st.floats(0.5, 5.0), st.floats(-2.5, 2.5), st.floats(0.1, 0.6)), min_size=0, max_size=4
+)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    world=discs,
+    goal=st.tuples(st.floats(-3.0, 9.0), st.floats(-6.0, 6.0)),
+    v0=st.floats(0.0, 1.0),
+    w0=st.floats(-1.0, 1.0),
+    seed=st.integers(0, 2**16),
+    n_people=st.integers(0, 3),
+    use_field=st.booleans(),
+    clearance=st.booleans(),
+)
+def test_kernel_matches_the_torch_reference(world, goal, v0, w0, seed, n_people, use_field, clearance):
+    cfg = dataclasses.replace(CFG, w_clearance=0.5 if clearance else 0.0)
+    grid = current_grid(lambda xy: disc_score(xy, world), cfg=cfg)
+    gen = torch.Generator().manual_seed(seed)
+    u = clip_controls(
+        torch.randn(64, cfg.horizon, 2, generator=gen) * torch.tensor([0.5, 0.7]) + torch.tensor([0.5, 0.0]),
+        cfg,
+    )
+    field = None
+    if use_field:  # a smooth cost-to-go with a ridge, like a route around an obstacle
+        bev = grid.bev
+        x = torch.arange(bev.nx, dtype=torch.float32)[:, None] * bev.resolution + bev.x_min
+        y = torch.arange(bev.ny, dtype=torch.float32)[None, :] * bev.resolution + bev.y_min
+        field = torch.hypot(x - goal[0], y - goal[1]) + 0.5 * torch.exp(-((y - 0.3) ** 2))
+    people = None
+    if n_people:
+        people = torch.rand(n_people, 4, generator=gen) * torch.tensor([4.0, 4.0, 2.0, 2.0]) - torch.tensor(
+            [-0.5, 2.0, 1.0, 1.0]
+        )
+    _compare(
+        cfg,
+        grid,
+        goal,
+        float(v0),
+        float(w0),
+        u,
+        field,
+        people,
+        (2.0, 60.0, 0.3) if people is not None else None,
+    )
+
+
+def test_kernel_matches_the_reference_with_a_margin_and_off_grid_goals():
+    cfg = dataclasses.replace(CFG, semantic_margin=0.2)
+    world = [(2.0, 0.0, 0.3), (3.5, 1.2, 0.4)]
+    grid = current_grid(lambda xy: disc_score(xy, world), cfg=cfg)
+    # a margin channel: mark a ring of cells by hand (the runtime builds it from blocked cells)
+    margin = torch.zeros_like(grid.blocked)
+    margin[0, 40:60, 50:70] = True
+    grid = dataclasses.replace(grid, margin=margin)
+    gen = torch.Generator().manual_seed(3)
+    u = clip_controls(
+        torch.rand(128, cfg.horizon, 2, generator=gen) * torch.tensor([1.0, 2.0]) - torch.tensor([0.0, 1.0]),
+        cfg,
+    )
+    _, ref = _compare(cfg, grid, (30.0, -20.0), 0.4, 0.2, u)
+    assert 0 < int(ref[1].sum()) < 128  # the margin and the discs make some samples infeasible
+
+
+def test_solve_uses_the_kernel_and_agrees_with_the_reference_path():
+    """The planner's answer with the kernel equals the answer it gives when every evaluation
+    goes through the reference (up to rounding of the chosen sequence)."""
+    world = [(2.5, 0.2, 0.4)]
+    grid = current_grid(lambda xy: disc_score(xy, world))
+    fast = MPPIPlanner(CFG).solve(grid, (7.0, 0.0), 0.5, 0.0)
+
+    class Reference(MPPIPlanner):
+        def _evaluate(self, *a, **k):
+            return self._evaluate_reference(*a, **k)
+
+    ref = Reference(CFG).solve(grid, (7.0, 0.0), 0.5, 0.0)
+    assert fast.feasible and ref.feasible
+    np.testing.assert_allclose(fast.waypoints.numpy(), ref.waypoints.numpy(), atol=0.05)
+    assert abs(fast.cost - ref.cost) < 0.02
