@@ -30,6 +30,8 @@ import logging
 import math
 from dataclasses import dataclass
 
+import cv2
+import numpy as np
 import torch
 import torch.nn.functional as F
 
@@ -193,20 +195,26 @@ def merge_maps(
 
 
 @functools.lru_cache(maxsize=16)
-def _disc_boxes(radius_cells: float) -> tuple[tuple[int, int], ...]:
-    """Half-sizes (rows, cols) of boxes whose union is the disc of integer offsets within r."""
+def _disc_kernel(radius_cells: float) -> np.ndarray:
+    """(2r + 1, 2r + 1) uint8 structuring element: 1 on the integer offsets (a, b) with
+    a^2 + b^2 <= radius_cells^2 (r = floor(radius_cells)), read-only."""
     r = math.floor(radius_cells + 1e-9)
     widths = [math.floor(math.sqrt(max(radius_cells**2 - a * a, 0.0)) + 1e-9) for a in range(r + 1)]
-    # Box (a, w_a) lies inside box (a + 1, w_{a+1}) when the widths are equal: keep the larger.
-    return tuple((a, widths[a]) for a in range(r + 1) if a == r or widths[a] > widths[a + 1])
+    k = np.zeros((2 * r + 1, 2 * r + 1), np.uint8)
+    for a in range(-r, r + 1):
+        w = widths[abs(a)]
+        k[a + r, r - w : r + w + 1] = 1
+    k.setflags(write=False)
+    return k
 
 
 def dilate(mask: torch.Tensor, radius_cells: float) -> torch.Tensor:
     """Dilate boolean grids (B, nx, ny) by a Euclidean disc of `radius_cells` cells.
 
     A cell is set when some set cell's centre lies within `radius_cells` cell widths of its
-    centre. Exact, via an integral image and the disc as a union of boxes (a few shifted
-    slices each, no convolution), so it costs well under a millisecond on the default grid.
+    centre; cells beyond the grid's edge count as unset. Exact: a binary morphological
+    dilation (OpenCV's, a few tens of microseconds on the default grid) with the disc of
+    integer offsets as its structuring element.
     """
     check_shape(mask, "mask", 3)
     if radius_cells < 0 or not math.isfinite(radius_cells):
@@ -214,23 +222,14 @@ def dilate(mask: torch.Tensor, radius_cells: float) -> torch.Tensor:
     m = mask.to(torch.bool)
     if radius_cells < 1.0 or not bool(m.any()):
         return m.clone()
-    _, nx, ny = m.shape
-    r = math.floor(radius_cells + 1e-9)
-    # integral[i, j] = number of set cells in rows < i, columns < j (exact in float32 up to 2^24).
-    integral = F.pad(m.to(torch.float32).cumsum(1).cumsum(2), (1, 0, 1, 0))
-    # Replicate padding clamps the box corners to the grid: rows/columns 0 hold zeros.
-    pad = F.pad(integral[:, None], (r, r, r, r), mode="replicate")[:, 0]
-    out = torch.zeros_like(m)
-    for a, w in _disc_boxes(float(radius_cells)):
-        hi_r, lo_r = pad[:, r + a + 1 : r + a + 1 + nx], pad[:, r - a : r - a + nx]
-        count = (
-            hi_r[:, :, r + w + 1 : r + w + 1 + ny]
-            - lo_r[:, :, r + w + 1 : r + w + 1 + ny]
-            - hi_r[:, :, r - w : r - w + ny]
-            + lo_r[:, :, r - w : r - w + ny]
-        )
-        out |= count > 0.5
-    return out
+    kernel = _disc_kernel(float(radius_cells))
+    src = m.numpy().astype(np.uint8)
+    out = np.empty_like(src)
+    for k in range(src.shape[0]):
+        # borderValue 0: beyond the grid nothing is set (OpenCV's default border for dilation
+        # is the same, stated here so the contract does not hang on a default).
+        cv2.dilate(src[k], kernel, dst=out[k], borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    return torch.from_numpy(out.view(np.bool_))
 
 
 def depth_obstacles(

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["TERM_NAMES", "evaluate_rollouts"]
+__all__ = ["TERM_NAMES", "evaluate_rollouts", "grid_dijkstra"]
 
 TERM_NAMES = ("goal", "map", "smooth", "turn", "people", "clearance", "progress")
 """Row order of the kernel's `terms` output."""
@@ -42,8 +42,9 @@ def _cell(x: float, y: float, x_min: float, y_min: float, sx: float, sy: float, 
     f32 = np.float32
     gx = f32(f32(f32(x) - f32(x_min)) * f32(sx)) - f32(1.0)
     gy = f32(f32(f32(y) - f32(y_min)) * f32(sy)) - f32(1.0)
-    ix = np.rint(f32(f32(f32(gx + f32(1.0)) * f32(nx)) - f32(1.0)) / f32(2.0))
-    iy = np.rint(f32(f32(f32(gy + f32(1.0)) * f32(ny)) - f32(1.0)) / f32(2.0))
+    # ATen's vectorised CPU unnormalisation: (g + 1) * (size / 2) - 0.5, rounded half to even
+    ix = np.rint(f32(f32(gx + f32(1.0)) * f32(nx / 2)) - f32(0.5))
+    iy = np.rint(f32(f32(gy + f32(1.0)) * f32(ny / 2)) - f32(0.5))
     if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
         return -1, -1
     return int(ix), int(iy)
@@ -57,8 +58,8 @@ def _bilinear(field, x: float, y: float, x_min: float, y_min: float, sx: float, 
     nx, ny = field.shape
     gx = f32(f32(f32(x) - f32(x_min)) * f32(sx)) - f32(1.0)
     gy = f32(f32(f32(y) - f32(y_min)) * f32(sy)) - f32(1.0)
-    fx = f32(f32(f32(gx + f32(1.0)) * f32(nx)) - f32(1.0)) / f32(2.0)
-    fy = f32(f32(f32(gy + f32(1.0)) * f32(ny)) - f32(1.0)) / f32(2.0)
+    fx = f32(f32(gx + f32(1.0)) * f32(nx / 2)) - f32(0.5)
+    fy = f32(f32(gy + f32(1.0)) * f32(ny / 2)) - f32(0.5)
     fx = min(max(fx, f32(0.0)), f32(nx - 1))
     fy = min(max(fy, f32(0.0)), f32(ny - 1))
     x0, y0 = math.floor(fx), math.floor(fy)
@@ -226,3 +227,92 @@ def evaluate_rollouts(
         terms[4, i], terms[5, i], terms[6, i] = people_term, clear_term, d0 - d_last
         cost[i] = goal_term + map_term + smooth + turn + people_term + clear_term
         feasible[i] = ok
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def _heap_push(keys, vals, size: int, key: float, val: int) -> int:
+    """Push (key, val) on the binary min-heap held in keys[:size], vals[:size]; new size."""
+    k = size
+    while k > 0:
+        parent = (k - 1) >> 1
+        if keys[parent] <= key:
+            break
+        keys[k], vals[k] = keys[parent], vals[parent]
+        k = parent
+    keys[k], vals[k] = key, val
+    return size + 1
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def _heap_pop(keys, vals, size: int):
+    """Pop the least key of the heap in keys[:size], vals[:size]: (key, val, new size)."""
+    top_key, top_val = keys[0], vals[0]
+    size -= 1
+    key, val = keys[size], vals[size]
+    k = 0
+    while True:
+        child = 2 * k + 1
+        if child >= size:
+            break
+        if child + 1 < size and keys[child + 1] < keys[child]:
+            child += 1
+        if keys[child] >= key:
+            break
+        keys[k], vals[k] = keys[child], vals[child]
+        k = child
+    if size > 0:
+        keys[k], vals[k] = key, val
+    return top_key, top_val, size
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def grid_dijkstra(passable, weight, lengths, src: int):
+    """Single-source Dijkstra on the route's 8-connected grid graph, without building it:
+    the graph of `route.grid_graph(passable, weight, resolution)` (an edge joins two passable
+    8-neighbours; its weight is its length times the mean of its ends' `weight`, computed as
+    `grid_graph` computes it), searched undirected from the flat cell index `src`, as
+    `scipy.sparse.csgraph.dijkstra(graph, directed=False, indices=src,
+    return_predecessors=True)` does.
+
+    `lengths` (2,) float64: the straight and diagonal edge lengths (resolution,
+    hypot(1, 1) * resolution). Returns `(dist (h * w,) float64, inf where unreachable; pred
+    (h * w,) int64, -9999 at src and unreachable cells)`. The distances equal scipy's (the
+    same sums, min-reduced); where two routes tie exactly the predecessor may differ.
+    """
+    h, w = passable.shape
+    n = h * w
+    dist = np.full(n, np.inf)
+    pred = np.full(n, -9999, np.int64)
+    done = np.zeros(n, np.bool_)
+    # A binary heap with lazy deletion: every improvement pushes, so at most 8 n + 1 entries.
+    keys = np.empty(8 * n + 1)
+    vals = np.empty(8 * n + 1, np.int64)
+    dist[src] = 0.0
+    size = _heap_push(keys, vals, 0, 0.0, src)
+    while size > 0:
+        d, v, size = _heap_pop(keys, vals, size)
+        if done[v]:
+            continue
+        done[v] = True
+        i, j = v // w, v % w
+        if not passable[i, j]:  # an isolated source: no edges
+            continue
+        wv = weight[i, j]
+        for di in range(-1, 2):
+            a = i + di
+            if a < 0 or a >= h:
+                continue
+            for dj in range(-1, 2):
+                b = j + dj
+                if (di == 0 and dj == 0) or b < 0 or b >= w or not passable[a, b]:
+                    continue
+                u = a * w + b
+                if done[u]:
+                    continue
+                length = lengths[1] if di != 0 and dj != 0 else lengths[0]
+                nd = d + length * 0.5 * (wv + weight[a, b])
+                if nd < dist[u]:
+                    dist[u] = nd
+                    pred[u] = v
+                    size = _heap_push(keys, vals, size, nd, u)
+    return dist, pred

@@ -47,10 +47,10 @@ import torch
 import torch.nn.functional as F
 from scipy.ndimage import distance_transform_edt
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.acmap.config import BEVConfig
+from recast_policy.planning.kernel import grid_dijkstra
 
 __all__ = ["RouteConfig", "RouteGuide", "RouteMemory", "body_to_world"]
 
@@ -69,6 +69,9 @@ def grid_graph(passable: np.ndarray, weight: np.ndarray, resolution: float) -> c
     duplicates): from cell i the edges of `_NEIGHBOURS` go to i + di w + dj, all greater
     than i, so sorting the directions by that offset sorts every row. These are the very
     arrays `csr_matrix((data, (rows, cols)))` builds through COO and a sort, without them.
+
+    The route itself searches this graph without building it (`kernel.grid_dijkstra`); this
+    is its reference, which the tests hand to scipy's dijkstra.
     """
     h, w = passable.shape
     if w < 2:  # the offsets' order below needs w >= 2; a one-column window has no sideways edges
@@ -88,6 +91,14 @@ def grid_graph(passable: np.ndarray, weight: np.ndarray, resolution: float) -> c
     indptr = np.zeros(h * w + 1, itype)
     indptr[1:] = np.cumsum(flat, dtype=itype)[len(dirs) - 1 :: len(dirs)]  # edges before each row's end
     return csr_matrix((wt.reshape(-1)[flat], cols, indptr), shape=(h * w, h * w))
+
+
+@functools.lru_cache(maxsize=4)
+def _edge_lengths(resolution: float) -> np.ndarray:
+    """(2,) the straight and diagonal edge lengths of `grid_graph`, computed as it does."""
+    out = np.array([math.hypot(0, 1) * resolution, math.hypot(1, 1) * resolution])
+    out.setflags(write=False)
+    return out
 
 
 def _point_along(path: np.ndarray, distance: float) -> np.ndarray:
@@ -525,11 +536,12 @@ class RouteMemory:
                 passable[i0:i1, j0:j1] &= d2 > r * r
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
         passable = passable | near_robot | near_goal
-        idx = np.arange(h * w).reshape(h, w)
-        graph = grid_graph(passable, weight, cfg.resolution)
-        src = int(idx[tuple(g_ij - lo)])
-        dist, pred = dijkstra(graph, directed=False, indices=src, return_predecessors=True)
-        start = int(idx[tuple(r_ij - lo)])
+        gi, gj = g_ij - lo
+        ri, rj = r_ij - lo
+        src, start = int(gi * w + gj), int(ri * w + rj)
+        # The search of scipy's dijkstra on grid_graph(passable, weight), compiled without
+        # building the graph (`kernel.grid_dijkstra`; the tests compare the two).
+        dist, pred = grid_dijkstra(passable, weight, _edge_lengths(cfg.resolution), src)
         if not np.isfinite(dist[start]):
             log.debug("route: goal unreachable through the memory")
             return None

@@ -9,6 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, current_grid, disc_score
 from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from recast_policy.planning import (
     PlanStatus,
@@ -18,7 +19,8 @@ from recast_policy.planning import (
     TrainingFreePlanner,
     depth_ground,
 )
-from recast_policy.planning.route import _NEIGHBOURS, BLOCKED, FREE, UNKNOWN, grid_graph
+from recast_policy.planning.kernel import grid_dijkstra
+from recast_policy.planning.route import _NEIGHBOURS, BLOCKED, FREE, UNKNOWN, _edge_lengths, grid_graph
 
 SHAPE = (BEV.nx, BEV.ny)
 
@@ -294,3 +296,26 @@ def test_the_route_graph_is_the_canonical_csr_of_its_edge_list(h, w, p_blocked, 
 def test_the_route_graph_refuses_a_one_column_window():
     with pytest.raises(ValueError, match="2 cells wide"):
         grid_graph(np.ones((3, 1), bool), np.ones((3, 1)), 0.2)
+
+
+@given(st.integers(2, 14), st.integers(2, 14), st.floats(0.0, 0.6), st.integers(0, 2**31 - 1), st.booleans())
+def test_the_compiled_dijkstra_equals_scipy_on_the_route_graph(h, w, p_blocked, seed, ties):
+    # The route searches grid_graph's graph without building it (kernel.grid_dijkstra): the
+    # same distances as scipy's dijkstra on it, bit for bit, and predecessors that are
+    # shortest-path predecessors (exact ties, as with uniform weights, may pick another one).
+    rng = np.random.default_rng(seed)
+    passable = rng.random((h, w)) >= p_blocked
+    weight = np.full((h, w), 1.5) if ties else 1.0 + rng.random((h, w))
+    src = int(rng.integers(h * w))
+    passable.reshape(-1)[src] = True
+    graph = grid_graph(passable, weight, 0.2)
+    ref_dist = dijkstra(graph, directed=False, indices=src)
+    dist, pred = grid_dijkstra(passable, weight, _edge_lengths(0.2), src)
+    assert np.array_equal(dist, ref_dist)
+    sym = graph + graph.T
+    for v in np.flatnonzero(np.isfinite(dist)):
+        if v == src:
+            assert pred[v] == -9999
+        else:
+            assert dist[v] == dist[pred[v]] + sym[pred[v], v]
+    assert np.all(pred[~np.isfinite(dist)] == -9999)
