@@ -33,14 +33,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from recast_policy.acmap._checks import check_finite, check_shape
 from recast_policy.acmap.bev import bev_cell_centres, rasterize_depth
 from recast_policy.acmap.camera import camera_rotation, lift_depth, pixel_centres
 from recast_policy.acmap.config import ACMapConfig, BEVConfig, CameraConfig
-from recast_policy.geometry import se2_apply
 from recast_policy.planning.config import MPCConfig
+from recast_policy.planning.kernel import mark_cells, transport_nearest
 
 __all__ = [
     "CostGrid",
@@ -109,18 +108,24 @@ def transport_grid(values: torch.Tensor, pose_src_dst: torch.Tensor, bev: BEVCon
     if pose_src_dst.shape[0] != values.shape[0]:
         raise ValueError(f"pose_src_dst batch {pose_src_dst.shape[0]} != values batch {values.shape[0]}")
     check_finite(pose_src_dst, "pose_src_dst")
-    b = values.shape[0]
-    pts = se2_apply(
-        pose_src_dst.to(torch.float32)[:, None, :], _cell_centres_flat(bev)[None].expand(b, -1, -1)
+    # Compiled (`kernel.transport_nearest`): the operations of se2_apply, the normalisation
+    # to grid_sample's [-1, 1] (-1 and 1 the grid's outer edges) and its nearest lookup
+    # (align_corners=False, zero padding), bit for bit; cos and sin from torch.
+    pose = pose_src_dst.to(torch.float32)
+    cos_sin = torch.stack([torch.cos(pose[:, 2]), torch.sin(pose[:, 2])], -1)
+    src = np.ascontiguousarray(values.to(torch.float32).numpy())
+    out = np.empty_like(src)
+    transport_nearest(
+        src,
+        cos_sin.numpy(),
+        np.ascontiguousarray(pose[:, :2].numpy()),
+        _cell_centres_flat(bev).numpy(),
+        bev.x_min,
+        bev.y_min,
+        bev.resolution,
+        out,
     )
-    # grid_sample, align_corners=False: -1 and 1 are the grid's outer edges; the last dim is
-    # (along W = columns = y, along H = rows = x).
-    gx = (pts[..., 1] - bev.y_min) / (bev.ny * bev.resolution) * 2.0 - 1.0
-    gy = (pts[..., 0] - bev.x_min) / (bev.nx * bev.resolution) * 2.0 - 1.0
-    grid = torch.stack([gx, gy], dim=-1).view(b, bev.nx, bev.ny, 2)
-    return F.grid_sample(
-        values.to(torch.float32), grid, mode="nearest", padding_mode="zeros", align_corners=False
-    )
+    return torch.from_numpy(out)
 
 
 def carry_pivot(
@@ -313,14 +318,16 @@ def lift_depth_strided(
 
 def _mark_cells(pts: torch.Tensor, keep: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
     """(B, nx, ny) bool: the cells holding at least one kept point (B, P, 3)."""
-    b = pts.shape[0]
-    i = torch.floor((pts[..., 0] - bev.x_min) / bev.resolution).long()
-    j = torch.floor((pts[..., 1] - bev.y_min) / bev.resolution).long()
-    ok = keep & (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny)
-    flat = (torch.arange(b)[:, None] * (bev.nx * bev.ny) + i * bev.ny + j)[ok]
-    hit = torch.zeros(b * bev.nx * bev.ny, dtype=torch.bool)
-    hit[flat] = True
-    return hit.view(b, bev.nx, bev.ny)
+    hit = np.empty((pts.shape[0], bev.nx, bev.ny), np.bool_)
+    mark_cells(
+        np.ascontiguousarray(pts.to(torch.float32).numpy()),
+        np.ascontiguousarray(keep.numpy()),
+        bev.x_min,
+        bev.y_min,
+        bev.resolution,
+        hit,
+    )
+    return torch.from_numpy(hit)
 
 
 def depth_ground(

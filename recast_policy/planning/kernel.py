@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["TERM_NAMES", "evaluate_rollouts", "grid_dijkstra"]
+__all__ = ["TERM_NAMES", "evaluate_rollouts", "grid_dijkstra", "mark_cells", "transport_nearest"]
 
 TERM_NAMES = ("goal", "map", "smooth", "turn", "people", "clearance", "progress")
 """Row order of the kernel's `terms` output."""
@@ -316,3 +316,60 @@ def grid_dijkstra(passable, weight, lengths, src: int):
                     pred[u] = v
                     size = _heap_push(keys, vals, size, nd, u)
     return dist, pred
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def transport_nearest(
+    values, cos_sin, pose_xy, cells, x_min: float, y_min: float, resolution: float, out
+) -> None:
+    """`grid.transport_grid`'s resampling, written into `out` (B, C, nx, ny) float32: every
+    dst cell k reads the src cell holding its centre cells[k] (nx * ny, 2) carried by the pose
+    (cos, sin) `cos_sin` (B, 2), translation `pose_xy` (B, 2), or 0 off the src grid.
+
+    The same float32 operations as the torch expression it replaces (`se2_apply`, the
+    normalisation, then `grid_sample(mode="nearest", align_corners=False)`'s vectorised
+    unnormalisation and round-half-even), so the result is the same bit for bit; the cos and
+    sin come from torch (`tests/planning/test_grid.py` compares the two).
+    """
+    f32 = np.float32
+    b_n, c_n, nx, ny = values.shape
+    sx = f32(nx * resolution)
+    sy = f32(ny * resolution)
+    for b in range(b_n):
+        c, s = cos_sin[b, 0], cos_sin[b, 1]
+        tx, ty = pose_xy[b, 0], pose_xy[b, 1]
+        for k in range(nx * ny):
+            px, py = cells[k, 0], cells[k, 1]
+            x = f32(tx + f32(c * px)) - f32(s * py)
+            y = f32(ty + f32(s * px)) + f32(c * py)
+            gx = f32(f32(f32(y - f32(y_min)) / sy) * f32(2.0)) - f32(1.0)
+            gy = f32(f32(f32(x - f32(x_min)) / sx) * f32(2.0)) - f32(1.0)
+            col = np.rint(f32(f32(gx + f32(1.0)) * f32(ny / 2)) - f32(0.5))
+            row = np.rint(f32(f32(gy + f32(1.0)) * f32(nx / 2)) - f32(0.5))
+            i, j = k // ny, k % ny
+            if row < 0 or col < 0 or row >= nx or col >= ny:
+                for ch in range(c_n):
+                    out[b, ch, i, j] = 0.0
+            else:
+                r, q = int(row), int(col)
+                for ch in range(c_n):
+                    out[b, ch, i, j] = values[b, ch, r, q]
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def mark_cells(pts, keep, x_min: float, y_min: float, resolution: float, out) -> None:
+    """`grid._mark_cells` into `out` (B, nx, ny) bool (zeroed here): the cells holding at
+    least one kept point of pts (B, P, 3) float32, cell = floor((p - min) / resolution) in
+    float32 as the torch expression computes it."""
+    f32 = np.float32
+    b_n, nx, ny = out.shape
+    out[:] = False
+    res = f32(resolution)
+    for b in range(b_n):
+        for p in range(pts.shape[1]):
+            if not keep[b, p]:
+                continue
+            i = math.floor(f32(pts[b, p, 0] - f32(x_min)) / res)
+            j = math.floor(f32(pts[b, p, 1] - f32(y_min)) / res)
+            if 0 <= i < nx and 0 <= j < ny:
+                out[b, i, j] = True

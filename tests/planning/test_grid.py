@@ -3,11 +3,11 @@ import math
 
 import pytest
 import torch
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, COV, render_depth
 
-from recast_policy.acmap import bev_lookup
+from recast_policy.acmap import bev_cell_centres, bev_lookup
 from recast_policy.acmap.camera import lift_depth
 from recast_policy.geometry import se2_apply, se2_inverse
 from recast_policy.planning import (
@@ -23,6 +23,7 @@ from recast_policy.planning import (
     transport_grid,
     with_zones,
 )
+from recast_policy.planning.grid import _mark_cells
 
 NX, NY = BEV.nx, BEV.ny
 
@@ -317,3 +318,59 @@ def test_memory_selection_rejects_bad_modes_and_settings():
         select_memory(state, score, "clear", BEV, clear_score=1.5)
     with pytest.raises(ValueError, match="state"):
         select_memory(state[:-1], score, "all", BEV)
+
+
+def _transport_reference(values: torch.Tensor, pose: torch.Tensor, bev) -> torch.Tensor:
+    """transport_grid as torch operations (se2_apply, normalisation, grid_sample nearest), for
+    one pose (B = 1: this broadcasting of se2_apply does not pair poses with batch entries)."""
+    b = values.shape[0]
+    cells = bev_cell_centres(bev, torch.float32).reshape(-1, 2)
+    pts = se2_apply(pose.to(torch.float32)[:, None, :], cells[None].expand(b, -1, -1))
+    gx = (pts[..., 1] - bev.y_min) / (bev.ny * bev.resolution) * 2.0 - 1.0
+    gy = (pts[..., 0] - bev.x_min) / (bev.nx * bev.resolution) * 2.0 - 1.0
+    grid = torch.stack([gx, gy], dim=-1).view(b, bev.nx, bev.ny, 2)
+    return torch.nn.functional.grid_sample(
+        values.to(torch.float32), grid, mode="nearest", padding_mode="zeros", align_corners=False
+    )
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(0, 2**31 - 1),
+    st.floats(-6.0, 6.0),
+    st.floats(-6.0, 6.0),
+    st.floats(-math.pi, math.pi),
+    st.sampled_from([0.0, 0.05, 0.025, 0.5 * math.pi]),
+)
+def test_transport_grid_equals_the_torch_expression_bit_for_bit(seed, x, y, yaw, snap):
+    # the compiled transport against se2_apply + grid_sample, on arbitrary and on cell-snapped
+    # poses (exact quarter turns and whole-cell shifts put centres on cell borders)
+    g = torch.Generator().manual_seed(seed)
+    if snap:
+        x, y, yaw = (
+            round(x / 0.05) * 0.05,
+            round(y / 0.05) * 0.05,
+            round(yaw / (0.5 * math.pi)) * 0.5 * math.pi,
+        )
+    pose = torch.tensor([[x, y, yaw], [0.1 * x, -0.3 * y, 0.5 * yaw]])
+    values = torch.rand(2, 3, BEV.nx, BEV.ny, generator=g)
+    got = transport_grid(values, pose, BEV)  # a batch of two: each with its own pose
+    for k in range(2):
+        assert torch.equal(got[k : k + 1], _transport_reference(values[k : k + 1], pose[k : k + 1], BEV))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.booleans())
+def test_mark_cells_equals_the_torch_expression(seed, on_borders):
+    g = torch.Generator().manual_seed(seed)
+    pts = torch.rand(2, 500, 3, generator=g) * torch.tensor([14.0, 12.0, 1.0]) - torch.tensor([3.0, 6.0, 0.0])
+    if on_borders:  # points exactly on cell borders
+        pts[..., :2] = torch.round(pts[..., :2] / BEV.resolution) * BEV.resolution
+    keep = torch.rand(2, 500, generator=g) > 0.3
+    i = torch.floor((pts[..., 0] - BEV.x_min) / BEV.resolution).long()
+    j = torch.floor((pts[..., 1] - BEV.y_min) / BEV.resolution).long()
+    ok = keep & (i >= 0) & (i < BEV.nx) & (j >= 0) & (j < BEV.ny)
+    want = torch.zeros(2, BEV.nx, BEV.ny, dtype=torch.bool)
+    bb = torch.arange(2)[:, None].expand(2, 500)
+    want[bb[ok], i[ok], j[ok]] = True
+    assert torch.equal(_mark_cells(pts, keep, BEV), want)
