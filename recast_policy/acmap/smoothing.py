@@ -15,10 +15,13 @@ __all__ = ["gaussian_blur"]
 
 @functools.lru_cache(maxsize=32)
 def _kernel(sigma: float) -> torch.Tensor:
-    radius = max(1, math.ceil(3.0 * sigma))
-    x = torch.arange(-radius, radius + 1, dtype=torch.float32)
-    k = torch.exp(-0.5 * (x / sigma) ** 2)
-    return k / k.sum()
+    # A cached tensor must not be an inference tensor: one built first inside the navigator's
+    # `torch.inference_mode()` could not be used where autograd records (training) later.
+    with torch.inference_mode(False):
+        radius = max(1, math.ceil(3.0 * sigma))
+        x = torch.arange(-radius, radius + 1, dtype=torch.float32)
+        k = torch.exp(-0.5 * (x / sigma) ** 2)
+        return k / k.sum()
 
 
 def gaussian_blur(maps: torch.Tensor, sigma: float) -> torch.Tensor:

@@ -22,3 +22,15 @@ def test_constant_is_preserved_and_zero_sigma_is_identity():
     x = torch.full((1, 20, 20), 0.7)
     assert torch.allclose(gaussian_blur(x, 3.0), x, atol=1e-6)
     assert gaussian_blur(x, 0.0) is x
+
+
+def test_blur_differentiates_after_a_first_call_in_inference_mode():
+    # the kernel cache must not hold an inference tensor (the navigator runs in inference mode)
+    from recast_policy.acmap import smoothing
+
+    smoothing._kernel.cache_clear()
+    with torch.inference_mode():
+        gaussian_blur(torch.rand(1, 8, 8), 1.7)
+    x = torch.rand(1, 8, 8, requires_grad=True)
+    gaussian_blur(x, 1.7).sum().backward()
+    assert x.grad is not None and torch.isfinite(x.grad).all()
