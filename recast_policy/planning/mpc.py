@@ -28,6 +28,11 @@ Delta) and always also tries a few fixed primitives (stop, constant arcs at two 
 "turn toward the goal, then hold its bearing"), so a safe stop is always in the sample set.
 The noise is AR(1)-correlated across the H steps (`noise_beta`), so samples are sustained
 turns rather than jitter. A seeded `torch.Generator` makes the planner deterministic.
+
+The cost above is evaluated by a compiled loop (`recast_policy.planning.kernel.
+evaluate_rollouts`, one pass over samples and steps); `MPPIPlanner._evaluate_reference`
+writes the same cost as torch operations, the specification the kernel is tested against and
+the path for commands that need gradients. The two agree up to float rounding.
 """
 
 from __future__ import annotations
