@@ -137,6 +137,12 @@ def evaluate_rollouts(
     w_people, w_people_hard, people_soft, people_hard = weights[9], weights[10], weights[11], weights[12]
     radii, w_clear = weights[13], weights[14]
     dt32 = f32(dt)
+    max_off = 0.0
+    for f in range(n_off):
+        max_off = max(max_off, abs(float(offsets[f])))
+    # squared centre distance beyond which no disc comes within people_soft (+ 1 cm of slack
+    # for float32 rounding of the disc centres)
+    reach_people = (max_off + max(people_soft, people_hard) + radii + 0.01) ** 2
     ramp_v, ramp_w = f32(a_max * dt), f32(alpha_max * dt)
     half = f32(0.5)
     for i in range(n):
@@ -192,9 +198,14 @@ def evaluate_rollouts(
                             ok = False
                         if marg > 0.5 and reach > margin_free:
                             ok = False
-                if n_people > 0:
+                if n_people > 0 and people_wt[t] > 0.0:
                     per = 0.0
                     for p in range(n_people):
+                        # A person farther from the body centre than the farthest disc's
+                        # offset + people_soft + both radii adds exactly 0: skip the discs.
+                        ex, ey = float(px) - float(people_x[t, p]), float(py) - float(people_y[t, p])
+                        if ex * ex + ey * ey > reach_people:
+                            continue
                         gap = math.inf
                         for f in range(n_off):
                             fx = px + offsets[f] * c_th
