@@ -163,6 +163,14 @@ class RouteConfig:
     it walls the robot in (8 of the 11 dynanav85 episodes at offset 0 with a route outage of
     5 s or more are yield episodes, all failed). Clearing each person's whole hole instead was
     measured and not adopted (compliance 79.7 against 90.6)."""
+    person_hole_free: float = 0.0
+    """Metres round a detected person's ground point within which a cell the *map* blocked
+    (`update(semantic=)`: M_score,cur below tau, not a depth obstacle) is recorded as observed
+    ground at its cost instead of as blocked (a named addition, off by default: 0). Aimed at
+    `person_clearance`'s known limit: a yielded-to person's M^C hole reaches about 2 m, and its
+    ring beyond `person_clearance` walls the robot in the memory long after the person left.
+    The MPC's grid still holds the hole, so the robot keeps away; only the route may plan
+    through where the person stood."""
     free_radius: float = 0.45
     """Cells within this distance (m) of the robot are passable for routing (the robot is
     there; inflated walls may claim its cell when it hugs one)."""
@@ -202,6 +210,7 @@ class RouteConfig:
             "margin",
             "cost_weight",
             "person_clearance",
+            "person_hole_free",
             "free_radius",
             "goal_radius",
             "clearance",
@@ -339,6 +348,7 @@ class RouteMemory:
         cost: torch.Tensor,
         people: np.ndarray | None = None,
         semantic: torch.Tensor | None = None,
+        obstacles: torch.Tensor | None = None,
     ) -> int:
         """Record one frame.
 
@@ -351,6 +361,8 @@ class RouteMemory:
             people: (P, 2) body-frame ground points of detected people (nothing recorded near).
             semantic: optional (nx, ny) bool body-frame cells blocked by the map itself (not by
                 depth), recorded as `semantic` with the same share rule.
+            obstacles: optional (nx, ny) bool body-frame depth-obstacle cells; with
+                `RouteConfig.person_hole_free` they stay blocked round a person.
         Returns:
             the number of world cells written.
         """
@@ -374,10 +386,20 @@ class RouteMemory:
         world = body_to_world(pose, cells)
         ij = self.index(world)
         ok = ((ij >= 0) & (ij < self.n)).all(1)
-        ij, sel = ij[ok], sel[ok]
+        ij, sel, cells = ij[ok], sel[ok], cells[ok]
         if not len(ij):
             return 0
         blk = blocked.reshape(-1).numpy()[sel].astype(np.float64)
+        sem = None if semantic is None else semantic.reshape(-1).numpy()[sel].astype(np.float64)
+        if self.cfg.person_hole_free > 0 and sem is not None and people is not None and len(people):
+            near = np.zeros(len(sel), bool)
+            for px, py in np.asarray(people, float).reshape(-1, 2):
+                near |= (cells[:, 0] - px) ** 2 + (cells[:, 1] - py) ** 2 <= self.cfg.person_hole_free**2
+            hole = near & (sem > 0.5)  # map-blocked cells round a person: its M^C hole
+            if obstacles is not None:  # but never what depth saw standing there
+                hole &= ~obstacles.reshape(-1).numpy()[sel]
+            blk[hole] = 0.0
+            sem[hole] = 0.0
         cst = np.nan_to_num(cost.reshape(-1).numpy()[sel].astype(np.float64), nan=1.0).clip(0.0, 1.0)
         # Per world cell written: how many fine cells fell in it, and their blocked and cost sums
         # (bincount over the frame's bounding box of world cells is cheaper than sorting the
@@ -397,8 +419,7 @@ class RouteMemory:
         self.updates += 1
         self.stamp.reshape(-1)[uniq] = self.updates
         self.cost.reshape(-1)[uniq] = mean_cost
-        if semantic is not None:
-            sem = semantic.reshape(-1).numpy()[sel].astype(np.float64)
+        if sem is not None:
             sem_share = np.bincount(flat, weights=sem, minlength=size)[box] / cnt
             self.semantic.reshape(-1)[uniq] = sem_share >= self.cfg.blocked_share
         self._lo = np.minimum(self._lo, ij.min(0))

@@ -798,7 +798,15 @@ class RecastMPCNavigator:
         blocked = obstacles | (ground & (score_cur < thr))
         cost = 1.0 - score_cur.clamp(0.0, 1.0)
         pose = np.asarray(frame.pose, float)
-        self.memory.update(pose, observed, blocked, cost, self._people, semantic=ground & (score_cur < thr))
+        self.memory.update(
+            pose,
+            observed,
+            blocked,
+            cost,
+            self._people,
+            semantic=ground & (score_cur < thr),
+            obstacles=obstacles,
+        )
         goal_world = body_to_world(pose, np.array([[float(goal[0]), float(goal[1])]]))[0]
         target, fences, aimed = goal_world, (), True
         if self._gate is not None:

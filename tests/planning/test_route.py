@@ -319,3 +319,25 @@ def test_the_compiled_dijkstra_equals_scipy_on_the_route_graph(h, w, p_blocked, 
         else:
             assert dist[v] == dist[pred[v]] + sym[pred[v], v]
     assert np.all(pred[~np.isfinite(dist)] == -9999)
+
+
+@pytest.mark.parametrize("hole_free", [0.0, 2.2])
+def test_a_persons_map_hole_is_remembered_as_ground_only_when_asked(hole_free):
+    # a person at (3, 0): depth hits within 0.6 m, the map's yield hole out to 2 m, a wall
+    # (depth) at x = 4.5 and a forbidden patch (map) at (2, 3), 3.6 m from the person
+    mem = RouteMemory(RouteConfig(person_hole_free=hole_free), BEV)
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 6.0
+    hole = torch.hypot(x - 3.0, y) < 2.0
+    patch = torch.hypot(x - 2.0, y - 3.0) < 0.5
+    wall = (x > 4.5) & (x < 4.8)
+    semantic = hole | patch  # the wall's cells too, as the inflated ground round a wall can be
+    people = np.array([[3.0, 0.0]])
+    mem.update(np.zeros(3), observed, semantic | wall, torch.zeros(SHAPE), people, semantic, obstacles=wall)
+    ring = mem.state[tuple(mem.index(np.array([1.5, 0.0])))]  # 1.5 m from the person
+    assert ring == (FREE if hole_free > 0 else BLOCKED)
+    assert mem.state[tuple(mem.index(np.array([3.0, 0.0])))] == UNKNOWN  # within person_clearance
+    assert mem.state[tuple(mem.index(np.array([4.65, 0.0])))] == BLOCKED  # depth: always kept
+    assert mem.state[tuple(mem.index(np.array([2.0, 3.0])))] == BLOCKED  # map block beyond the radius
+    with pytest.raises(ValueError, match="person_hole_free"):
+        RouteConfig(person_hole_free=-1.0)
