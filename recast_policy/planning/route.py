@@ -170,7 +170,10 @@ class RouteConfig:
     `person_clearance`'s known limit: a yielded-to person's M^C hole reaches about 2 m, and its
     ring beyond `person_clearance` walls the robot in the memory long after the person left.
     The MPC's grid still holds the hole, so the robot keeps away; only the route may plan
-    through where the person stood."""
+    through where the person stood. Measured and not adopted (session 16, at 2.5 on the 13
+    yield episodes of each dynanav85 offset, `--instruction=yield`): SR 8 of 39 as without it
+    (offset 0 2 -> 4, offset 1 5 -> 4, offset 2 1 -> 0), compliant 37 -> 31, with a collision
+    31 -> 34: routed through where people stood, the robot meets the next ones there."""
     free_radius: float = 0.45
     """Cells within this distance (m) of the robot are passable for routing (the robot is
     there; inflated walls may claim its cell when it hugs one)."""
