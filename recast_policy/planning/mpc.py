@@ -480,7 +480,8 @@ class MPPIPlanner:
         px = people[:, 0:1] + people[:, 2:3] * t[None]  # (P, T)
         py = people[:, 1:2] + people[:, 3:4] * t[None]
         wt = torch.exp(-t / c.people_decay) * (t <= c.people_horizon)  # (T,)
-        return px.T, py.T, wt
+        # contiguous once here, so every evaluation's numpy view of them is free (no copy)
+        return px.T.contiguous(), py.T.contiguous(), wt
 
     def _yield_term(
         self,
