@@ -78,8 +78,14 @@ class Args:
     mpc, route, people or guard part)."""
 
 
-def _typed(old: object, text: str, name: str) -> object:
-    """`text` as the type of the field's current value `old`."""
+def _typed(old: object, text: str, name: str, annotation: object = None) -> object:
+    """`text` as the type of the field's current value `old`; "none" for a field whose type
+    (`annotation`, the dataclass field's) admits None, and a float for a None-valued one."""
+    optional = "None" in str(annotation)
+    if optional and text.lower() == "none":
+        return None
+    if old is None and "float" in str(annotation):
+        old = 0.0
     try:
         if isinstance(old, bool):
             if text.lower() not in ("true", "false", "1", "0"):
@@ -93,7 +99,7 @@ def _typed(old: object, text: str, name: str) -> object:
             return text
     except ValueError:
         raise SystemExit(f"--set {name}: {text!r} is not a valid {type(old).__name__}") from None
-    raise SystemExit(f"--set {name}: only bool, int, float and str fields can be set")
+    raise SystemExit(f"--set {name}: only bool, int, float and str fields (or None) can be set")
 
 
 def navigator_config(overrides: tuple[str, ...]) -> NavigatorConfig:
@@ -118,10 +124,10 @@ def navigator_config(overrides: tuple[str, ...]) -> NavigatorConfig:
             cfg, target = sections[section], nested.setdefault(section, {})
         else:
             cfg, target, name = base, top, key
-        names = [f.name for f in dataclasses.fields(cfg)]
-        if name not in names:
-            raise SystemExit(f"--set: {type(cfg).__name__} has no field {name!r}; valid: {', '.join(names)}")
-        target[name] = _typed(getattr(cfg, name), text, key)
+        fields = {f.name: f for f in dataclasses.fields(cfg)}
+        if name not in fields:
+            raise SystemExit(f"--set: {type(cfg).__name__} has no field {name!r}; valid: {', '.join(fields)}")
+        target[name] = _typed(getattr(cfg, name), text, key, fields[name].type)
     try:
         for section, changes in nested.items():
             top[section] = dataclasses.replace(sections[section], **changes)

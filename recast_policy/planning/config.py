@@ -159,6 +159,17 @@ class MPCConfig:
     """Metres round the robot's own position where `semantic_margin` does not apply. A margin
     under one BEV cell (0.05 m sim) is none: the dilation works in whole cells. Cells the
     carried pivot blocked get the margin too."""
+    escape_slack: float | None = None
+    """Metres, or None (off): the escape rule (a named addition, the recovery from inflated
+    ground of navigation costmaps). A footprint disc centre that *starts* on a blocked cell
+    (the robot grazed an obstacle's inflation, or a person's hole reached it) may stay on
+    blocked cells while it leaves them: for the leading run of samples that are still on
+    blocked cells, a sample is feasible while its penetration (the distance from its cell to
+    the nearest unblocked cell) exceeds the start's by at most this slack; once the disc is
+    out, blocked cells are infeasible as always. Without it every rollout of such a robot is
+    infeasible (standing still included) and it stops (`STOP_INFEASIBLE`) until the stuck
+    rule turns it: at the defaults, one decision in 12 on 24 dynanav85 episodes, 143 of 157
+    of them with a disc starting on a blocked cell."""
     pivot_hard_threshold: float = 0.05
     """The same on cells only the carried pivot covers. Lower than tau because the pivot's
     M_score carries the heading preference M^H, which is a preference, not a hazard; 0.05 still
@@ -300,6 +311,7 @@ class MPCConfig:
             (self.unknown_max_range >= 0, "unknown_max_range must be >= 0"),
             (self.semantic_margin >= 0, "semantic_margin must be >= 0"),
             (self.semantic_margin_free >= 0, "semantic_margin_free must be >= 0"),
+            (self.escape_slack is None or self.escape_slack >= 0, "escape_slack must be None or >= 0"),
             (0.0 in self.footprint_offsets, "footprint_offsets must contain 0 (the body centre)"),
             (self.depth_min_height < self.depth_max_height, "depth_min_height < depth_max_height"),
             (self.depth_stride >= 1, "depth_stride must be >= 1"),

@@ -94,6 +94,8 @@ def evaluate_rollouts(
     unknown_cost: float,
     unknown_max_range: float,
     margin_free: float,
+    depth,
+    escape_slack: float,
     field,
     goal_x: float,
     goal_y: float,
@@ -114,7 +116,9 @@ def evaluate_rollouts(
 
     Inputs beyond the dynamics: `table` (C, nx, ny) from `mpc._lookup_table` (C = 4 when the
     grid has a margin channel); `sx`, `sy` the normalisation factors 2 / (n res) of
-    `mpc._sample`; `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
+    `mpc._sample`; `depth` (nx, ny) float32 the blocked cells' penetration (m, `mpc.
+    _penetration`) for the escape rule (`MPCConfig.escape_slack`), or a (0, 0) array (off);
+    `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
     crow's-flight goal distance (d0 its value at the robot, or |goal|); `weights` float64
     (w_goal, w_goal_path, scale, w_map, w_smooth, a_max Delta, alpha_max Delta, w_turn, w_max,
     w_people, w_people_hard, people_soft, people_hard, footprint_radius + person_radius,
@@ -145,7 +149,18 @@ def evaluate_rollouts(
     reach_people = (max_off + max(people_soft, people_hard) + radii + 0.01) ** 2
     ramp_v, ramp_w = f32(a_max * dt), f32(alpha_max * dt)
     half = f32(0.5)
+    # The escape rule: the discs that start on a blocked cell, and their start penetration.
+    start_run = np.zeros(n_off, np.bool_)
+    pen0 = np.zeros(n_off, np.float64)
+    if depth.shape[0] > 0:
+        for f in range(n_off):
+            r, c = _cell(f32(offsets[f]), f32(0.0), x_min, y_min, sx, sy, nx, ny)
+            if r >= 0 and table[1, r, c] > 2.5:
+                start_run[f] = True
+                pen0[f] = float(depth[r, c])
+    in_run = np.zeros(n_off, np.bool_)
     for i in range(n):
+        in_run[:] = start_run
         sv, sw = f32(v0), f32(w0)
         th_acc, x_acc, y_acc = 0.0, 0.0, 0.0
         ok = True
@@ -191,7 +206,10 @@ def evaluate_rollouts(
                         marg = float(table[3, r, c]) if has_margin else 0.0
                     clear_sum += prox
                     if flag > 2.5:
-                        ok = False
+                        if not (in_run[f] and float(depth[r, c]) <= pen0[f] + escape_slack):
+                            ok = False
+                    else:
+                        in_run[f] = False
                     if f == centre:
                         map_sum += cell_cost
                         if (flag < 0.5 or (flag > 1.5 and flag < 2.5)) and reach > unknown_max_range:

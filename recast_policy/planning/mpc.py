@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 import torch.nn.functional as F
+from scipy.ndimage import distance_transform_edt
 
 from recast_policy.acmap._checks import check_finite
 from recast_policy.acmap.config import BEVConfig
@@ -101,6 +102,14 @@ class MPCSolution:
 _NO_FIELD = np.zeros((0, 0), np.float32)
 """The kernel's stand-in for "no route field" (the crow's-flight goal distance)."""
 
+
+def _escape_bound(slack: float | None) -> float:
+    """The escape rule's allowed growth of penetration (m): the slack plus 10 um, so a
+    penetration equal to the start's plus the slack passes whatever the float rounding (the
+    penetrations are float32 multiples of the cell size)."""
+    return -1.0 if slack is None else slack + 1e-5
+
+
 # Flag channel of the lookup table; 0 is what grid_sample pads with off the grid.
 _FREE, _UNKNOWN, _BLOCKED = 1.0, 2.0, 3.0
 
@@ -120,6 +129,23 @@ def _lookup_table(grid: CostGrid, unknown_cost: float, clearance: float = 0.0) -
     if grid.margin is not None:
         channels.append(grid.margin[0].to(torch.float32))
     return torch.stack(channels)[None]
+
+
+def _penetration(
+    tab: torch.Tensor, grid: CostGrid, offsets: torch.Tensor, slack: float | None
+) -> torch.Tensor | None:
+    """(nx, ny) float32 for the escape rule (`MPCConfig.escape_slack`): on every blocked cell
+    the distance (m) from its centre to the nearest unblocked cell's centre, 0 elsewhere; None
+    when the rule is off or no footprint disc (body-frame `offsets` along x, read in the
+    lookup table `tab` as the rollouts read it) starts on a blocked cell: the rule changes
+    nothing then."""
+    if slack is None:
+        return None
+    _, flag, *_ = _sample(tab, grid.bev, offsets, torch.zeros_like(offsets))
+    if not bool((flag > 2.5).any()):
+        return None
+    depth = distance_transform_edt(grid.blocked[0].numpy()) * grid.bev.resolution
+    return torch.from_numpy(depth.astype(np.float32))
 
 
 def _sample(
@@ -323,16 +349,19 @@ class MPPIPlanner:
         predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
         d0_field: torch.Tensor | None = None,
         yielding: tuple[torch.Tensor, tuple[float, float, float]] | None = None,
+        depth: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         """`predicted`: `_predict_people`; `d0_field`: `field` at the robot (both computed once
         per `solve`; `d0_field` is looked up here when None); `yielding`: the people's (P, 2)
-        velocities and `solve`'s `yield_zone`, or None.
+        velocities and `solve`'s `yield_zone`, or None; `depth`: `_penetration`, or None.
 
         The compiled kernel (`recast_policy.planning.kernel`) computes what
         `_evaluate_reference` does, up to float rounding; the yield term stays in torch."""
         c = self.cfg
         if u.requires_grad or u.dtype != torch.float32:
-            return self._evaluate_reference(u, tab, grid, goal, v0, w0, field, predicted, d0_field, yielding)
+            return self._evaluate_reference(
+                u, tab, grid, goal, v0, w0, field, predicted, d0_field, yielding, depth
+            )
         bev = grid.bev
         n, t_all = u.shape[0], c.horizon * c.substeps
         if field is None:
@@ -369,6 +398,8 @@ class MPPIPlanner:
             c.unknown_cost,
             c.unknown_max_range,
             c.semantic_margin_free,
+            _NO_FIELD if depth is None else np.ascontiguousarray(depth.numpy()),
+            _escape_bound(c.escape_slack),
             field_np,
             float(goal[0]),
             float(goal[1]),
@@ -407,6 +438,7 @@ class MPPIPlanner:
         predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
         d0_field: torch.Tensor | None = None,
         yielding: tuple[torch.Tensor, tuple[float, float, float]] | None = None,
+        depth: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         """`_evaluate` in torch operations: the readable specification of the cost (the module
         docstring), the tests' reference for the compiled kernel, and the path taken for
@@ -426,7 +458,15 @@ class MPPIPlanner:
         unknown_c = off_grid | ((flag_c > 1.5) & (flag_c < 2.5))
         reach = torch.hypot(px, py)
         far = reach > c.unknown_max_range
-        feasible = ~((flag > 2.5).any(0).any(1) | (unknown_c & far).any(1))
+        hit = flag > 2.5
+        if depth is not None:  # the escape rule (`MPCConfig.escape_slack`)
+            zero = torch.zeros_like(self._offsets)
+            start = _sample(tab, grid.bev, self._offsets, zero)[1] > 2.5
+            pen0 = _sample(depth[None, None], grid.bev, self._offsets, zero)[0].double()
+            pen = _sample(depth[None, None], grid.bev, fx, fy)[0].double()
+            run = torch.cumprod(hit.to(torch.int32), dim=-1).bool() & start[:, None, None]
+            hit = hit & ~(run & (pen <= pen0[:, None, None] + _escape_bound(c.escape_slack)))
+        feasible = ~(hit.any(0).any(1) | (unknown_c & far).any(1))
         if margin:  # the centre in a margin cell (`MPCConfig.semantic_margin`), off its start
             feasible &= ~((margin[0][centre] > 0.5) & (reach > c.semantic_margin_free)).any(1)
 
@@ -564,9 +604,10 @@ class MPPIPlanner:
         predicted = self._predict_people(people)
         d0 = None if field is None else _field_at_robot(field, grid.bev)
         yielding = _yield_inputs(people, yield_zone)
+        depth = _penetration(tab, grid, self._offsets, c.escape_slack)
 
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
-            return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding)
+            return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
 
         h = c.horizon
         if self._mean is None:

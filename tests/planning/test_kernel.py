@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from planning_helpers import CFG, current_grid, disc_score
 
 from recast_policy.planning import MPPIPlanner
-from recast_policy.planning.mpc import _check_field, _lookup_table, as_goal
+from recast_policy.planning.mpc import _check_field, _lookup_table, _penetration, as_goal
 from recast_policy.planning.rollout import clip_controls
 
 
@@ -119,3 +119,70 @@ def test_solve_uses_the_kernel_and_agrees_with_the_reference_path():
     assert fast.feasible and ref.feasible
     np.testing.assert_allclose(fast.waypoints.numpy(), ref.waypoints.numpy(), atol=0.05)
     assert abs(fast.cost - ref.cost) < 0.02
+
+
+def _with_blocked(grid, mask_fn):
+    """`grid` with the cells whose body-frame centres satisfy mask_fn(x, y) also blocked."""
+    bev = grid.bev
+    x = torch.arange(bev.nx, dtype=torch.float32)[:, None] * bev.resolution + bev.x_min + bev.resolution / 2
+    y = torch.arange(bev.ny, dtype=torch.float32)[None, :] * bev.resolution + bev.y_min + bev.resolution / 2
+    return dataclasses.replace(grid, blocked=grid.blocked | mask_fn(x, y)[None])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    blob=st.tuples(st.floats(-0.4, 0.8), st.floats(-0.4, 0.4), st.floats(0.1, 0.5)),
+    slack=st.sampled_from([0.0, 0.05, 0.1]),
+    v0=st.floats(0.0, 1.0),
+    w0=st.floats(-1.0, 1.0),
+    seed=st.integers(0, 2**16),
+)
+def test_kernel_matches_the_reference_with_the_escape_rule(blob, slack, v0, w0, seed):
+    """A blocked blob on or near the robot's footprint: the escape rule's feasibility agrees."""
+    cfg = dataclasses.replace(CFG, escape_slack=slack)
+    bx, by, br = blob
+    grid = _with_blocked(
+        current_grid(lambda xy: disc_score(xy, [(3.0, 0.5, 0.3)]), cfg=cfg),
+        lambda x, y: torch.hypot(x - bx, y - by) < br,
+    )
+    gen = torch.Generator().manual_seed(seed)
+    u = clip_controls(
+        torch.randn(64, cfg.horizon, 2, generator=gen) * torch.tensor([0.5, 0.7]) + torch.tensor([0.3, 0.0]),
+        cfg,
+    )
+    pl = MPPIPlanner(cfg)
+    tab = _lookup_table(grid, cfg.unknown_cost)
+    depth = _penetration(tab, grid, pl._offsets, slack)
+    g = as_goal((6.0, 0.0))
+    fast = pl._evaluate(u, tab, grid, g, v0, w0, depth=depth)
+    ref = pl._evaluate_reference(u, tab, grid, g, v0, w0, depth=depth)
+    assert int((fast[1] != ref[1]).sum()) <= 1
+
+
+def test_the_escape_rule_lets_the_robot_leave_blocked_ground_but_not_go_deeper_or_back():
+    """The front disc (x = 0.2) starts inside a small blocked blob round (0.3, 0). Off, every
+    rollout is infeasible (standing still too). On: standing still and turning away are
+    feasible; turning away and back (the disc re-enters the blob) is not, nor is driving on
+    (deeper into it, and the centre disc enters it)."""
+    h = CFG.horizon
+    u = torch.zeros(4, h, 2)
+    u[1, :2, 1] = 1.0  # turn left and stay turned
+    u[2, :2, 1], u[2, 2:6, 1] = 1.0, -1.0  # turn left, then back right through the blob
+    u[3, :, 0] = 0.5  # straight on
+    u = clip_controls(u, CFG)
+    for slack, expect in ((None, [False] * 4), (0.05, [True, True, False, False])):
+        cfg = dataclasses.replace(CFG, escape_slack=slack)
+        grid = _with_blocked(
+            current_grid(lambda xy: disc_score(xy, []), cfg=cfg), lambda x, y: torch.hypot(x - 0.3, y) < 0.15
+        )
+        pl = MPPIPlanner(cfg)
+        tab = _lookup_table(grid, cfg.unknown_cost)
+        depth = _penetration(tab, grid, pl._offsets, slack)
+        assert (depth is None) == (slack is None)
+        for ev in (pl._evaluate, pl._evaluate_reference):
+            assert ev(u, tab, grid, as_goal((6.0, 0.0)), 0.0, 0.0, depth=depth)[1].tolist() == expect
+        assert pl.solve(grid, (6.0, 0.0)).feasible == (slack is not None)
+    # no disc on blocked ground: the rule is not even computed
+    grid = current_grid(lambda xy: disc_score(xy, [(2.0, 0.0, 0.3)]))
+    pl = MPPIPlanner(dataclasses.replace(CFG, escape_slack=0.05))
+    assert _penetration(_lookup_table(grid, CFG.unknown_cost), grid, pl._offsets, 0.05) is None
