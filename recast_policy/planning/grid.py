@@ -369,6 +369,9 @@ class CostGrid:
         margin: (B, nx, ny) bool cells within `MPCConfig.semantic_margin` of a map-blocked
             cell, not blocked themselves; the footprint's centre may not enter them. None: no
             margin.
+        escapable: (B, nx, ny) bool blocked cells that a depth obstacle alone blocks (not the
+            map's score, the route memory or a keep-away zone): the ground a disc that starts
+            on it may leave under the escape rule (`MPCConfig.escape_slack`). None: none.
     """
 
     score: torch.Tensor
@@ -379,6 +382,7 @@ class CostGrid:
     bev: BEVConfig
     gamma: float
     margin: torch.Tensor | None = None
+    escapable: torch.Tensor | None = None
 
     @property
     def known(self) -> torch.Tensor:
@@ -467,6 +471,7 @@ def build_cost_grid(
         depth_hit |= _expand_mask(obstacles_cur, b, bev, "obstacles_cur")
     if obst_pv is not None:
         depth_hit |= obst_pv & ~cov_cur  # the current frame refreshes where things are
+    escapable = depth_hit & ~blocked
     blocked |= depth_hit
     score = torch.where(depth_hit, torch.zeros_like(score), score)
     if carried is not None:  # the pivot's preference, carried with its map
@@ -480,7 +485,9 @@ def build_cost_grid(
         )
     if margin is not None:
         margin &= ~blocked
-    return CostGrid(score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma, margin)
+    return CostGrid(
+        score, source, blocked, score_cur.to(torch.float32), cov_cur, bev, acmap.gamma, margin, escapable
+    )
 
 
 MEMORY_MODES = ("all", "blocked", "near", "clear")
@@ -553,7 +560,11 @@ def with_memory(
     new_score = torch.where(free, score.to(torch.float32).clamp(0.0, 1.0), grid.score[0])
     new_score = torch.where(block, torch.zeros_like(new_score), new_score)
     return dataclasses.replace(
-        grid, score=new_score[None], source=source[None], blocked=(grid.blocked[0] | block)[None]
+        grid,
+        score=new_score[None],
+        source=source[None],
+        blocked=(grid.blocked[0] | block)[None],
+        escapable=None if grid.escapable is None else grid.escapable & ~block[None],
     )
 
 
@@ -608,4 +619,5 @@ def with_zones(
         grid,
         score=torch.where(inside, torch.zeros_like(grid.score[0]), grid.score[0])[None],
         blocked=(grid.blocked[0] | inside)[None],
+        escapable=None if grid.escapable is None else grid.escapable & ~inside[None],
     )

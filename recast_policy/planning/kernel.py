@@ -116,9 +116,9 @@ def evaluate_rollouts(
 
     Inputs beyond the dynamics: `table` (C, nx, ny) from `mpc._lookup_table` (C = 4 when the
     grid has a margin channel); `sx`, `sy` the normalisation factors 2 / (n res) of
-    `mpc._sample`; `depth` (nx, ny) float32 the blocked cells' penetration (m, `mpc.
-    _penetration`) for the escape rule (`MPCConfig.escape_slack`), or a (0, 0) array (off);
-    `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
+    `mpc._sample`; `depth` (nx, ny) float32 the blocked cells' penetration (m, inf where
+    no escape is allowed; `mpc._penetration`) for the escape rule (`MPCConfig.escape_slack`),
+    or a (0, 0) array (off); `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
     crow's-flight goal distance (d0 its value at the robot, or |goal|); `weights` float64
     (w_goal, w_goal_path, scale, w_map, w_smooth, a_max Delta, alpha_max Delta, w_turn, w_max,
     w_people, w_people_hard, people_soft, people_hard, footprint_radius + person_radius,
@@ -155,7 +155,7 @@ def evaluate_rollouts(
     if depth.shape[0] > 0:
         for f in range(n_off):
             r, c = _cell(f32(offsets[f]), f32(0.0), x_min, y_min, sx, sy, nx, ny)
-            if r >= 0 and table[1, r, c] > 2.5:
+            if r >= 0 and table[1, r, c] > 2.5 and depth[r, c] < np.inf:
                 start_run[f] = True
                 pen0[f] = float(depth[r, c])
     in_run = np.zeros(n_off, np.bool_)

@@ -134,18 +134,25 @@ def _lookup_table(grid: CostGrid, unknown_cost: float, clearance: float = 0.0) -
 def _penetration(
     tab: torch.Tensor, grid: CostGrid, offsets: torch.Tensor, slack: float | None
 ) -> torch.Tensor | None:
-    """(nx, ny) float32 for the escape rule (`MPCConfig.escape_slack`): on every blocked cell
-    the distance (m) from its centre to the nearest unblocked cell's centre, 0 elsewhere; None
-    when the rule is off or no footprint disc (body-frame `offsets` along x, read in the
-    lookup table `tab` as the rollouts read it) starts on a blocked cell: the rule changes
-    nothing then."""
-    if slack is None:
+    """(nx, ny) float32 for the escape rule (`MPCConfig.escape_slack`): on every escapable
+    blocked cell (`CostGrid.escapable`: a depth obstacle's) the distance (m) from its centre
+    to the nearest unblocked cell's centre, inf on the other blocked cells (never left that
+    way), 0 elsewhere. None when the rule is off or no footprint disc (body-frame `offsets`
+    along x, read in the lookup table `tab` as the rollouts read it) starts on an escapable
+    cell: the rule changes nothing then."""
+    if slack is None or grid.escapable is None:
         return None
-    _, flag, *_ = _sample(tab, grid.bev, offsets, torch.zeros_like(offsets))
+    zero = torch.zeros_like(offsets)
+    _, flag, *_ = _sample(tab, grid.bev, offsets, zero)
     if not bool((flag > 2.5).any()):
         return None
-    depth = distance_transform_edt(grid.blocked[0].numpy()) * grid.bev.resolution
-    return torch.from_numpy(depth.astype(np.float32))
+    blocked = grid.blocked[0].numpy()
+    depth = (distance_transform_edt(blocked) * grid.bev.resolution).astype(np.float32)
+    depth[blocked & ~grid.escapable[0].numpy()] = np.inf
+    depth_t = torch.from_numpy(depth)
+    if not bool(torch.isfinite(_sample(depth_t[None, None], grid.bev, offsets, zero)[0][flag > 2.5]).any()):
+        return None
+    return depth_t
 
 
 def _sample(
@@ -461,8 +468,8 @@ class MPPIPlanner:
         hit = flag > 2.5
         if depth is not None:  # the escape rule (`MPCConfig.escape_slack`)
             zero = torch.zeros_like(self._offsets)
-            start = _sample(tab, grid.bev, self._offsets, zero)[1] > 2.5
             pen0 = _sample(depth[None, None], grid.bev, self._offsets, zero)[0].double()
+            start = (_sample(tab, grid.bev, self._offsets, zero)[1] > 2.5) & torch.isfinite(pen0)
             pen = _sample(depth[None, None], grid.bev, fx, fy)[0].double()
             run = torch.cumprod(hit.to(torch.int32), dim=-1).bool() & start[:, None, None]
             hit = hit & ~(run & (pen <= pen0[:, None, None] + _escape_bound(c.escape_slack)))

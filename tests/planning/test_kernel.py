@@ -121,12 +121,15 @@ def test_solve_uses_the_kernel_and_agrees_with_the_reference_path():
     assert abs(fast.cost - ref.cost) < 0.02
 
 
-def _with_blocked(grid, mask_fn):
-    """`grid` with the cells whose body-frame centres satisfy mask_fn(x, y) also blocked."""
+def _with_blocked(grid, mask_fn, escapable=True):
+    """`grid` with the cells whose body-frame centres satisfy mask_fn(x, y) also blocked, as a
+    depth obstacle blocks them (`escapable`) or as the map's score does."""
     bev = grid.bev
     x = torch.arange(bev.nx, dtype=torch.float32)[:, None] * bev.resolution + bev.x_min + bev.resolution / 2
     y = torch.arange(bev.ny, dtype=torch.float32)[None, :] * bev.resolution + bev.y_min + bev.resolution / 2
-    return dataclasses.replace(grid, blocked=grid.blocked | mask_fn(x, y)[None])
+    mask = mask_fn(x, y)[None] & ~grid.blocked
+    esc = grid.escapable | mask if escapable else grid.escapable & ~mask
+    return dataclasses.replace(grid, blocked=grid.blocked | mask, escapable=esc)
 
 
 @settings(max_examples=25, deadline=None)
@@ -182,6 +185,17 @@ def test_the_escape_rule_lets_the_robot_leave_blocked_ground_but_not_go_deeper_o
         for ev in (pl._evaluate, pl._evaluate_reference):
             assert ev(u, tab, grid, as_goal((6.0, 0.0)), 0.0, 0.0, depth=depth)[1].tolist() == expect
         assert pl.solve(grid, (6.0, 0.0)).feasible == (slack is not None)
+    # the same blob blocked by the map's score (forbidden ground, an object's hole): no escape
+    cfg = dataclasses.replace(CFG, escape_slack=0.05)
+    grid = _with_blocked(
+        current_grid(lambda xy: disc_score(xy, []), cfg=cfg),
+        lambda x, y: torch.hypot(x - 0.3, y) < 0.15,
+        escapable=False,
+    )
+    pl = MPPIPlanner(cfg)
+    tab = _lookup_table(grid, cfg.unknown_cost)
+    assert _penetration(tab, grid, pl._offsets, 0.05) is None
+    assert not pl.solve(grid, (6.0, 0.0)).feasible
     # no disc on blocked ground: the rule is not even computed
     grid = current_grid(lambda xy: disc_score(xy, [(2.0, 0.0, 0.3)]))
     pl = MPPIPlanner(dataclasses.replace(CFG, escape_slack=0.05))
