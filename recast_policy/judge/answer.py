@@ -82,7 +82,6 @@ class JudgeAnswer:
         through: the instructed pair to pass between, or None (see the field).
         named: members of the instructed pair seen in the frame (see the field).
         keep_away: object classes the instruction keeps the robot away from (see the field).
-        pair: object classes of the instruction's pass-between pair (see the field).
         defaulted: parts that fell back to their default because the judge gave none or
             garbage (names from `PARTS`).
         raw: the judge's raw text per query, when a real model answered (for recording).
@@ -110,13 +109,6 @@ class JudgeAnswer:
     that first comes into view between two answers got its distance only one judge lag
     later, when the robot had already come too close; the runtime applies it to every
     detection of the class at once)."""
-
-    pair: tuple[str, ...] = ()
-    """The object classes of the pair the instruction asks to pass between ("plant" for "pass
-    between the two plants"), stated from the instruction whether or not one is in view (an
-    extension like `keep_away`: `named` reports only members in view, and an instructed pair
-    behind or beside the robot is never shown to the judge unless the robot looks; the
-    runtime's pair survey turns to look for it, `NavigatorConfig.pair_survey`)."""
 
     def __post_init__(self) -> None:
         labels = [s.label for s in self.surfaces]
@@ -152,11 +144,6 @@ class JudgeAnswer:
         labels_k = [lab for lab, _ in self.keep_away]
         if len(set(labels_k)) != len(labels_k):
             raise ValueError(f"keep_away repeats a class: {labels_k}")
-        if len(set(self.pair)) != len(self.pair):
-            raise ValueError(f"pair repeats a class: {list(self.pair)}")
-        for lab in self.pair:
-            if not (isinstance(lab, str) and lab):
-                raise ValueError(f"pair classes must be non-empty strings, got {lab!r}")
         for lab, dist in self.keep_away:
             if not (isinstance(lab, str) and lab.strip()):
                 raise ValueError(f"keep_away classes must be non-empty strings, got {lab!r}")
@@ -197,8 +184,6 @@ class JudgeAnswer:
             d["named"] = list(self.named)
         if self.keep_away:
             d["keep_away"] = [{"label": lab, "distance": dist} for lab, dist in self.keep_away]
-        if self.pair:
-            d["pair"] = list(self.pair)
         if self.raw:
             d["raw"] = dict(self.raw)
         return d

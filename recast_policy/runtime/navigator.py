@@ -128,13 +128,6 @@ class NavigatorConfig:
     turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
     unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
-    pair_survey: bool = False
-    """The survey for a pass-between pair only (a named addition): once the judge states that
-    the instruction names a pair (`JudgeAnswer.pair`) while no member of it has been seen,
-    turn on the spot (at most `survey_turn`) until one is (the look-around for its partner,
-    `seek_named`, and the gate then take over). Traced on dynanav85: 6 of the 20
-    pass-between episodes of offsets 1 and 2 never saw either member (the pair stood behind
-    or beside the robot's start) and reached the goal without passing between them."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -402,8 +395,6 @@ class RecastMPCNavigator:
         self._survey: float | None = None
         """Radians turned by the survey so far (None: not started; inf: done or skipped)."""
         self._survey_yaw = 0.0
-        self._pair_wanted = False
-        """A judge answer said the instruction names a pass-between pair (`pair_survey`)."""
         self._yield_radius = 0.0
         """The largest radius a judge answer gave a person (a yield instruction), 0 if none."""
         self._zones: list[tuple[str, np.ndarray, float]] = []
@@ -753,18 +744,10 @@ class RecastMPCNavigator:
             log.debug("Δ %d: %s (%s)", tick.delta_index, self.plan.status.name, self.plan.message)
 
     def _survey_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
-        """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`, or
-        `pair_survey` until a member of the instructed pair is seen), else None."""
+        """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`), else None."""
         cfg = self.cfg
-        if self._survey == math.inf:
+        if not cfg.survey or not frame.instruction or self._survey == math.inf:
             return None
-        every = cfg.survey and bool(frame.instruction)
-        if not every:
-            if not (cfg.pair_survey and self._pair_wanted):
-                return None
-            if self._named or self._gate is not None or self._gate_done:
-                self._survey = math.inf  # a member is known: the look-around and the gate go on
-                return None
         yaw = float(frame.pose[2])
         self._survey, plan = self._turn_step(
             self._survey, self._survey_yaw, yaw, cfg.survey_turn, 1, grid,
@@ -875,7 +858,6 @@ class RecastMPCNavigator:
         pivot = tick.pivot
         if pivot is None or self._gate_done or self.memory is None:
             return
-        self._pair_wanted |= bool(pivot.answer.pair)
         dets = pivot.detections
         pp = np.asarray(pivot.frame.pose, float)
         through = pivot.answer.through
