@@ -169,7 +169,12 @@ class MPCConfig:
     out, blocked cells are infeasible as always. Without it every rollout of such a robot is
     infeasible (standing still included) and it stops (`STOP_INFEASIBLE`) until the stuck
     rule turns it: at the defaults, one decision in 12 on 24 dynanav85 episodes, 143 of 157
-    of them with a disc starting on a blocked cell."""
+    of them with a disc starting on a blocked cell. Only ground a depth obstacle alone blocks
+    may be left this way (`CostGrid.escapable`). Off by default: measured on dynanav85
+    offset 0 (session 17) at 0.05, SR / CR / compliance 68.2 / 71.8 / 82.8 against the
+    defaults' 68.2 / 72.9 / 90.6 (compliance 5 episodes lost, none won; with every blocked
+    cell escapable, the first version: 68.2 / 69.4 / 82.8), `docs/results/dynanav85_epyc/
+    mpc_escape_depth.*` and `mpc_escape_all.*`."""
     pivot_hard_threshold: float = 0.05
     """The same on cells only the carried pivot covers. Lower than tau because the pivot's
     M_score carries the heading preference M^H, which is a preference, not a hazard; 0.05 still
