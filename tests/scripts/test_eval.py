@@ -53,7 +53,13 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
     assert cfg.person_slow_factor == 1.0 and cfg.mpc.w_people == 0.5 and cfg.mpc.memory_vouch is False
     cfg = navigator_config(("guard.enabled=false", "route.clearance=0.5", "people.max_unseen=2"))
     assert cfg.guard.enabled is False and cfg.route.clearance == 0.5 and cfg.people.max_unseen == 2.0
+    # optional fields: a float for one that is None, "none" for one whose type admits None
+    cfg = navigator_config(("mpc.escape_slack=0.05", "mpc.hard_threshold=0.3"))
+    assert cfg.mpc.escape_slack == 0.05 and cfg.mpc.hard_threshold == 0.3
+    assert navigator_config(("mpc.escape_slack=None",)).mpc.escape_slack is None
     for bad, msg in (
+        ("mpc.v_max=none", "not a valid float"),
+        ("mpc.escape_slack=-1", "escape_slack"),
         ("nosuch.margin=1", "no section 'nosuch'"),
         ("guard.margin=-1", "margin"),
         ("no_such_field=1", "no field 'no_such_field'"),
