@@ -268,6 +268,18 @@ class MPCConfig:
     above)."""
 
     # --- waypoint controller ------------------------------------------------------------
+    tracker: str = "pursuit"
+    """How GO plans become (v, w): "pursuit", pure pursuit on the waypoints (the parameters
+    below); "trajectory", the MPC's own dense rollout as the reference (a named choice of
+    this package): the command is the rollout's (v, w) at the robot's nearest reference
+    point, with Kanayama's feedback on the pose error there (`track_gains`). The rollout
+    integrates the base's own rate-limited dynamics, so on an unperturbed step the robot
+    drives exactly the path the MPC checked against the grid; pure pursuit cuts the corners
+    of that path by up to its lookahead."""
+    track_gains: tuple[float, float, float] = (1.0, 4.0, 2.0)
+    """(k_x 1/s, k_y 1/m^2, k_theta 1/m) of the trajectory tracker's feedback: v = v_r cos
+    e_theta + k_x e_x, w = w_r + v_r (k_y e_y + k_theta sin e_theta), errors of the reference
+    pose in the robot's frame."""
     lookahead_min: float = 0.4
     """Pure-pursuit lookahead L = clamp(lookahead_min + lookahead_gain * v, min, max), m."""
     lookahead_max: float = 1.2
@@ -326,6 +338,8 @@ class MPCConfig:
             (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),
             (0 < self.lookahead_min <= self.lookahead_max, "0 < lookahead_min <= lookahead_max"),
             (self.brake_decel > 0, "brake_decel must be > 0"),
+            (self.tracker in ("pursuit", "trajectory"), f"tracker: pursuit or trajectory, {self.tracker!r}"),
+            (len(self.track_gains) == 3 and min(self.track_gains) >= 0, "track_gains: 3 gains >= 0"),
             (self.max_frame_age > 0 and self.max_odom_age > 0, "watchdog limits must be > 0"),
         ]
         for ok, msg in checks:

@@ -35,6 +35,9 @@ from recast_policy.planning.planner import Plan, PlanStatus
 __all__ = ["WaypointController"]
 
 _LOW_SPEED = 0.1  # m/s: below this pure pursuit's w = v * kappa cannot turn the robot
+_HEADING_METRES = 0.3
+"""Metres a radian of heading error counts as when the trajectory tracker finds its reference
+point (about the footprint's half-length: how far a turn moves the body's ends)."""
 
 
 class WaypointController:
@@ -60,6 +63,7 @@ class WaypointController:
         elapsed: float,
         v_prev: float = 0.0,
         w_prev: float = 0.0,
+        speed_scale: float = 1.0,
     ) -> tuple[float, float]:
         """The (v, w) command (m/s, rad/s) for this control tick.
 
@@ -70,6 +74,9 @@ class WaypointController:
             elapsed: seconds since the plan was made (selects the MPC's speed step).
             v_prev, w_prev: the base's current speed and yaw rate (measured, or the last
                 command), for the rate limit.
+            speed_scale: in [0, 1], the runtime's slow-down (people ahead, an old pivot):
+                pure pursuit scales its speed command (the yaw rate stays), the trajectory
+                tracker its reference (v, w), so the robot keeps to the planned path.
         """
         c = self.cfg
         pose = torch.as_tensor(pose_plan_cur, dtype=torch.float32).reshape(-1)
@@ -80,6 +87,26 @@ class WaypointController:
             raise ValueError(
                 f"elapsed must be finite and >= 0, v_prev/w_prev finite: {elapsed}, {v_prev}, {w_prev}"
             )
+        if not 0.0 <= speed_scale <= 1.0:
+            raise ValueError(f"speed_scale must lie in [0, 1], got {speed_scale}")
+        sol = plan.solution
+        if (
+            plan.status == PlanStatus.GO
+            and c.tracker == "trajectory"
+            and sol is not None
+            and sol.velocity is not None
+        ):
+            assert sol.heading is not None
+            ref = (sol.path, sol.heading, sol.velocity)
+            return self._track(*ref, pose, elapsed, v_prev, w_prev, speed_scale)
+        v, w = self._pursue(plan, pose, elapsed, v_prev, w_prev)
+        return v * speed_scale, w
+
+    def _pursue(
+        self, plan: Plan, pose: torch.Tensor, elapsed: float, v_prev: float, w_prev: float
+    ) -> tuple[float, float]:
+        """Pure pursuit (the module docstring), and the ROTATE, BACK_OFF and stop commands."""
+        c = self.cfg
         if plan.status == PlanStatus.ROTATE:
             return self._limit(0.0, plan.rotate * c.rotate_speed, v_prev, w_prev)
         if plan.status == PlanStatus.BACK_OFF:
@@ -126,3 +153,41 @@ class WaypointController:
             if v >= _LOW_SPEED and abs(kappa) > 1e-9:
                 v = min(v, c.w_max / abs(kappa))
         return self._limit(v, w, v_prev, w_prev)
+
+    def _track(
+        self,
+        path: torch.Tensor,
+        heading: torch.Tensor,
+        velocity: torch.Tensor,
+        pose: torch.Tensor,
+        elapsed: float,
+        v_prev: float,
+        w_prev: float,
+        scale: float = 1.0,
+    ) -> tuple[float, float]:
+        """`MPCConfig.tracker` "trajectory": follow the MPC's dense rollout (T states, the
+        planning pose before them). The reference point is the state nearest the robot
+        (position, and heading at `_HEADING_METRES` per radian, so a turn on the spot advances
+        it) among those up to one Delta past the time elapsed (a robot slowed by the runtime's
+        speed scaling lags its clock); the command is the next state's (v, w) plus Kanayama's
+        feedback on the pose error at the reference point."""
+        c = self.cfg
+        kx, ky, kth = c.track_gains
+        xy = torch.cat([torch.zeros(1, 2), path.to(torch.float32)], 0)
+        th = torch.cat([torch.zeros(1), heading.to(torch.float32)], 0)
+        vel = velocity.to(torch.float32)
+        now = int(elapsed / c.dt + 1e-6)
+        hi = min(now + c.substeps, xy.shape[0] - 1)
+        dth = torch.remainder(th[: hi + 1] - pose[2] + math.pi, 2.0 * math.pi) - math.pi
+        d = torch.linalg.norm(xy[: hi + 1] - pose[:2], dim=-1) + _HEADING_METRES * dth.abs()
+        i = int(torch.argmin(d))
+        if i >= vel.shape[0]:  # the end of the trajectory: stop there
+            return self._limit(0.0, 0.0, v_prev, w_prev)
+        v_r, w_r = scale * float(vel[i, 0]), scale * float(vel[i, 1])
+        dx, dy = float(xy[i, 0] - pose[0]), float(xy[i, 1] - pose[1])
+        cth, sth = math.cos(float(pose[2])), math.sin(float(pose[2]))
+        ex, ey = cth * dx + sth * dy, -sth * dx + cth * dy
+        eth = math.remainder(float(th[i]) - float(pose[2]), 2.0 * math.pi)
+        v = v_r * math.cos(eth) + kx * ex
+        w = w_r + v_r * (ky * ey + kth * math.sin(eth))
+        return self._limit(max(v, 0.0), w, v_prev, w_prev)

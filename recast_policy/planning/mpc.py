@@ -97,6 +97,11 @@ class MPCSolution:
     candidates: torch.Tensor | None = None
     """(K, H, 2) waypoints of the K cheapest feasible samples of the last iteration that had
     any (for pictures: the alternatives the MPC weighed)."""
+    heading: torch.Tensor | None = None
+    """(T,) the dense rollout's heading (rad) at every internal step, beside `path`."""
+    velocity: torch.Tensor | None = None
+    """(T, 2) the dense rollout's (v, w) at the end of every internal step: with `path` and
+    `heading` the reference a trajectory tracker follows (`MPCConfig.tracker`)."""
 
 
 _NO_FIELD = np.zeros((0, 0), np.float32)
@@ -671,6 +676,8 @@ class MPPIPlanner:
             progress=float(terms["progress"][0]),
             terms={k: float(v[0]) for k, v in terms.items()},
             candidates=candidates,
+            heading=roll.theta[0],
+            velocity=torch.stack([roll.v[0], roll.w[0]], -1),
         )
         logger.debug(
             "mpc: cost %.3f feasible %s (%d/%d) progress %.2f m",

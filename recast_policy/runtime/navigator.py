@@ -492,8 +492,14 @@ class RecastMPCNavigator:
                 torch.as_tensor(self.plan_pose, dtype=torch.float64),
                 torch.as_tensor(np.asarray(frame.pose, float), dtype=torch.float64),
             ).float()
-            v, w = self.controller.command(self.plan, rel, now - self.plan_time, self.v_prev, self.w_prev)
-            v *= self.speed_scale * self.person_scale
+            v, w = self.controller.command(
+                self.plan,
+                rel,
+                now - self.plan_time,
+                self.v_prev,
+                self.w_prev,
+                speed_scale=self.speed_scale * self.person_scale,
+            )
             if self._yield_hold and v > 0.0:
                 v = min(v, self._yield_cap(frame))
         self.guard_result = None

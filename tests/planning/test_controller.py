@@ -97,3 +97,61 @@ def test_controller_bad_inputs():
         ctrl.command(plan, torch.tensor([float("nan"), 0.0, 0.0]), 0.0)
     with pytest.raises(ValueError, match="elapsed"):
         ctrl.command(plan, torch.zeros(3), -1.0)
+
+
+def _traj_plan(controls: torch.Tensor, cfg, v0: float = 0.0) -> tuple[Plan, torch.Tensor]:
+    """A GO plan carrying the dense rollout (as `MPPIPlanner.solve` returns it)."""
+    from recast_policy.planning.mpc import MPCSolution
+
+    roll = unicycle_rollout(controls[None], v0, 0.0, cfg)
+    sol = MPCSolution(
+        controls=controls.clone(),
+        waypoints=roll.waypoints(cfg.substeps)[0],
+        path=roll.xy[0],
+        cost=0.0,
+        feasible=True,
+        n_feasible=1,
+        n_samples=1,
+        progress=0.0,
+        heading=roll.theta[0],
+        velocity=torch.stack([roll.v[0], roll.w[0]], -1),
+    )
+    return Plan(PlanStatus.GO, sol.waypoints.clone(), controls.clone(), solution=sol), roll.xy[0]
+
+
+def _follow(plan: Plan, cfg, seconds: float, scale: float = 1.0):
+    ctrl, lim, free = WaypointController(cfg), RobotLimits(), Footprints.empty()
+    state = RobotState(0.0, 0.0, 0.0, 0.0, 0.0)
+    poses, cmds = [(0.0, 0.0, 0.0)], []
+    for k in range(round(seconds / cfg.control_dt)):
+        pose = (state.x, state.y, state.yaw)
+        rel = relative((0.0, 0.0, 0.0), pose)
+        # with the runtime's speed scaling (people ahead, an old pivot)
+        v, w = ctrl.command(plan, rel, k * cfg.control_dt, state.v, state.w, speed_scale=scale)
+        cmds.append((v, w, state.v, state.w))
+        state = step_robot(state, v, w, cfg.control_dt, lim, free)
+        poses.append((state.x, state.y, state.yaw))
+    return poses, cmds
+
+
+def test_the_trajectory_tracker_drives_the_planned_path_where_pursuit_cuts_its_corner():
+    """An S-bend: the trajectory tracker replays the rollout (the base integrates the same
+    rate-limited dynamics), so the robot's path is the planned one to float rounding; pure
+    pursuit leaves it by centimetres. Slowed to half speed, it still keeps to the path."""
+    import dataclasses
+
+    controls = torch.tensor([[0.9, 0.8]] * 3 + [[0.9, -0.8]] * 4 + [[0.6, 0.0]] * 3)
+    traj = dataclasses.replace(CFG, tracker="trajectory")
+    plan, path = _traj_plan(controls, traj)
+    poses, cmds = _follow(plan, traj, 4.5)
+    assert_within_limits(cmds)
+    on_path = [(float(x), float(y)) for x, y in path[:44]]
+    assert max(math.dist(p[:2], q) for p, q in zip(poses[1:45], on_path, strict=True)) < 1e-3
+    pursuit = max(distance_to_path((x, y), path) for x, y, _ in _follow(plan, CFG, 4.5)[0])
+    assert pursuit > 0.03
+    slow, cmds = _follow(plan, traj, 9.0, scale=0.5)
+    assert max(distance_to_path((x, y), path) for x, y, _ in slow) < 0.1
+    with pytest.raises(ValueError, match="tracker"):
+        dataclasses.replace(CFG, tracker="carrot")
+    with pytest.raises(ValueError, match="speed_scale"):
+        WaypointController(traj).command(plan, torch.zeros(3), 0.0, speed_scale=1.5)
