@@ -95,7 +95,7 @@ def evaluate_rollouts(
     unknown_max_range: float,
     margin_free: float,
     depth,
-    escape_slack: float,
+    escape_bound: float,
     field,
     goal_x: float,
     goal_y: float,
@@ -118,7 +118,8 @@ def evaluate_rollouts(
     grid has a margin channel); `sx`, `sy` the normalisation factors 2 / (n res) of
     `mpc._sample`; `depth` (nx, ny) float32 the blocked cells' penetration (m, inf where
     no escape is allowed; `mpc._penetration`) for the escape rule (`MPCConfig.escape_slack`),
-    or a (0, 0) array (off); `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
+    or a (0, 0) array (off), and `escape_bound` the growth of penetration it allows
+    (`mpc._escape_bound`); `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
     crow's-flight goal distance (d0 its value at the robot, or |goal|); `weights` float64
     (w_goal, w_goal_path, scale, w_map, w_smooth, a_max Delta, alpha_max Delta, w_turn, w_max,
     w_people, w_people_hard, people_soft, people_hard, footprint_radius + person_radius,
@@ -206,7 +207,7 @@ def evaluate_rollouts(
                         marg = float(table[3, r, c]) if has_margin else 0.0
                     clear_sum += prox
                     if flag > 2.5:
-                        if not (in_run[f] and float(depth[r, c]) <= pen0[f] + escape_slack):
+                        if not (in_run[f] and float(depth[r, c]) <= pen0[f] + escape_bound):
                             ok = False
                     else:
                         in_run[f] = False
