@@ -268,14 +268,19 @@ class MPCConfig:
     above)."""
 
     # --- waypoint controller ------------------------------------------------------------
-    tracker: str = "pursuit"
-    """How GO plans become (v, w): "pursuit", pure pursuit on the waypoints (the parameters
-    below); "trajectory", the MPC's own dense rollout as the reference (a named choice of
-    this package): the command is the rollout's (v, w) at the robot's nearest reference
-    point, with Kanayama's feedback on the pose error there (`track_gains`). The rollout
-    integrates the base's own rate-limited dynamics, so on an unperturbed step the robot
-    drives exactly the path the MPC checked against the grid; pure pursuit cuts the corners
-    of that path by up to its lookahead."""
+    tracker: str = "trajectory"
+    """How GO plans become (v, w): "trajectory" (the default since session 17), the MPC's own
+    dense rollout as the reference (a choice of this package; the paper does not say how
+    its waypoints are tracked): the command is the rollout's (v, w) at the robot's nearest
+    reference point, with Kanayama's feedback on the pose error there (`track_gains`). The
+    rollout integrates the base's own rate-limited dynamics, so on an unperturbed step the
+    robot drives exactly the path the MPC checked against the grid. "pursuit": pure pursuit
+    on the waypoints (the parameters below, the default until session 16), which cuts the
+    corners of that path by up to its lookahead. Measured on dynanav85, SR / CR / compliance,
+    trajectory against pursuit: offset 0 71.8 / 69.4 / 84.4 against 68.2 / 72.9 / 90.6,
+    offset 1 72.9 / 65.9 / 90.6 against 69.4 / 58.8 / 85.9, offset 2 57.6 / 69.4 / 82.8
+    against 52.9 / 77.6 / 84.4 (SR 25 episodes won and 15 lost; contacts with static
+    obstacles 42 -> 15, 37 -> 17 and 36 -> 8 events at offsets 0, 1 and 2)."""
     track_gains: tuple[float, float, float] = (1.0, 4.0, 2.0)
     """(k_x 1/s, k_y 1/m^2, k_theta 1/m) of the trajectory tracker's feedback: v = v_r cos
     e_theta + k_x e_x, w = w_r + v_r (k_y e_y + k_theta sin e_theta), errors of the reference

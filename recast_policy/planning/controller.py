@@ -1,8 +1,18 @@
-"""Waypoint-tracking controller: pure pursuit on the planned trajectory between Delta ticks.
+"""Waypoint-tracking controller: the planned trajectory tracked between Delta ticks.
 
 The planner answers every Delta = 0.5 s; the base takes a command every 0.1 s. In between,
-`WaypointController.command` tracks the plan's waypoints (body frame at planning time) given
-the odometry motion since then:
+`WaypointController.command` tracks the plan (body frame at planning time) given the
+odometry motion since then, in one of two ways (`MPCConfig.tracker`):
+
+"trajectory" (the default): the MPC's dense rollout (the pose and (v, w) of every 0.1 s
+internal step, `MPCSolution.path`, `heading`, `velocity`) is the reference; the command is
+the (v, w) of the step after the reference state nearest the robot, with Kanayama's feedback
+on the pose error (v = v_r cos e_theta + k_x e_x, w = w_r + v_r (k_y e_y + k_theta sin
+e_theta)). The rollout integrates the base's own rate-limited dynamics, so the robot drives
+the path the MPC checked against the grid; the runtime's slow-downs scale the reference's
+(v, w) together, keeping the path. A GO plan without a rollout falls back to pure pursuit.
+
+"pursuit", pure pursuit on the waypoints:
 
 * the waypoints, preceded by the planning pose (the origin), form a polyline; the robot is
   projected onto it and the pursuit point lies `L = clamp(L0 + k v, L_min, L_max)` further

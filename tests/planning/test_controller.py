@@ -141,13 +141,14 @@ def test_the_trajectory_tracker_drives_the_planned_path_where_pursuit_cuts_its_c
     import dataclasses
 
     controls = torch.tensor([[0.9, 0.8]] * 3 + [[0.9, -0.8]] * 4 + [[0.6, 0.0]] * 3)
-    traj = dataclasses.replace(CFG, tracker="trajectory")
+    traj = dataclasses.replace(CFG, tracker="trajectory")  # the default
     plan, path = _traj_plan(controls, traj)
     poses, cmds = _follow(plan, traj, 4.5)
     assert_within_limits(cmds)
     on_path = [(float(x), float(y)) for x, y in path[:44]]
     assert max(math.dist(p[:2], q) for p, q in zip(poses[1:45], on_path, strict=True)) < 1e-3
-    pursuit = max(distance_to_path((x, y), path) for x, y, _ in _follow(plan, CFG, 4.5)[0])
+    pure = dataclasses.replace(CFG, tracker="pursuit")
+    pursuit = max(distance_to_path((x, y), path) for x, y, _ in _follow(plan, pure, 4.5)[0])
     assert pursuit > 0.03
     slow, cmds = _follow(plan, traj, 9.0, scale=0.5)
     assert max(distance_to_path((x, y), path) for x, y, _ in slow) < 0.1

@@ -228,8 +228,12 @@ def test_a_goal_inside_an_obstacle_is_approached_but_never_entered():
     crate = Body("box", 6.0, 0.0, 0.0, "box", (1.2, 1.2, 1.0), name="box_1")
     poses, _, _, info, _ = run(open_floor(bodies=(crate,), goal=(6.0, 0.0)), 250)
     assert not info["ever_in_contact"]
-    assert poses[:, 0].max() < 6.0 - 0.6 - 0.25 + 0.02  # the front never past the crate's face
-    assert poses[:, 0].max() > 3.0  # it did drive toward it
+    # the centre never within the robot's half-width of the crate (whatever the heading, the
+    # body would overlap it); it may come round the crate's side toward the goal
+    dx = np.maximum(np.abs(poses[:, 0] - 6.0) - 0.6, 0.0)
+    dy = np.maximum(np.abs(poses[:, 1]) - 0.6, 0.0)
+    assert np.hypot(dx, dy).min() > 0.25 - 0.02
+    assert np.hypot(poses[:, 0] - 6.0, poses[:, 1]).min() < 2.0  # it did drive toward it
 
 
 def test_keep_away_verdicts_stand_for_the_episode_by_label():
@@ -321,7 +325,23 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     assert float(paper.radius[0, 1]) == pytest.approx(cfg.person_radius)
 
 
-def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_its_verdict():
+@pytest.mark.parametrize(
+    "tracker",
+    [
+        "pursuit",
+        pytest.param(
+            "trajectory",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="a known shortfall (session 17): tracking the MPC's own path, the robot "
+                "comes within 0.67 m of the printer past its far corner; the zone holds only "
+                "the surface points of the face the camera saw, and its centre disc does not "
+                "cover the printer's extent",
+            ),
+        ),
+    ],
+)
+def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_its_verdict(tracker):
     """The judge states the instruction's keep-away class and distance whatever is in view
     (`JudgeAnswer.keep_away`): a printer out of the first pivot frame gets its zone from the
     first current frame that shows it, one judge lag (3 s here) before any verdict on it.
@@ -331,6 +351,7 @@ def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_
     import math
 
     from envs.robot import FOOTPRINT_RADIUS, footprint_centres
+    from recast_policy.planning import MPCConfig
 
     printer = Body("printer", 4.0, 1.2, 0.0, "box", (0.8, 0.6, 1.1), name="printer_1")
     ins = Instruction(
@@ -340,7 +361,8 @@ def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_
     fp = dataclasses.replace(layout, bodies=(printer,)).footprints()
 
     def closest(flag: bool) -> tuple[float, RecastMPCNavigator]:
-        nav = navigator(latency=(6, 6), config=NavigatorConfig(instruction_keep_away=flag))
+        cfg = NavigatorConfig(instruction_keep_away=flag, mpc=MPCConfig(tracker=tracker))
+        nav = navigator(latency=(6, 6), config=cfg)
         env = gym.make("recast_nav/Office-v0").unwrapped
         obs, info = env.reset(options={"layout": layout})
         d = math.inf
