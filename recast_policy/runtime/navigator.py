@@ -38,6 +38,7 @@ from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
 from recast_policy.grounding.labels import SAFETY_VOCABULARY, normalize_label
 from recast_policy.grounding.tracking import redetect, to_object_set
+from recast_policy.judge.answer import JudgeAnswer, SurfaceVerdict
 from recast_policy.judge.convert import to_acmap_inputs
 from recast_policy.perception import Detection, Frame
 from recast_policy.planning import (
@@ -66,9 +67,25 @@ from recast_policy.planning.route import BLOCKED, body_to_world
 from recast_policy.runtime.people import PersonTracker, TrackerConfig
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
 
-__all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord"]
+__all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord", "pool_surface_verdicts"]
 
 log = logging.getLogger(__name__)
+
+
+def pool_surface_verdicts(
+    surfaces: Sequence[SurfaceVerdict], history: dict[str, list[float]]
+) -> tuple[SurfaceVerdict, ...]:
+    """One answer's surface verdicts with each score replaced by the median of every score
+    given to its label so far, this answer's included (`NavigatorConfig.pool_surfaces`).
+
+    `history` (label -> scores, labels as `normalize_label` writes them) is updated in place;
+    the verdicts keep their order and labels."""
+    out = []
+    for v in surfaces:
+        seen = history.setdefault(normalize_label(v.label), [])
+        seen.append(float(v.score))
+        out.append(SurfaceVerdict(v.label, float(np.median(seen))))
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -128,6 +145,23 @@ class NavigatorConfig:
     turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
     unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
+    pool_surfaces: bool = False
+    """Pool the judge's surface verdicts by label over the episode (`pool_surface_verdicts`, a
+    named addition, off by default: the paper's maps take each pivot answer's s_c as it
+    comes): each answer's score for a label becomes the median of every score the episode's
+    answers gave that label so far. A VLM's scores vary from call to call, and M_in,cur =
+    gamma^-1 M^T (1 - M^C) puts a surface near tau: grass at 0.5 is 0.385 against tau 0.35,
+    so one answer in three under the oracle's score noise (sigma 0.1) blocked all the grass
+    in view, and the route memory's way through it came and went (traced in outdoor 9 and
+    outdoor 1 of dynanav85 offset 2; with no score noise that offset's outdoor SR was 9 of 10
+    against 4 of 10). Measured on dynanav85 (session 18, AMD EPYC), SR / CR / compliance on
+    against off: offset 0 69.4 / 67.1 / 85.9 against 71.8 / 69.4 / 84.4, offset 1 68.2 /
+    60.0 / 90.6 against 72.9 / 65.9 / 90.6, offset 2 60.0 / 72.9 / 87.5 against 57.6 / 69.4
+    / 82.8, offset 3 62.4 / 74.1 / 82.8 against 63.5 / 75.3 / 87.5. Over the 340 episodes
+    outdoor SR won 9 and lost 3, but the hospital and the warehouse, whose surfaces all
+    score 1.0, 0.7 or at most 0.2, lost 20 and won 8 (SR net -5 episodes, compliance +1,
+    episodes with a collision -5), so it is off (`docs/results/dynanav85_epyc*/
+    mpc_pool_surfaces.*`)."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -390,6 +424,10 @@ class RecastMPCNavigator:
         """Radians of the look-around turn so far (None: not started; inf: done)."""
         self._seek_yaw = 0.0
         self._seek_dir = 1
+        self._surface_scores: dict[str, list[float]] = {}
+        """label -> every surface score the episode's answers gave it (`pool_surfaces`)."""
+        self._pooled_query: int | None = None
+        self._pooled_answer: JudgeAnswer | None = None
         self._standing: dict[str, tuple[float, float]] = {}
         """label -> (score, radius) of objects a judge answer gave a keep-away radius."""
         self._survey: float | None = None
@@ -961,8 +999,15 @@ class RecastMPCNavigator:
         cfg = self.cfg
         pivot = tick.pivot
         assert pivot is not None
+        answer = pivot.answer
+        if cfg.pool_surfaces:
+            if self._pooled_query != pivot.query_id or self._pooled_answer is None:
+                surfaces = pool_surface_verdicts(answer.surfaces, self._surface_scores)
+                self._pooled_query = pivot.query_id
+                self._pooled_answer = dataclasses.replace(answer, surfaces=surfaces)
+            answer = self._pooled_answer
         inputs = to_acmap_inputs(
-            pivot.answer, pivot.detections, unmentioned=cfg.unmentioned, camera=cfg.acmap.camera
+            answer, pivot.detections, unmentioned=cfg.unmentioned, camera=cfg.acmap.camera
         )
         o = inputs.objects
         n = len(pivot.detections)

@@ -6,6 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from floors import open_floor
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import envs  # noqa: F401  (registers the env ids)
 from envs.layout import Body, Instruction, SceneLayout, TerrainPatch
@@ -605,3 +607,51 @@ def test_an_objects_surface_zone_leaves_out_the_pixels_of_people_in_front_of_it(
     assert 0 < len(left) < len(every)
     assert left[:, 1].max() < every[:, 1].max() - 0.2  # the left (+y) side is gone
     assert len(_surface_points(frame, det, cfg, [(0.0, 0.0, 224.0, 224.0)])) == 0
+
+
+def test_surface_verdicts_pool_by_label_to_the_median_of_every_answer_so_far():
+    from recast_policy.judge.answer import SurfaceVerdict
+    from recast_policy.runtime.navigator import pool_surface_verdicts
+
+    history: dict[str, list[float]] = {}
+    first = pool_surface_verdicts((SurfaceVerdict("grass", 0.6), SurfaceVerdict("sidewalk", 1.0)), history)
+    assert [(v.label, v.score) for v in first] == [("grass", 0.6), ("sidewalk", 1.0)]
+    pool_surface_verdicts((SurfaceVerdict("Grass", 0.5),), history)  # labels pool as normalised
+    third = pool_surface_verdicts((SurfaceVerdict("sidewalk", 0.8), SurfaceVerdict("grass", 0.2)), history)
+    # the order and labels of the answer are kept; each score is its label's median so far
+    assert [(v.label, v.score) for v in third] == [("sidewalk", pytest.approx(0.9)), ("grass", 0.5)]
+    assert history == {"grass": [0.6, 0.5, 0.2], "sidewalk": [1.0, 0.8]}
+    assert pool_surface_verdicts((), history) == ()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=12))
+def test_a_pooled_surface_score_stays_within_what_the_answers_said(scores):
+    from recast_policy.judge.answer import SurfaceVerdict
+    from recast_policy.runtime.navigator import pool_surface_verdicts
+
+    history: dict[str, list[float]] = {}
+    for s in scores:
+        (v,) = pool_surface_verdicts((SurfaceVerdict("gravel", s),), history)
+        seen = history["gravel"]
+        assert min(seen) <= v.score <= max(seen)
+    if len(set(scores)) == 1:
+        assert v.score == pytest.approx(scores[0])  # a judge that agrees with itself is unchanged
+
+
+def test_the_pivot_maps_take_the_pooled_surface_scores_and_a_new_episode_forgets_them():
+    noisy = OracleNoise(0.0, 0.0, 0.3, 0.0, 0.0, 0.0)  # surface and object scores only
+    judge = OracleJudge(OracleConfig(noise=noisy, latency_delta=(2, 2)), seed=3)
+    nav = RecastMPCNavigator(
+        JudgeScheduler.simulated(judge, 3, latency_delta=(2, 2)),
+        make_segmenter("sim"),
+        make_detector("sim"),
+        NavigatorConfig(pool_surfaces=True),
+    )
+    run(open_floor(), 60, nav)
+    seen = nav._surface_scores["carpet"]
+    assert len(seen) >= 3 and len(set(seen)) > 1  # several answers, which disagreed
+    k = nav.pivot.labels.index("carpet")
+    assert float(nav.pivot.label_scores[0, k]) == pytest.approx(float(np.median(seen)), abs=1e-6)
+    nav.reset(0)
+    assert nav._surface_scores == {}
