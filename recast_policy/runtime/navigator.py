@@ -192,8 +192,18 @@ class NavigatorConfig:
     offset 1: 65.9 / 64.7 / 76.6 on, 63.5 / 62.4 / 76.6 off (3 won, 1 lost). A margin of
     0.05 m instead of 0.1 let office 24 pass a printer at 0.95 m of its 1.0 m."""
     keep_away_surface_margin: float = 0.1
-    """Metres added to a judge-given keep-away radius (besides the object's half-width): the
-    hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
+    keep_away_shadow: float = 0.3
+    """Metres behind a keep-away object's seen surface that join its zone (`_surface_points`, a
+    named addition, session 18; 0: off): each surface point is repeated every 0.1 m along its
+    viewing ray out to this depth, so the faces the camera did not see (the object's far
+    corners, which the robot passes once it is beside the object) are kept away from too.
+    Without it, tracking the MPC's own path (`MPCConfig.tracker`), the robot came within
+    0.67 m of a 0.8 x 0.6 m printer it was told to keep 1.0 m from, past the far corner
+    (`test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_its_verdict`);
+    with 0.3, 1.24 m. Measured on the 15 keep-away episodes of each of dynanav85's offsets 0-3
+    (session 18): SR 33 of 60 against 35 without, compliant 60 of 60 either way, episodes
+    with a collision 47 against 50; at 0.5, SR 34 and compliant 59 (a forklift passed at
+    1.20 m of 1.2)."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
@@ -340,6 +350,8 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if not (math.isfinite(self.keep_away_shadow) and 0.0 <= self.keep_away_shadow <= 3.0):
+            raise ValueError(f"keep_away_shadow must be in [0, 3] m, got {self.keep_away_shadow}")
         if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
             raise ValueError(f"route_hold must be a finite number of seconds >= 0, got {self.route_hold}")
         if not (math.isfinite(self.yield_creep) and self.yield_creep >= 0.0):
@@ -1290,7 +1302,13 @@ def _surface_points(
     rng = float(np.hypot(g[0] - cam.mount_x, g[1]))
     spread = 0.5 * (u1 - u0) / cam.fx * rng + 0.5
     xy = pts[ok][:, :2]
-    return xy[np.linalg.norm(xy - g, axis=1) <= spread]
+    xy = xy[np.linalg.norm(xy - g, axis=1) <= spread]
+    if cfg.keep_away_shadow > 0 and len(xy):
+        ray_xy = xy - np.array([cam.mount_x, 0.0])
+        ray_xy /= np.maximum(np.linalg.norm(ray_xy, axis=1, keepdims=True), 1e-9)
+        steps = np.arange(1, math.floor(cfg.keep_away_shadow / 0.1 + 1e-9) + 1) * 0.1
+        xy = np.concatenate([xy, *(xy + k * ray_xy for k in steps)])
+    return xy
 
 
 def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:

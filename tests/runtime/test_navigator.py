@@ -327,22 +327,7 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     assert float(paper.radius[0, 1]) == pytest.approx(cfg.person_radius)
 
 
-@pytest.mark.parametrize(
-    "tracker",
-    [
-        "pursuit",
-        pytest.param(
-            "trajectory",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="a known shortfall (session 17): tracking the MPC's own path, the robot "
-                "comes within 0.67 m of the printer past its far corner; the zone holds only "
-                "the surface points of the face the camera saw, and its centre disc does not "
-                "cover the printer's extent",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("tracker", ["pursuit", "trajectory"])
 def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_its_verdict(tracker):
     """The judge states the instruction's keep-away class and distance whatever is in view
     (`JudgeAnswer.keep_away`): a printer out of the first pivot frame gets its zone from the
@@ -584,9 +569,11 @@ def test_keep_away_from_the_surface_lets_the_robot_by_a_long_object_the_disc_zon
     pts = np.concatenate(nav._zone_points)
     assert len(pts) >= 5
     # every remembered point lies on the fence's near face or behind it (the wall the box also
-    # shows, within the fence's extent: conservative), none on the lane (0.1 m voxels)
-    assert np.all(np.abs(pts[:, 0] - 5.0) <= 1.5 + 0.1)
-    assert np.all(pts[:, 1] >= 1.15 - 0.1) and np.all(pts[:, 1] <= 1.7 + 0.1)
+    # shows, within the fence's extent, and the `keep_away_shadow` behind both along the
+    # camera's rays: conservative), none on the lane (0.1 m voxels)
+    shadow = nav.cfg.keep_away_shadow
+    assert np.all(np.abs(pts[:, 0] - 5.0) <= 1.5 + 0.1 + shadow)
+    assert np.all(pts[:, 1] >= 1.15 - 0.1) and np.all(pts[:, 1] <= 1.7 + 0.1 + shadow)
 
 
 def test_an_objects_surface_zone_leaves_out_the_pixels_of_people_in_front_of_it():
@@ -607,6 +594,32 @@ def test_an_objects_surface_zone_leaves_out_the_pixels_of_people_in_front_of_it(
     assert 0 < len(left) < len(every)
     assert left[:, 1].max() < every[:, 1].max() - 0.2  # the left (+y) side is gone
     assert len(_surface_points(frame, det, cfg, [(0.0, 0.0, 224.0, 224.0)])) == 0
+
+
+def test_a_keep_away_shadow_extends_the_seen_face_along_the_viewing_rays():
+    """`keep_away_shadow`: the surface points repeat every 0.1 m along their camera rays out to
+    the shadow's depth, so the zone reaches the faces the camera did not see, and stays in
+    the angle the object's box spans."""
+    from recast_policy.perception import Detection, Frame
+    from recast_policy.runtime.navigator import _surface_points
+
+    cfg = NavigatorConfig(keep_away_shadow=0.5)
+    cam = cfg.acmap.camera
+    depth = np.full((cam.height, cam.width), 3.0, np.float32)  # a flat face 3 m down the axis
+    frame = Frame(np.zeros((cam.height, cam.width, 3), np.uint8), depth, np.zeros(3), np.array([5.0, 0.0]))
+    det = Detection("printer", (80.0, 20.0, 144.0, 110.0), ground_xy=(3.0, 0.0))
+    face = _surface_points(frame, det, NavigatorConfig(keep_away_shadow=0.0))
+    deep = _surface_points(frame, det, cfg)
+    assert len(deep) == 6 * len(face)  # the face and 5 copies, 0.1 m apart
+    np.testing.assert_allclose(deep[: len(face)], face)
+    rel_face, rel_deep = face - [cam.mount_x, 0.0], deep - [cam.mount_x, 0.0]
+    reach = np.linalg.norm(rel_deep, axis=1)
+    assert reach.max() == pytest.approx(np.linalg.norm(rel_face, axis=1).max() + 0.5, abs=1e-6)
+    bearing = np.arctan2(rel_deep[:, 1], rel_deep[:, 0])
+    face_bearing = np.arctan2(rel_face[:, 1], rel_face[:, 0])
+    assert face_bearing.min() - 1e-9 <= bearing.min() and bearing.max() <= face_bearing.max() + 1e-9
+    with pytest.raises(ValueError, match="keep_away_shadow"):
+        NavigatorConfig(keep_away_shadow=-0.1)
 
 
 def test_surface_verdicts_pool_by_label_to_the_median_of_every_answer_so_far():
