@@ -192,6 +192,8 @@ class NavigatorConfig:
     offset 1: 65.9 / 64.7 / 76.6 on, 63.5 / 62.4 / 76.6 off (3 won, 1 lost). A margin of
     0.05 m instead of 0.1 let office 24 pass a printer at 0.95 m of its 1.0 m."""
     keep_away_surface_margin: float = 0.1
+    """Metres added to a judge-given keep-away radius (besides the object's half-width): the
+    hole's flat core is where the cost is 0, the skirt outside it is still crossed."""
     keep_away_shadow: float = 0.3
     """Metres behind a keep-away object's seen surface that join its zone (`_surface_points`, a
     named addition, session 18; 0: off): each surface point is repeated every 0.1 m along its
