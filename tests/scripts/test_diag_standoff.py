@@ -1,4 +1,3 @@
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -11,18 +10,12 @@ from envs.layout import Pedestrian
 from envs.protocol import EpisodeSpec, suite_episodes
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
 
-
-def _module():
-    sys.path.insert(0, str(ROOT / "scripts"))
-    spec = importlib.util.spec_from_file_location("diag_standoff", ROOT / "scripts" / "diag_standoff.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+import diag_standoff as mod  # noqa: E402
 
 
 def test_a_standoff_needs_a_near_still_robot_aware_walker_whose_waypoint_the_robot_holds():
-    mod = _module()
     robot = np.array([0.0, 0.0])
     base = dict(
         people_xy=[[1.0, 0.0]],
@@ -46,7 +39,6 @@ def test_a_standoff_needs_a_near_still_robot_aware_walker_whose_waypoint_the_rob
 
 
 def test_the_summary_counts_failed_episodes_by_their_standoff():
-    mod = _module()
     recs = [
         {"success": False, "standoff_s": 12.0, "robot_still_s": 30.0, "time": 50.0},
         {"success": False, "standoff_s": 3.0, "robot_still_s": 10.0, "time": 50.0},
@@ -61,7 +53,6 @@ def test_the_summary_counts_failed_episodes_by_their_standoff():
 
 
 def test_episodes_are_selected_by_family_and_index_and_a_bad_list_is_refused():
-    mod = _module()
     specs = suite_episodes("dynanav85", 0)
     got = mod._select(specs, None, "hospital:3,office:0")
     assert sorted((s.family, s.index) for s in got) == [("hospital", 3), ("office", 0)]
@@ -72,7 +63,6 @@ def test_episodes_are_selected_by_family_and_index_and_a_bad_list_is_refused():
 
 @pytest.mark.parametrize("ignores", [False, True])
 def test_a_walker_heading_for_the_robots_spot_waits_on_it_unless_it_ignores_the_robot(ignores):
-    mod = _module()
     # Their last waypoint lies 0.3 m ahead of the robot's start, where the robot waits for its
     # first answer: one who sees the robot is held off about a metre away, one who ignores it
     # walks on into it.
