@@ -103,7 +103,12 @@ class MPCConfig:
     max(0, people_soft - gap_t) dt, gap = footprint-edge to person-edge distance, m."""
     w_people_hard: float = 20.0
     """The same weight for intrusion below `people_hard`: soft, so when every rollout meets
-    someone the least intrusive (an evasive one) still wins over standing in their way."""
+    someone the least intrusive (an evasive one) still wins over standing in their way.
+    Measured with `w_people` 4.0 and this 60.0 on dynanav85 offsets 0-3 (session 19, AMD EPYC;
+    `docs/results/dynanav85_epyc*/mpc_people_weights.*`): SR / CR / compliance 67.1 / 72.9 /
+    82.8, 67.1 / 56.5 / 90.6, 54.1 / 67.1 / 87.5, 67.1 / 63.5 / 87.5 against 72.9 / 69.4 /
+    84.4, 70.6 / 63.5 / 90.6, 57.6 / 68.2 / 81.2, 63.5 / 75.3 / 87.5 (SR 20 episodes won, 28
+    lost; CR 34 better, 20 worse; collisions with people 678 -> 631 events)."""
     people_soft: float = 0.6
     people_hard: float = 0.25
     """The collision metric's 0.2 m plus slack."""
