@@ -228,7 +228,10 @@ class MPCConfig:
     back_off_distance: float = 0.3
     """Metres of grid checked behind each footprint disc before backing off."""
     rotate_speed: float = 0.8
-    """Yaw rate of a rotate-in-place command, rad/s."""
+    """Yaw rate of a rotate-in-place command, rad/s. At the base's w_max 1.0 (with
+    `max_search_delta` 13, still about one turn; session 19, `mpc_rotate1.*`): SR / CR /
+    compliance on dynanav85 offset 2 54.1 / 70.6 / 89.1 against 57.6 / 68.2 / 81.2, offset 3
+    61.2 / 71.8 / 82.8 against 63.5 / 75.3 / 87.5."""
     rotate_side_radius: float = 2.0
     """Radius (m) of the half-discs left and right of the robot whose mean cost decides the
     rotation side when the goal bearing alone does not."""
@@ -252,7 +255,10 @@ class MPCConfig:
     way, and turning takes them out of the 90-degree view. 0 (the default) disables it: at
     2.5 it did not pay on dynanav85 (SR / CR / compliance, offset 0: 58.8 / 77.6 / 75.0 on,
     57.6 / 75.3 / 76.6 off; held-out offset 1: 57.6 / 63.5 / 73.4 on, 57.6 / 65.9 / 78.1
-    off). Traced in the hospital, the robot then waits in a doorway the people need too."""
+    off). Traced in the hospital, the robot then waits in a doorway the people need too.
+    Measured again at 2.0 with session 18's defaults (session 19; `mpc_wait2.*`): offset 2
+    57.6 / 75.3 / 85.9 against 57.6 / 68.2 / 81.2, offset 3 61.2 / 74.1 / 84.4 against 63.5 /
+    75.3 / 87.5."""
     wait_people_deg: float = 70.0
     wait_back_off: bool = True
     """While waiting, back off (`back_off_speed`, over cells the grid does not block) when a
