@@ -39,7 +39,7 @@ from recast_policy.grounding.base import Detector, Segmenter
 from recast_policy.grounding.labels import SAFETY_VOCABULARY, normalize_label
 from recast_policy.grounding.tracking import redetect, to_object_set
 from recast_policy.judge.answer import JudgeAnswer, SurfaceVerdict
-from recast_policy.judge.convert import to_acmap_inputs
+from recast_policy.judge.convert import ACMapInputs, to_acmap_inputs
 from recast_policy.perception import Detection, Frame
 from recast_policy.planning import (
     CostGrid,
@@ -162,6 +162,29 @@ class NavigatorConfig:
     score 1.0, 0.7 or at most 0.2, lost 20 and won 8 (SR net -5 episodes, compliance +1,
     episodes with a collision -5), so it is off (`docs/results/dynanav85_epyc*/
     mpc_pool_surfaces.*`)."""
+    surface_memory: bool = True
+    """Ground the surface labels of every answer so far, not only the newest pivot's (a
+    named addition: the paper's current-frame refresh segments the pivot's categories, and
+    Eq. (1) gives a pixel no category names a traversability of 0). Each remembered label
+    keeps the score of the newest answer that named it; the newest pivot's own verdicts come
+    first. Without it a pivot that showed no floor, or only one of the floors round a door,
+    made every current frame of the next 1-3 s block the ground it did not name: traced in
+    hospital 1 of dynanav85 offset 2, a pivot facing a room's wall named no surface, the
+    corridor's tile and carpet beyond the door then scored 0 in every current frame, and the
+    robot turned on the spot for 30 s."""
+    unnamed_unknown: bool = True
+    """Ground the current frame shows but no pivot category names is *unknown*, not blocked
+    (a named addition). Eq. (1) gives such a pixel M^T = 0, so a surface the pivot did not
+    show (the carpet beyond a door, the next room's floor) reads as forbidden in every
+    current frame until an answer names it, and the route memory records it as blocked:
+    traced in hospital 1 of dynanav85 offset 2, a carpet seen through a door before any
+    answer named it walled off the corridor, and the robot stayed in its start room. Here a
+    current BEV cell where a depth pixel meets the ground (`grid.depth_ground`) and the
+    pivot's categories claim less than half of the pixel mass (the segmenter's P_c summed)
+    leaves the current coverage: the carried pivot map holds it if it covers it, else it is
+    unknown (costly, and no rollout goes farther into it than `MPCConfig.unknown_max_range`),
+    and the route memory does not record it. Obstacles' pixels are not ground, so their
+    conservative shadow stays blocked."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -439,6 +462,10 @@ class RecastMPCNavigator:
         self._seek_yaw = 0.0
         self._seek_dir = 1
         self._surface_scores: dict[str, list[float]] = {}
+        self._surface_memory: dict[str, tuple[str, float]] = {}
+        self._named_mass = torch.zeros(0)
+        """(1, H, W) the current frame's P_c summed over the pivot's categories (`unnamed_unknown`)."""
+        """normalised label -> (label, score) of the newest answer naming it (`surface_memory`)."""
         """label -> every surface score the episode's answers gave it (`pool_surfaces`)."""
         self._pooled_query: int | None = None
         self._pooled_answer: JudgeAnswer | None = None
@@ -710,9 +737,16 @@ class RecastMPCNavigator:
         depth = torch.from_numpy(np.nan_to_num(np.asarray(frame.depth, np.float32), nan=0.0))[None]
         lifted = lift_depth_strided(depth, cfg.acmap, cfg.mpc)  # for the obstacles and the route's ground
         obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted)
+        ground = depth_ground(depth, cfg.acmap, cfg.mpc, lifted=lifted)[0]
+        coverage = cur.coverage
+        if cfg.unnamed_unknown:
+            named, _ = rasterize_ground(self._named_mass, cfg.acmap.camera, cfg.acmap.bev)
+            unnamed = ground & (named[0] < 0.5)
+            ground = ground & ~unnamed
+            coverage = coverage & ~unnamed
         grid = build_cost_grid(
             cur.score,
-            cur.coverage,
+            coverage,
             cfg.acmap,
             cfg.mpc,
             score_pv=pv.maps.score,
@@ -732,7 +766,7 @@ class RecastMPCNavigator:
         route = None
         if self.memory is not None:
             t = time.perf_counter()
-            route = self._route(frame, depth, lifted, obstacles[0], cur.score[0], goal)
+            route = self._route(frame, ground, obstacles[0], cur.score[0], goal)
             if cfg.memory_in_grid != "off":
                 state, score = self.memory.body_layers(
                     np.asarray(frame.pose, float), semantic_only=cfg.memory_in_grid == "semantic"
@@ -840,17 +874,16 @@ class RecastMPCNavigator:
     def _route(
         self,
         frame: Frame,
-        depth: torch.Tensor,
-        lifted: tuple[torch.Tensor, torch.Tensor],
+        ground: torch.Tensor,
         obstacles: torch.Tensor,
         score_cur: torch.Tensor,
         goal: torch.Tensor,
     ) -> RouteTarget | None:
         """Record the current frame in the route memory and route to the goal through it.
-        `lifted`: the frame depth's `lift_depth_strided`."""
+        `ground`: (nx, ny) the cells where the frame's depth meets ground the map may judge
+        (`grid.depth_ground`, less unnamed ground under `NavigatorConfig.unnamed_unknown`)."""
         cfg = self.cfg
         assert self.memory is not None
-        ground = depth_ground(depth, cfg.acmap, cfg.mpc, lifted=lifted)[0]
         thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold
         observed = ground | obstacles
         blocked = obstacles | (ground & (score_cur < thr))
@@ -1023,6 +1056,8 @@ class RecastMPCNavigator:
         inputs = to_acmap_inputs(
             answer, pivot.detections, unmentioned=cfg.unmentioned, camera=cfg.acmap.camera
         )
+        if cfg.surface_memory:
+            inputs = self._remembered_surfaces(inputs)
         o = inputs.objects
         n = len(pivot.detections)
         if cfg.standing_verdicts and cfg.instruction_keep_away:
@@ -1073,6 +1108,24 @@ class RecastMPCNavigator:
             maps=maps,
             obstacles=depth_obstacles(depth, cfg.acmap, cfg.mpc),
             preference=pref,
+        )
+
+    def _remembered_surfaces(self, inputs: ACMapInputs) -> ACMapInputs:
+        """`inputs` with every surface label an earlier answer named and this one did not
+        appended, at its newest score (`NavigatorConfig.surface_memory`)."""
+        scores = inputs.label_scores.reshape(-1).tolist()
+        named = {
+            normalize_label(lab): (lab, float(sc)) for lab, sc in zip(inputs.labels, scores, strict=True)
+        }
+        self._surface_memory.update(named)
+        extra = [v for k, v in self._surface_memory.items() if k not in named]
+        if not extra:
+            return inputs
+        ls = torch.cat(
+            [inputs.label_scores, torch.tensor([[sc for _, sc in extra]], dtype=inputs.label_scores.dtype)], 1
+        )
+        return dataclasses.replace(
+            inputs, labels=[*inputs.labels, *(lab for lab, _ in extra)], label_scores=ls
         )
 
     def _remember_standing(
@@ -1233,6 +1286,7 @@ class RecastMPCNavigator:
             [d.ground_xy for d in redet.detections if d.label == "person" and d.ground_xy is not None], float
         ).reshape(-1, 2)
         probs = self._probs(frame, pv.labels)
+        self._named_mass = probs.sum(1).clamp(0.0, 1.0)
         return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
 
     def _near_objects(self, pv: PivotMaps, pose: np.ndarray) -> torch.Tensor:

@@ -2,19 +2,27 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 from floors import open_floor
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import envs  # noqa: F401  (registers the env ids)
 from envs.layout import Body, Instruction, SceneLayout, TerrainPatch
+from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.grounding import make_detector, make_segmenter
+from recast_policy.judge.answer import JudgeAnswer, SurfaceVerdict
+from recast_policy.judge.convert import to_acmap_inputs
 from recast_policy.judge.oracle import OracleConfig, OracleJudge, OracleNoise
 from recast_policy.perception import INFO_KEYS, OBS_KEYS, frame_from_env
 from recast_policy.planning import PlanStatus
+from recast_policy.planning.grid import depth_ground
+from recast_policy.planning.route import BLOCKED, body_to_world
 from recast_policy.runtime.navigator import NavigatorConfig, RecastMPCNavigator
 from recast_policy.runtime.scheduler import JudgeScheduler
 
@@ -668,3 +676,69 @@ def test_the_pivot_maps_take_the_pooled_surface_scores_and_a_new_episode_forgets
     assert float(nav.pivot.label_scores[0, k]) == pytest.approx(float(np.median(seen)), abs=1e-6)
     nav.reset(0)
     assert nav._surface_scores == {}
+
+
+def test_surface_labels_of_earlier_answers_are_remembered_at_their_newest_score():
+    nav = navigator()
+
+    def inputs(*verdicts: tuple[str, float]):
+        answer = JudgeAnswer(surfaces=tuple(SurfaceVerdict(lab, sc) for lab, sc in verdicts))
+        return nav._remembered_surfaces(to_acmap_inputs(answer, []))
+
+    first = inputs(("carpet", 0.9), ("tile", 0.5))
+    assert first.labels == ["carpet", "tile"]
+    second = inputs(("Carpet", 0.7))  # the newest answer's verdicts first, its spelling kept
+    assert second.labels == ["Carpet", "tile"]
+    assert second.label_scores[0].tolist() == pytest.approx([0.7, 0.5])
+    assert inputs().labels == ["Carpet", "tile"]  # a pivot that showed no floor
+    nav.reset(0)
+    assert inputs(("grass", 0.4)).labels == ["grass"]
+
+
+def _cells_inside(
+    nav: RecastMPCNavigator, pose: np.ndarray, box: tuple[float, float, float, float]
+) -> torch.Tensor:
+    """(nx, ny) bool: the grid cells whose world centre lies inside box (x0, x1, y0, y1)."""
+    bev = nav.cfg.acmap.bev
+    world = body_to_world(pose, bev_cell_centres(bev).reshape(-1, 2).numpy())
+    x0, x1, y0, y1 = box
+    inside = (world[:, 0] > x0) & (world[:, 0] < x1) & (world[:, 1] > y0) & (world[:, 1] < y1)
+    return torch.from_numpy(inside.reshape(bev.nx, bev.ny))
+
+
+@pytest.mark.parametrize("on", [True, False])
+def test_ground_no_answer_has_named_yet_is_unknown_not_blocked(on):
+    # The robot starts facing away from the goal: its first pivot shows carpet only, and the
+    # turn toward the goal brings a tile floor into the current frames before any answer
+    # names it (a 3 s judge). Eq. (1) scores such ground 0, so without `unnamed_unknown`
+    # the grid blocks it and the route memory records it as blocked; with it, it is unknown.
+    tile = TerrainPatch("tile", 5.0, 0.0, 4.0, 8.0, 0.0, (0.8, 0.8, 0.8, 1))
+    layout = open_floor(terrain=(tile,), start=(0.0, 0.0, math.pi))
+    nav = navigator(latency=(6, 6), config=NavigatorConfig(unnamed_unknown=on, surface_memory=on))
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": layout})
+    inner = np.array([[x, y] for x in np.arange(3.4, 6.7, 0.2) for y in np.arange(-3.6, 3.7, 0.2)])
+    seen_steps = blocked = remembered = 0
+    for _ in range(80):
+        o, i = only_whitelisted(obs, info)
+        frame = frame_from_env(o, i)
+        action = nav.act(frame)
+        grid, pv = nav.record.grid, nav.pivot
+        if grid is not None and pv is not None and "tile" not in pv.labels:
+            pose = np.asarray(frame.pose, float)
+            depth = torch.from_numpy(np.nan_to_num(np.asarray(frame.depth, np.float32)))[None]
+            ground = depth_ground(depth, nav.cfg.acmap, nav.cfg.mpc)[0]
+            seen = _cells_inside(nav, pose, (3.3, 6.7, -3.7, 3.7)) & ground  # the patch less 0.3 m
+            seen_steps += int(seen.sum() > 50)
+            blocked += int((grid.blocked[0] & seen).sum())
+            ij = nav.memory.index(inner)
+            remembered += int((nav.memory.state[ij[:, 0], ij[:, 1]] == BLOCKED).sum())
+        obs, _, term, _, info = env.step(action)
+        if term:
+            break
+    env.close()
+    assert seen_steps > 0  # the tile was in view before any answer named it
+    if on:
+        assert blocked == 0 and remembered == 0
+    else:
+        assert blocked > 0 and remembered > 0
