@@ -71,6 +71,9 @@ __all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord", "
 
 log = logging.getLogger(__name__)
 
+UNNAMED_GROUND = ("blocked", "route", "unknown")
+"""The values of `NavigatorConfig.unnamed_ground`."""
+
 
 def pool_surface_verdicts(
     surfaces: Sequence[SurfaceVerdict], history: dict[str, list[float]]
@@ -162,7 +165,7 @@ class NavigatorConfig:
     score 1.0, 0.7 or at most 0.2, lost 20 and won 8 (SR net -5 episodes, compliance +1,
     episodes with a collision -5), so it is off (`docs/results/dynanav85_epyc*/
     mpc_pool_surfaces.*`)."""
-    surface_memory: bool = True
+    surface_memory: bool = False
     """Ground the surface labels of every answer so far, not only the newest pivot's (a
     named addition: the paper's current-frame refresh segments the pivot's categories, and
     Eq. (1) gives a pixel no category names a traversability of 0). Each remembered label
@@ -171,20 +174,54 @@ class NavigatorConfig:
     made every current frame of the next 1-3 s block the ground it did not name: traced in
     hospital 1 of dynanav85 offset 2, a pivot facing a room's wall named no surface, the
     corridor's tile and carpet beyond the door then scored 0 in every current frame, and the
-    robot turned on the spot for 30 s."""
-    unnamed_unknown: bool = True
-    """Ground the current frame shows but no pivot category names is *unknown*, not blocked
-    (a named addition). Eq. (1) gives such a pixel M^T = 0, so a surface the pivot did not
-    show (the carpet beyond a door, the next room's floor) reads as forbidden in every
-    current frame until an answer names it, and the route memory records it as blocked:
-    traced in hospital 1 of dynanav85 offset 2, a carpet seen through a door before any
-    answer named it walled off the corridor, and the robot stayed in its start room. Here a
-    current BEV cell where a depth pixel meets the ground (`grid.depth_ground`) and the
-    pivot's categories claim less than half of the pixel mass (the segmenter's P_c summed)
-    leaves the current coverage: the carried pivot map holds it if it covers it, else it is
-    unknown (costly, and no rollout goes farther into it than `MPCConfig.unknown_max_range`),
-    and the route memory does not record it. Obstacles' pixels are not ground, so their
-    conservative shadow stays blocked."""
+    robot turned on the spot for 30 s. Off by default: measured with `unnamed_ground` "route"
+    on dynanav85 (session 20, AMD EPYC), SR / CR / compliance on against off: offset 0 68.2 /
+    77.6 / 76.6 against 67.1 / 77.6 / 79.7, offset 1 69.4 / 62.4 / 85.9 against 67.1 / 61.2 /
+    89.1, offset 2 64.7 / 75.3 / 92.2 against 64.7 / 72.9 / 89.1, offset 3 70.6 / 72.9 / 89.1
+    against 69.4 / 72.9 / 90.6 (`docs/results/dynanav85_epyc*/mpc_surface_memory.*` and
+    `mpc.*`). Over the 340 episodes SR 68.2 against 67.1 (outdoor 31 of 40 against 27), CR
+    72.1 against 71.2, compliance 85.9 against 87.1, with 8 forbidden-terrain violations
+    against 4: a remembered forbidden surface keeps its noisy score (up to ~0.2) where Eq. (1)
+    would give 0, which narrows its blocked edge after the smoothing. A hallucinated surface
+    verdict (the oracle's noise names an unseen surface with a random score) is remembered
+    too, until an answer that sees the surface replaces it."""
+    unnamed_ground: str = "route"
+    """What becomes of ground the current frame shows but no pivot category names (a named
+    addition; "blocked" is the paper's reading). Eq. (1) gives such a pixel M^T = 0, so a
+    surface the pivot did not show (the carpet beyond a door, the next room's floor) reads
+    as forbidden in every current frame until an answer names it, and the route memory
+    records it as blocked long after: traced in hospital 1 of dynanav85 offset 2, a carpet
+    seen through a door before any answer named it walled off the corridor, and the robot
+    stayed in its start room. Unnamed ground is a current BEV cell inside the AC map's
+    coverage where a depth pixel meets the ground (`grid.depth_ground`) and the pivot's
+    categories claim less than `unnamed_mass` of the pixel mass (the segmenter's P_c summed).
+    (Ground cells the depth meets just outside the coverage, at the edges of the field of
+    view, are recorded as before, with the current map's 0 there.)
+
+    * "blocked": as Eq. (1), in the MPC grid and in the route memory.
+    * "route" (default): the route memory does not record it (neither free nor blocked, so a
+      route may still be planned through it); the MPC grid keeps Eq. (1)'s 0, so the robot
+      never drives onto a surface before an answer has judged it. Measured on dynanav85
+      (session 20, AMD EPYC; `docs/results/dynanav85_epyc*/mpc.*` against session 18's
+      defaults, "blocked", `mpc_session18.*`), SR / CR / compliance: offset 0 67.1 / 77.6 /
+      79.7 against 72.9 / 69.4 / 84.4, offset 1 67.1 / 61.2 / 89.1 against 70.6 / 63.5 / 90.6,
+      offset 2 64.7 / 72.9 / 89.1 against 57.6 / 68.2 / 81.2, offset 3 69.4 / 72.9 / 90.6
+      against 63.5 / 75.3 / 87.5. Over the 340 episodes SR 67.1 against 66.2 (hospital 49
+      against 44), CR 71.2 against 69.1 (collision events 710 against 747, with people 670
+      against 678: the robot travels farther), compliance 87.1 against 85.9.
+    * "unknown": also the MPC grid drops it from the current coverage (the carried pivot map
+      holds it if it covers it, else it is unknown: costly, and no rollout goes farther into
+      it than `MPCConfig.unknown_max_range`, but the robot may creep into it a metre at a
+      time before an answer judges it). Measured with `surface_memory` on dynanav85 (session
+      20, AMD EPYC; `mpc_unnamed_unknown.*`), SR / CR / compliance: offsets 0 / 1 / 2 / 3
+      68.2 / 76.5 / 78.1, 70.6 / 62.4 / 85.9, 60.0 / 76.5 / 87.5, 69.4 / 72.9 / 87.5; over the
+      340 episodes SR 67.1, CR 72.1, compliance 84.8, 7 forbidden-terrain violations against
+      the default's 4.
+
+    Obstacles' pixels are not ground, so their conservative shadow stays blocked either way."""
+    unnamed_mass: float = 0.5
+    """A ground cell is unnamed (`unnamed_ground`) where the pivot's categories' P_c, summed and
+    resampled to the cell as BEV(.) does, are below this."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -375,6 +412,10 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if not 0.0 < self.unnamed_mass <= 1.0:
+            raise ValueError(f"unnamed_mass must be in (0, 1], got {self.unnamed_mass}")
+        if self.unnamed_ground not in UNNAMED_GROUND:
+            raise ValueError(f"unnamed_ground must be one of {UNNAMED_GROUND}, got {self.unnamed_ground!r}")
         if not (math.isfinite(self.keep_away_shadow) and 0.0 <= self.keep_away_shadow <= 3.0):
             raise ValueError(f"keep_away_shadow must be in [0, 3] m, got {self.keep_away_shadow}")
         if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
@@ -464,7 +505,7 @@ class RecastMPCNavigator:
         self._surface_scores: dict[str, list[float]] = {}
         self._surface_memory: dict[str, tuple[str, float]] = {}
         self._named_mass = torch.zeros(0)
-        """(1, H, W) the current frame's P_c summed over the pivot's categories (`unnamed_unknown`)."""
+        """(1, H, W) the current frame's P_c summed over the pivot's categories (`unnamed_ground`)."""
         """normalised label -> (label, score) of the newest answer naming it (`surface_memory`)."""
         """label -> every surface score the episode's answers gave it (`pool_surfaces`)."""
         self._pooled_query: int | None = None
@@ -739,11 +780,12 @@ class RecastMPCNavigator:
         obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted)
         ground = depth_ground(depth, cfg.acmap, cfg.mpc, lifted=lifted)[0]
         coverage = cur.coverage
-        if cfg.unnamed_unknown:
+        if cfg.unnamed_ground != "blocked":
             named, _ = rasterize_ground(self._named_mass, cfg.acmap.camera, cfg.acmap.bev)
-            unnamed = ground & (named[0] < 0.5)
+            unnamed = ground & cur.coverage.reshape(ground.shape) & (named[0] < cfg.unnamed_mass)
             ground = ground & ~unnamed
-            coverage = coverage & ~unnamed
+            if cfg.unnamed_ground == "unknown":
+                coverage = coverage & ~unnamed
         grid = build_cost_grid(
             cur.score,
             coverage,
@@ -881,7 +923,7 @@ class RecastMPCNavigator:
     ) -> RouteTarget | None:
         """Record the current frame in the route memory and route to the goal through it.
         `ground`: (nx, ny) the cells where the frame's depth meets ground the map may judge
-        (`grid.depth_ground`, less unnamed ground under `NavigatorConfig.unnamed_unknown`)."""
+        (`grid.depth_ground`, less unnamed ground unless `NavigatorConfig.unnamed_ground` is "blocked")."""
         cfg = self.cfg
         assert self.memory is not None
         thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold

@@ -23,7 +23,7 @@ from recast_policy.perception import INFO_KEYS, OBS_KEYS, frame_from_env
 from recast_policy.planning import PlanStatus
 from recast_policy.planning.grid import depth_ground
 from recast_policy.planning.route import BLOCKED, body_to_world
-from recast_policy.runtime.navigator import NavigatorConfig, RecastMPCNavigator
+from recast_policy.runtime.navigator import UNNAMED_GROUND, NavigatorConfig, RecastMPCNavigator
 from recast_policy.runtime.scheduler import JudgeScheduler
 
 
@@ -706,15 +706,16 @@ def _cells_inside(
     return torch.from_numpy(inside.reshape(bev.nx, bev.ny))
 
 
-@pytest.mark.parametrize("on", [True, False])
-def test_ground_no_answer_has_named_yet_is_unknown_not_blocked(on):
+@pytest.mark.parametrize("mode", UNNAMED_GROUND)
+def test_ground_no_answer_has_named_yet_is_kept_out_of_the_route_memory(mode):
     # The robot starts facing away from the goal: its first pivot shows carpet only, and the
     # turn toward the goal brings a tile floor into the current frames before any answer
-    # names it (a 3 s judge). Eq. (1) scores such ground 0, so without `unnamed_unknown`
-    # the grid blocks it and the route memory records it as blocked; with it, it is unknown.
+    # names it (a 3 s judge). Eq. (1) scores such ground 0: "blocked" blocks it in the MPC
+    # grid and records it as blocked in the route memory, "route" only the former, "unknown"
+    # neither.
     tile = TerrainPatch("tile", 5.0, 0.0, 4.0, 8.0, 0.0, (0.8, 0.8, 0.8, 1))
     layout = open_floor(terrain=(tile,), start=(0.0, 0.0, math.pi))
-    nav = navigator(latency=(6, 6), config=NavigatorConfig(unnamed_unknown=on, surface_memory=on))
+    nav = navigator(latency=(6, 6), config=NavigatorConfig(unnamed_ground=mode))
     env = gym.make("recast_nav/Office-v0").unwrapped
     obs, info = env.reset(options={"layout": layout})
     inner = np.array([[x, y] for x in np.arange(3.4, 6.7, 0.2) for y in np.arange(-3.6, 3.7, 0.2)])
@@ -738,7 +739,10 @@ def test_ground_no_answer_has_named_yet_is_unknown_not_blocked(on):
             break
     env.close()
     assert seen_steps > 0  # the tile was in view before any answer named it
-    if on:
-        assert blocked == 0 and remembered == 0
-    else:
-        assert blocked > 0 and remembered > 0
+    assert (blocked > 0) == (mode != "unknown")
+    assert (remembered > 0) == (mode == "blocked")
+
+
+def test_unnamed_ground_must_be_a_known_mode():
+    with pytest.raises(ValueError, match="unnamed_ground must be one of"):
+        NavigatorConfig(unnamed_ground="ignore")
