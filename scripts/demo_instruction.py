@@ -9,7 +9,7 @@ numbers (share of the path on grass, final distance, whether it stopped):
     outputs/demo/instruction_effect.png
     outputs/demo/instruction_effect.json
 
-    python scripts/demo_instruction.py [--out outputs/demo] [--seconds 40]
+    python scripts/demo_instruction.py [--out outputs/demo] [--seconds 45]
 """
 
 from __future__ import annotations
@@ -38,10 +38,10 @@ log = logging.getLogger("demo_instruction")
 @dataclass
 class Args:
     out: str = "outputs/demo"
-    seconds: float = 40.0
+    seconds: float = 45.0
 
 
-def run_scenario(name: str, seconds: float = 40.0, seed: int = 0) -> dict:
+def run_scenario(name: str, seconds: float = 45.0, seed: int = 0) -> dict:
     """Run RECAST-MPC on the blocked sidewalk under instruction `name`; returns the path and
     its figures (`on_grass`: share of the robot's base positions on grass)."""
     layout = blocked_sidewalk(name)  # type: ignore[arg-type]

@@ -192,11 +192,17 @@ class NavigatorConfig:
     as forbidden in every current frame until an answer names it, and the route memory
     records it as blocked long after: traced in hospital 1 of dynanav85 offset 2, a carpet
     seen through a door before any answer named it walled off the corridor, and the robot
-    stayed in its start room. Unnamed ground is a current BEV cell inside the AC map's
-    coverage where a depth pixel meets the ground (`grid.depth_ground`) and the pivot's
-    categories claim less than `unnamed_mass` of the pixel mass (the segmenter's P_c summed).
-    (Ground cells the depth meets just outside the coverage, at the edges of the field of
-    view, are recorded as before, with the current map's 0 there.)
+    stayed in its start room. Unnamed ground is a current BEV cell where a depth pixel meets
+    the ground (`grid.depth_ground`) and the pivot's categories claim less than
+    `unnamed_mass` of the pixel mass (the segmenter's P_c summed and resampled to the cell as
+    BEV(.) does). That includes the 20-30 ground cells per frame the depth meets just outside
+    the AC map's coverage, at the edges of the field of view, where M_score,cur is 0 because
+    the map has no value: "blocked" recorded them as blocked, so every turn on the spot drew
+    false walls into the route memory until the cells were seen again inside the view. With
+    the memory kept to judged ground, a robot that no way lets through (the blocked-sidewalk
+    scenario under "never step onto the grass") makes one more short approach to the
+    blockage before it holds still: it moved more than 0.3 m in the 5 s before 40 s, and held
+    still from 38 s on (`scripts/demo_instruction.py` and its test now run 45 s).
 
     * "blocked": as Eq. (1), in the MPC grid and in the route memory.
     * "route" (default): the route memory does not record it (neither free nor blocked, so a
@@ -782,7 +788,7 @@ class RecastMPCNavigator:
         coverage = cur.coverage
         if cfg.unnamed_ground != "blocked":
             named, _ = rasterize_ground(self._named_mass, cfg.acmap.camera, cfg.acmap.bev)
-            unnamed = ground & cur.coverage.reshape(ground.shape) & (named[0] < cfg.unnamed_mass)
+            unnamed = ground & (named[0] < cfg.unnamed_mass)  # outside the coverage, named is 0
             ground = ground & ~unnamed
             if cfg.unnamed_ground == "unknown":
                 coverage = coverage & ~unnamed

@@ -23,12 +23,14 @@ def test_same_scene_different_instructions_different_paths_and_forbidding_every_
     demo = _demo()
     permissive = demo.run_scenario("grass_if_blocked", seconds=25.0)
     strict = demo.run_scenario("stay_on_sidewalk", seconds=25.0)
-    # the demo's own 40 s: with nowhere to go, the robot searches once (a turn, a back-off and
+    # the demo's own 45 s: with nowhere to go, the robot searches once (a turn, a back-off and
     # a last approach to the blockage, all off the grass) before it holds still. The search
     # was over by 30 s on the machines of sessions 1 to 12 but still under way at 30 s on
     # session 13's AMD EPYC (the closed loop's last bits differ between CPUs), where it
-    # holds by 40 s.
-    forbidden = demo.run_scenario("never_grass", seconds=40.0)
+    # held by 40 s. Since session 20 the route memory records only judged ground
+    # (`NavigatorConfig.unnamed_ground`), which adds one more short approach: it holds from
+    # 38 s on, so the last 5 s before 40 s still hold a move of more than 0.3 m.
+    forbidden = demo.run_scenario("never_grass", seconds=45.0)
     # "step onto the grass if the sidewalk is blocked": around the bench over the grass
     assert permissive["success"] and permissive["on_grass"] > 0.1 and not permissive["collision"]
     # "stay on the paved sidewalk": a different path, which never leaves the pavement

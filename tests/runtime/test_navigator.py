@@ -376,7 +376,9 @@ def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_
     d_on, nav = closest(True)
     assert [z[0] for z in nav._zones] == ["printer"]
     d_off, _ = closest(False)
-    assert d_on > 0.7 and d_off < 0.3, (d_on, d_off)
+    # without it the robot comes within half the instructed 1.0 m (0.34 m with the pursuit
+    # tracker since session 20's route memory of judged ground only; 0.3 m was the bound before)
+    assert d_on > 0.7 and d_off < 0.5, (d_on, d_off)
 
 
 def surveying() -> RecastMPCNavigator:
@@ -746,3 +748,14 @@ def test_ground_no_answer_has_named_yet_is_kept_out_of_the_route_memory(mode):
 def test_unnamed_ground_must_be_a_known_mode():
     with pytest.raises(ValueError, match="unnamed_ground must be one of"):
         NavigatorConfig(unnamed_ground="ignore")
+
+
+@pytest.mark.parametrize("mode", ["route", "blocked"])
+def test_an_open_floor_leaves_no_false_walls_in_the_route_memory(mode):
+    # Nothing on the floor: every blocked cell the memory holds is a false wall. "blocked"
+    # records the ground the depth meets just outside the AC map's coverage (the edges of the
+    # field of view, where M_score,cur is 0 for want of a value) as blocked.
+    nav = navigator(config=NavigatorConfig(unnamed_ground=mode))
+    *_, nav = run(open_floor(start=(0.0, 0.0, math.pi / 2)), 60, nav)
+    walls = int((nav.memory.state == BLOCKED).sum())
+    assert (walls == 0) == (mode == "route"), walls

@@ -43,7 +43,11 @@ def test_summary_counts_long_outages_and_what_opened_them():
 
 def test_a_robot_walled_in_on_every_side_is_an_outage_no_relaxation_opens():
     # The robot starts in a closed box of walls: once its search turn has shown it the box
-    # there is no route; the walls are depth obstacles, so neither probe opens one.
+    # there is no route; the walls are depth obstacles, so the semantic probe opens none.
+    # (The `near_robot` probe may: it frees NEAR = 1.2 m round the robot, beyond the band of
+    # a wall's seen face and its inflation, into the unseen ground behind; until session 20
+    # the route memory also recorded ground cells it had no map value for as blocked, which
+    # walled that ground off by accident.)
     walls = (
         Body("wall", 1.6, 0.0, size=(0.2, 3.4, 1.5)),
         Body("wall", -1.6, 0.0, size=(0.2, 3.4, 1.5)),
@@ -53,6 +57,6 @@ def test_a_robot_walled_in_on_every_side_is_an_outage_no_relaxation_opens():
     layout = open_floor(bodies=walls)
     rec = MOD.outages_of(EpisodeSpec("test", 0, "office", 0, 0, None), layout=layout, max_seconds=20.0)
     assert rec["outages"] >= 1 and rec["no_route_s"] >= MOD.PROBE_AFTER and not rec["success"]
-    assert rec["probes"] and not any(p["semantic"] or p["near_robot"] for p in rec["probes"])
+    assert rec["probes"] and not any(p["semantic"] for p in rec["probes"])
     assert rec["longest_s"] <= rec["no_route_s"] <= 20.0
     json.dumps(rec)  # plain data
