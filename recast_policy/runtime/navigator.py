@@ -190,9 +190,14 @@ class NavigatorConfig:
     addition; "blocked" is the paper's reading). Eq. (1) gives such a pixel M^T = 0, so a
     surface the pivot did not show (the carpet beyond a door, the next room's floor) reads
     as forbidden in every current frame until an answer names it, and the route memory
-    records it as blocked long after: traced in hospital 1 of dynanav85 offset 2, a carpet
-    seen through a door before any answer named it walled off the corridor, and the robot
-    stayed in its start room. Unnamed ground is a current BEV cell where a depth pixel meets
+    records it as blocked long after. Traced in hospital 1 of dynanav85 offset 2 (a start in
+    a side room): with "blocked", at 12 s the memory held a blocked band across the corridor
+    outside the door, on tile and carpet the robot had passed over, there was no route, and
+    the robot turned in the room until the timeout; with "route" it was in the corridor at
+    12 s on a 14.4 m route and reached the goal at 44.8 s. Restricted to unnamed surfaces
+    inside the coverage (the FOV-edge cells below recorded as before) it still failed, and
+    offset 2 as a whole gave 56.5 / 69.4 / 84.4, close to "blocked": the false walls were
+    mostly those edge cells. Unnamed ground is a current BEV cell where a depth pixel meets
     the ground (`grid.depth_ground`) and the pivot's categories claim less than
     `unnamed_mass` of the pixel mass (the segmenter's P_c summed and resampled to the cell as
     BEV(.) does). That includes the 20-30 ground cells per frame the depth meets just outside
