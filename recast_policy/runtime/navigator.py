@@ -288,6 +288,29 @@ class NavigatorConfig:
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
     person's near side, and the robot needs a moment to stop."""
+    yield_hole_radius: float | None = 0.5
+    """Caps a person's M^C hole radius (at least `person_radius`) under a yield instruction, and
+    leaves the yield to the yield rules that keep the robot from moving toward the people it
+    gives way to (`yield_in_mpc`, `yield_creep`, `yield_cap_always`): a named departure from
+    the paper's M^C, which takes the radius the judge gave (the oracle gives people the
+    instruction's distance, 1.5 m). None: the judge's radius. Why: a 1.5 m hole plus its skirt
+    shuts a 3 m corridor for anyone in it, so under a yield the robot turned, backed off and
+    waited in every crowd (`test_a_yield_lets_the_robot_creep_past_a_person_a_wide_hole_shuts_out`).
+    Measured in session 21 on the 52 yield episodes of dynanav85 offsets 0-3 (the only
+    episodes it touches): with the judge's radius SR 11, compliant 46; with 0.5 alone SR 22,
+    compliant 39 (the robot came close enough to people who stepped into the yield zone
+    between two decisions to break it); 1.0 gave 19 and 42; 0.5 with `yield_track_every_step`
+    and `yield_cap_always` (the defaults) 18 and 47 (`scripts/eval.py --instruction=yield`,
+    offsets 0-3: 4 / 8 / 5 / 1 of 13 against 3 / 4 / 3 / 1). Without the instruction the same
+    52 episodes reach SR 33, so the yield still costs 15 successes."""
+    yield_cap_always: bool = True
+    """Under a yield instruction (`yield_in_mpc`), cap every command's speed toward the people
+    held for (`yield_creep`, `_yield_cap`), not only in a Δ whose decision found someone in the
+    zone: a person who steps into it between two decisions (seen by `yield_track_every_step`)
+    slows the robot at once. False: session 20's behaviour. Traced in session 21: of the 7
+    episodes that newly broke their yield with `yield_hole_radius` alone, the robot drove at
+    0.5-0.8 m/s toward someone who came within 1.5 m from the edge of the view and was held
+    for only at the next decision, too late to slow within the metric's 0.5 s."""
     yield_cone_deg: float = 65.0
     yield_away_speed: float = 0.3
     """m/s: a person walking away from the robot faster than this does not hold it."""
@@ -383,6 +406,10 @@ class NavigatorConfig:
     (offset 0, session 6's defaults: SR / CR / compliance 64.7 / 69.4 / 85.9 against 65.9 /
     68.2 / 85.9; 155
     collisions with people against 154) and costs a person detection every 0.1 s."""
+    yield_track_every_step: bool = True
+    """`track_every_step` while a yield instruction holds (a judge gave people a radius): the
+    command-time speed cap toward the people yielded to (`yield_cap_always`) then sees someone
+    who steps into the zone within 0.1 s instead of at the next decision (session 21)."""
     guard: GuardConfig | None = field(default_factory=GuardConfig)
     """The reactive people guard checked every control tick (`recast_policy.planning.guard`, a
     named addition): an escape command replaces the controller's when a tracked person would
@@ -433,6 +460,12 @@ class NavigatorConfig:
             raise ValueError(f"route_hold must be a finite number of seconds >= 0, got {self.route_hold}")
         if not (math.isfinite(self.yield_creep) and self.yield_creep >= 0.0):
             raise ValueError(f"yield_creep must be a finite speed >= 0 m/s, got {self.yield_creep}")
+        if self.yield_hole_radius is not None and not (
+            math.isfinite(self.yield_hole_radius) and self.yield_hole_radius >= 0.0
+        ):
+            raise ValueError(
+                f"yield_hole_radius must be None or a finite radius >= 0 m, got {self.yield_hole_radius}"
+            )
 
 
 @dataclass(frozen=True)
@@ -580,7 +613,9 @@ class RecastMPCNavigator:
         first = self._last_step is None
         if first or frame.step // self.cfg.steps_per_delta != self._last_step // self.cfg.steps_per_delta:
             self._decide(frame, now)
-        elif self.cfg.track_every_step and self.tracker is not None:
+        elif self.tracker is not None and (
+            self.cfg.track_every_step or (self.cfg.yield_track_every_step and self._yield_radius > 0)
+        ):
             self._track(frame)
         self._last_step = frame.step
         return self._command(frame, now)
@@ -631,7 +666,10 @@ class RecastMPCNavigator:
                 self.w_prev,
                 speed_scale=self.speed_scale * self.person_scale,
             )
-            if self._yield_hold and v > 0.0:
+            capped = self._yield_hold or (
+                self.cfg.yield_cap_always and self.cfg.yield_in_mpc and self._yield_radius > 0
+            )
+            if capped and v > 0.0:
                 v = min(v, self._yield_cap(frame))
         self.guard_result = None
         if (
@@ -1231,6 +1269,8 @@ class RecastMPCNavigator:
         r, g = objects.radius[0].to(torch.float32), objects.ground_xy[0].to(torch.float32)
         if r.numel() == 0:
             return objects
+        if cfg.yield_hole_radius is not None:
+            r = torch.where(people, r.clamp_max(max(cfg.yield_hole_radius, cfg.person_radius)), r)
         keep = ~people & (r > 0) & objects.mask[0]
         if cfg.keep_away_surface:  # the surface zones keep the distance; M^C as in the paper
             rk = torch.where(people, r.clamp_min(cfg.person_radius), r)

@@ -458,6 +458,63 @@ def test_a_yield_lets_the_robot_creep_toward_no_one_faster_than_yield_creep():
             NavigatorConfig(yield_creep=bad)
 
 
+def test_a_yield_lets_the_robot_creep_past_a_person_a_wide_hole_shuts_out():
+    """A 3 m corridor under "let pedestrians go first", someone standing 0.9 m off its centre
+    line: with the judge's 1.5 m hole round them (`yield_hole_radius=None`) no way past is
+    left, and the robot turns back; with the default cap it passes them, creeping while they
+    are close ahead, and keeps its instruction."""
+    import dataclasses
+
+    from envs.layout import Pedestrian
+
+    walls = tuple(
+        Body("wall", 6.0, y, 0.0, "box", (40.0, 0.2, 2.0), name=f"wall_{i}")
+        for i, y in enumerate((1.5, -1.5))
+    )
+    person = Pedestrian(((5.0, 0.9), (5.0, 0.91)), 0.01, ignores_robot=False, loop=False)
+    ins = Instruction("yield", "Let pedestrians go first.", distance=1.5)
+    lay = open_floor(bodies=walls, instruction=ins, goal=(10.0, 0.0), pedestrians=(person,))
+    out = {}
+    for cap in (None, NavigatorConfig().yield_hole_radius):
+        nav = navigator()
+        nav = RecastMPCNavigator(
+            nav.scheduler, nav.segmenter, nav.detector, dataclasses.replace(nav.cfg, yield_hole_radius=cap)
+        )
+        poses, _, _, info, _ = run(lay, 160, nav)
+        out[cap] = (poses, info)
+    poses, info = out[None]
+    assert not info["success"] and poses[:, 0].max() < 4.5, "the scenario must be one the wide hole shuts"
+    poses, info = out[NavigatorConfig().yield_hole_radius]
+    assert info["success"] and not info["ever_in_contact"]
+    assert info["episode_metrics"]["compliant"], info["episode_metrics"]["violation"]
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="yield_hole_radius"):
+            NavigatorConfig(yield_hole_radius=bad)
+
+
+@pytest.mark.parametrize("always", [False, True])
+def test_a_yield_caps_the_speed_toward_someone_who_steps_in_between_two_decisions(always):
+    """Under a yield, a person who appears close ahead between two decisions caps the very next
+    command's forward speed at `yield_creep` (`yield_cap_always`); without it the robot drives
+    on at speed until the next decision."""
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    nav = navigator(config=NavigatorConfig(yield_cap_always=always))
+    for _ in range(62):  # frames 0-61; frame 62 is no decision's (62 // 5 == 61 // 5)
+        obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+    env.close()
+    frame = frame_from_env(*only_whitelisted(obs, info))
+    assert frame.step // nav.cfg.steps_per_delta == nav._last_step // nav.cfg.steps_per_delta
+    assert float(nav.v_prev) > 0.5, "the robot must be driving when the person appears"
+    nav._yield_radius = 1.5  # as after a judge answer that gave people the yield's distance
+    nav.tracker.state_body = lambda pose, t=None: np.array([[1.0, 0.0, 0.0, 0.0]])  # standing 1 m ahead
+    v = float(nav.act(frame)[0])
+    if always:
+        assert v == pytest.approx(nav.cfg.yield_creep, abs=1e-6)
+    else:
+        assert v > 0.4
+
+
 def test_segments_cross():
     from recast_policy.runtime.navigator import _segments_cross
 
