@@ -289,7 +289,8 @@ class NavigatorConfig:
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
     person's near side, and the robot needs a moment to stop."""
     yield_hole_radius: float | None = 0.5
-    """Caps a person's M^C hole radius (at least `person_radius`) under a yield instruction, and
+    """Caps the M^C hole radius the judge gives a person (at least `person_radius`; the oracle
+    gives people a radius only under a yield instruction, its distance), and
     leaves the yield to the yield rules that keep the robot from moving toward the people it
     gives way to (`yield_in_mpc`, `yield_creep`, `yield_cap_always`): a named departure from
     the paper's M^C, which takes the radius the judge gave (the oracle gives people the
