@@ -290,11 +290,10 @@ class NavigatorConfig:
     person's near side, and the robot needs a moment to stop."""
     yield_hole_radius: float | None = 0.5
     """Caps the M^C hole radius the judge gives a person (at least `person_radius`; the oracle
-    gives people a radius only under a yield instruction, its distance), and
-    leaves the yield to the yield rules that keep the robot from moving toward the people it
-    gives way to (`yield_in_mpc`, `yield_creep`, `yield_cap_always`): a named departure from
-    the paper's M^C, which takes the radius the judge gave (the oracle gives people the
-    instruction's distance, 1.5 m). None: the judge's radius. Why: a 1.5 m hole plus its skirt
+    gives people a radius only under a yield instruction: its distance, 1.5 m), and leaves the
+    yield to the yield rules that keep the robot from moving toward the people it gives way to
+    (`yield_in_mpc`, `yield_creep`, `yield_cap_always`): a named departure from the paper's
+    M^C, which takes the judge's radius. None: the judge's radius. Why: a 1.5 m hole plus its skirt
     shuts a 3 m corridor for anyone in it, so under a yield the robot turned, backed off and
     waited in every crowd (`test_a_yield_lets_the_robot_creep_past_a_person_a_wide_hole_shuts_out`).
     Measured in session 21 on the 52 yield episodes of dynanav85 offsets 0-3 (the only
