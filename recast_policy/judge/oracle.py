@@ -54,7 +54,14 @@ from recast_policy.judge.vocabulary import (
 )
 from recast_policy.perception import Detection, Frame
 
-__all__ = ["OracleConfig", "OracleJudge", "OracleNoise", "column_free_distance", "zone_scores_from_depth"]
+__all__ = [
+    "OracleConfig",
+    "OracleJudge",
+    "OracleNoise",
+    "column_free_distance",
+    "grouped_percentile",
+    "zone_scores_from_depth",
+]
 
 log = logging.getLogger(__name__)
 
@@ -209,16 +216,57 @@ def zone_scores_from_depth(
     return _zones_from_free(free, u, goal_bearing, cam, cfg)
 
 
+def grouped_percentile(values: np.ndarray, group: np.ndarray, q: float, num_groups: int) -> np.ndarray:
+    """`np.percentile(values[group == g], q)` (its default "linear" method) for every group g.
+
+    One sort for all groups instead of one `np.percentile` call each (seven per judge answer,
+    40 % of the oracle's time). The arithmetic is numpy's own, in its order and dtypes
+    (float32 stays float32), so each entry equals its per-group call bit for bit
+    (`tests/judge/test_oracle.py`). An empty group gives 0.0.
+
+    Args:
+        values: (n,) finite floats; group: (n,) ints in [0, num_groups); q: percentile in
+            [0, 100].
+
+    Returns:
+        (num_groups,) in the values' float dtype (float64 for integer values).
+    """
+    values, group = np.asarray(values), np.asarray(group, dtype=np.int64)
+    if values.shape != group.shape or values.ndim != 1:
+        raise ValueError(f"values {values.shape} and group {group.shape} must be equal 1-D shapes")
+    if not 0.0 <= q <= 100.0:
+        raise ValueError(f"percentile q={q} outside [0, 100]")
+    if not np.isfinite(values).all():
+        raise ValueError("values must be finite")
+    if values.size and (group.min() < 0 or group.max() >= num_groups):
+        raise ValueError(f"group ids must lie in [0, {num_groups})")
+    dtype = values.dtype if values.dtype.kind == "f" else np.dtype(np.float64)
+    ordered = values[np.lexsort((values, group))].astype(dtype, copy=False)
+    counts = np.bincount(group, minlength=num_groups)
+    starts = np.cumsum(counts) - counts
+    present = counts > 0
+    n = counts[present]
+    fraction = np.true_divide(q, dtype.type(100))  # numpy: q / 100 in the values' dtype
+    virtual = (n - 1).astype(dtype) * fraction  # the "linear" method's virtual index
+    below = np.floor(virtual)
+    above = virtual >= n - 1
+    lo = np.where(above, n - 1, below).astype(np.intp)
+    hi = np.where(above, n - 1, below + 1).astype(np.intp)
+    # numpy takes gamma against index -1 past the end, where both neighbours are equal.
+    gamma = (virtual - np.where(above, -1, lo)).astype(dtype)
+    a, b = ordered[starts[present] + lo], ordered[starts[present] + hi]
+    diff = b - a
+    lerp = np.where(gamma >= 0.5, b - diff * (1 - gamma), a + diff * gamma)
+    out = np.zeros(num_groups, dtype=dtype)
+    out[present] = lerp
+    return out
+
+
 def _zones_from_free(
     free: np.ndarray, u: np.ndarray, goal_bearing: float, cam: CameraConfig, cfg: OracleConfig
 ) -> np.ndarray:
     zone_of = np.minimum((u / cam.width * NUM_ZONES).astype(np.int64), NUM_ZONES - 1)
-    zone_free = np.array(
-        [
-            np.percentile(free[zone_of == z], cfg.zone_percentile) if (zone_of == z).any() else 0.0
-            for z in range(NUM_ZONES)
-        ]
-    )
+    zone_free = grouped_percentile(free, zone_of, cfg.zone_percentile, NUM_ZONES)
     f = np.clip(zone_free / cfg.free_horizon, 0.0, 1.0)
     centres = (np.arange(NUM_ZONES) + 0.5) / NUM_ZONES * cam.width
     theta = np.arctan2(cam.cx - centres, cam.fx)  # left positive, like the goal bearing

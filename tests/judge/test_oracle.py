@@ -3,6 +3,9 @@ import logging
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 from judge_scenes import Patch, Thing
 
 from recast_policy.acmap.config import CameraConfig
@@ -14,7 +17,7 @@ from recast_policy.judge import (
     OracleJudge,
     OracleNoise,
 )
-from recast_policy.judge.oracle import column_free_distance
+from recast_policy.judge.oracle import column_free_distance, grouped_percentile
 from recast_policy.perception import Detection
 
 CLEAN = OracleJudge(OracleConfig(noise=OracleNoise.off()))
@@ -260,3 +263,35 @@ def test_a_keep_away_instruction_names_its_class_and_distance_whatever_is_in_vie
     noisy = OracleJudge(OracleConfig(noise=OracleNoise()), seed=3)
     with_ins, without = _ask(frame, dets, noisy), _ask(scene([Thing("bench", 3.0, 1.0)])[0], dets, noisy)
     assert dataclasses.replace(with_ins, keep_away=()) == without
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    values=hnp.arrays(
+        st.sampled_from([np.float32, np.float64]),
+        st.integers(0, 60),
+        elements=st.floats(-20.0, 20.0, width=32),
+    ),
+    q=st.floats(0.0, 100.0),
+    data=st.data(),
+)
+def test_grouped_percentile_equals_numpy_per_group_bit_for_bit(values, q, data):
+    groups = np.array(data.draw(st.lists(st.integers(0, 6), min_size=len(values), max_size=len(values))))
+    groups = np.sort(groups) if data.draw(st.booleans()) else groups  # zones are contiguous; any order works
+    got = grouped_percentile(values, groups.astype(np.int64), q, 7)
+    want = [np.percentile(values[groups == g], q) if (groups == g).any() else 0.0 for g in range(7)]
+    assert got.dtype == values.dtype
+    for g in range(7):
+        assert got[g] == want[g] and (not (groups == g).any() or np.asarray(want[g]).dtype == got.dtype), g
+
+
+def test_grouped_percentile_rejects_bad_input():
+    v, g = np.array([1.0, 2.0]), np.array([0, 1])
+    with pytest.raises(ValueError, match="outside"):
+        grouped_percentile(v, g, 101.0, 7)
+    with pytest.raises(ValueError, match="group ids"):
+        grouped_percentile(v, np.array([0, 7]), 50.0, 7)
+    with pytest.raises(ValueError, match="finite"):
+        grouped_percentile(np.array([1.0, np.nan]), g, 50.0, 7)
+    with pytest.raises(ValueError, match="1-D"):
+        grouped_percentile(v, np.array([0]), 50.0, 7)
