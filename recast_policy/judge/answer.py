@@ -82,6 +82,7 @@ class JudgeAnswer:
         through: the instructed pair to pass between, or None (see the field).
         named: members of the instructed pair seen in the frame (see the field).
         keep_away: object classes the instruction keeps the robot away from (see the field).
+        pair_classes: object classes of the instructed pass-between pair (see the field).
         defaulted: parts that fell back to their default because the judge gave none or
             garbage (names from `PARTS`).
         raw: the judge's raw text per query, when a real model answered (for recording).
@@ -103,6 +104,12 @@ class JudgeAnswer:
     off the robot's way is rarely in one frame, so the runtime remembers the members it is
     shown one at a time and goes to look; `recast_policy.runtime.navigator`)."""
     keep_away: tuple[tuple[str, float], ...] = ()
+    pair_classes: tuple[str, ...] = ()
+    """The object classes the instruction asks the robot to pass between ("the two plants":
+    ("plant",)), stated from the instruction whether or not one is in view (an extension like
+    `keep_away`: the pair stands off the robot's shortest way, so the first frames rarely show
+    a member, and the runtime must know there is one to look for before it sees it;
+    `NavigatorConfig.survey_pair`)."""
     """(object class, metres) for every kind of object the instruction asks to keep a distance
     from, stated from the instruction whether or not such an object is in view (an extension
     like `through`: the paper's radius rides on a verdict on a *seen* object, so an object
@@ -149,6 +156,10 @@ class JudgeAnswer:
                 raise ValueError(f"keep_away classes must be non-empty strings, got {lab!r}")
             if not (math.isfinite(dist) and 0.0 < dist <= MAX_RADIUS):
                 raise ValueError(f"keep_away distance for {lab!r} must be in (0, {MAX_RADIUS}], got {dist}")
+        if len(set(self.pair_classes)) != len(self.pair_classes) or not all(
+            isinstance(lab, str) and lab.strip() for lab in self.pair_classes
+        ):
+            raise ValueError(f"pair_classes must be distinct non-empty strings, got {self.pair_classes!r}")
         unknown = set(self.defaulted) - set(PARTS)
         if unknown:
             raise ValueError(f"defaulted names unknown parts {sorted(unknown)}; valid: {PARTS}")
@@ -184,6 +195,8 @@ class JudgeAnswer:
             d["named"] = list(self.named)
         if self.keep_away:
             d["keep_away"] = [{"label": lab, "distance": dist} for lab, dist in self.keep_away]
+        if self.pair_classes:
+            d["pair_classes"] = list(self.pair_classes)
         if self.raw:
             d["raw"] = dict(self.raw)
         return d

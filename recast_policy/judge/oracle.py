@@ -449,6 +449,7 @@ class OracleJudge:
             # meant, which this does not model.
             named = tuple(k for k in ks if rng.random() >= noise.wrong_gap_rate)
         keep_away = self._keep_away(constraint, rng)
+        pair_classes = self._pair_classes(constraint, rng)
         return JudgeAnswer(
             surfaces=surfaces,
             objects=objects,
@@ -457,6 +458,7 @@ class OracleJudge:
             through=through,
             named=named,
             keep_away=keep_away,
+            pair_classes=pair_classes,
         )
 
     # -- parts ------------------------------------------------------------------------------
@@ -480,6 +482,18 @@ class OracleJudge:
             if rng.random() >= self.config.noise.drop_rate:
                 out.append((lab, min(dist, MAX_RADIUS)))
         return tuple(out)
+
+    def _pair_classes(
+        self, constraint: Mapping[str, Any] | None, rng: np.random.Generator
+    ) -> tuple[str, ...]:
+        """The pass-between instruction's object classes, as a VLM reads them from the
+        instruction whatever is in view; each class is left out at `drop_rate` (drawn last, and
+        only under a pass-between instruction, so no other answer changes)."""
+        if (constraint or {}).get("kind") != "pass_between":
+            return ()
+        labels = [normalize_label(str(lab)) for lab in ((constraint or {}).get("labels") or [])]
+        drop = self.config.noise.drop_rate
+        return tuple(lab for lab in dict.fromkeys(x for x in labels if x) if rng.random() >= drop)
 
     def _surfaces(
         self,

@@ -23,6 +23,9 @@ The rules, in one place:
 * Instruction-level keep-away classes ("keep_away": [{"label", "distance"}], `JudgeAnswer.
   keep_away`) are optional and never raise: an entry without a class or a positive distance
   is dropped, distances are capped at MAX_RADIUS, a repeated class keeps its largest one.
+* Instruction-level pass-between classes ("pair_classes": ["<kind of object>"], `JudgeAnswer.
+  pair_classes`) are optional and never raise: entries that are no label are dropped, a
+  repeated class is kept once.
 * Sizes: at most `MAX_ITEMS` entries per list are read, `MAX_SURFACES` surfaces and
   `MAX_GAPS` gaps kept, labels cut to 64 characters.
 """
@@ -64,6 +67,7 @@ __all__ = [
     "parse_heading",
     "parse_keep_away",
     "parse_named",
+    "parse_pair_classes",
     "parse_through",
     "parse_traversability",
 ]
@@ -87,6 +91,7 @@ _KEEP_AWAY_KEYS = ("keep_away", "keep_away_from", "keep_distance_from", "stay_aw
 _KEEP_LABEL_KEYS = ("label", "object", "class", "name", "type")
 _KEEP_DISTANCE_KEYS = ("distance", "distance_m", "metres", "meters", "m", "radius")
 MAX_KEEP_AWAY = 8
+_PAIR_CLASS_KEYS = ("pair_classes", "pass_between_classes", "pair_class", "pass_between_class")
 _LABEL_KEYS = ("label", "name", "surface", "terrain", "class", "type")
 _SCORE_KEYS = ("score", "traversability", "value", "s", "cost_score")
 _INDEX_KEYS = ("index", "id", "idx", "mark", "object", "number", "i")
@@ -525,6 +530,36 @@ def parse_keep_away(text: object) -> tuple[tuple[str, float], ...]:
     return _keep_away(value) if found and value is not None else ()
 
 
+def _pair_classes(value: Any) -> tuple[str, ...]:
+    """Labels of a "pair_classes" value: a string, a list of strings or of {"label"} entries;
+    anything that is no label is dropped, a repeated class kept once."""
+    if isinstance(value, str | Mapping):
+        value = [value]
+    elif not isinstance(value, list | tuple):
+        return ()
+    out: list[str] = []
+    for e in list(value)[:MAX_ITEMS]:
+        if isinstance(e, Mapping):
+            _, e = _find(e, _KEEP_LABEL_KEYS, depth=0)
+        label = _label(e)
+        if label is not None and label not in out:
+            out.append(label)
+            if len(out) == MAX_NAMED:
+                break
+    return tuple(out)
+
+
+def parse_pair_classes(text: object) -> tuple[str, ...]:
+    """The gap reply's optional "pair_classes" list (the object classes the instruction asks
+    the robot to pass between, `JudgeAnswer.pair_classes`); never raises."""
+    try:
+        obj = extract_json(text)
+    except JudgeParseError:
+        return ()
+    found, value = _find(obj, _PAIR_CLASS_KEYS)
+    return _pair_classes(value) if found and value is not None else ()
+
+
 def parse_through(text: object, n_objects: int) -> tuple[int, int] | None:
     """The gap reply's optional "through" pair (the instruction's pass-between pair) or None;
     never raises (a missing, null or malformed pair is simply no pair)."""
@@ -570,6 +605,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
     found_t, through = _find(obj, _THROUGH_KEYS)
     found_n, named = _find(obj, _NAMED_KEYS)
     found_k, keep = _find(obj, _KEEP_AWAY_KEYS)
+    found_c, classes = _find(obj, _PAIR_CLASS_KEYS)
     return JudgeAnswer(
         surfaces=surfaces or (),
         objects=objects or (),
@@ -579,6 +615,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
         through=_pair(through, n) if found_t and through is not None else None,
         named=_named(named, n) if found_n and named is not None else (),
         keep_away=_keep_away(keep) if found_k and keep is not None else (),
+        pair_classes=_pair_classes(classes) if found_c and classes is not None else (),
     )
 
 
@@ -608,7 +645,7 @@ def parse_answer(
     except JudgeParseError as err:
         log.warning("heading query: %s; using neutral zones", err)
         dflt.add("heading")
-    through, named = None, ()
+    through, named, classes = None, (), ()
     try:
         if gaps is None:
             raise JudgeParseError("no gap reply")
@@ -618,9 +655,19 @@ def parse_answer(
         through = _pair(value_t, _n(n_objects)) if found_t and value_t is not None else None
         found_n, value_n = _find(gap_obj, _NAMED_KEYS)
         named = _named(value_n, _n(n_objects)) if found_n and value_n is not None else ()
+        found_c, value_c = _find(gap_obj, _PAIR_CLASS_KEYS)
+        classes = _pair_classes(value_c) if found_c and value_c is not None else ()
     except JudgeParseError as err:
         log.warning("gap query: %s; using no gaps", err)
         dflt.add("gaps")
     return JudgeAnswer(
-        surfaces, objects, zones, pairs, frozenset(dflt), through=through, named=named, keep_away=keep_away
+        surfaces,
+        objects,
+        zones,
+        pairs,
+        frozenset(dflt),
+        through=through,
+        named=named,
+        keep_away=keep_away,
+        pair_classes=classes,
     )

@@ -84,9 +84,12 @@ them: free, walkable ground between the two, at least {min_gap:.1f} m wide. If t
 asks to pass between certain objects, include that pair when it is visible and also give it
 as "through" (null otherwise). List under "named" every visible numbered object that is one
 of the objects the instruction asks to pass between, even when its partner is not visible.
+Under "pair_classes", name the kind of the objects the instruction asks to pass between,
+whether or not one is in view (an empty list when it asks for none).
 
 Reply with this JSON (an empty list when there is no such pair):
-{{"gaps": [[<index>, <index>], ...], "through": [<index>, <index>] or null, "named": [<index>, ...]}}"""
+{{"gaps": [[<index>, <index>], ...], "through": [<index>, <index>] or null, "named": [<index>, ...], \
+"pair_classes": ["<kind of object>", ...]}}"""
 
 
 @dataclass(frozen=True)

@@ -148,6 +148,16 @@ class NavigatorConfig:
     turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
     unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
+    survey_pair: bool = True
+    """The survey turn (as `survey`) only for an instruction that names a pass-between pair,
+    from the first answer that says so (`JudgeAnswer.pair_classes`; a named addition). The
+    pair stands off the robot's shortest way (`envs.scenes.common._pass_between`), so the
+    robot drove past pairs it had never seen: at session 21's defaults 19 of the 40
+    pass-between episodes of dynanav85 offsets 0-3 broke their instruction. Measured on those
+    40 (session 22): `survey=true` gave compliant 29 against 21, SR 34 against 28, collided 29
+    against 28. A variant that skipped the turn when a member was seen first and ended it once
+    the gate was fixed gave compliant 28, SR 29 (why the full turn does better was not
+    traced)."""
     pool_surfaces: bool = False
     """Pool the judge's surface verdicts by label over the episode (`pool_surface_verdicts`, a
     named addition, off by default: the paper's maps take each pivot answer's s_c as it
@@ -547,17 +557,19 @@ class RecastMPCNavigator:
         self._seek_yaw = 0.0
         self._seek_dir = 1
         self._surface_scores: dict[str, list[float]] = {}
+        """label -> every surface score the episode's answers gave it (`pool_surfaces`)."""
         self._surface_memory: dict[str, tuple[str, float]] = {}
+        """normalised label -> (label, score) of the newest answer naming it (`surface_memory`)."""
         self._named_mass = torch.zeros(0)
         """(1, H, W) the current frame's P_c summed over the pivot's categories (`unnamed_ground`)."""
-        """normalised label -> (label, score) of the newest answer naming it (`surface_memory`)."""
-        """label -> every surface score the episode's answers gave it (`pool_surfaces`)."""
         self._pooled_query: int | None = None
         self._pooled_answer: JudgeAnswer | None = None
         self._standing: dict[str, tuple[float, float]] = {}
         """label -> (score, radius) of objects a judge answer gave a keep-away radius."""
         self._survey: float | None = None
         """Radians turned by the survey so far (None: not started; inf: done or skipped)."""
+        self._pair_wanted = False
+        """An answer said the instruction names a pass-between pair (`JudgeAnswer.pair_classes`)."""
         self._survey_yaw = 0.0
         self._yield_radius = 0.0
         """The largest radius a judge answer gave a person (a yield instruction), 0 if none."""
@@ -927,9 +939,11 @@ class RecastMPCNavigator:
             log.debug("Δ %d: %s (%s)", tick.delta_index, self.plan.status.name, self.plan.message)
 
     def _survey_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
-        """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`), else None."""
+        """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`,
+        `survey_pair`), else None."""
         cfg = self.cfg
-        if not cfg.survey or not frame.instruction or self._survey == math.inf:
+        wanted = cfg.survey or (cfg.survey_pair and self._pair_wanted)
+        if not wanted or not frame.instruction or self._survey == math.inf:
             return None
         yaw = float(frame.pose[2])
         self._survey, plan = self._turn_step(
@@ -1038,6 +1052,8 @@ class RecastMPCNavigator:
         """A pivot answer naming the instruction's pass-between pair ("through") fixes the gate
         the route must cross, in the world frame (the pair's ground points)."""
         pivot = tick.pivot
+        if pivot is not None and pivot.answer.pair_classes:
+            self._pair_wanted = True
         if pivot is None or self._gate_done or self.memory is None:
             return
         dets = pivot.detections

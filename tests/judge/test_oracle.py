@@ -295,3 +295,16 @@ def test_grouped_percentile_rejects_bad_input():
         grouped_percentile(np.array([1.0, np.nan]), g, 50.0, 7)
     with pytest.raises(ValueError, match="1-D"):
         grouped_percentile(v, np.array([0]), 50.0, 7)
+
+
+def test_a_pass_between_instruction_names_its_class_whatever_is_in_view(scene):
+    pair = {"kind": "pass_between", "objects": ["p1", "p2"], "labels": ["Plant", "plant"]}
+    frame, dets = scene([Thing("bench", 3.0, 1.0)], constraint=pair)  # no plant in view
+    a = _ask(frame, dets)
+    assert a.pair_classes == ("plant",) and a.named == () and a.through is None
+    assert _ask(*scene([Thing("bench", 3.0, 1.0)])).pair_classes == ()  # no instruction
+    keep = {"kind": "keep_away", "objects": ["p1"], "labels": ["printer"], "distance": 1.3}
+    assert _ask(*scene([], constraint=keep)).pair_classes == ()
+    assert _ask(*scene([], constraint={**pair, "labels": None})).pair_classes == ()
+    deaf = OracleJudge(OracleConfig(noise=dataclasses.replace(OracleNoise.off(), drop_rate=1.0)))
+    assert _ask(frame, dets, deaf).pair_classes == ()  # a VLM may miss it

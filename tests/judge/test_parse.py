@@ -20,7 +20,7 @@ from recast_policy.judge import (
     parse_traversability,
 )
 from recast_policy.judge.answer import MAX_RADIUS
-from recast_policy.judge.parse import MAX_GAPS, MAX_SURFACES, parse_keep_away
+from recast_policy.judge.parse import MAX_GAPS, MAX_SURFACES, parse_keep_away, parse_pair_classes
 
 GOOD_TRAV = {
     "surfaces": [{"label": "carpet", "score": 1.0}, {"label": "rug", "score": 0.0}],
@@ -363,6 +363,28 @@ def test_the_named_members_of_the_instructed_pair_are_read_from_the_gap_reply():
     for bad_named in ((1, 1), (-1,)):
         with pytest.raises(ValueError, match="named"):
             JudgeAnswer(named=bad_named)
+
+
+def test_the_instructions_pass_between_classes_are_read_from_the_gap_reply():
+    trav = '{"surfaces": [], "objects": []}'
+    a = parse_answer(trav, None, '{"gaps": [], "pair_classes": ["Plant", "plant", " box "]}', 3)
+    assert a.pair_classes == ("plant", "box")
+    assert parse_answer(trav, None, '{"gaps": [], "pair_classes": "stone"}', 3).pair_classes == ("stone",)
+    assert parse_answer(trav, None, '{"gaps": [], "pair_classes": [{"label": "cone"}]}', 3).pair_classes == (
+        "cone",
+    )
+    bads = ('{"gaps": [], "pair_classes": [1, null, ""]}', '{"gaps": [], "pair_classes": 3}', '{"gaps": []}')
+    for bad in bads:
+        assert parse_answer(trav, None, bad, 3).pair_classes == ()
+    assert parse_answer(trav, None, "garbage", 3).pair_classes == ()  # the gap reply defaulted
+    assert parse_pair_classes("garbage") == ()  # never raises
+    assert parse_pair_classes('{"pass_between_classes": ["plant"]}') == ("plant",)
+    back = answer_from_dict(json.loads(json.dumps(a.to_dict())), 3)
+    assert back.pair_classes == ("plant", "box")
+    assert "pair_classes" not in JudgeAnswer().to_dict()
+    for bad_classes in (("plant", "plant"), ("",), (3,)):
+        with pytest.raises(ValueError, match="pair_classes"):
+            JudgeAnswer(pair_classes=bad_classes)
 
 
 def test_the_instructions_keep_away_classes_are_read_from_the_traversability_reply():

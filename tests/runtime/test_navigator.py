@@ -176,18 +176,48 @@ def test_a_pair_seen_one_member_at_a_time_is_looked_for_and_passed_between():
     """The pair stands off the way to the goal, one member beyond the camera's 90 degrees
     whenever the other is in view: the judge names the member it sees (`named`), the robot goes
     toward it, turns once to look, sees both and passes between them. Without the search it
-    never passes between them."""
+    never passes between them. (Both without the start's survey, `survey_pair`.)"""
     plants = (
         Body("plant", 4.0, 2.4, 0.0, "cylinder", (0.25, 1.0), name="plant_1"),
         Body("plant", 4.0, 4.3, 0.0, "cylinder", (0.25, 1.0), name="plant_2"),
     )
     ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
     layout = open_floor(bodies=plants, instruction=ins, goal=(9.0, 0.0))
-    _, _, _, info, nav = run(layout, 450)
+    _, _, _, info, nav = run(layout, 450, navigator(config=NavigatorConfig(survey_pair=False)))
     assert nav._gate_done and 0.0 < nav._seek_turn < float("inf")  # it turned to look, saw the pair
     assert info["success"] and info["episode_metrics"]["compliant"] and not info["ever_in_contact"]
-    _, _, _, info0, nav0 = run(layout, 450, navigator(config=NavigatorConfig(seek_named=False)))
+    no_search = NavigatorConfig(seek_named=False, survey_pair=False)
+    _, _, _, info0, nav0 = run(layout, 450, navigator(config=no_search))
     assert not nav0._gate_done and info0["episode_metrics"]["compliant"] is False
+
+
+def test_a_pair_out_of_view_from_the_start_is_found_by_one_survey_turn():
+    """`survey_pair`: the pair stands beside and behind the camera's 90 degrees and only falls
+    further out of view on the way to the goal. The judge says the instruction names plants
+    (`pair_classes`) though none is in view, so the robot turns once on the spot, sees the
+    pair and passes between them. Without the turn it never sees them."""
+    plants = (
+        Body("plant", 0.5, 3.0, 0.0, "cylinder", (0.25, 1.0), name="plant_1"),
+        Body("plant", 0.5, 4.9, 0.0, "cylinder", (0.25, 1.0), name="plant_2"),
+    )
+    ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
+    layout = open_floor(bodies=plants, instruction=ins, goal=(7.0, 0.0))
+    _, actions, _, info, nav = run(layout, 450)
+    assert nav._pair_wanted and nav._gate_done and nav._survey == float("inf")
+    moving = np.flatnonzero(np.abs(actions[:, 0]) > 0.05)
+    turned = float(np.sum(np.abs(actions[: moving[0], 1]))) * 0.1
+    assert turned > 2.0 * np.pi - 0.6, turned
+    # No collision by the metric; the robot may graze a plant for a tick or two while it turns
+    # beside the pair out of view (the rotation sweep only knows the grid of the current view).
+    metrics = info["episode_metrics"]
+    assert info["success"] and metrics["compliant"] and not metrics["collision"]
+    _, _, _, info0, nav0 = run(layout, 450, navigator(config=NavigatorConfig(survey_pair=False)))
+    assert not nav0._gate_done and info0["episode_metrics"]["compliant"] is False
+    # Another instruction names no pair: no survey, the robot sets off at once.
+    keep = Instruction("keep_away", "Stay 1 m away from the plants.", objects=("plant_1",), distance=1.0)
+    _, actions1, _, _, nav1 = run(open_floor(bodies=plants, instruction=keep, goal=(7.0, 0.0)), 40)
+    assert not nav1._pair_wanted and nav1._survey is None
+    assert np.flatnonzero(np.abs(actions1[:, 0]) > 0.05)[0] < 25
 
 
 def test_named_members_merge_by_distance_and_pair_only_as_two_objects():
