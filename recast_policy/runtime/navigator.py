@@ -158,9 +158,10 @@ class NavigatorConfig:
     against 28. A variant that skipped the turn when a member was seen first and ended it once
     the gate was fixed gave compliant 28, SR 29 (why the full turn does better was not
     traced). At this default (`docs/results/dynanav85_epyc*/mpc.*`, session 22): compliant 30
-    against 21 (11 won, 2 lost), SR 32 against 28 (9 won, 5 lost: 4 of them at offset 3; traced in
-    its warehouse 6, the 10 s turn among people was followed by a 20 s standoff with them), with a collision
-    29 against 28; the other 300 episodes' records are unchanged."""
+    against 21 (11 won, 2 lost), SR 32 against 28 (9 won, 5 lost: 4 of them at offset 3;
+    traced in its warehouse 6, the 10 s turn among people was followed by a 20 s standoff
+    with them), with a collision 29 against 28; the other 300 episodes' records are
+    unchanged."""
     pool_surfaces: bool = False
     """Pool the judge's surface verdicts by label over the episode (`pool_surface_verdicts`, a
     named addition, off by default: the paper's maps take each pivot answer's s_c as it
