@@ -403,7 +403,10 @@ class NavigatorConfig:
     alone: `scripts/compare_runs.py`). "near" at the held-out offset 1: 65.9 / 60.0 / 89.1
     and 8 contacts against 68.2 / 63.5 / 82.8 and 28; over both offsets 67.6 / 64.1 / 85.9
     against 68.8 / 67.6 / 86.7. It stays off: no gain in SR, the target furthest from
-    chance, and the contacts it ends touch 8 of 85 episodes at offset 0."""
+    chance, and the contacts it ends touch 8 of 85 episodes at offset 0. "semantic" again at
+    session 22's defaults (traced: the robot drove over a forbidden rug beside it after
+    backing off from people): offset 0 68.2 / 72.9 / 92.2 against 72.9 / 77.6 / 84.4,
+    offset 1 69.4 / 63.5 / 90.6 against 71.8 / 62.4 / 93.8 (SR 10 won, 16 lost over both)."""
     memory_near_radius: float = 1.0
     """Metres: the reach of `memory_in_grid="near"`."""
     memory_clear_score: float = 0.8
