@@ -37,7 +37,7 @@ import logging
 import math
 import numbers
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -482,17 +482,23 @@ def _named(value: Any, n_objects: int) -> tuple[int, ...]:
     return tuple(sorted(out))
 
 
+def _optional[T](text: object, keys: tuple[str, ...], read: Callable[[Any], T], empty: T) -> T:
+    """An optional part of a reply: `read` of the value under one of `keys`, or `empty` when
+    the reply is garbage or the part is missing or null (never raises)."""
+    try:
+        obj = extract_json(text)
+    except JudgeParseError:
+        return empty
+    found, value = _find(obj, keys)
+    return read(value) if found and value is not None else empty
+
+
 def parse_named(text: object, n_objects: int) -> tuple[int, ...]:
     """The gap reply's optional "named" list (the visible members of the instruction's
     pass-between pair, `JudgeAnswer.named`); never raises (missing or malformed entries are
     dropped, an index outside the marks included)."""
     n = _n(n_objects)
-    try:
-        obj = extract_json(text)
-    except JudgeParseError:
-        return ()
-    found, value = _find(obj, _NAMED_KEYS)
-    return _named(value, n) if found and value is not None else ()
+    return _optional(text, _NAMED_KEYS, lambda v: _named(v, n), ())
 
 
 def _keep_away(value: Any) -> tuple[tuple[str, float], ...]:
@@ -522,12 +528,7 @@ def parse_keep_away(text: object) -> tuple[tuple[str, float], ...]:
     """The traversability reply's optional "keep_away" list (object classes the instruction
     keeps the robot away from, with the distance, `JudgeAnswer.keep_away`); never raises
     (missing or malformed entries are dropped)."""
-    try:
-        obj = extract_json(text)
-    except JudgeParseError:
-        return ()
-    found, value = _find(obj, _KEEP_AWAY_KEYS)
-    return _keep_away(value) if found and value is not None else ()
+    return _optional(text, _KEEP_AWAY_KEYS, _keep_away, ())
 
 
 def _pair_classes(value: Any) -> tuple[str, ...]:
@@ -552,24 +553,14 @@ def _pair_classes(value: Any) -> tuple[str, ...]:
 def parse_pair_classes(text: object) -> tuple[str, ...]:
     """The gap reply's optional "pair_classes" list (the object classes the instruction asks
     the robot to pass between, `JudgeAnswer.pair_classes`); never raises."""
-    try:
-        obj = extract_json(text)
-    except JudgeParseError:
-        return ()
-    found, value = _find(obj, _PAIR_CLASS_KEYS)
-    return _pair_classes(value) if found and value is not None else ()
+    return _optional(text, _PAIR_CLASS_KEYS, _pair_classes, ())
 
 
 def parse_through(text: object, n_objects: int) -> tuple[int, int] | None:
     """The gap reply's optional "through" pair (the instruction's pass-between pair) or None;
     never raises (a missing, null or malformed pair is simply no pair)."""
     n = _n(n_objects)
-    try:
-        obj = extract_json(text)
-    except JudgeParseError:
-        return None
-    found, value = _find(obj, _THROUGH_KEYS)
-    return _pair(value, n) if found and value is not None else None
+    return _optional(text, _THROUGH_KEYS, lambda v: _pair(v, n), None)
 
 
 def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
