@@ -1057,7 +1057,8 @@ class RecastMPCNavigator:
 
     def _update_gate(self, tick: TickState, pose: np.ndarray) -> None:
         """A pivot answer naming the instruction's pass-between pair ("through") fixes the gate
-        the route must cross, in the world frame (the pair's ground points)."""
+        the route must cross, in the world frame (the pair's ground points); one stating the
+        pair's classes (`pair_classes`) asks for the survey turn (`survey_pair`)."""
         pivot = tick.pivot
         if pivot is not None and pivot.answer.pair_classes:
             self._pair_wanted = True
