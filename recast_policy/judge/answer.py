@@ -104,18 +104,18 @@ class JudgeAnswer:
     off the robot's way is rarely in one frame, so the runtime remembers the members it is
     shown one at a time and goes to look; `recast_policy.runtime.navigator`)."""
     keep_away: tuple[tuple[str, float], ...] = ()
-    pair_classes: tuple[str, ...] = ()
-    """The object classes the instruction asks the robot to pass between ("the two plants":
-    ("plant",)), stated from the instruction whether or not one is in view (an extension like
-    `keep_away`: the pair stands off the robot's shortest way, so the first frames rarely show
-    a member, and the runtime must know there is one to look for before it sees it;
-    `NavigatorConfig.survey_pair`)."""
     """(object class, metres) for every kind of object the instruction asks to keep a distance
     from, stated from the instruction whether or not such an object is in view (an extension
     like `through`: the paper's radius rides on a verdict on a *seen* object, so an object
     that first comes into view between two answers got its distance only one judge lag
     later, when the robot had already come too close; the runtime applies it to every
     detection of the class at once)."""
+    pair_classes: tuple[str, ...] = ()
+    """The object classes the instruction asks the robot to pass between ("the two plants":
+    ("plant",)), stated from the instruction whether or not one is in view (an extension like
+    `keep_away`: the pair stands off the robot's shortest way, so the first frames rarely show
+    a member, and the runtime must know there is one to look for before it sees it;
+    `NavigatorConfig.survey_pair`)."""
 
     def __post_init__(self) -> None:
         labels = [s.label for s in self.surfaces]

@@ -482,15 +482,20 @@ def _named(value: Any, n_objects: int) -> tuple[int, ...]:
     return tuple(sorted(out))
 
 
+def _part[T](obj: Any, keys: tuple[str, ...], read: Callable[[Any], T], empty: T) -> T:
+    """An optional part of a parsed reply: `read` of the value under one of `keys`, or `empty`
+    when the part is missing or null."""
+    found, value = _find(obj, keys)
+    return read(value) if found and value is not None else empty
+
+
 def _optional[T](text: object, keys: tuple[str, ...], read: Callable[[Any], T], empty: T) -> T:
-    """An optional part of a reply: `read` of the value under one of `keys`, or `empty` when
-    the reply is garbage or the part is missing or null (never raises)."""
+    """`_part` of a reply's text; `empty` when the reply is garbage (never raises)."""
     try:
         obj = extract_json(text)
     except JudgeParseError:
         return empty
-    found, value = _find(obj, keys)
-    return read(value) if found and value is not None else empty
+    return _part(obj, keys, read, empty)
 
 
 def parse_named(text: object, n_objects: int) -> tuple[int, ...]:
@@ -593,20 +598,16 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
     found, rec = _find(obj, ("defaulted",), depth=0)
     if found and isinstance(rec, list):
         defaulted |= {p for p in rec[:8] if p in ("surfaces", "objects", "heading", "gaps")}
-    found_t, through = _find(obj, _THROUGH_KEYS)
-    found_n, named = _find(obj, _NAMED_KEYS)
-    found_k, keep = _find(obj, _KEEP_AWAY_KEYS)
-    found_c, classes = _find(obj, _PAIR_CLASS_KEYS)
     return JudgeAnswer(
         surfaces=surfaces or (),
         objects=objects or (),
         zone_scores=zones or (NEUTRAL_ZONE_SCORE,) * NUM_ZONES,
         gaps=gaps or (),
         defaulted=frozenset(defaulted),
-        through=_pair(through, n) if found_t and through is not None else None,
-        named=_named(named, n) if found_n and named is not None else (),
-        keep_away=_keep_away(keep) if found_k and keep is not None else (),
-        pair_classes=_pair_classes(classes) if found_c and classes is not None else (),
+        through=_part(obj, _THROUGH_KEYS, lambda v: _pair(v, n), None),
+        named=_part(obj, _NAMED_KEYS, lambda v: _named(v, n), ()),
+        keep_away=_part(obj, _KEEP_AWAY_KEYS, _keep_away, ()),
+        pair_classes=_part(obj, _PAIR_CLASS_KEYS, _pair_classes, ()),
     )
 
 
@@ -642,12 +643,10 @@ def parse_answer(
             raise JudgeParseError("no gap reply")
         gap_obj = extract_json(gaps)
         pairs = parse_gaps(gap_obj, n_objects)
-        found_t, value_t = _find(gap_obj, _THROUGH_KEYS)
-        through = _pair(value_t, _n(n_objects)) if found_t and value_t is not None else None
-        found_n, value_n = _find(gap_obj, _NAMED_KEYS)
-        named = _named(value_n, _n(n_objects)) if found_n and value_n is not None else ()
-        found_c, value_c = _find(gap_obj, _PAIR_CLASS_KEYS)
-        classes = _pair_classes(value_c) if found_c and value_c is not None else ()
+        n = _n(n_objects)
+        through = _part(gap_obj, _THROUGH_KEYS, lambda v: _pair(v, n), None)
+        named = _part(gap_obj, _NAMED_KEYS, lambda v: _named(v, n), ())
+        classes = _part(gap_obj, _PAIR_CLASS_KEYS, _pair_classes, ())
     except JudgeParseError as err:
         log.warning("gap query: %s; using no gaps", err)
         dflt.add("gaps")
