@@ -372,6 +372,10 @@ class CostGrid:
         escapable: (B, nx, ny) bool blocked cells that a depth obstacle alone blocks (not the
             map's score, the route memory or a keep-away zone): the ground a disc that starts
             on it may leave under the escape rule (`MPCConfig.escape_slack`). None: none.
+        zone_only: (B, nx, ny) bool blocked cells that a keep-away zone alone blocks
+            (`with_zones`: no obstacle, map hole or remembered block under them): a rotation
+            in place that nothing else refuses may sweep them (`TrainingFreePlanner`'s
+            rotation rule). None: none.
     """
 
     score: torch.Tensor
@@ -383,6 +387,7 @@ class CostGrid:
     gamma: float
     margin: torch.Tensor | None = None
     escapable: torch.Tensor | None = None
+    zone_only: torch.Tensor | None = None
 
     @property
     def known(self) -> torch.Tensor:
@@ -565,6 +570,7 @@ def with_memory(
         source=source[None],
         blocked=(grid.blocked[0] | block)[None],
         escapable=None if grid.escapable is None else grid.escapable & ~block[None],
+        zone_only=None if grid.zone_only is None else grid.zone_only & ~block[None],
     )
 
 
@@ -615,9 +621,11 @@ def with_zones(
             continue
         win = cells[lo_i[z] : hi_i[z], lo_j[z] : hi_j[z]]
         inside[lo_i[z] : hi_i[z], lo_j[z] : hi_j[z]] |= torch.linalg.norm(win - c[z], dim=-1) <= r[z]
+    only = inside & ~grid.blocked[0]
     return dataclasses.replace(
         grid,
         score=torch.where(inside, torch.zeros_like(grid.score[0]), grid.score[0])[None],
         blocked=(grid.blocked[0] | inside)[None],
         escapable=None if grid.escapable is None else grid.escapable & ~inside[None],
+        zone_only=(only if grid.zone_only is None else grid.zone_only[0] | only)[None],
     )

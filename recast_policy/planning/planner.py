@@ -207,6 +207,15 @@ def people_ahead(
     return bool(hit.any())
 
 
+def _sweep_blocked_beyond_zones(grid: CostGrid, sweep: torch.Tensor) -> bool:
+    """Whether a cell of the rotation `sweep` mask is blocked by more than a keep-away zone
+    (`CostGrid.zone_only`)."""
+    blocked = grid.blocked[0]
+    if grid.zone_only is not None:
+        blocked = blocked & ~grid.zone_only[0]
+    return bool(blocked[sweep].any())
+
+
 @functools.lru_cache(maxsize=8)
 def _near_masks(bev: BEVConfig, side_radius: float, sweep_radius: float) -> tuple[torch.Tensor, ...]:
     cells = bev_cell_centres(bev)
@@ -273,9 +282,19 @@ class TrainingFreePlanner:
         )
         self.mpc.reset_warm_start()
         if bool(grid.blocked[0][sweep].any()):
-            return self._back_off(grid) or Plan.stopped(
-                PlanStatus.STOP_INFEASIBLE, h, "rotation blocked: unsafe cells within the footprint sweep"
-            )
+            back = self._back_off(grid)
+            if back is not None:
+                return back
+            if not _sweep_blocked_beyond_zones(grid, sweep):
+                # Only a keep-away zone's cells lie in the sweep (the robot stands in its edge):
+                # turning keeps the centre where it is, whereas a stop here never ends (traced:
+                # 42 s frozen to the timeout, office 16 of offset 2). Turn, so the MPC can then
+                # drive out of the zone.
+                message = f"{message} (turning within a keep-away zone's edge)"
+            else:
+                return Plan.stopped(
+                    PlanStatus.STOP_INFEASIBLE, h, "rotation blocked: unsafe cells within the footprint sweep"
+                )
         cost = grid.cell_cost(c.unknown_cost)[0]
         bearing = math.atan2(float(goal[1]), float(goal[0]))
         s = rotation_direction(

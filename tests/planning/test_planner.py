@@ -12,6 +12,7 @@ from recast_policy.planning import (
     build_cost_grid,
     goal_in_view,
     rotation_direction,
+    with_zones,
 )
 from recast_policy.selection import StopReason
 
@@ -92,6 +93,26 @@ def test_blocked_rotation_stops():
         True  # behind the centre
     )
     plan = planner().plan(dataclasses.replace(grid, blocked=blocked), (-3.0, 1.0))
+    assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
+
+
+def test_a_robot_in_a_keep_away_zones_edge_turns_where_an_obstacle_would_stop_it():
+    """Only a keep-away zone's cells in the rotation sweep (the robot stands in the zone's
+    edge, a wall behind refuses the back-off): the robot turns toward the route, where the
+    same cells blocked by an obstacle stop it (office 16 of offset 2 stood 42 s so)."""
+    grid = current_grid(free)
+    wall = grid.blocked.clone()
+    wall[0][CELLS[..., 0] < -0.45] = True  # behind the back-off's reach, outside the sweep
+    grid = dataclasses.replace(grid, blocked=wall)
+    offsets = torch.tensor([[o, 0.0] for o in CFG.footprint_offsets])
+    zoned = with_zones(grid, torch.tensor([[-0.3, -0.5]]), torch.tensor([0.6]), footprint=offsets)
+    assert torch.equal(zoned.zone_only, zoned.blocked & ~grid.blocked)
+    sweep = torch.linalg.norm(CELLS, dim=-1) <= 0.2 + 0.5 * math.sqrt(2.0) * BEV.resolution
+    assert bool(zoned.zone_only[0][sweep].any())  # the zone reaches into the sweep
+    plan = planner().plan(zoned, (-3.0, 1.0))
+    assert plan.status == PlanStatus.ROTATE and plan.rotate == 1 and "keep-away zone" in plan.message
+    as_obstacle = dataclasses.replace(zoned, zone_only=None)
+    plan = planner().plan(as_obstacle, (-3.0, 1.0))
     assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
 
 
