@@ -282,17 +282,15 @@ class TrainingFreePlanner:
         )
         self.mpc.reset_warm_start()
         if bool(grid.blocked[0][sweep].any()):
-            back = self._back_off(grid)
-            if back is not None:
-                return back
             if not _sweep_blocked_beyond_zones(grid, sweep):
                 # Only a keep-away zone's cells lie in the sweep (the robot stands in its edge):
-                # turning keeps the centre where it is, whereas a stop here never ends (traced:
-                # 42 s frozen to the timeout, office 16 of offset 2). Turn, so the MPC can then
-                # drive out of the zone.
+                # turning keeps the centre where it is, and the zone's margin covers what the
+                # end discs swing in. A stop here never ended (office 16 of offset 2 stood 42 s
+                # to the timeout), and a back-off only brought the robot back to the same edge
+                # (outdoor 3 of offset 1: 27 s of backing off and creeping forward).
                 message = f"{message} (turning within a keep-away zone's edge)"
             else:
-                return Plan.stopped(
+                return self._back_off(grid) or Plan.stopped(
                     PlanStatus.STOP_INFEASIBLE, h, "rotation blocked: unsafe cells within the footprint sweep"
                 )
         cost = grid.cell_cost(c.unknown_cost)[0]

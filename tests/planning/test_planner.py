@@ -98,8 +98,8 @@ def test_blocked_rotation_stops():
 
 def test_a_robot_in_a_keep_away_zones_edge_turns_where_an_obstacle_would_stop_it():
     """Only a keep-away zone's cells in the rotation sweep (the robot stands in the zone's
-    edge, a wall behind refuses the back-off): the robot turns toward the route, where the
-    same cells blocked by an obstacle stop it (office 16 of offset 2 stood 42 s so)."""
+    edge): the robot turns toward the route, where the same cells blocked by an obstacle stop
+    it, a wall behind refusing the back-off (office 16 of offset 2 stood 42 s so)."""
     grid = current_grid(free)
     wall = grid.blocked.clone()
     wall[0][CELLS[..., 0] < -0.45] = True  # behind the back-off's reach, outside the sweep
