@@ -284,9 +284,11 @@ class TrainingFreePlanner:
         if bool(grid.blocked[0][sweep].any()):
             if not _sweep_blocked_beyond_zones(grid, sweep):
                 # Only a keep-away zone's cells lie in the sweep (the robot stands in its edge):
-                # turning keeps the centre where it is, and the zone's margin covers what the
-                # end discs swing in. A stop here never ended (office 16 of offset 2 stood 42 s
-                # to the timeout), and a back-off only brought the robot back to the same edge
+                # turn. The centre stays where it is; the end discs swing at most 0.2 m, which
+                # the zone's 0.1 m margin mostly absorbs, and the turn goes to the cheaper side
+                # (away from the zone's blocked cells) unless the aim clearly lies the other
+                # way. A stop here never ended (office 16 of offset 2 stood 42 s to the
+                # timeout), and a back-off only brought the robot back to the same edge
                 # (outdoor 3 of offset 1: 27 s of backing off and creeping forward).
                 message = f"{message} (turning within a keep-away zone's edge)"
             else:
