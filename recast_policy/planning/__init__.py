@@ -37,9 +37,11 @@ from recast_policy.planning.grid import (
     merge_maps,
     select_memory,
     transport_grid,
+    with_ground_memory,
     with_memory,
     with_zones,
 )
+from recast_policy.planning.ground_memory import GroundMemory
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner
 from recast_policy.planning.planner import (
     Plan,
@@ -56,6 +58,7 @@ from recast_policy.planning.watchdog import Watchdog, WatchdogResult
 __all__ = [
     "CostGrid",
     "GridSource",
+    "GroundMemory",
     "MPCConfig",
     "MPCSolution",
     "MPPIPlanner",
@@ -84,6 +87,7 @@ __all__ = [
     "select_memory",
     "transport_grid",
     "unicycle_rollout",
+    "with_ground_memory",
     "with_memory",
     "with_zones",
 ]

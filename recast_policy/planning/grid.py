@@ -53,6 +53,7 @@ __all__ = [
     "merge_maps",
     "select_memory",
     "transport_grid",
+    "with_ground_memory",
     "with_memory",
     "with_zones",
 ]
@@ -567,6 +568,36 @@ def with_memory(
     return dataclasses.replace(
         grid,
         score=new_score[None],
+        source=source[None],
+        blocked=(grid.blocked[0] | block)[None],
+        escapable=None if grid.escapable is None else grid.escapable & ~block[None],
+        zone_only=None if grid.zone_only is None else grid.zone_only & ~block[None],
+    )
+
+
+def with_ground_memory(
+    grid: CostGrid, forbidden: torch.Tensor, *, keep_clear: torch.Tensor | None = None
+) -> CostGrid:
+    """Block the cells `GroundMemory.body_mask` remembers as judged-forbidden ground, (nx, ny)
+    bool, wherever the current map does not cover them (a carried pivot cell or an unknown
+    one; what the current frame sees always wins). `keep_clear` (nx, ny) bool: cells never
+    blocked this way (the robot's own footprint, so a robot standing on remembered ground is
+    not walled in). Blocked cells score 0; unknown ones become MEMORY cells."""
+    bev = grid.bev
+    check_shape(forbidden, "forbidden", 2, (bev.nx, bev.ny))
+    block = forbidden.to(torch.bool) & (grid.source[0] != int(GridSource.CURRENT))
+    if keep_clear is not None:
+        block &= ~keep_clear.to(torch.bool)
+    if not bool(block.any()):
+        return grid
+    unknown = grid.source[0] == int(GridSource.UNKNOWN)
+    source = torch.where(
+        block & unknown, torch.tensor(int(GridSource.MEMORY), dtype=torch.uint8), grid.source[0]
+    )
+    score = torch.where(block, torch.zeros_like(grid.score[0]), grid.score[0])
+    return dataclasses.replace(
+        grid,
+        score=score[None],
         source=source[None],
         blocked=(grid.blocked[0] | block)[None],
         escapable=None if grid.escapable is None else grid.escapable & ~block[None],

@@ -43,6 +43,7 @@ from recast_policy.judge.convert import ACMapInputs, to_acmap_inputs
 from recast_policy.perception import Detection, Frame
 from recast_policy.planning import (
     CostGrid,
+    GroundMemory,
     MPCConfig,
     Plan,
     PlanStatus,
@@ -58,6 +59,7 @@ from recast_policy.planning import (
     depth_obstacles,
     lift_depth_strided,
     select_memory,
+    with_ground_memory,
     with_memory,
     with_zones,
 )
@@ -247,6 +249,11 @@ class NavigatorConfig:
     unnamed_mass: float = 0.5
     """A ground cell is unnamed (`unnamed_ground`) where the pivot's categories' P_c, summed and
     resampled to the cell as BEV(.) does, are below this."""
+    ground_memory_s: float | None = 10.0
+    """Seconds judged-forbidden ground stays blocked in the MPC grid after it leaves the current
+    view (`recast_policy.planning.ground_memory`, a named addition: the paper's current-frame
+    refresh holds only what the current frame sees). None: off, the grid falls back to the
+    carried pivot map or unknown ground there."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -536,6 +543,8 @@ class RecastMPCNavigator:
         route = self.cfg.route
         self.memory = RouteMemory(route, self.cfg.acmap.bev) if route is not None and route.enabled else None
         self.tracker = PersonTracker(self.cfg.people) if self.cfg.people is not None else None
+        gm = self.cfg.ground_memory_s
+        self.ground_memory = GroundMemory(self.cfg.acmap.bev, max_age=gm) if gm is not None else None
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
@@ -546,6 +555,8 @@ class RecastMPCNavigator:
             self.memory.reset()
         if self.tracker is not None:
             self.tracker.reset()
+        if self.ground_memory is not None:
+            self.ground_memory.reset()
         self._people: np.ndarray = np.zeros((0, 2))
         self._detections: list[Detection] = []
         self._stall = 0
@@ -848,8 +859,10 @@ class RecastMPCNavigator:
         obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted)
         ground = depth_ground(depth, cfg.acmap, cfg.mpc, lifted=lifted)[0]
         coverage = cur.coverage
-        if cfg.unnamed_ground != "blocked":
+        named = None
+        if cfg.unnamed_ground != "blocked" or self.ground_memory is not None:
             named, _ = rasterize_ground(self._named_mass, cfg.acmap.camera, cfg.acmap.bev)
+        if cfg.unnamed_ground != "blocked":
             unnamed = ground & (named[0] < cfg.unnamed_mass)  # outside the coverage, named is 0
             ground = ground & ~unnamed
             if cfg.unnamed_ground == "unknown":
@@ -867,6 +880,8 @@ class RecastMPCNavigator:
             preference_pv=pv.preference if cfg.carry_preferences else None,
             margin_exclude=self._near_objects(pv, pose_now) if cfg.mpc.semantic_margin > 0 else None,
         )
+        if self.ground_memory is not None and named is not None:
+            grid = self._ground_memory(grid, cur, named[0], obstacles[0], pose_now, now)
         if cfg.keep_away_memory and self._zones:
             offsets = torch.tensor([[o, 0.0] for o in cfg.mpc.footprint_offsets])
             grid = with_zones(grid, *self._zones_body(pose_now), footprint=offsets)
@@ -1224,6 +1239,26 @@ class RecastMPCNavigator:
             obstacles=depth_obstacles(depth, cfg.acmap, cfg.mpc),
             preference=pref,
         )
+
+    def _ground_memory(
+        self,
+        grid: CostGrid,
+        cur: FrameMaps,
+        named: torch.Tensor,
+        obstacles: torch.Tensor,
+        pose: np.ndarray,
+        now: float,
+    ) -> CostGrid:
+        """Record the ground this current frame judged forbidden (covered, named by the pivot's
+        categories, BEV(M^T) below the current cells' hard threshold, no depth obstacle) or
+        traversable in the ground memory, and block what it remembers outside the view."""
+        cfg = self.cfg
+        assert self.ground_memory is not None
+        terrain, _ = rasterize_ground(cur.terrain[:1], cfg.acmap.camera, cfg.acmap.bev)
+        thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold
+        judged = cur.coverage & (named >= cfg.unnamed_mass) & ~obstacles
+        mask = self.ground_memory.update(pose, judged & (terrain[0] < thr), judged, now)
+        return with_ground_memory(grid, mask, keep_clear=_footprint_zone(cfg))
 
     def _remembered_surfaces(self, inputs: ACMapInputs) -> ACMapInputs:
         """`inputs` with every surface label an earlier answer named and this one did not
