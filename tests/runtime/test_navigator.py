@@ -123,6 +123,43 @@ def test_forbidden_terrain_across_the_whole_way_makes_it_stop_short():
     assert not info["success"]
 
 
+@pytest.mark.parametrize("memory", [10.0, None])
+def test_forbidden_ground_beside_the_robot_stays_blocked_after_it_leaves_the_view(memory):
+    """A forbidden patch the robot drives past: once it lies beside the robot (outside the
+    camera's view, and outside the newest pivot's), the ground memory keeps its cells blocked;
+    without it the grid forgets them."""
+    from recast_policy.planning import GridSource
+
+    grass = TerrainPatch("grass", 2.5, -1.1, 1.2, 0.8, color=(0.1, 0.6, 0.1, 1))
+    ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor(terrain=(grass,), instruction=ins)})
+    nav = navigator(config=NavigatorConfig(ground_memory_s=memory))
+    cells = bev_cell_centres(nav.cfg.acmap.bev).numpy()
+    shares, poses = [], []
+    for k in range(70):
+        o, i = only_whitelisted(obs, info)
+        obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
+        poses.append((env.state.x, env.state.y))
+        x, y, yaw = nav._decide_pose
+        if k % 5 != 4 or not 2.7 <= x <= 4.2:
+            continue
+        c, s = math.cos(yaw), math.sin(yaw)
+        wx, wy = x + c * cells[..., 0] - s * cells[..., 1], y + s * cells[..., 0] + c * cells[..., 1]
+        on = (np.abs(wx - 2.5) < 0.55) & (np.abs(wy + 1.1) < 0.35)  # the patch, less one cell
+        grid = nav.record.grid
+        assert not bool((grid.source[0].numpy()[on] == int(GridSource.CURRENT)).any())  # out of view
+        shares.append(float(grid.blocked[0].numpy()[on].mean()))
+    env.close()
+    assert len(shares) >= 2
+    if memory is None:
+        assert max(shares) < 0.1
+    else:
+        assert min(shares) > 0.9
+    p = np.array(poses)
+    assert not bool(((np.abs(p[:, 0] - 2.5) < 0.6) & (np.abs(p[:, 1] + 1.1) < 0.4)).any())
+
+
 @pytest.mark.parametrize(
     "mutate",
     [
