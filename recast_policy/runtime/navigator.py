@@ -254,6 +254,17 @@ class NavigatorConfig:
     view (`recast_policy.planning.ground_memory`, a named addition: the paper's current-frame
     refresh holds only what the current frame sees). None: off, the grid falls back to the
     carried pivot map or unknown ground there."""
+    ground_memory_score: float = 0.15
+    """The ground memory records a judged cell as forbidden when at least half of its P_c mass
+    lies on surfaces whose verdict (the pivot's score) is below this: the surfaces the judge
+    forbids (an instruction's forbidden surface scores 0, water 0, a flower bed or an oil spill
+    0.1, each with the judge's noise), not those it only dislikes. The first version recorded
+    every cell with BEV(M^T) below the current cells' hard threshold (tau 0.35); measured on
+    dynanav85 offsets 0-2 (session 24) it mended every forbidden-terrain violation of offset 0
+    (compliance 92.2 against 87.5) but gave SR 70.6 / 71.8 / 68.2 against 71.8 / 72.9 / 70.6,
+    the losses mostly in outdoor and preferred-terrain episodes, where a noisy grass verdict
+    (0.5, noise sigma 0.1) or a preferred surface's others (x 0.3) fall below tau and were
+    remembered as forbidden for `ground_memory_s`."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -484,6 +495,14 @@ class NavigatorConfig:
             raise ValueError(f"route_hold must be a finite number of seconds >= 0, got {self.route_hold}")
         if not (math.isfinite(self.yield_creep) and self.yield_creep >= 0.0):
             raise ValueError(f"yield_creep must be a finite speed >= 0 m/s, got {self.yield_creep}")
+        if self.ground_memory_s is not None and not (
+            math.isfinite(self.ground_memory_s) and self.ground_memory_s > 0.0
+        ):
+            raise ValueError(
+                f"ground_memory_s must be None or a finite number of seconds > 0, got {self.ground_memory_s}"
+            )
+        if not 0.0 <= self.ground_memory_score <= 1.0:
+            raise ValueError(f"ground_memory_score must be in [0, 1], got {self.ground_memory_score}")
         if self.yield_hole_radius is not None and not (
             math.isfinite(self.yield_hole_radius) and self.yield_hole_radius >= 0.0
         ):
@@ -580,6 +599,8 @@ class RecastMPCNavigator:
         """normalised label -> (label, score) of the newest answer naming it (`surface_memory`)."""
         self._named_mass = torch.zeros(0)
         """(1, H, W) the current frame's P_c summed over the pivot's categories (`unnamed_ground`)."""
+        self._forbidden_mass = torch.zeros(0)
+        """(1, H, W) the same over the surfaces the judge forbids (`ground_memory_score`)."""
         self._pooled_query: int | None = None
         self._pooled_answer: JudgeAnswer | None = None
         self._standing: dict[str, tuple[float, float]] = {}
@@ -1250,14 +1271,14 @@ class RecastMPCNavigator:
         now: float,
     ) -> CostGrid:
         """Record the ground this current frame judged forbidden (covered, named by the pivot's
-        categories, BEV(M^T) below the current cells' hard threshold, no depth obstacle) or
+        categories, at least half of its P_c mass on surfaces whose verdict is below
+        `ground_memory_score`, no depth obstacle) or
         traversable in the ground memory, and block what it remembers outside the view."""
         cfg = self.cfg
         assert self.ground_memory is not None
-        terrain, _ = rasterize_ground(cur.terrain[:1], cfg.acmap.camera, cfg.acmap.bev)
-        thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold
+        forbidden, _ = rasterize_ground(self._forbidden_mass, cfg.acmap.camera, cfg.acmap.bev)
         judged = cur.coverage & (named >= cfg.unnamed_mass) & ~obstacles
-        mask = self.ground_memory.update(pose, judged & (terrain[0] < thr), judged, now)
+        mask = self.ground_memory.update(pose, judged & (forbidden[0] >= 0.5), judged, now)
         return with_ground_memory(grid, mask, keep_clear=_footprint_zone(cfg))
 
     def _remembered_surfaces(self, inputs: ACMapInputs) -> ACMapInputs:
@@ -1439,6 +1460,9 @@ class RecastMPCNavigator:
         ).reshape(-1, 2)
         probs = self._probs(frame, pv.labels)
         self._named_mass = probs.sum(1).clamp(0.0, 1.0)
+        if self.ground_memory is not None:  # the P_c mass of the surfaces the judge forbids
+            low = (pv.label_scores.reshape(-1) < cfg.ground_memory_score).to(probs.dtype)
+            self._forbidden_mass = (probs * low[None, :, None, None]).sum(1).clamp(0.0, 1.0)
         return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
 
     def _near_objects(self, pv: PivotMaps, pose: np.ndarray) -> torch.Tensor:
