@@ -254,17 +254,26 @@ class NavigatorConfig:
     view (`recast_policy.planning.ground_memory`, a named addition: the paper's current-frame
     refresh holds only what the current frame sees). None: off, the grid falls back to the
     carried pivot map or unknown ground there."""
-    ground_memory_score: float = 0.15
-    """The ground memory records a judged cell as forbidden when at least half of its P_c mass
-    lies on surfaces whose verdict (the pivot's score) is below this: the surfaces the judge
-    forbids (an instruction's forbidden surface scores 0, water 0, a flower bed or an oil spill
-    0.1, each with the judge's noise), not those it only dislikes. The first version recorded
-    every cell with BEV(M^T) below the current cells' hard threshold (tau 0.35); measured on
+    ground_memory_score: float = 0.25
+    ground_memory_mass: float = 0.25
+    """The ground memory records a judged cell as forbidden when the current map blocks it
+    (BEV(M^T) below the current cells' hard threshold) and at least `ground_memory_mass` of its
+    P_c mass lies on surfaces whose verdict (the pivot's score) is below `ground_memory_score`:
+    the surfaces the judge forbids (an instruction's forbidden surface scores 0, water 0, a
+    flower bed or an oil spill 0.1, each with the judge's noise: the oracle's sigma is 0.1, so
+    0.25 is 2.5 sigma above a forbidden surface and below grass, 0.5), not those it only
+    dislikes. Under "stay on X" the others' scores are multiplied by 0.3, so grass (0.15) counts
+    as forbidden there, as the current map's tau already treats it. At 0.15 a flower bed judged
+    0.18 in one answer (outdoor 2 of offset 0) was not recorded, and the robot crossed its edge.
+    The first version recorded every cell with BEV(M^T) below the hard threshold (tau 0.35); measured on
     dynanav85 offsets 0-2 (session 24) it mended every forbidden-terrain violation of offset 0
     (compliance 92.2 against 87.5) but gave SR 70.6 / 71.8 / 68.2 against 71.8 / 72.9 / 70.6,
     the losses mostly in outdoor and preferred-terrain episodes, where a noisy grass verdict
     (0.5, noise sigma 0.1) or a preferred surface's others (x 0.3) fall below tau and were
-    remembered as forbidden for `ground_memory_s`."""
+    remembered as forbidden for `ground_memory_s`. Recording by the surfaces' verdicts alone (at
+    least half the mass below `ground_memory_score`, without the M^T test) gave offset 0 SR 69.4,
+    compliance 90.6, and missed the rug's corner in office 10 (its edge cells hold less than half
+    rug mass, yet M^T below tau)."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -501,8 +510,11 @@ class NavigatorConfig:
             raise ValueError(
                 f"ground_memory_s must be None or a finite number of seconds > 0, got {self.ground_memory_s}"
             )
-        if not 0.0 <= self.ground_memory_score <= 1.0:
-            raise ValueError(f"ground_memory_score must be in [0, 1], got {self.ground_memory_score}")
+        if not (0.0 <= self.ground_memory_score <= 1.0 and 0.0 < self.ground_memory_mass <= 1.0):
+            raise ValueError(
+                "ground_memory_score must be in [0, 1] and ground_memory_mass in (0, 1], got "
+                f"{self.ground_memory_score}, {self.ground_memory_mass}"
+            )
         if self.yield_hole_radius is not None and not (
             math.isfinite(self.yield_hole_radius) and self.yield_hole_radius >= 0.0
         ):
@@ -1271,14 +1283,19 @@ class RecastMPCNavigator:
         now: float,
     ) -> CostGrid:
         """Record the ground this current frame judged forbidden (covered, named by the pivot's
-        categories, at least half of its P_c mass on surfaces whose verdict is below
-        `ground_memory_score`, no depth obstacle) or
+        categories, no depth obstacle, BEV(M^T) below the current cells' hard threshold and at
+        least `ground_memory_mass` of its P_c mass on surfaces whose verdict is below
+        `ground_memory_score`) or
         traversable in the ground memory, and block what it remembers outside the view."""
         cfg = self.cfg
         assert self.ground_memory is not None
-        forbidden, _ = rasterize_ground(self._forbidden_mass, cfg.acmap.camera, cfg.acmap.bev)
+        camera, bev = cfg.acmap.camera, cfg.acmap.bev
+        terrain, _ = rasterize_ground(cur.terrain[:1], camera, bev)
+        mass, _ = rasterize_ground(self._forbidden_mass, camera, bev)
+        thr = cfg.acmap.selection.tau if cfg.mpc.hard_threshold is None else cfg.mpc.hard_threshold
         judged = cur.coverage & (named >= cfg.unnamed_mass) & ~obstacles
-        mask = self.ground_memory.update(pose, judged & (forbidden[0] >= 0.5), judged, now)
+        forbidden = judged & (terrain[0] < thr) & (mass[0] >= cfg.ground_memory_mass)
+        mask = self.ground_memory.update(pose, forbidden, judged, now)
         return with_ground_memory(grid, mask, keep_clear=_footprint_zone(cfg))
 
     def _remembered_surfaces(self, inputs: ACMapInputs) -> ACMapInputs:
