@@ -564,10 +564,15 @@ def with_memory(
         free | block, torch.tensor(int(GridSource.MEMORY), dtype=torch.uint8), grid.source[0]
     )
     new_score = torch.where(free, score.to(torch.float32).clamp(0.0, 1.0), grid.score[0])
-    new_score = torch.where(block, torch.zeros_like(new_score), new_score)
+    return _with_blocks(grid, new_score, source, block)
+
+
+def _with_blocks(grid: CostGrid, score: torch.Tensor, source: torch.Tensor, block: torch.Tensor) -> CostGrid:
+    """`grid` with (nx, ny) `score` and `source`, and the (nx, ny) bool cells `block` blocked
+    (score 0), neither escapable nor zone-only any more."""
     return dataclasses.replace(
         grid,
-        score=new_score[None],
+        score=torch.where(block, torch.zeros_like(score), score)[None],
         source=source[None],
         blocked=(grid.blocked[0] | block)[None],
         escapable=None if grid.escapable is None else grid.escapable & ~block[None],
@@ -594,15 +599,7 @@ def with_ground_memory(
     source = torch.where(
         block & unknown, torch.tensor(int(GridSource.MEMORY), dtype=torch.uint8), grid.source[0]
     )
-    score = torch.where(block, torch.zeros_like(grid.score[0]), grid.score[0])
-    return dataclasses.replace(
-        grid,
-        score=score[None],
-        source=source[None],
-        blocked=(grid.blocked[0] | block)[None],
-        escapable=None if grid.escapable is None else grid.escapable & ~block[None],
-        zone_only=None if grid.zone_only is None else grid.zone_only & ~block[None],
-    )
+    return _with_blocks(grid, grid.score[0], source, block)
 
 
 def with_zones(
