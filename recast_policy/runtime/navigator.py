@@ -253,8 +253,16 @@ class NavigatorConfig:
     """Seconds judged-forbidden ground stays blocked in the MPC grid after it leaves the current
     view (`recast_policy.planning.ground_memory`, a named addition: the paper's current-frame
     refresh holds only what the current frame sees). None: off, the grid falls back to the
-    carried pivot map or unknown ground there."""
+    carried pivot map or unknown ground there. Measured on dynanav85 offsets 0-3 (session 24,
+    against session 23's defaults, `docs/results/dynanav85_epyc*/mpc_session23.*`), SR /
+    compliance: 71.8 / 92.2, 75.3 / 93.8, 69.4 / 93.8, 68.2 / 92.2 against 71.8 / 87.5,
+    72.9 / 93.8, 70.6 / 93.8, 68.2 / 93.8: the three forbidden-terrain violations of offset 0
+    mended (office 10's rug corner in the blind zone, outdoor 2's flower bed edge that fell back
+    to the pivot's carried score, hospital 6's wet floor); hospital 6, which had reached the goal
+    only by cutting across the wet floor, now fails within the limits."""
     ground_memory_score: float = 0.25
+    """A surface whose verdict (the pivot's score) is below this counts as forbidden for the
+    ground memory (`ground_memory_mass`)."""
     ground_memory_mass: float = 0.25
     """The ground memory records a judged cell as forbidden when the current map blocks it
     (BEV(M^T) below the current cells' hard threshold) and at least `ground_memory_mass` of its
@@ -1282,11 +1290,11 @@ class RecastMPCNavigator:
         pose: np.ndarray,
         now: float,
     ) -> CostGrid:
-        """Record the ground this current frame judged forbidden (covered, named by the pivot's
-        categories, no depth obstacle, BEV(M^T) below the current cells' hard threshold and at
-        least `ground_memory_mass` of its P_c mass on surfaces whose verdict is below
-        `ground_memory_score`) or
-        traversable in the ground memory, and block what it remembers outside the view."""
+        """Record in the ground memory what this current frame judged (covered, named by the
+        pivot's categories, no depth obstacle): forbidden where BEV(M^T) is below the current
+        cells' hard threshold and at least `ground_memory_mass` of the P_c mass lies on surfaces
+        judged below `ground_memory_score`, traversable elsewhere; block what it remembers
+        outside the view."""
         cfg = self.cfg
         assert self.ground_memory is not None
         camera, bev = cfg.acmap.camera, cfg.acmap.bev
