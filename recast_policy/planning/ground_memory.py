@@ -17,8 +17,10 @@ the view just before the robot's centre reaches it. Traced on dynanav85 (session
 `GroundMemory` records, in a world grid at the BEV resolution anchored at the first pose, the
 time each cell was last *judged* forbidden by a current frame: covered, named by the pivot's
 categories (so not the unnamed ground Eq. (1) also scores 0, which the runtime keeps out of
-every memory), with BEV(M^T) below tau and no depth obstacle. A later current frame that
-judges the cell traversable clears it. `body_mask` returns the cells remembered forbidden
+every memory), with no depth obstacle, BEV(M^T) below tau and a share of its P_c mass on
+surfaces the judge forbids (the runtime decides which cells: `RecastMPCNavigator._ground_memory`,
+`NavigatorConfig.ground_memory_score`). A later current frame that judges the cell
+traversable clears it. `body_mask` returns the cells remembered forbidden
 within `max_age` seconds, in the current body frame; `grid.with_ground_memory` blocks them
 where the current frame does not cover the ground (what the camera sees now always wins).
 Only the terrain map M^T is remembered: M^C's holes (people, objects) move or have their own
