@@ -66,7 +66,7 @@ from recast_policy.planning import (
 from recast_policy.planning.guard import GuardConfig, GuardResult, guard_command
 from recast_policy.planning.planner import people_ahead
 from recast_policy.planning.route import BLOCKED, body_to_world
-from recast_policy.runtime.people import PersonTracker, TrackerConfig
+from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
 from recast_policy.runtime.scheduler import JudgeScheduler, TickState
 
 __all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord", "pool_surface_verdicts"]
@@ -326,6 +326,12 @@ class NavigatorConfig:
     (session 18): SR 33 of 60 against 35 without, compliant 60 of 60 either way, episodes
     with a collision 47 against 50; at 0.5, SR 34 and compliant 59 (a forklift passed at
     1.20 m of 1.2)."""
+    person_depth: float = 0.25
+    """Metres a tracked person's centre lies beyond their detection's ground point, along the
+    camera's ray (`runtime.people.person_centres`; a named correction: the box's bottom row
+    meets the ground at the person's near side, one body radius, `MPCConfig.person_radius`,
+    short of the centre every people rule assumes). 0: the raw ground points, as before
+    session 25. M^C holes stay at the ground points, as the paper draws them."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
@@ -502,6 +508,8 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if not (math.isfinite(self.person_depth) and 0.0 <= self.person_depth <= 1.0):
+            raise ValueError(f"person_depth must be in [0, 1] m, got {self.person_depth}")
         if not 0.0 < self.unnamed_mass <= 1.0:
             raise ValueError(f"unnamed_mass must be in (0, 1], got {self.unnamed_mass}")
         if self.unnamed_ground not in UNNAMED_GROUND:
@@ -597,6 +605,7 @@ class RecastMPCNavigator:
         if self.ground_memory is not None:
             self.ground_memory.reset()
         self._people: np.ndarray = np.zeros((0, 2))
+        self._people_ground: np.ndarray = np.zeros((0, 2))
         self._detections: list[Detection] = []
         self._stall = 0
         self._decide_pose: np.ndarray | None = None
@@ -694,7 +703,10 @@ class RecastMPCNavigator:
     def _track(self, frame: Frame) -> None:
         """Between decisions: this frame's person detections into the tracker."""
         pts = [d.ground_xy for d in self.detector.detect(frame, ["person"]) if d.ground_xy is not None]
-        world = body_to_world(np.asarray(frame.pose, float), np.array(pts, float).reshape(-1, 2))
+        centres = person_centres(
+            np.array(pts, float).reshape(-1, 2), self.cfg.acmap.camera.mount_x, self.cfg.person_depth
+        )
+        world = body_to_world(np.asarray(frame.pose, float), centres)
         self.tracker.update(world, frame.step * self.cfg.env_dt)
 
     def _measure_velocity(self, frame: Frame) -> None:
@@ -1062,7 +1074,7 @@ class RecastMPCNavigator:
             observed,
             blocked,
             cost,
-            self._people,
+            self._people_ground,
             semantic=ground & (score_cur < thr),
             obstacles=obstacles,
         )
@@ -1470,19 +1482,18 @@ class RecastMPCNavigator:
         objects = self._holes(to_object_set(redet.detections, scores, obstacle, radius), people)
         if cfg.keep_away_memory:
             self._remember_zones(redet.detections, objects, np.asarray(frame.pose, float), frame)
-        near = [
-            d.ground_xy
-            for d in redet.detections
-            if d.label == "person" and d.ground_xy is not None and d.ground_xy[0] > 0
-        ]
-        close = any(
-            math.hypot(*g) < cfg.person_slow_distance and abs(math.atan2(g[1], g[0])) < math.radians(60)
-            for g in near
-        )
-        self.person_scale = cfg.person_slow_factor if close else 1.0
-        self._people = np.array(
+        ground = np.array(
             [d.ground_xy for d in redet.detections if d.label == "person" and d.ground_xy is not None], float
         ).reshape(-1, 2)
+        self._people_ground = ground  # the route memory's person clearance reads ground points
+        self._people = person_centres(ground, cfg.acmap.camera.mount_x, cfg.person_depth)
+        close = any(
+            g[0] > 0
+            and math.hypot(*g) < cfg.person_slow_distance
+            and abs(math.atan2(g[1], g[0])) < math.radians(60)
+            for g in self._people
+        )
+        self.person_scale = cfg.person_slow_factor if close else 1.0
         probs = self._probs(frame, pv.labels)
         self._named_mass = probs.sum(1).clamp(0.0, 1.0)
         if self.ground_memory is not None:  # the P_c mass of the surfaces the judge forbids

@@ -23,7 +23,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PersonTracker", "TrackerConfig"]
+__all__ = ["PersonTracker", "TrackerConfig", "person_centres"]
+
+
+def person_centres(ground_xy: np.ndarray, camera_x: float, depth: float) -> np.ndarray:
+    """Body-frame centres (P, 2) of people from their detections' ground points (P, 2).
+
+    A detection box's bottom row meets the ground at the person's near side, so its ground point
+    (`grounding.geometry.box_ground_points`) lies about one body radius short of the person's
+    centre along the camera's horizontal ray. Every people rule reads a track as the person's
+    centre (the MPC's gap is the distance minus both radii), so each point is pushed `depth`
+    metres on along the ray from the camera at body (camera_x, 0). Measured on dynanav85 (office
+    12 of offset 2, 24 tracks of people 0.9-1.7 m ahead against the simulator's truth): the raw
+    ground points lay 0.23-0.26 m nearer than the people's centres.
+
+    Args:
+        ground_xy: (P, 2) body-frame ground points (x forward, y left), metres; non-finite rows
+            are passed through.
+        camera_x: the camera's forward offset from the body origin, metres.
+        depth: metres to push each point on (>= 0; 0 returns the points unchanged).
+
+    Raises:
+        ValueError: a shape other than (P, 2), or a negative or non-finite `depth`.
+    """
+    g = np.asarray(ground_xy, float)
+    if g.ndim != 2 or g.shape[1] != 2:
+        raise ValueError(f"ground_xy must be (P, 2), got shape {g.shape}")
+    if not (math.isfinite(depth) and depth >= 0.0):
+        raise ValueError(f"depth must be a finite distance >= 0 m, got {depth}")
+    ray = g - np.array([camera_x, 0.0])
+    n = np.linalg.norm(ray, axis=1, keepdims=True)
+    return np.where(n > 1e-9, g + depth * ray / np.maximum(n, 1e-9), g)
 
 
 @dataclass(frozen=True)

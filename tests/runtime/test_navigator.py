@@ -886,3 +886,35 @@ def test_an_open_floor_leaves_no_false_walls_in_the_route_memory(mode):
     *_, nav = run(open_floor(start=(0.0, 0.0, math.pi / 2)), 60, nav)
     walls = int((nav.memory.state == BLOCKED).sum())
     assert (walls == 0) == (mode == "route"), walls
+
+
+@pytest.mark.parametrize("depth", [0.25, 0.0])
+def test_a_tracked_person_lies_at_their_centre_not_at_their_near_side(depth):
+    """A person 1.5 m ahead, stepping slowly sideways (side-on to the camera): the detection's
+    ground point lies on their near side, a body radius short of their centre. With
+    `person_depth` (the default 0.25 m) every track's range from the robot is within 0.1 m of
+    the centre's; without it, 0.15 m or more short."""
+    from envs.layout import Pedestrian
+
+    person = Pedestrian(((1.5, -0.3), (1.5, 0.3)), 0.05, ignores_robot=True, loop=False)
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor(goal=(8.0, 3.0), pedestrians=(person,))})
+    nav = navigator(config=NavigatorConfig(person_depth=depth))
+    errors = []
+    for _ in range(25):  # the robot holds still until the first answer, then turns toward the goal
+        obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+        robot = np.array([env.state.x, env.state.y])
+        truth = float(np.linalg.norm(env.crowd.pos[0] - robot))
+        seen = [tr for tr in nav.tracker.tracks if tr.unseen == 0]
+        errors += [float(np.linalg.norm(tr.pos - robot)) - truth for tr in seen]
+    env.close()
+    assert len(errors) >= 5, "the person must be tracked at several decisions"
+    errors = np.array(errors)
+    if depth > 0:
+        assert depth == NavigatorConfig().person_depth
+        assert np.abs(errors).max() < 0.1, errors
+    else:
+        assert errors.max() < -0.15, errors
+    for bad in (-0.1, 1.5, math.nan):
+        with pytest.raises(ValueError, match="person_depth"):
+            NavigatorConfig(person_depth=bad)

@@ -5,10 +5,12 @@ import math
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from recast_policy.acmap import ACMapConfig, ground_coverage
 from recast_policy.planning import MPCConfig, MPPIPlanner, build_cost_grid
-from recast_policy.runtime.people import PersonTracker, TrackerConfig
+from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
 
 ACM = ACMapConfig.preset("sim")
 CFG = MPCConfig()
@@ -110,3 +112,40 @@ def test_people_input_is_checked():
         MPPIPlanner(CFG).solve(grid, (5.0, 0.0), people=np.array([[1.0, np.nan, 0.0, 0.0]]))
     sol = MPPIPlanner(CFG).solve(grid, (5.0, 0.0), people=np.zeros((0, 4)))
     assert sol.feasible and sol.terms["people"] == 0.0
+
+
+def test_person_centres_push_ground_points_on_along_the_camera_ray():
+    g = np.array([[2.3, 0.0], [1.3, 1.0], [0.3, 0.0], [np.nan, 1.0]])
+    out = person_centres(g, camera_x=0.3, depth=0.25)
+    np.testing.assert_allclose(out[0], [2.55, 0.0])  # straight ahead: 0.25 m farther
+    ray = g[1] - [0.3, 0.0]
+    np.testing.assert_allclose(out[1], g[1] + 0.25 * ray / np.linalg.norm(ray))
+    np.testing.assert_allclose(out[2], g[2])  # at the camera: no direction, unchanged
+    assert np.isnan(out[3]).any()
+    np.testing.assert_allclose(person_centres(g[:3], 0.3, 0.0), g[:3])
+    assert person_centres(np.zeros((0, 2)), 0.3, 0.25).shape == (0, 2)
+
+
+@given(
+    st.lists(st.tuples(st.floats(-8, 8), st.floats(-8, 8)), min_size=1, max_size=8),
+    st.floats(0.0, 1.0),
+    st.floats(-0.5, 0.5),
+)
+@settings(max_examples=60, deadline=None)
+def test_person_centres_keep_the_bearing_and_add_the_depth(points, depth, camera_x):
+    g = np.array(points, float)
+    out = person_centres(g, camera_x, depth)
+    cam = np.array([camera_x, 0.0])
+    r0, r1 = np.linalg.norm(g - cam, axis=1), np.linalg.norm(out - cam, axis=1)
+    far = r0 > 1e-6
+    np.testing.assert_allclose(r1[far], r0[far] + depth, atol=1e-9)
+    cross = (g - cam)[:, 0] * (out - cam)[:, 1] - (g - cam)[:, 1] * (out - cam)[:, 0]
+    np.testing.assert_allclose(cross[far], 0.0, atol=1e-6)  # same ray
+
+
+def test_person_centres_input_is_checked():
+    with pytest.raises(ValueError, match="ground_xy"):
+        person_centres(np.zeros((3, 3)), 0.3, 0.25)
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="depth"):
+            person_centres(np.zeros((1, 2)), 0.3, bad)
