@@ -326,12 +326,17 @@ class NavigatorConfig:
     (session 18): SR 33 of 60 against 35 without, compliant 60 of 60 either way, episodes
     with a collision 47 against 50; at 0.5, SR 34 and compliant 59 (a forklift passed at
     1.20 m of 1.2)."""
-    person_depth: float = 0.25
+    person_depth: float = 0.0
     """Metres a tracked person's centre lies beyond their detection's ground point, along the
-    camera's ray (`runtime.people.person_centres`; a named correction: the box's bottom row
-    meets the ground at the person's near side, one body radius, `MPCConfig.person_radius`,
-    short of the centre every people rule assumes). 0: the raw ground points, as before
-    session 25. M^C holes stay at the ground points, as the paper draws them."""
+    camera's ray (`runtime.people.person_centres`; a named correction, off by default). The
+    box's bottom row meets the ground at the person's near side, 0.18-0.25 m (the drawn body
+    is a 0.36 x 0.5 m box) short of the centre that every people rule assumes, so at 0 the
+    people terms keep that much more room in front of people than their margins say. At 0.25
+    (one body radius, `MPCConfig.person_radius`), measured on dynanav85 (session 25, AMD EPYC,
+    against `docs/results/dynanav85_epyc*/mpc.*`): SR / compliance / episodes with a
+    collision, offset 0: 59 / 59 / 64 of 85 against 61 / 59 / 63; offset 1: 63 / 57 / 57
+    against 64 / 60 / 55 (offsets 2 and 3 not run): the people margins were measured with
+    the bias in them. M^C holes stay at the ground points, as the paper draws them."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""

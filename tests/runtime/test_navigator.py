@@ -892,8 +892,8 @@ def test_an_open_floor_leaves_no_false_walls_in_the_route_memory(mode):
 def test_a_tracked_person_lies_at_their_centre_not_at_their_near_side(depth):
     """A person 1.5 m ahead, stepping slowly sideways (side-on to the camera): the detection's
     ground point lies on their near side, a body radius short of their centre. With
-    `person_depth` (the default 0.25 m) every track's range from the robot is within 0.1 m of
-    the centre's; without it, 0.15 m or more short."""
+    `person_depth` 0.25 m every track's range from the robot is within 0.1 m of the centre's;
+    at 0 (the default), 0.15 m or more short."""
     from envs.layout import Pedestrian
 
     person = Pedestrian(((1.5, -0.3), (1.5, 0.3)), 0.05, ignores_robot=True, loop=False)
@@ -911,7 +911,6 @@ def test_a_tracked_person_lies_at_their_centre_not_at_their_near_side(depth):
     assert len(errors) >= 5, "the person must be tracked at several decisions"
     errors = np.array(errors)
     if depth > 0:
-        assert depth == NavigatorConfig().person_depth
         assert np.abs(errors).max() < 0.1, errors
     else:
         assert errors.max() < -0.15, errors
