@@ -115,7 +115,10 @@ class NavigatorConfig:
     paper's 0.25 on the frozen dynanav85 (offset 0, session 9's defaults otherwise): SR / CR /
     compliance 71.8 / 68.2 / 79.7 against 69.4 / 71.8 / 90.6, 143 collisions with people
     against 162; 9 episodes newly broke their instruction (4 forbidden-terrain, 3 keep-away
-    grazes, a pass-between and a yield), so it stays 0.5."""
+    grazes, a pass-between and a yield), so it stays 0.5. Measured again at session 24's
+    defaults (session 25, `docs/results/dynanav85_epyc*/mpc_person_radius025.*`, offsets 0-2):
+    SR 183 of 255 against 184, compliant 172 of 192 against 179 (6 yields and 2 wet floors
+    newly broken), with a collision 186 against 184."""
     standing_verdicts: bool = True
     """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
     the paper's current-frame refresh carries only the newest pivot's verdicts)."""
