@@ -1,0 +1,259 @@
+"""Diagnostic: where RECAST-MPC's time goes, decision by decision, in failed and successful episodes.
+
+    python scripts/diag_plan_time.py --suite=dynanav85 [--seed-offset=S] [--family=F] \\
+        [--episodes=F:I,F:I,...] [--limit=N] [--workers=W] --out=outputs/diag/plan_time
+
+Runs RECAST-MPC at its defaults (as `scripts/eval.py --method=mpc`; `--set` as there) and, every
+env step, files the step under what the navigator's plan was and what the base was told to do:
+
+* a GO plan by its commanded speed: `go_still` (|v| < `STILL` m/s: a GO whose first commands
+  hold the robot where it is, turning at most), `go_slow` (< `SLOW` m/s) or `go_fast`;
+* every other plan by its status (`rotate`, `back_off`, `wait`, `stop_infeasible`, ...);
+
+and, reading the simulator's truth (the diagnostic does; the navigator does not), whether a
+person stood within `NEAR` m of the robot's centre then. Per episode it writes the seconds in
+each bucket, in each bucket with someone near, and the outcome to DIR/episodes.jsonl
+(appended as episodes finish; a rerun skips the episodes it holds); DIR/summary.json holds the
+shares of the failed and the successful episodes' time, overall and per scene, and
+DIR/plan_time.png draws them.
+
+Measured at session 24's defaults (a197a6a) on dynanav85 offset 3 (session 25,
+`docs/results/dynanav85_epyc_offset3/diag_plan_time.*`, `docs/results/plan_time.png`): see
+`docs/results/README.md`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import eval as ev
+
+from envs.layout import SceneLayout
+from envs.nav_env import DT, RecastNavEnv
+from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from recast_policy.runtime.method import RecastMPCMethod
+
+STILL = 0.05
+"""m/s: a GO command slower than this holds the robot where it is."""
+SLOW = 0.3
+"""m/s: a GO command slower than this (and not still) creeps."""
+NEAR = 1.5
+"""Metres from the robot's centre within which a person counts as near."""
+BUCKETS = (
+    "go_fast",
+    "go_slow",
+    "go_still",
+    "rotate",
+    "back_off",
+    "wait",
+    "stop_infeasible",
+    "stop_vetoed",
+    "stop_no_progress",
+    "stop_unverified",
+    "other",
+)
+"""Every bucket, in the figure's order."""
+
+
+def bucket(status: str | None, v_cmd: float) -> str:
+    """The bucket of one step: the plan's status name (`PlanStatus.name`; None before any
+    plan) and the commanded forward speed (m/s)."""
+    if status == "GO":
+        v = abs(float(v_cmd))
+        return "go_still" if v < STILL else ("go_slow" if v < SLOW else "go_fast")
+    name = (status or "").lower()
+    return name if name in BUCKETS else "other"
+
+
+def plan_time_of(
+    spec: EpisodeSpec,
+    layout: SceneLayout | None = None,
+    max_seconds: float | None = None,
+    sets: tuple[str, ...] = (),
+) -> dict:
+    """Run one episode (the suite's layout of `spec`, or `layout`; to its end, or at most
+    `max_seconds`) and return its record."""
+    import torch
+
+    torch.set_num_threads(1)
+    layout = layout if layout is not None else episode_layout(spec)
+    env = RecastNavEnv(spec.family)
+    method = RecastMPCMethod(config=ev.navigator_config(sets))
+    obs, info = env.reset(options={"layout": layout})
+    method.reset(obs, info)
+    steps, near = Counter(), Counter()
+    t, done = 0.0, False
+    while not done:
+        action = method.act(obs, info)
+        plan = method.nav.plan
+        b = bucket(plan.status.name if plan is not None else None, float(action[0]))
+        obs, _, term, trunc, info = env.step(action)
+        t += DT
+        steps[b] += 1
+        st, crowd = env.state, env.crowd
+        live = crowd.started if len(crowd) else np.zeros(0, bool)
+        if live.any():
+            d = np.linalg.norm(crowd.pos[live] - np.array([st.x, st.y]), axis=1)
+            near[b] += bool(d.min() < NEAR)
+        done = term or trunc or (max_seconds is not None and t >= max_seconds - 1e-9)
+    env.close()
+    return {
+        "family": spec.family,
+        "index": spec.index,
+        "offset": spec.offset,
+        "success": bool(info.get("success", False)),
+        "time": round(t, 1),
+        "seconds": {k: round(v * DT, 1) for k, v in sorted(steps.items())},
+        "seconds_person_near": {k: round(v * DT, 1) for k, v in sorted(near.items())},
+    }
+
+
+def _shares(recs: list[dict]) -> dict:
+    total = sum(r["time"] for r in recs)
+    if total <= 0:
+        return {"episodes": len(recs), "seconds": 0.0, "share_pct": {}, "share_person_near_pct": {}}
+
+    def pct(key: str) -> dict:
+        out = {b: 100.0 * sum(r[key].get(b, 0.0) for r in recs) / total for b in BUCKETS}
+        return {b: round(v, 1) for b, v in out.items() if v > 0}
+
+    return {
+        "episodes": len(recs),
+        "seconds": round(total, 1),
+        "share_pct": pct("seconds"),
+        "share_person_near_pct": pct("seconds_person_near"),
+    }
+
+
+def summarize(recs: list[dict]) -> dict:
+    """Shares (%) of the failed and the successful episodes' time per bucket, overall and per
+    scene, and of that time with a person within `NEAR` m."""
+    out: dict = {}
+    for name, ok in (("failed", False), ("successful", True)):
+        group = [r for r in recs if r["success"] is ok]
+        out[name] = _shares(group)
+        out[name]["per_scene"] = {
+            fam: _shares([r for r in group if r["family"] == fam])
+            for fam in sorted({r["family"] for r in group})
+        }
+    return out
+
+
+def draw(summary: dict, path: Path, title: str) -> Path:
+    """Stacked bars of the time shares: per scene and overall, failed beside successful."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = []
+    for scene in sorted(set(summary["failed"]["per_scene"]) | set(summary["successful"]["per_scene"])):
+        for name in ("failed", "successful"):
+            s = summary[name]["per_scene"].get(scene)
+            if s is not None and s["episodes"]:
+                rows.append((f"{scene}, {name} ({s['episodes']})", s["share_pct"]))
+    for name in ("failed", "successful"):
+        s = summary[name]
+        if s["episodes"]:
+            rows.append((f"all, {name} ({s['episodes']})", s["share_pct"]))
+    fig, ax = plt.subplots(figsize=(10, 0.45 * len(rows) + 1.6))
+    cmap = plt.get_cmap("tab20")
+    left = np.zeros(len(rows))
+    for k, b in enumerate(BUCKETS):
+        w = np.array([shares.get(b, 0.0) for _, shares in rows])
+        if w.any():
+            ax.barh(range(len(rows)), w, left=left, color=cmap(k), label=b)
+            left += w
+    ax.set_yticks(range(len(rows)), [label for label, _ in rows])
+    ax.invert_yaxis()
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("% of the episodes' time")
+    ax.set_title(title)
+    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.2 / len(rows)))
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _select(specs: list[EpisodeSpec], family: str | None, episodes: str | None) -> list[EpisodeSpec]:
+    if family is not None:
+        specs = [s for s in specs if s.family == family]
+    if episodes:
+        want = set()
+        for item in episodes.split(","):
+            fam, sep, idx = item.strip().partition(":")
+            if not sep or not idx.isdigit():
+                raise SystemExit(f"--episodes takes FAMILY:INDEX[,FAMILY:INDEX...], got {item!r}")
+            want.add((fam, int(idx)))
+        specs = [s for s in specs if (s.family, s.index) in want]
+    return specs
+
+
+def _job(args: tuple[EpisodeSpec, tuple[str, ...]]) -> dict:
+    spec, sets = args
+    return plan_time_of(spec, sets=sets)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--suite", default="dynanav85", choices=sorted(SUITES))
+    ap.add_argument("--seed-offset", type=int, default=0)
+    ap.add_argument("--family", default=None)
+    ap.add_argument("--episodes", default=None, help="FAMILY:INDEX[,...]: only these episodes")
+    ap.add_argument("--limit", type=int, default=None)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], help="a NavigatorConfig override, as in eval.py")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    if args.workers < 1 or (args.limit is not None and args.limit < 1):
+        ap.error("--workers and --limit must be >= 1")
+    sets = tuple(args.set)
+    ev.navigator_config(sets)  # a bad override fails here, before any episode runs
+    specs = _select(suite_episodes(args.suite, args.seed_offset, args.limit), args.family, args.episodes)
+    if not specs:
+        ap.error("no episode matches --family / --episodes")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rec_file = out / "episodes.jsonl"
+    done = set()
+    if rec_file.exists():
+        done = {(d["family"], d["index"]) for d in map(json.loads, rec_file.read_text().splitlines())}
+    todo = [(s, sets) for s in specs if (s.family, s.index) not in done]
+    pool = mp.get_context("fork").Pool(args.workers) if args.workers > 1 and len(todo) > 1 else None
+    try:
+        jobs = pool.imap_unordered(_job, todo) if pool is not None else map(_job, todo)
+        for rec in tqdm(jobs, total=len(todo), desc="plan time"):
+            # Each finished episode is kept at once: an interrupted run loses only what runs.
+            with rec_file.open("a") as f:
+                f.write(json.dumps(rec) + "\n")
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    keys = {(s.family, s.index) for s in specs}
+    recs = [json.loads(line) for line in rec_file.read_text().splitlines()]
+    recs = [r for r in recs if (r["family"], r["index"]) in keys]
+    summary = summarize(recs)
+    summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets))
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    draw(
+        summary,
+        out / "plan_time.png",
+        f"RECAST-MPC on {args.suite} offset {args.seed_offset}: where the time goes",
+    )
+    return summary
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))

@@ -1,0 +1,69 @@
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from floors import open_floor
+
+from envs.protocol import EpisodeSpec
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import diag_plan_time as mod  # noqa: E402
+
+
+def test_a_step_is_filed_by_its_plan_and_a_go_by_its_commanded_speed():
+    assert mod.bucket("GO", 0.0) == "go_still"
+    assert mod.bucket("GO", -0.04) == "go_still"
+    assert mod.bucket("GO", 0.2) == "go_slow"
+    assert mod.bucket("GO", 0.8) == "go_fast"
+    assert mod.bucket("ROTATE", 0.0) == "rotate"
+    assert mod.bucket("BACK_OFF", -0.2) == "back_off"
+    assert mod.bucket("STOP_UNVERIFIED", 0.0) == "stop_unverified"
+    assert mod.bucket(None, 0.0) == "other"
+    assert mod.bucket("SOMETHING_NEW", 0.3) == "other"
+    assert set(mod.BUCKETS) >= {"go_fast", "go_slow", "go_still", "other"}
+
+
+def test_the_summary_gives_each_outcomes_shares_of_time_overall_and_per_scene():
+    recs = [
+        {"family": "office", "success": False, "time": 10.0, "seconds": {"go_still": 6.0, "rotate": 4.0},
+         "seconds_person_near": {"go_still": 5.0}},
+        {"family": "hospital", "success": False, "time": 30.0, "seconds": {"go_fast": 30.0},
+         "seconds_person_near": {}},
+        {"family": "office", "success": True, "time": 20.0, "seconds": {"go_fast": 15.0, "wait": 5.0},
+         "seconds_person_near": {"wait": 5.0}},
+    ]  # fmt: skip
+    s = mod.summarize(recs)
+    f = s["failed"]
+    assert f["episodes"] == 2 and f["seconds"] == 40.0
+    assert f["share_pct"] == {"go_fast": 75.0, "go_still": 15.0, "rotate": 10.0}
+    assert f["share_person_near_pct"] == {"go_still": 12.5}
+    assert f["per_scene"]["office"]["share_pct"] == {"go_still": 60.0, "rotate": 40.0}
+    assert s["successful"]["share_pct"] == {"go_fast": 75.0, "wait": 25.0}
+    assert mod.summarize([])["failed"] == {
+        "episodes": 0, "seconds": 0.0, "share_pct": {}, "share_person_near_pct": {}, "per_scene": {}
+    }  # fmt: skip
+
+
+def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
+    layout = open_floor(goal=(6.0, 0.0))
+    rec = mod.plan_time_of(EpisodeSpec("test", 0, "office", 0, 0, None), layout=layout, max_seconds=5.0)
+    assert rec["time"] == pytest.approx(5.0) and not rec["success"]
+    assert sum(rec["seconds"].values()) == pytest.approx(rec["time"], abs=0.05)
+    assert set(rec["seconds"]) <= set(mod.BUCKETS)
+    assert rec["seconds"].get("stop_unverified", 0.0) > 0.0  # it waits for the judge's first answer
+    assert rec["seconds"].get("go_fast", 0.0) > 0.0  # then drives on open floor
+    assert rec["seconds_person_near"] == {}  # nobody on the floor
+    json.dumps(rec)  # plain data
+    path = mod.draw(mod.summarize([rec]), tmp_path / "p.png", "test")
+    assert path.stat().st_size > 1000
+
+
+def test_a_bad_episode_list_or_override_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="FAMILY:INDEX"):
+        mod._select([], None, "hospital-3")
+    with pytest.raises(SystemExit, match="no_such_field"):
+        mod.main(["--set", "no_such_field=1", "--out", str(tmp_path / "x"), "--limit", "1"])
+    assert not (tmp_path / "x" / "episodes.jsonl").exists()
