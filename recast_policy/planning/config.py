@@ -108,7 +108,8 @@ class MPCConfig:
     `docs/results/dynanav85_epyc*/mpc_people_weights.*`): SR / CR / compliance 67.1 / 72.9 /
     82.8, 67.1 / 56.5 / 90.6, 54.1 / 67.1 / 87.5, 67.1 / 63.5 / 87.5 against 72.9 / 69.4 /
     84.4, 70.6 / 63.5 / 90.6, 57.6 / 68.2 / 81.2, 63.5 / 75.3 / 87.5 (SR 20 episodes won, 28
-    lost; CR 34 better, 20 worse; collisions with people 678 -> 631 events)."""
+    lost; CR 34 better, 20 worse; collisions with people 678 -> 631 events). At `w_people` 1.0
+    (session 25, offset 0, `mpc_w_people1.*`): 69.4 / 72.9 / 87.5 against 71.8 / 74.1 / 92.2."""
     people_soft: float = 0.6
     people_hard: float = 0.25
     """The collision metric's 0.2 m plus slack."""
@@ -264,7 +265,10 @@ class MPCConfig:
     """While waiting, back off (`back_off_speed`, over cells the grid does not block) when a
     person ahead walks at the robot faster than 0.3 m/s: standing in a doorway or a narrow
     aisle, the robot blocks the people who make way for it (they treat it as a wider
-    pedestrian) and is walked into by those who ignore it."""
+    pedestrian) and is walked into by those who ignore it. Off, on the 52 yield episodes of
+    dynanav85 offsets 0-3 (session 25, `scripts/eval.py --instruction=yield --set
+    mpc.wait_back_off=false`, a scratch run): SR 20 against 18, compliant 46 against 47, with a
+    collision 48 either way (offset 3 won 4, offsets 0-1 lost 2)."""
     wait_max_delta: int = 8
     """Consecutive WAIT Delta steps before the search rotations resume (until the next GO)."""
     memory_vouch: bool = True
