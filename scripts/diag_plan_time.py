@@ -17,7 +17,7 @@ each bucket, in each bucket with someone near, and the outcome to DIR/episodes.j
 shares of the failed and the successful episodes' time, overall and per scene, and
 DIR/plan_time.png draws them.
 
-Measured at session 24's defaults (a197a6a) on dynanav85 offset 3 (session 25,
+Measured at the defaults of 851a330 (session 24's behaviour) on dynanav85 offset 3 (session 25,
 `docs/results/dynanav85_epyc_offset3/diag_plan_time.*`, `docs/results/plan_time.png`): see
 `docs/results/README.md`.
 """
