@@ -6,16 +6,22 @@
 Runs RECAST-MPC at its defaults (as `scripts/eval.py --method=mpc`; `--set` as there) and, every
 env step, files the step under what the navigator's plan was and what the base was told to do:
 
-* a GO plan by its commanded speed: `go_still` (|v| < `STILL` m/s: a GO whose first commands
-  hold the robot where it is, turning at most), `go_slow` (< `SLOW` m/s) or `go_fast`;
+* `first_answer` before the judge's first answer arrives (the navigator holds still);
+* a GO plan the navigator itself holds (`go_held`: a stale pivot, `speed_scale` 0, or a
+  yield's hold, `person_scale` 0), else by its commanded forward speed v: `go_still` (|v| <
+  `STILL` m/s: a GO whose first commands keep the robot where it is, turning at most),
+  `go_slow` (< `SLOW` m/s; a yield's creep cap and the person slow-down land here),
+  `go_reverse` (below -`STILL`: the people guard's escapes, when it is on) or `go_fast`;
 * every other plan by its status (`rotate`, `back_off`, `wait`, `stop_infeasible`, ...);
 
 and, reading the simulator's truth (the diagnostic does; the navigator does not), whether a
-person stood within `NEAR` m of the robot's centre then. Per episode it writes the seconds in
-each bucket, in each bucket with someone near, and the outcome to DIR/episodes.jsonl
-(appended as episodes finish; a rerun skips the episodes it holds); DIR/summary.json holds the
-shares of the failed and the successful episodes' time, overall and per scene, and
-DIR/plan_time.png draws them.
+person stood within `NEAR` m of the robot's centre after the step. Per episode it writes the
+seconds in each bucket, in each bucket with someone near, and the outcome to
+DIR/episodes.jsonl (appended as episodes finish; a rerun resumes only a run of the same
+suite, offset and overrides, and refuses any other); DIR/summary.json holds the shares of the
+failed and the successful episodes' time, overall and per scene, and DIR/plan_time.png draws
+them. `--limit` takes the suite's first N episodes (spread over the scenes) before `--family`
+and `--episodes` filter them.
 
 Measured at the defaults of 851a330 (session 24's behaviour) on dynanav85 offset 3 (session 25,
 `docs/results/dynanav85_epyc_offset3/diag_plan_time.*`, `docs/results/plan_time.png`): see
@@ -52,6 +58,8 @@ BUCKETS = (
     "go_fast",
     "go_slow",
     "go_still",
+    "go_held",
+    "go_reverse",
     "rotate",
     "back_off",
     "wait",
@@ -59,17 +67,25 @@ BUCKETS = (
     "stop_vetoed",
     "stop_no_progress",
     "stop_unverified",
+    "first_answer",
     "other",
 )
 """Every bucket, in the figure's order."""
 
 
-def bucket(status: str | None, v_cmd: float) -> str:
-    """The bucket of one step: the plan's status name (`PlanStatus.name`; None before any
-    plan) and the commanded forward speed (m/s)."""
+def bucket(status: str | None, v_cmd: float, *, answered: bool = True, held: bool = False) -> str:
+    """The bucket of one step (module docstring): the plan's status name (`PlanStatus.name`;
+    None: no plan), the commanded forward speed (m/s), whether the judge had answered yet, and
+    whether the navigator itself held a GO still (`speed_scale` or `person_scale` 0)."""
+    if not answered:
+        return "first_answer"
     if status == "GO":
-        v = abs(float(v_cmd))
-        return "go_still" if v < STILL else ("go_slow" if v < SLOW else "go_fast")
+        v = float(v_cmd)
+        if held:
+            return "go_held"
+        if v <= -STILL:
+            return "go_reverse"
+        return "go_still" if abs(v) < STILL else ("go_slow" if v < SLOW else "go_fast")
     name = (status or "").lower()
     return name if name in BUCKETS else "other"
 
@@ -94,22 +110,29 @@ def plan_time_of(
     t, done = 0.0, False
     while not done:
         action = method.act(obs, info)
-        plan = method.nav.plan
-        b = bucket(plan.status.name if plan is not None else None, float(action[0]))
+        nav = method.nav
+        plan = nav.plan
+        b = bucket(
+            plan.status.name if plan is not None else None,
+            float(action[0]),
+            answered=nav.pivot is not None,
+            held=nav.speed_scale <= 0.0 or nav.person_scale <= 0.0,
+        )
         obs, _, term, trunc, info = env.step(action)
         t += DT
         steps[b] += 1
         st, crowd = env.state, env.crowd
         live = crowd.started if len(crowd) else np.zeros(0, bool)
-        if live.any():
-            d = np.linalg.norm(crowd.pos[live] - np.array([st.x, st.y]), axis=1)
-            near[b] += bool(d.min() < NEAR)
+        if live.any() and np.linalg.norm(crowd.pos[live] - np.array([st.x, st.y]), axis=1).min() < NEAR:
+            near[b] += 1
         done = term or trunc or (max_seconds is not None and t >= max_seconds - 1e-9)
     env.close()
     return {
+        "suite": spec.suite,
         "family": spec.family,
         "index": spec.index,
         "offset": spec.offset,
+        "overrides": list(sets),
         "success": bool(info.get("success", False)),
         "time": round(t, 1),
         "seconds": {k: round(v * DT, 1) for k, v in sorted(steps.items())},
@@ -200,6 +223,30 @@ def _select(specs: list[EpisodeSpec], family: str | None, episodes: str | None) 
     return specs
 
 
+def _resumable(rec_file: Path, run: dict) -> dict[tuple[str, int], dict]:
+    """The records DIR/episodes.jsonl holds, by (family, index) (a repeated episode once, the
+    newest); SystemExit when any was written by a run of another suite, offset or overrides."""
+    if not rec_file.exists():
+        return {}
+    out = {}
+    for line in rec_file.read_text().splitlines():
+        rec = json.loads(line)
+        got = {"suite": rec.get("suite"), "offset": rec.get("offset"), "overrides": rec.get("overrides")}
+        if got != run:
+            raise SystemExit(
+                f"{rec_file} holds a record of another run ({got}, this run: {run}): use another --out"
+            )
+        out[(rec["family"], rec["index"])] = rec
+    return out
+
+
+def _collect(jobs, total: int, rec_file: Path) -> None:
+    for rec in tqdm(jobs, total=total, desc="plan time"):
+        # Each finished episode is kept at once: an interrupted run loses only what runs.
+        with rec_file.open("a") as f:
+            f.write(json.dumps(rec) + "\n")
+
+
 def _job(args: tuple[EpisodeSpec, tuple[str, ...]]) -> dict:
     spec, sets = args
     return plan_time_of(spec, sets=sets)
@@ -226,23 +273,18 @@ def main(argv: list[str] | None = None) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rec_file = out / "episodes.jsonl"
-    done = set()
-    if rec_file.exists():
-        done = {(d["family"], d["index"]) for d in map(json.loads, rec_file.read_text().splitlines())}
+    run = {"suite": args.suite, "offset": args.seed_offset, "overrides": list(sets)}
+    done = _resumable(rec_file, run)
     todo = [(s, sets) for s in specs if (s.family, s.index) not in done]
-    pool = mp.get_context("fork").Pool(args.workers) if args.workers > 1 and len(todo) > 1 else None
-    try:
-        jobs = pool.imap_unordered(_job, todo) if pool is not None else map(_job, todo)
-        for rec in tqdm(jobs, total=len(todo), desc="plan time"):
-            # Each finished episode is kept at once: an interrupted run loses only what runs.
-            with rec_file.open("a") as f:
-                f.write(json.dumps(rec) + "\n")
-    finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
+    if args.workers > 1 and len(todo) > 1:
+        # The context manager terminates the workers on any error (a Ctrl-C, a failed episode)
+        # instead of waiting for every queued episode.
+        with mp.get_context("fork").Pool(args.workers, maxtasksperchild=4) as pool:
+            _collect(pool.imap_unordered(_job, todo), len(todo), rec_file)
+    else:
+        _collect(map(_job, todo), len(todo), rec_file)
     keys = {(s.family, s.index) for s in specs}
-    recs = [json.loads(line) for line in rec_file.read_text().splitlines()]
+    recs = list(_resumable(rec_file, run).values())
     recs = [r for r in recs if (r["family"], r["index"]) in keys]
     summary = summarize(recs)
     summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets))

@@ -100,7 +100,9 @@ class MPCConfig:
     w_people: float = 2.0
     """Predicted people (`MPPIPlanner.solve(people=)`, a named addition: the tracked people's
     constant-velocity predictions): w_people * sum_t e^(-t / people_decay)
-    max(0, people_soft - gap_t) dt, gap = footprint-edge to person-edge distance, m."""
+    max(0, people_soft - gap_t) dt, gap = footprint-edge to person-edge distance, m. At 1.0
+    (session 25, dynanav85 offset 0, `docs/results/dynanav85_epyc/mpc_w_people1.*`): SR / CR /
+    compliance 69.4 / 72.9 / 87.5 against 71.8 / 74.1 / 92.2."""
     w_people_hard: float = 20.0
     """The same weight for intrusion below `people_hard`: soft, so when every rollout meets
     someone the least intrusive (an evasive one) still wins over standing in their way.
@@ -108,8 +110,7 @@ class MPCConfig:
     `docs/results/dynanav85_epyc*/mpc_people_weights.*`): SR / CR / compliance 67.1 / 72.9 /
     82.8, 67.1 / 56.5 / 90.6, 54.1 / 67.1 / 87.5, 67.1 / 63.5 / 87.5 against 72.9 / 69.4 /
     84.4, 70.6 / 63.5 / 90.6, 57.6 / 68.2 / 81.2, 63.5 / 75.3 / 87.5 (SR 20 episodes won, 28
-    lost; CR 34 better, 20 worse; collisions with people 678 -> 631 events). At `w_people` 1.0
-    (session 25, offset 0, `mpc_w_people1.*`): 69.4 / 72.9 / 87.5 against 71.8 / 74.1 / 92.2."""
+    lost; CR 34 better, 20 worse; collisions with people 678 -> 631 events)."""
     people_soft: float = 0.6
     people_hard: float = 0.25
     """The collision metric's 0.2 m plus slack."""

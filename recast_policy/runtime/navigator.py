@@ -117,8 +117,9 @@ class NavigatorConfig:
     against 162; 9 episodes newly broke their instruction (4 forbidden-terrain, 3 keep-away
     grazes, a pass-between and a yield), so it stays 0.5. Measured again at session 24's
     defaults (session 25, `docs/results/dynanav85_epyc*/mpc_person_radius025.*`, offsets 0-2):
-    SR 183 of 255 against 184, compliant 172 of 192 against 179 (6 yields and 2 wet floors
-    newly broken), with a collision 186 against 184."""
+    SR 183 of 255 against 184, compliant 172 of 192 against 179 (13 instructions newly broken:
+    6 yields, 4 wet floors, a rug, 2 pass-betweens; 6 newly kept), with a collision 186
+    against 184."""
     standing_verdicts: bool = True
     """Keep-away verdicts persist by label for the episode (`_apply_standing`, a named addition:
     the paper's current-frame refresh carries only the newest pivot's verdicts)."""

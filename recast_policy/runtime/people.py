@@ -38,8 +38,8 @@ def person_centres(ground_xy: np.ndarray, camera_x: float, depth: float) -> np.n
     ground points lay 0.23-0.26 m nearer than the people's centres.
 
     Args:
-        ground_xy: (P, 2) body-frame ground points (x forward, y left), metres; non-finite rows
-            are passed through.
+        ground_xy: (P, 2) body-frame ground points (x forward, y left), metres; rows that are
+            not finite, or lie at the camera, are returned as they are.
         camera_x: the camera's forward offset from the body origin, metres.
         depth: metres to push each point on (>= 0; 0 returns the points unchanged).
 
@@ -51,9 +51,15 @@ def person_centres(ground_xy: np.ndarray, camera_x: float, depth: float) -> np.n
         raise ValueError(f"ground_xy must be (P, 2), got shape {g.shape}")
     if not (math.isfinite(depth) and depth >= 0.0):
         raise ValueError(f"depth must be a finite distance >= 0 m, got {depth}")
+    out = g.copy()
+    if depth == 0.0 or len(g) == 0:
+        return out
     ray = g - np.array([camera_x, 0.0])
-    n = np.linalg.norm(ray, axis=1, keepdims=True)
-    return np.where(n > 1e-9, g + depth * ray / np.maximum(n, 1e-9), g)
+    ok = np.isfinite(g).all(axis=1)
+    n = np.linalg.norm(np.where(ok[:, None], ray, 0.0), axis=1)
+    ok &= n > 1e-9
+    out[ok] = g[ok] + depth * ray[ok] / n[ok, None]
+    return out
 
 
 @dataclass(frozen=True)

@@ -115,14 +115,14 @@ def test_people_input_is_checked():
 
 
 def test_person_centres_push_ground_points_on_along_the_camera_ray():
-    g = np.array([[2.3, 0.0], [1.3, 1.0], [0.3, 0.0], [np.nan, 1.0]])
+    g = np.array([[2.3, 0.0], [1.3, 1.0], [0.3, 0.0], [np.nan, 1.0], [np.inf, 0.0]])
     out = person_centres(g, camera_x=0.3, depth=0.25)
     np.testing.assert_allclose(out[0], [2.55, 0.0])  # straight ahead: 0.25 m farther
     ray = g[1] - [0.3, 0.0]
     np.testing.assert_allclose(out[1], g[1] + 0.25 * ray / np.linalg.norm(ray))
     np.testing.assert_allclose(out[2], g[2])  # at the camera: no direction, unchanged
-    assert np.isnan(out[3]).any()
-    np.testing.assert_allclose(person_centres(g[:3], 0.3, 0.0), g[:3])
+    np.testing.assert_array_equal(out[3:], g[3:])  # not finite: as they came
+    np.testing.assert_array_equal(person_centres(g, 0.3, 0.0), g)  # depth 0: unchanged
     assert person_centres(np.zeros((0, 2)), 0.3, 0.25).shape == (0, 2)
 
 

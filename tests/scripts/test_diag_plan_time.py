@@ -18,6 +18,10 @@ def test_a_step_is_filed_by_its_plan_and_a_go_by_its_commanded_speed():
     assert mod.bucket("GO", -0.04) == "go_still"
     assert mod.bucket("GO", 0.2) == "go_slow"
     assert mod.bucket("GO", 0.8) == "go_fast"
+    assert mod.bucket("GO", -0.3) == "go_reverse"
+    assert mod.bucket("GO", 0.0, held=True) == "go_held"
+    assert mod.bucket("ROTATE", 0.0, held=True) == "rotate"  # only a GO is held
+    assert mod.bucket("STOP_UNVERIFIED", 0.0, answered=False) == "first_answer"
     assert mod.bucket("ROTATE", 0.0) == "rotate"
     assert mod.bucket("BACK_OFF", -0.2) == "back_off"
     assert mod.bucket("STOP_UNVERIFIED", 0.0) == "stop_unverified"
@@ -53,12 +57,39 @@ def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
     assert rec["time"] == pytest.approx(5.0) and not rec["success"]
     assert sum(rec["seconds"].values()) == pytest.approx(rec["time"], abs=0.05)
     assert set(rec["seconds"]) <= set(mod.BUCKETS)
-    assert rec["seconds"].get("stop_unverified", 0.0) > 0.0  # it waits for the judge's first answer
+    assert rec["seconds"].get("first_answer", 0.0) > 0.0  # it waits for the judge's first answer
     assert rec["seconds"].get("go_fast", 0.0) > 0.0  # then drives on open floor
     assert rec["seconds_person_near"] == {}  # nobody on the floor
     json.dumps(rec)  # plain data
     path = mod.draw(mod.summarize([rec]), tmp_path / "p.png", "test")
     assert path.stat().st_size > 1000
+
+
+def test_time_with_someone_near_is_counted_within_its_bucket():
+    from envs.layout import Pedestrian
+
+    person = Pedestrian(((1.0, 1.0), (1.0, 1.01)), 0.01, ignores_robot=False, loop=False)  # 1.41 m
+    layout = open_floor(goal=(6.0, 0.0), pedestrians=(person,))
+    rec = mod.plan_time_of(EpisodeSpec("test", 0, "office", 0, 0, None), layout=layout, max_seconds=3.0)
+    near = rec["seconds_person_near"]
+    assert sum(near.values()) > 0.0 and all(v > 0.0 for v in near.values())
+    assert all(near[b] <= rec["seconds"][b] for b in near)
+
+
+def test_a_run_resumes_only_its_own_records(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    rec = {"suite": "dynanav85", "family": "office", "index": 0, "offset": 1, "overrides": [],
+           "success": True, "time": 1.0, "seconds": {"go_fast": 1.0}, "seconds_person_near": {}}  # fmt: skip
+    (out / "episodes.jsonl").write_text(json.dumps(rec) + "\n" + json.dumps({**rec, "time": 2.0}) + "\n")
+    run = {"suite": "dynanav85", "offset": 1, "overrides": []}
+    held = mod._resumable(out / "episodes.jsonl", run)
+    assert list(held) == [("office", 0)] and held[("office", 0)]["time"] == 2.0  # once, the newest
+    for other in ({**run, "offset": 0}, {**run, "overrides": ["person_radius=0.25"]}):
+        with pytest.raises(SystemExit, match="another run"):
+            mod._resumable(out / "episodes.jsonl", other)
+    with pytest.raises(SystemExit, match="another run"):
+        mod.main(["--seed-offset", "0", "--limit", "1", "--out", str(out)])
 
 
 def test_a_bad_episode_list_or_override_is_refused(tmp_path):
