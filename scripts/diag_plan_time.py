@@ -42,10 +42,11 @@ from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev
+from diag_standoff import add_episode_arguments, selected_episodes
 
 from envs.layout import SceneLayout
 from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from envs.protocol import EpisodeSpec, episode_layout
 from recast_policy.runtime.method import RecastMPCMethod
 
 STILL = 0.05
@@ -209,20 +210,6 @@ def draw(summary: dict, path: Path, title: str) -> Path:
     return path
 
 
-def _select(specs: list[EpisodeSpec], family: str | None, episodes: str | None) -> list[EpisodeSpec]:
-    if family is not None:
-        specs = [s for s in specs if s.family == family]
-    if episodes:
-        want = set()
-        for item in episodes.split(","):
-            fam, sep, idx = item.strip().partition(":")
-            if not sep or not idx.isdigit():
-                raise SystemExit(f"--episodes takes FAMILY:INDEX[,FAMILY:INDEX...], got {item!r}")
-            want.add((fam, int(idx)))
-        specs = [s for s in specs if (s.family, s.index) in want]
-    return specs
-
-
 def _resumable(rec_file: Path, run: dict) -> dict[tuple[str, int], dict]:
     """The records DIR/episodes.jsonl holds, by (family, index) (a repeated episode once, the
     newest); SystemExit when any was written by a run of another suite, offset or overrides."""
@@ -254,22 +241,12 @@ def _job(args: tuple[EpisodeSpec, tuple[str, ...]]) -> dict:
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--suite", default="dynanav85", choices=sorted(SUITES))
-    ap.add_argument("--seed-offset", type=int, default=0)
-    ap.add_argument("--family", default=None)
-    ap.add_argument("--episodes", default=None, help="FAMILY:INDEX[,...]: only these episodes")
-    ap.add_argument("--limit", type=int, default=None)
-    ap.add_argument("--workers", type=int, default=1)
+    add_episode_arguments(ap)
     ap.add_argument("--set", action="append", default=[], help="a NavigatorConfig override, as in eval.py")
-    ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    if args.workers < 1 or (args.limit is not None and args.limit < 1):
-        ap.error("--workers and --limit must be >= 1")
     sets = tuple(args.set)
     ev.navigator_config(sets)  # a bad override fails here, before any episode runs
-    specs = _select(suite_episodes(args.suite, args.seed_offset, args.limit), args.family, args.episodes)
-    if not specs:
-        ap.error("no episode matches --family / --episodes")
+    specs = selected_episodes(ap, args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rec_file = out / "episodes.jsonl"

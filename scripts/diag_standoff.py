@@ -144,7 +144,9 @@ def summarize(recs: list[dict]) -> dict:
     }
 
 
-def _select(specs: list[EpisodeSpec], family: str | None, episodes: str | None) -> list[EpisodeSpec]:
+def select_episodes(specs: list[EpisodeSpec], family: str | None, episodes: str | None) -> list[EpisodeSpec]:
+    """The specs of `family` (None: all) and, with `episodes` ("FAMILY:INDEX,..."), only those;
+    SystemExit on a malformed list. Shared by the diagnostics that take these flags."""
     if family is not None:
         specs = [s for s in specs if s.family == family]
     if episodes:
@@ -158,8 +160,8 @@ def _select(specs: list[EpisodeSpec], family: str | None, episodes: str | None) 
     return specs
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_episode_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of the diagnostics that run a selection of a suite's episodes."""
     ap.add_argument("--suite", default="dynanav85", choices=sorted(SUITES))
     ap.add_argument("--seed-offset", type=int, default=0)
     ap.add_argument("--family", default=None)
@@ -167,12 +169,24 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--limit", type=int, default=None)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", required=True)
-    args = ap.parse_args(argv)
+
+
+def selected_episodes(ap: argparse.ArgumentParser, args: argparse.Namespace) -> list[EpisodeSpec]:
+    """The episodes `add_episode_arguments`' flags select; `ap.error` on bad values or none."""
     if args.workers < 1 or (args.limit is not None and args.limit < 1):
         ap.error("--workers and --limit must be >= 1")
-    specs = _select(suite_episodes(args.suite, args.seed_offset, args.limit), args.family, args.episodes)
+    suite = suite_episodes(args.suite, args.seed_offset, args.limit)
+    specs = select_episodes(suite, args.family, args.episodes)
     if not specs:
         ap.error("no episode matches --family / --episodes")
+    return specs
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_episode_arguments(ap)
+    args = ap.parse_args(argv)
+    specs = selected_episodes(ap, args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rec_file = out / "episodes.jsonl"

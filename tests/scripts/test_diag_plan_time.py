@@ -94,7 +94,7 @@ def test_a_run_resumes_only_its_own_records(tmp_path):
 
 def test_a_bad_episode_list_or_override_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="FAMILY:INDEX"):
-        mod._select([], None, "hospital-3")
+        mod.main(["--episodes", "hospital-3", "--out", str(tmp_path / "y")])
     with pytest.raises(SystemExit, match="no_such_field"):
         mod.main(["--set", "no_such_field=1", "--out", str(tmp_path / "x"), "--limit", "1"])
     assert not (tmp_path / "x" / "episodes.jsonl").exists()

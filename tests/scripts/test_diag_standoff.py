@@ -54,11 +54,11 @@ def test_the_summary_counts_failed_episodes_by_their_standoff():
 
 def test_episodes_are_selected_by_family_and_index_and_a_bad_list_is_refused():
     specs = suite_episodes("dynanav85", 0)
-    got = mod._select(specs, None, "hospital:3,office:0")
+    got = mod.select_episodes(specs, None, "hospital:3,office:0")
     assert sorted((s.family, s.index) for s in got) == [("hospital", 3), ("office", 0)]
-    assert {s.family for s in mod._select(specs, "outdoor", None)} == {"outdoor"}
+    assert {s.family for s in mod.select_episodes(specs, "outdoor", None)} == {"outdoor"}
     with pytest.raises(SystemExit, match="FAMILY:INDEX"):
-        mod._select(specs, None, "hospital-3")
+        mod.select_episodes(specs, None, "hospital-3")
 
 
 @pytest.mark.parametrize("ignores", [False, True])
