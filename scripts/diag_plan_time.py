@@ -23,7 +23,7 @@ failed and the successful episodes' time, overall and per scene, and DIR/plan_ti
 them. `--limit` takes the suite's first N episodes (spread over the scenes) before `--family`
 and `--episodes` filter them.
 
-Measured at the defaults of 851a330 (session 24's behaviour) on dynanav85 offset 3 (session 25,
+Measured at the defaults of 0b37d4a (session 24's behaviour) on dynanav85 offset 3 (session 25,
 `docs/results/dynanav85_epyc_offset3/diag_plan_time.*`, `docs/results/plan_time.png`): see
 `docs/results/README.md`.
 """
