@@ -14,16 +14,19 @@ env step, files the step under what the navigator's plan was and what the base w
   `go_reverse` (below -`STILL`: the people guard's escapes, when it is on) or `go_fast`;
 * every other plan by its status (`rotate`, `back_off`, `wait`, `stop_infeasible`, ...);
 
-and, reading the simulator's truth (the diagnostic does; the navigator does not), whether a
-person stood within `NEAR` m of the robot's centre after the step. Per episode it writes the
-seconds in each bucket, in each bucket with someone near, and the outcome to
+It also counts **turn reversals**: a commanded yaw rate beyond `TURN` rad/s whose sign is the
+opposite of the last such command's, while the commanded speed is below `CREEP` m/s, filed
+under the two plans' statuses ("GO>GO", "GO>ROTATE", ...). And, reading the simulator's truth
+(the diagnostic does; the navigator does not), it notes whether a person stood within `NEAR` m
+of the robot's centre after the step. Per episode it writes the seconds in each bucket, in
+each bucket with someone near, the turn reversals and the outcome to
 DIR/episodes.jsonl (appended as episodes finish; a rerun resumes only a run of the same
 suite, offset and overrides, and refuses any other); DIR/summary.json holds the shares of the
 failed and the successful episodes' time, overall and per scene, and DIR/plan_time.png draws
 them. `--limit` takes the suite's first N episodes (spread over the scenes) before `--family`
 and `--episodes` filter them.
 
-Measured at the defaults of 0b37d4a (session 24's behaviour) on dynanav85 offset 3 (session 25,
+Measured at the defaults of this script's commit (session 24's behaviour) on dynanav85 offset 3 (session 25,
 `docs/results/dynanav85_epyc_offset3/diag_plan_time.*`, `docs/results/plan_time.png`): see
 `docs/results/README.md`.
 """
@@ -55,6 +58,10 @@ SLOW = 0.3
 """m/s: a GO command slower than this (and not still) creeps."""
 NEAR = 1.5
 """Metres from the robot's centre within which a person counts as near."""
+TURN = 0.1
+"""rad/s: a commanded yaw rate beyond this turns (`turn_reversals`)."""
+CREEP = 0.1
+"""m/s: a turn reversal counts while the commanded speed is below this."""
 BUCKETS = (
     "go_fast",
     "go_slow",
@@ -91,6 +98,24 @@ def bucket(status: str | None, v_cmd: float, *, answered: bool = True, held: boo
     return name if name in BUCKETS else "other"
 
 
+def turn_reversals(commands: np.ndarray, statuses: list[str | None]) -> Counter:
+    """Turn reversals (module docstring) in a sequence of commands (T, 2) (v m/s, w rad/s) and
+    the plan statuses they came from (T,), counted by "PREVIOUS>THIS" status pair."""
+    u = np.asarray(commands, float).reshape(-1, 2)
+    if len(statuses) != len(u):
+        raise ValueError(f"{len(u)} commands but {len(statuses)} statuses")
+    out: Counter = Counter()
+    last_sign, last_status = 0, None
+    for (v, w), status in zip(u, statuses, strict=True):
+        sign = 1 if w > TURN else (-1 if w < -TURN else 0)
+        if sign == 0:
+            continue
+        if last_sign and sign != last_sign and abs(v) < CREEP:
+            out[f"{last_status}>{status}"] += 1
+        last_sign, last_status = sign, status
+    return out
+
+
 def plan_time_of(
     spec: EpisodeSpec,
     layout: SceneLayout | None = None,
@@ -108,6 +133,7 @@ def plan_time_of(
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)
     steps, near = Counter(), Counter()
+    commands, statuses = [], []
     t, done = 0.0, False
     while not done:
         action = method.act(obs, info)
@@ -119,6 +145,8 @@ def plan_time_of(
             answered=nav.pivot is not None,
             held=nav.speed_scale <= 0.0 or nav.person_scale <= 0.0,
         )
+        commands.append((float(action[0]), float(action[1])))
+        statuses.append(plan.status.name if plan is not None else None)
         obs, _, term, trunc, info = env.step(action)
         t += DT
         steps[b] += 1
@@ -138,23 +166,36 @@ def plan_time_of(
         "time": round(t, 1),
         "seconds": {k: round(v * DT, 1) for k, v in sorted(steps.items())},
         "seconds_person_near": {k: round(v * DT, 1) for k, v in sorted(near.items())},
+        "turn_reversals": dict(sorted(turn_reversals(np.array(commands), statuses).items())),
     }
 
 
 def _shares(recs: list[dict]) -> dict:
     total = sum(r["time"] for r in recs)
     if total <= 0:
-        return {"episodes": len(recs), "seconds": 0.0, "share_pct": {}, "share_person_near_pct": {}}
+        return {
+            "episodes": len(recs),
+            "seconds": 0.0,
+            "share_pct": {},
+            "share_person_near_pct": {},
+            "turn_reversals_per_minute": None,
+            "turn_reversals": {},
+        }
 
     def pct(key: str) -> dict:
         out = {b: 100.0 * sum(r[key].get(b, 0.0) for r in recs) / total for b in BUCKETS}
         return {b: round(v, 1) for b, v in out.items() if v > 0}
 
+    reversals: Counter = Counter()
+    for r in recs:
+        reversals.update(r.get("turn_reversals", {}))
     return {
         "episodes": len(recs),
         "seconds": round(total, 1),
         "share_pct": pct("seconds"),
         "share_person_near_pct": pct("seconds_person_near"),
+        "turn_reversals_per_minute": round(60.0 * sum(reversals.values()) / total, 1),
+        "turn_reversals": dict(reversals.most_common()),
     }
 
 

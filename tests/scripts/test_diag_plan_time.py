@@ -2,6 +2,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from floors import open_floor
 
@@ -46,9 +47,29 @@ def test_the_summary_gives_each_outcomes_shares_of_time_overall_and_per_scene():
     assert f["share_person_near_pct"] == {"go_still": 12.5}
     assert f["per_scene"]["office"]["share_pct"] == {"go_still": 60.0, "rotate": 40.0}
     assert s["successful"]["share_pct"] == {"go_fast": 75.0, "wait": 25.0}
+    assert s["failed"]["turn_reversals_per_minute"] == 0.0 and s["failed"]["turn_reversals"] == {}
     assert mod.summarize([])["failed"] == {
-        "episodes": 0, "seconds": 0.0, "share_pct": {}, "share_person_near_pct": {}, "per_scene": {}
+        "episodes": 0, "seconds": 0.0, "share_pct": {}, "share_person_near_pct": {},
+        "turn_reversals_per_minute": None, "turn_reversals": {}, "per_scene": {},
     }  # fmt: skip
+    with_rev = [
+        {**recs[0], "turn_reversals": {"GO>GO": 2, "GO>ROTATE": 1}},
+        {**recs[1], "turn_reversals": {"GO>GO": 1}},
+    ]
+    f = mod.summarize(with_rev)["failed"]
+    assert f["turn_reversals"] == {"GO>GO": 3, "GO>ROTATE": 1} and f["turn_reversals_per_minute"] == 6.0
+
+
+def test_turn_reversals_count_sign_changes_of_turning_commands_while_creeping():
+    u = np.array([[0.0, 0.5], [0.0, 0.05], [0.0, -0.4], [0.5, 0.6], [0.05, -0.6], [0.0, -0.2]])
+    st = ["GO", "GO", "ROTATE", "GO", "GO", "GO"]
+    got = mod.turn_reversals(u, st)
+    # 0.5 -> (0.05 is no turn) -> -0.4: a reversal GO>ROTATE; -0.4 -> 0.6 at 0.5 m/s: not creeping;
+    # 0.6 -> -0.6 at 0.05 m/s: GO>GO; -0.6 -> -0.2: same sign
+    assert got == {"GO>ROTATE": 1, "GO>GO": 1}
+    assert mod.turn_reversals(np.zeros((0, 2)), []) == {}
+    with pytest.raises(ValueError, match="statuses"):
+        mod.turn_reversals(u, st[:-1])
 
 
 def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
@@ -60,6 +81,7 @@ def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
     assert rec["seconds"].get("first_answer", 0.0) > 0.0  # it waits for the judge's first answer
     assert rec["seconds"].get("go_fast", 0.0) > 0.0  # then drives on open floor
     assert rec["seconds_person_near"] == {}  # nobody on the floor
+    assert all(k.count(">") == 1 and v > 0 for k, v in rec["turn_reversals"].items())
     json.dumps(rec)  # plain data
     path = mod.draw(mod.summarize([rec]), tmp_path / "p.png", "test")
     assert path.stat().st_size > 1000
