@@ -82,7 +82,11 @@ class MPCConfig:
     w_map: float = 1.0
     """Map cost: w_map times the mean over the rollout of c = 1 - clamp(M_score / gamma, 0, 1)."""
     w_smooth: float = 0.1
-    """Smoothness: mean squared command change per Delta, normalised by the acceleration limits."""
+    """Smoothness: mean squared command change per Delta, normalised by the acceleration limits.
+    At 0.5 (session 26, dynanav85 offsets 2-3, `docs/results/dynanav85_epyc_offset*/mpc_w_smooth05.*`;
+    aimed at the turn reversals while creeping that `scripts/diag_plan_time.py` counts): SR / CR /
+    compliance 63.5 / 81.2 / 85.9 and 69.4 / 70.6 / 92.2 against 69.4 / 77.6 / 93.8 and 68.2 /
+    72.9 / 92.2."""
     w_turn: float = 0.02
     """Small yaw-rate effort, mean (w / w_max)^2; breaks ties toward straight paths."""
     w_clearance: float = 0.0
