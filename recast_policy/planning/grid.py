@@ -49,6 +49,7 @@ __all__ = [
     "depth_ground",
     "depth_obstacles",
     "dilate",
+    "escapable_near",
     "lift_depth_strided",
     "merge_maps",
     "select_memory",
@@ -600,6 +601,25 @@ def with_ground_memory(
         block & unknown, torch.tensor(int(GridSource.MEMORY), dtype=torch.uint8), grid.source[0]
     )
     return _with_blocks(grid, grid.score[0], source, block)
+
+
+def escapable_near(grid: CostGrid, points: torch.Tensor, radius: float) -> CostGrid:
+    """`grid` whose escapable cells (`CostGrid.escapable`, the escape rule of
+    `MPCConfig.escape_slack`) are only those whose centre lies within `radius` m of one of the
+    body-frame `points` (P, 2): with the points people's positions, only a person's own depth
+    blob may be left that way, never a wall's or a shelf's (`NavigatorConfig.escape_people`).
+    A grid with no escapable cells, or no point, keeps none."""
+    if grid.escapable is None:
+        return grid
+    pts = torch.as_tensor(points, dtype=torch.float32).reshape(-1, 2)
+    check_finite(pts, "points")
+    if not (math.isfinite(radius) and radius >= 0):
+        raise ValueError(f"radius must be a finite distance >= 0 m, got {radius}")
+    if not len(pts):
+        return dataclasses.replace(grid, escapable=torch.zeros_like(grid.escapable))
+    cells = bev_cell_centres(grid.bev)  # (nx, ny, 2)
+    d2 = ((cells[:, :, None, :] - pts[None, None]) ** 2).sum(-1).amin(-1)  # (nx, ny)
+    return dataclasses.replace(grid, escapable=grid.escapable & (d2 <= radius * radius)[None])
 
 
 def with_zones(

@@ -57,6 +57,7 @@ from recast_policy.planning import (
     build_cost_grid,
     depth_ground,
     depth_obstacles,
+    escapable_near,
     lift_depth_strided,
     select_memory,
     with_ground_memory,
@@ -341,6 +342,15 @@ class NavigatorConfig:
     collision, offset 0: 59 / 59 / 64 of 85 against 61 / 59 / 63; offset 1: 63 / 57 / 57
     against 64 / 60 / 55 (offsets 2 and 3 not run): the people margins were measured with
     the bias in them. M^C holes stay at the ground points, as the paper draws them."""
+    escape_people: float = 0.0
+    """Metres: with the escape rule on (`MPCConfig.escape_slack`), only the depth-obstacle cells
+    within this distance of a person (this frame's detections at their centres and the
+    tracks) may be left by a footprint disc that starts on them (`planning.grid.
+    escapable_near`); 0: every depth-obstacle cell, as the rule alone. A named addition aimed
+    at the robot frozen beside a person: on 8 failed hospital episodes of dynanav85 offset 3
+    (session 26), 55 of the 89 STOP_INFEASIBLE decisions (of 845) had a footprint disc on a
+    depth obstacle's inflation with a person within 1.2 m of the robot, which then cannot
+    step away from them. A wall's or a shelf's inflation is never left this way."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
@@ -540,6 +550,8 @@ class NavigatorConfig:
                 "ground_memory_score must be in [0, 1] and ground_memory_mass in (0, 1], got "
                 f"{self.ground_memory_score}, {self.ground_memory_mass}"
             )
+        if not (math.isfinite(self.escape_people) and self.escape_people >= 0.0):
+            raise ValueError(f"escape_people must be a finite distance >= 0 m, got {self.escape_people}")
         if self.yield_hole_radius is not None and not (
             math.isfinite(self.yield_hole_radius) and self.yield_hole_radius >= 0.0
         ):
@@ -993,6 +1005,11 @@ class RecastMPCNavigator:
                     self._yield_hold = True
                 else:
                     self.person_scale = 0.0
+        if cfg.escape_people > 0 and cfg.mpc.escape_slack is not None:
+            near = [torch.as_tensor(self._people, dtype=torch.float32).reshape(-1, 2)]
+            if people is not None:
+                near.append(people[:, :2])
+            grid = escapable_near(grid, torch.cat(near), cfg.escape_people)
         self._remember_guard_grid(grid, people, np.asarray(frame.pose, float))
         times["people"] = _ms(t)
         t = time.perf_counter()

@@ -17,6 +17,7 @@ from recast_policy.planning import (
     depth_ground,
     depth_obstacles,
     dilate,
+    escapable_near,
     lift_depth_strided,
     merge_maps,
     select_memory,
@@ -374,3 +375,59 @@ def test_mark_cells_equals_the_torch_expression(seed, on_borders):
     bb = torch.arange(2)[:, None].expand(2, 500)
     want[bb[ok], i[ok], j[ok]] = True
     assert torch.equal(_mark_cells(pts, keep, BEV), want)
+
+
+def _escapable_grid() -> object:
+    """A grid whose depth obstacles (escapable) fill two boxes, and a map-blocked patch."""
+    score = torch.ones(1, NX, NY) * COV
+    score[0, 100:110, 60:70] = 0.0  # blocked by the map: never escapable
+    obst = torch.zeros(1, NX, NY, dtype=torch.bool)
+    obst[0, 40:80, 80:120] = True  # x 0-2 m, y -1-1 m: in front of the robot
+    obst[0, 150:170, 30:50] = True  # x 5.5-6.5 m, y -3.5 - -2.5 m: far off
+    return build_cost_grid(score, COV, ACM, CFG, obstacles_cur=obst)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-2.0, 8.0), st.floats(-5.0, 5.0)), min_size=0, max_size=4),
+    st.floats(0.0, 3.0),
+)
+def test_escapable_near_keeps_exactly_the_escapable_cells_within_the_radius(points, radius):
+    grid = _escapable_grid()
+    out = escapable_near(grid, torch.tensor(points, dtype=torch.float32).reshape(-1, 2), radius)
+    assert out.escapable is not None and grid.escapable is not None
+    assert not bool((out.escapable & ~grid.escapable).any())  # never more than before
+    for name in ("score", "blocked", "source", "score_cur"):
+        assert torch.equal(getattr(out, name), getattr(grid, name))  # only escapability changes
+    if points:
+        pts = torch.tensor(points, dtype=torch.float32)
+        d = torch.linalg.norm(CELLS[:, :, None, :] - pts[None, None], dim=-1).amin(-1)
+        want = grid.escapable[0] & (d <= radius + 1e-5)
+        strict = grid.escapable[0] & (d <= radius - 1e-5)
+        assert bool((out.escapable[0] | ~strict).all()) and not bool((out.escapable[0] & ~want).any())
+    else:
+        assert not bool(out.escapable.any())
+
+
+def test_escapable_near_a_person_frees_their_blob_and_not_a_far_obstacle_or_the_map_s_block():
+    grid = _escapable_grid()
+    out = escapable_near(grid, torch.tensor([[1.0, 0.0]]), 1.0)
+    assert out.escapable is not None
+    assert bool(out.escapable[0, 60, 100])  # (1.0, 0.05): the blob round the person
+    assert not bool(out.escapable[0, 160, 40])  # the far obstacle keeps the full rule
+    assert not bool(out.escapable[0, 105, 65])  # the map's block was never escapable
+    none = dataclasses.replace(grid, escapable=None)
+    assert escapable_near(none, torch.tensor([[1.0, 0.0]]), 1.0) is none
+
+
+@pytest.mark.parametrize(
+    ("points", "radius", "match"),
+    [
+        (torch.tensor([[float("nan"), 0.0]]), 1.0, "points"),
+        (torch.tensor([[1.0, 0.0]]), -0.1, "radius"),
+        (torch.tensor([[1.0, 0.0]]), float("inf"), "radius"),
+    ],
+)
+def test_escapable_near_refuses_bad_input(points, radius, match):
+    with pytest.raises(ValueError, match=match):
+        escapable_near(_escapable_grid(), points, radius)

@@ -917,3 +917,9 @@ def test_a_tracked_person_lies_at_their_centre_not_at_their_near_side(depth):
     for bad in (-0.1, 1.5, math.nan):
         with pytest.raises(ValueError, match="person_depth"):
             NavigatorConfig(person_depth=bad)
+
+
+@pytest.mark.parametrize("bad", [-0.1, math.inf, math.nan])
+def test_escape_people_must_be_a_finite_distance(bad):
+    with pytest.raises(ValueError, match="escape_people"):
+        NavigatorConfig(escape_people=bad)
