@@ -28,8 +28,10 @@ class MPCConfig:
 
     # --- robot limits -------------------------------------------------------------------
     v_min: float = 0.0
-    """Lowest planned speed, m/s. The robot may reverse at -0.3 m/s, but nothing behind it is
-    ever observed (no long-term memory), so the default plans forward motion only."""
+    """Lowest planned speed, m/s. The robot may reverse at -0.3 m/s, but the camera never sees
+    behind it, so the default plans forward motion only. At -0.3 (session 26, dynanav85
+    offset 3, `docs/results/dynanav85_epyc_offset3/mpc_v_min_reverse.*`): SR / CR /
+    compliance 64.7 / 72.9 / 85.9 against 68.2 / 72.9 / 92.2."""
     v_max: float = 1.0
     """Highest speed, m/s."""
     w_max: float = 1.0
