@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from planning_helpers import CFG, current_grid, disc_score
 
-from recast_policy.planning import MPPIPlanner
+from recast_policy.planning import MPPIPlanner, escapable_near
 from recast_policy.planning.mpc import _check_field, _lookup_table, _penetration, as_goal
 from recast_policy.planning.rollout import clip_controls
 
@@ -200,3 +200,17 @@ def test_the_escape_rule_lets_the_robot_leave_blocked_ground_but_not_go_deeper_o
     grid = current_grid(lambda xy: disc_score(xy, [(2.0, 0.0, 0.3)]))
     pl = MPPIPlanner(dataclasses.replace(CFG, escape_slack=0.05))
     assert _penetration(_lookup_table(grid, CFG.unknown_cost), grid, pl._offsets, 0.05) is None
+
+
+def test_a_blob_near_a_person_may_be_left_and_one_far_from_every_person_may_not():
+    """`escapable_near` (`NavigatorConfig.escape_people`): the robot's front disc starts in a
+    depth blob round (0.3, 0). With a person at (0.45, 0) the blob is theirs and the robot may
+    turn out of it; with the only person 3 m away it is a wall's, and nothing is feasible."""
+    cfg = dataclasses.replace(CFG, escape_slack=0.05)
+    grid = _with_blocked(
+        current_grid(lambda xy: disc_score(xy, []), cfg=cfg), lambda x, y: torch.hypot(x - 0.3, y) < 0.15
+    )
+    near = escapable_near(grid, torch.tensor([[0.45, 0.0]]), 1.0)
+    far = escapable_near(grid, torch.tensor([[0.45, 3.0]]), 1.0)
+    assert MPPIPlanner(cfg).solve(near, (6.0, 0.0)).feasible
+    assert not MPPIPlanner(cfg).solve(far, (6.0, 0.0)).feasible
