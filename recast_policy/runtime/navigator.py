@@ -350,7 +350,10 @@ class NavigatorConfig:
     at the robot frozen beside a person: on 8 failed hospital episodes of dynanav85 offset 3
     (session 26), 55 of the 89 STOP_INFEASIBLE decisions (of 845) had a footprint disc on a
     depth obstacle's inflation with a person within 1.2 m of the robot, which then cannot
-    step away from them. A wall's or a shelf's inflation is never left this way."""
+    step away from them. A wall's or a shelf's inflation is never left this way. At 1.0 with
+    `mpc.escape_slack` 0.05 (session 26, `docs/results/dynanav85_epyc_offset*/mpc_escape_people.*`)
+    on offsets 2 and 3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against
+    69.4 / 77.6 / 93.8 and 68.2 / 72.9 / 92.2; the frozen decisions went, the failures stayed."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
