@@ -15,7 +15,11 @@ layout's footprints:
 * every other cell inside the scene's bounds that is BLOCKED by depth alone (not by the map:
   forbidden terrain, a keep-away zone and object holes stay as perceived) becomes FREE: a
   pedestrian the detector missed, remembered as an obstacle, is forgotten;
-* every cell inside the bounds never seen is FREE at no cost.
+* cells never seen stay UNKNOWN (routed at the cost of unseen ground, as always), but the
+  route's crop spans the whole scene, so it may plan round every true wall.
+
+A forgotten phantom gets the route's cost of unseen ground (`RouteConfig.unknown_cost`): its
+terrain is not judged. Only the route memory is corrected.
 
 `mpc_no_phantoms` applies the second rule only: the memory still explores and learns the walls
 from the camera, but forgets what depth recorded where nothing static stands.
@@ -39,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
 from diag_true_people import TruePeopleMPC
 
-from recast_policy.planning.route import BLOCKED, FREE, UNKNOWN, RouteMemory
+from recast_policy.planning.route import BLOCKED, FREE, RouteMemory
 from recast_policy.runtime.method import RecastMPCMethod
 
 FINE = 4
@@ -72,9 +76,9 @@ def install_true_map(method: RecastMPCMethod, env: Any, phantoms_only: bool = Fa
     layout = env.layout
     cfg = method.nav.cfg
     inflate = cfg.acmap.robot_half_width + cfg.mpc.depth_margin
-    cache: dict[str, np.ndarray] = {}
-    original = getattr(memory, "_untouched_update", memory.update)  # one wrapper, however many episodes
-    memory._untouched_update = original  # type: ignore[attr-defined]
+    cache: dict[str, np.ndarray | None] = {}
+    original = memory.update  # every episode's navigator builds its own memory
+    unknown_cost = memory.cfg.unknown_cost  # the true terrain's cost is not known
 
     def update(pose: np.ndarray, *args: Any, **kwargs: Any) -> int:
         written = original(pose, *args, **kwargs)
@@ -83,20 +87,22 @@ def install_true_map(method: RecastMPCMethod, env: Any, phantoms_only: bool = Fa
         if "blocked" not in cache:
             res, share = memory.cfg.resolution, memory.cfg.blocked_share
             cache["blocked"] = true_blocked(layout, memory.origin, memory.n, res, inflate, share)
-            cache["inside"] = inside_bounds(layout, memory.origin, memory.n, res)
-        truth, inside = cache["blocked"], cache["inside"]
+            cache["inside"] = inside = inside_bounds(layout, memory.origin, memory.n, res)
+            rows, cols = np.nonzero(inside)
+            box = np.array([[rows.min(), cols.min()], [rows.max(), cols.max()]]) if len(rows) else None
+            cache["box"] = box
+        truth, inside, box = cache["blocked"], cache["inside"], cache["box"]
+        assert truth is not None and inside is not None
         phantom = inside & ~truth & (memory.state == BLOCKED) & ~memory.semantic
         memory.state[phantom] = FREE
-        memory.cost[phantom] = 0.0
+        memory.cost[phantom] = unknown_cost
         if phantoms_only:
             return written
-        unseen = inside & ~truth & (memory.state == UNKNOWN)
-        memory.state[unseen] = FREE
-        memory.cost[unseen] = 0.0
         memory.state[truth] = BLOCKED
-        rows, cols = np.nonzero(inside)
-        memory._lo = np.minimum(memory._lo, [rows.min(), cols.min()])
-        memory._hi = np.maximum(memory._hi, [rows.max(), cols.max()])
+        memory.stamp[truth] = memory.updates  # observed now: never stale (`RouteConfig.stale_after`)
+        if box is not None:
+            memory._lo = np.minimum(memory._lo, box[0])
+            memory._hi = np.maximum(memory._hi, box[1])
         return written
 
     memory.update = update  # type: ignore[method-assign]

@@ -74,7 +74,10 @@ class MPCConfig:
     temperature: float = 0.05
     """MPPI temperature lambda on the cost scale below (costs are O(1))."""
     seed: int = 0
-    """Seed of the planner's torch.Generator (same seed + same inputs -> same plan)."""
+    """Seed of the planner's torch.Generator (same seed + same inputs -> same plan) when it is
+    reset without one. `RecastMPCMethod` resets it with each episode's seed, so evaluations
+    do not read this field: `--set mpc.seed=1` repeated all of the first 71 dynanav85 episodes
+    of offset 3 exactly (session 26)."""
 
     # --- costs --------------------------------------------------------------------------
     w_goal: float = 1.0

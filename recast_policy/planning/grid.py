@@ -606,12 +606,15 @@ def with_ground_memory(
 def escapable_near(grid: CostGrid, points: torch.Tensor, radius: float) -> CostGrid:
     """`grid` whose escapable cells (`CostGrid.escapable`, the escape rule of
     `MPCConfig.escape_slack`) are only those whose centre lies within `radius` m of one of the
-    body-frame `points` (P, 2): with the points people's positions, only a person's own depth
-    blob may be left that way, never a wall's or a shelf's (`NavigatorConfig.escape_people`).
-    A grid with no escapable cells, or no point, keeps none."""
+    body-frame `points` (P, 2): with the points people's positions, the depth cells round a
+    person (their own blob, and whatever else lies that close to them) may be left that way,
+    a wall or a shelf away from everyone may not (`NavigatorConfig.escape_people`). No point:
+    no escapable cell. A grid with no escapable cells is returned as it is."""
     if grid.escapable is None:
         return grid
-    pts = torch.as_tensor(points, dtype=torch.float32).reshape(-1, 2)
+    pts = torch.as_tensor(points, dtype=torch.float32)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must be (P, 2) body-frame (x, y), got shape {tuple(pts.shape)}")
     check_finite(pts, "points")
     if not (math.isfinite(radius) and radius >= 0):
         raise ValueError(f"radius must be a finite distance >= 0 m, got {radius}")

@@ -350,10 +350,12 @@ class NavigatorConfig:
     at the robot frozen beside a person: on 8 failed hospital episodes of dynanav85 offset 3
     (session 26), 55 of the 89 STOP_INFEASIBLE decisions (of 845) had a footprint disc on a
     depth obstacle's inflation with a person within 1.2 m of the robot, which then cannot
-    step away from them. A wall's or a shelf's inflation is never left this way. At 1.0 with
-    `mpc.escape_slack` 0.05 (session 26, `docs/results/dynanav85_epyc_offset*/mpc_escape_people.*`)
-    on offsets 2 and 3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against
-    69.4 / 77.6 / 93.8 and 68.2 / 72.9 / 92.2; the frozen decisions went, the failures stayed."""
+    step away from them. Depth cells farther than this from everyone (a wall, a shelf) are
+    never left this way. Needs `mpc.escape_slack`. At 1.0 with `mpc.escape_slack` 0.05
+    (session 26, `docs/results/dynanav85_epyc_offset*/mpc_escape_people.*`) on offsets 2 and
+    3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against 69.4 / 77.6 /
+    93.8 and 68.2 / 72.9 / 92.2. On hospital 5 and 19 of offset 3 the frozen decisions went
+    (12 and 20 to none), and both episodes still failed."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
@@ -555,6 +557,8 @@ class NavigatorConfig:
             )
         if not (math.isfinite(self.escape_people) and self.escape_people >= 0.0):
             raise ValueError(f"escape_people must be a finite distance >= 0 m, got {self.escape_people}")
+        if self.escape_people > 0 and self.mpc.escape_slack is None:
+            raise ValueError("escape_people needs the escape rule: set mpc.escape_slack (it is None)")
         if self.yield_hole_radius is not None and not (
             math.isfinite(self.yield_hole_radius) and self.yield_hole_radius >= 0.0
         ):
@@ -1013,6 +1017,7 @@ class RecastMPCNavigator:
             if people is not None:
                 near.append(people[:, :2])
             grid = escapable_near(grid, torch.cat(near), cfg.escape_people)
+            self.record.grid = grid
         self._remember_guard_grid(grid, people, np.asarray(frame.pose, float))
         times["people"] = _ms(t)
         t = time.perf_counter()

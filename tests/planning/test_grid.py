@@ -411,11 +411,12 @@ def test_escapable_near_keeps_exactly_the_escapable_cells_within_the_radius(poin
 
 def test_escapable_near_a_person_frees_their_blob_and_not_a_far_obstacle_or_the_map_s_block():
     grid = _escapable_grid()
-    out = escapable_near(grid, torch.tensor([[1.0, 0.0]]), 1.0)
+    out = escapable_near(grid, torch.tensor([[1.0, 0.0], [3.2, -1.7]]), 1.0)
     assert out.escapable is not None
-    assert bool(out.escapable[0, 60, 100])  # (1.0, 0.05): the blob round the person
-    assert not bool(out.escapable[0, 160, 40])  # the far obstacle keeps the full rule
-    assert not bool(out.escapable[0, 105, 65])  # the map's block was never escapable
+    assert bool(out.escapable[0, 60, 100])  # (1.025, 0.025): the blob round the person
+    assert not bool(out.escapable[0, 160, 40])  # (6.025, -2.975): the far obstacle may not be left
+    assert bool(out.blocked[0, 105, 65])  # (3.275, -1.725): blocked by the map, next to a person,
+    assert not bool(out.escapable[0, 105, 65])  # and still not escapable
     none = dataclasses.replace(grid, escapable=None)
     assert escapable_near(none, torch.tensor([[1.0, 0.0]]), 1.0) is none
 
@@ -426,6 +427,7 @@ def test_escapable_near_a_person_frees_their_blob_and_not_a_far_obstacle_or_the_
         (torch.tensor([[float("nan"), 0.0]]), 1.0, "points"),
         (torch.tensor([[1.0, 0.0]]), -0.1, "radius"),
         (torch.tensor([[1.0, 0.0]]), float("inf"), "radius"),
+        (torch.tensor([[1.0, 0.0, 0.5, 0.0]]), 1.0, r"\(P, 2\)"),  # tracks (x, y, vx, vy), not points
     ],
 )
 def test_escapable_near_refuses_bad_input(points, radius, match):

@@ -923,3 +923,11 @@ def test_a_tracked_person_lies_at_their_centre_not_at_their_near_side(depth):
 def test_escape_people_must_be_a_finite_distance(bad):
     with pytest.raises(ValueError, match="escape_people"):
         NavigatorConfig(escape_people=bad)
+
+
+def test_escape_people_needs_the_escape_rule():
+    from recast_policy.planning import MPCConfig
+
+    with pytest.raises(ValueError, match="escape_slack"):
+        NavigatorConfig(escape_people=1.0)
+    NavigatorConfig(escape_people=1.0, mpc=MPCConfig(escape_slack=0.05))

@@ -47,6 +47,21 @@ def test_inside_bounds_keeps_the_cells_whose_centre_lies_in_the_scene():
     np.testing.assert_array_equal(inside, want)
 
 
+def _frame(method):
+    """One recorded frame: a phantom depth obstacle at (2, 0) and a map block at (3, 1), seen
+    from the origin; the wall at x = 6 is out of sight."""
+    memory = method.nav.memory
+    bev = method.nav.cfg.acmap.bev
+    shape = (bev.nx, bev.ny)
+    cells = torch.from_numpy(memory._cells.reshape(*shape, 2).copy())
+    phantom = (cells[..., 0] - 2.0).abs().lt(0.3) & (cells[..., 1] - 0.0).abs().lt(0.3)
+    rug = (cells[..., 0] - 3.0).abs().lt(0.3) & (cells[..., 1] - 1.0).abs().lt(0.3)
+    observed = (cells[..., 0] > 0.5) & (cells[..., 0] < 4.0) & (cells[..., 1].abs() < 1.5)
+    memory.update(np.zeros(3), observed, phantom | rug, torch.zeros(shape), semantic=rug)
+    ij = memory.index(np.array([[2.0, 0.0], [3.0, 1.0], [6.0, 0.0], [10.0, 3.0], [20.0, 0.0]]))
+    return memory, memory.state[ij[:, 0], ij[:, 1]], ij
+
+
 def test_the_memory_forgets_phantoms_keeps_the_map_s_blocks_and_knows_unseen_walls():
     mod = _module()
     wall = Body("wall", 6.0, 0.0, size=(0.2, 4.0, 2.0))
@@ -55,24 +70,27 @@ def test_the_memory_forgets_phantoms_keeps_the_map_s_blocks_and_knows_unseen_wal
     method = mod.TrueMapMPC()
     with pytest.raises(RuntimeError, match="privileged"):
         method.reset(obs, info, None)
+    for _ in range(2):  # every episode's memory is corrected, not only the first's
+        method.reset(obs, info, env)
+        memory, state, ij = _frame(method)
+        assert state[0] == FREE  # a depth obstacle where nothing stands: forgotten
+        assert memory.cost[ij[0, 0], ij[0, 1]] == pytest.approx(memory.cfg.unknown_cost)
+        assert state[1] == BLOCKED and memory.semantic[ij[1, 0], ij[1, 1]]  # the map's own block stays
+        assert state[2] == BLOCKED  # the wall, never seen
+        assert state[3] == UNKNOWN and state[4] == UNKNOWN  # never seen stays unseen
+        route = memory.route(np.zeros(3), np.array([10.0, 0.0]))
+        assert route is not None and np.abs(route.path[:, 1]).max() > 2.0  # round the unseen wall
+
+
+def test_no_phantoms_only_forgets_depth_obstacles_where_nothing_stands():
+    mod = _module()
+    wall = Body("wall", 6.0, 0.0, size=(0.2, 4.0, 2.0))
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(bodies=(wall,))})
+    method = mod.NoPhantomsMPC()
     method.reset(obs, info, env)
-    memory = method.nav.memory
-    bev = method.nav.cfg.acmap.bev
-    shape = (bev.nx, bev.ny)
-    cells = torch.from_numpy(memory._cells.reshape(*shape, 2).copy())
-    near = (cells[..., 0] - 2.0).abs().lt(0.3) & (cells[..., 1] - 0.0).abs().lt(0.3)  # a phantom at (2, 0)
-    rug = (cells[..., 0] - 3.0).abs().lt(0.3) & (cells[..., 1] - 1.0).abs().lt(0.3)  # a map block at (3, 1)
-    observed = (cells[..., 0] > 0.5) & (cells[..., 0] < 4.0) & (cells[..., 1].abs() < 1.5)
-    memory.update(np.zeros(3), observed, near | rug, torch.zeros(shape), semantic=rug)
-    # the wrapper is installed once, however many episodes the method runs
-    method.reset(obs, info, env)
-    memory.update(np.zeros(3), observed, near | rug, torch.zeros(shape), semantic=rug)
-    ij = memory.index(np.array([[2.0, 0.0], [3.0, 1.0], [6.0, 0.0], [10.0, 3.0], [20.0, 0.0]]))
-    state = memory.state[ij[:, 0], ij[:, 1]]
-    assert state[0] == FREE  # a depth obstacle where nothing stands: forgotten
-    assert state[1] == BLOCKED and memory.semantic[ij[1, 0], ij[1, 1]]  # the map's own block stays
-    assert state[2] == BLOCKED  # the wall, never seen
-    assert state[3] == FREE  # never seen, inside the scene
-    assert state[4] == UNKNOWN  # outside the scene's bounds
+    memory, state, _ = _frame(method)
+    assert state[0] == FREE and state[1] == BLOCKED
+    assert state[2] == UNKNOWN  # the unseen wall is not handed over
     route = memory.route(np.zeros(3), np.array([10.0, 0.0]))
-    assert route is not None and np.abs(route.path[:, 1]).max() > 2.0  # it goes round the unseen wall
+    assert route is not None and np.abs(route.path[:, 1]).max() < 1.0  # straight through, unaware
