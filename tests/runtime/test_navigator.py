@@ -931,3 +931,42 @@ def test_escape_people_needs_the_escape_rule():
     with pytest.raises(ValueError, match="escape_slack"):
         NavigatorConfig(escape_people=1.0)
     NavigatorConfig(escape_people=1.0, mpc=MPCConfig(escape_slack=0.05))
+
+
+def test_escape_people_keeps_only_the_depth_cells_round_people_escapable():
+    """A person standing 1.6 m ahead and a shelf 1.5 m ahead on the right. With the escape rule
+    alone both depth blobs may be left; with `escape_people` 1.0 m every escapable cell lies
+    within 1 m of a detected person or a track, and the shelf's may not be left."""
+    from envs.layout import Pedestrian
+    from recast_policy.planning import MPCConfig
+
+    person = Pedestrian(((1.6, 0.6), (1.6, 0.62)), 0.01, ignores_robot=True, loop=False)
+    shelf = Body("shelf", 1.5, -1.2, size=(0.4, 0.4, 1.0))
+    layout = open_floor(goal=(8.0, 0.0), bodies=(shelf,), pedestrians=(person,))
+    cells = bev_cell_centres(NavigatorConfig().acmap.bev).numpy()
+    shelf_body = np.hypot(cells[..., 0] - 1.5, cells[..., 1] + 1.2) < 0.4
+    seen = {}
+    for radius in (0.0, 1.0):
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": layout})
+        nav = navigator(config=NavigatorConfig(escape_people=radius, mpc=MPCConfig(escape_slack=0.05)))
+        shelf_escapable, checked = False, 0
+        for _ in range(25):  # the robot holds still until the first answer
+            obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+            grid = nav.record.grid
+            if grid is None or grid.escapable is None or not bool(grid.escapable.any()):
+                continue
+            esc = grid.escapable[0].numpy()
+            shelf_escapable |= bool((esc & shelf_body).any())
+            if radius > 0:
+                pose = np.asarray([env.state.x, env.state.y, env.state.yaw])
+                pts = [np.asarray(nav._people, float).reshape(-1, 2), nav.tracker.state_body(pose)[:, :2]]
+                pts = np.concatenate(pts)
+                assert len(pts), "escapable cells with no person to own them"
+                d = np.hypot(cells[..., 0, None] - pts[:, 0], cells[..., 1, None] - pts[:, 1]).min(-1)
+                assert d[esc].max() <= radius + 1e-4
+                checked += 1
+        env.close()
+        seen[radius] = (shelf_escapable, checked)
+    assert seen[0.0][0], "without the restriction the shelf's blob is escapable"
+    assert not seen[1.0][0] and seen[1.0][1] >= 3, seen
