@@ -126,7 +126,10 @@ class MPCConfig:
     people_horizon: float = 3.0
     """Seconds people are predicted ahead (constant velocity grows wrong beyond)."""
     people_decay: float = 1.5
-    """Seconds: the near future of a prediction counts most."""
+    """Seconds: the near future of a prediction counts most. At 3.0 (session 26, dynanav85
+    offsets 2-3, `docs/results/dynanav85_epyc_offset*/mpc_people_decay3.*`): SR / CR /
+    compliance 58.8 / 75.3 / 96.9 and 69.4 / 71.8 / 92.2 against 69.4 / 77.6 / 93.8 and 68.2 /
+    72.9 / 92.2."""
     w_yield: float = 20.0
     """A yield instruction inside the MPC (`MPPIPlanner.solve(yield_zone=)`, a named addition;
     used with `NavigatorConfig.yield_in_mpc`): w_yield * sum_t max(0, v_t cos(b_t) -
