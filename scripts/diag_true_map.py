@@ -111,12 +111,18 @@ def install_true_map(method: RecastMPCMethod, env: Any, phantoms_only: bool = Fa
 class TrueMapMPC(RecastMPCMethod):
     name = "mpc_true_map"
     privileged = True
+    phantoms_only = False
 
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
         if env is None:
-            raise RuntimeError("mpc_true_map needs the environment (privileged)")
+            raise RuntimeError(f"{self.name} needs the environment (privileged)")
         super().reset(obs, info)
-        install_true_map(self, env)
+        install_true_map(self, env, phantoms_only=self.phantoms_only)
+
+
+class NoPhantomsMPC(TrueMapMPC):
+    name = "mpc_no_phantoms"
+    phantoms_only = True
 
 
 class TrueMapPeopleMPC(TruePeopleMPC):
@@ -125,17 +131,6 @@ class TrueMapPeopleMPC(TruePeopleMPC):
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
         super().reset(obs, info, env)
         install_true_map(self, env)
-
-
-class NoPhantomsMPC(RecastMPCMethod):
-    name = "mpc_no_phantoms"
-    privileged = True
-
-    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
-        if env is None:
-            raise RuntimeError("mpc_no_phantoms needs the environment (privileged)")
-        super().reset(obs, info)
-        install_true_map(self, env, phantoms_only=True)
 
 
 if __name__ == "__main__":

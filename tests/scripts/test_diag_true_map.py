@@ -1,4 +1,3 @@
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -11,20 +10,13 @@ from envs.layout import Body
 from envs.nav_env import RecastNavEnv
 from recast_policy.planning.route import BLOCKED, FREE, UNKNOWN
 
-ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+import diag_true_map as mod
 
-
-def _module():
-    sys.path.insert(0, str(ROOT / "scripts"))
-    path = ROOT / "scripts" / "diag_true_map.py"
-    spec = importlib.util.spec_from_file_location("diag_true_map", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+WALL = Body("wall", 6.0, 0.0, size=(0.2, 4.0, 2.0))
 
 
 def test_true_blocked_marks_the_cells_a_perfect_depth_frame_would_block():
-    mod = _module()
     layout = open_floor(bodies=(Body("box", 5.0, 1.0, size=(1.0, 0.6, 1.0)),))
     origin = np.array([0.0, 0.0])
     blocked = mod.true_blocked(layout, origin, 50, 0.2, 0.3, 0.5)
@@ -38,13 +30,19 @@ def test_true_blocked_marks_the_cells_a_perfect_depth_frame_would_block():
 
 
 def test_inside_bounds_keeps_the_cells_whose_centre_lies_in_the_scene():
-    mod = _module()
     layout = open_floor()  # x -2..14, y -5..5
     inside = mod.inside_bounds(layout, np.array([-4.0, -6.0]), 100, 0.2)
     centre_x = -4.0 + (np.arange(100) + 0.5) * 0.2
     centre_y = -6.0 + (np.arange(100) + 0.5) * 0.2
     want = ((centre_x > -2) & (centre_x < 14))[:, None] & ((centre_y > -5) & (centre_y < 5))[None]
     np.testing.assert_array_equal(inside, want)
+
+
+def _walled():
+    """An open floor with a wall across x = 6 (y from -2 to 2), reset."""
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(bodies=(WALL,))})
+    return env, obs, info
 
 
 def _frame(method):
@@ -63,10 +61,7 @@ def _frame(method):
 
 
 def test_the_memory_forgets_phantoms_keeps_the_map_s_blocks_and_knows_unseen_walls():
-    mod = _module()
-    wall = Body("wall", 6.0, 0.0, size=(0.2, 4.0, 2.0))
-    env = RecastNavEnv("office")
-    obs, info = env.reset(options={"layout": open_floor(bodies=(wall,))})
+    env, obs, info = _walled()
     method = mod.TrueMapMPC()
     with pytest.raises(RuntimeError, match="privileged"):
         method.reset(obs, info, None)
@@ -83,10 +78,7 @@ def test_the_memory_forgets_phantoms_keeps_the_map_s_blocks_and_knows_unseen_wal
 
 
 def test_no_phantoms_only_forgets_depth_obstacles_where_nothing_stands():
-    mod = _module()
-    wall = Body("wall", 6.0, 0.0, size=(0.2, 4.0, 2.0))
-    env = RecastNavEnv("office")
-    obs, info = env.reset(options={"layout": open_floor(bodies=(wall,))})
+    env, obs, info = _walled()
     method = mod.NoPhantomsMPC()
     method.reset(obs, info, env)
     memory, state, _ = _frame(method)
@@ -94,3 +86,15 @@ def test_no_phantoms_only_forgets_depth_obstacles_where_nothing_stands():
     assert state[2] == UNKNOWN  # the unseen wall is not handed over
     route = memory.route(np.zeros(3), np.array([10.0, 0.0]))
     assert route is not None and np.abs(route.path[:, 1]).max() < 1.0  # straight through, unaware
+
+
+def test_true_map_people_gets_both_the_true_map_and_the_true_people():
+    env, obs, info = _walled()
+    method = mod.TrueMapPeopleMPC()
+    with pytest.raises(RuntimeError, match="privileged"):
+        method.reset(obs, info, None)
+    method.reset(obs, info, env)
+XX
+    assert method.nav.tracker.state_body(np.zeros(3)).shape == (0, 4)  # nobody walks here
+    _, state, _ = _frame(method)
+    assert state[0] == FREE and state[2] == BLOCKED
