@@ -94,7 +94,7 @@ def test_true_map_people_gets_both_the_true_map_and_the_true_people():
     with pytest.raises(RuntimeError, match="privileged"):
         method.reset(obs, info, None)
     method.reset(obs, info, env)
-XX
+    assert "state_body" in vars(method.nav.tracker)  # diag_true_people's truth replaces the tracker's
     assert method.nav.tracker.state_body(np.zeros(3)).shape == (0, 4)  # nobody walks here
     _, state, _ = _frame(method)
     assert state[0] == FREE and state[2] == BLOCKED
