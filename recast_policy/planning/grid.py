@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from recast_policy.acmap._checks import check_finite, check_shape
-from recast_policy.acmap.bev import bev_cell_centres, rasterize_depth
+from recast_policy.acmap.bev import bev_cell_centres, rasterize_depth, rasterize_ground
 from recast_policy.acmap.camera import camera_rotation, lift_depth, pixel_centres
 from recast_policy.acmap.config import ACMapConfig, BEVConfig, CameraConfig
 from recast_policy.planning.config import MPCConfig
@@ -52,6 +52,8 @@ __all__ = [
     "escapable_near",
     "lift_depth_strided",
     "merge_maps",
+    "person_cells",
+    "person_points",
     "select_memory",
     "transport_grid",
     "with_ground_memory",
@@ -246,6 +248,7 @@ def depth_obstacles(
     *,
     shadows: bool = False,
     lifted: tuple[torch.Tensor, torch.Tensor] | None = None,
+    exclude: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Depth-lifted obstacle layer (B, nx, ny) bool in the frame's body frame.
 
@@ -265,11 +268,17 @@ def depth_obstacles(
 
     `lifted`: this depth's `lift_depth_strided` (the control step lifts the current frame once
     for this layer and `depth_ground`); ignored with `shadows`.
+
+    `exclude`: optional (B, P) bool over the strided points of `lift_depth_strided`: points
+    that mark nothing (`person_points`, the surfaces of tracked people, whom the MPC's people
+    term handles instead). Not with `shadows`.
     """
     cam, bev = acm.camera, acm.bev
     check_shape(depth, "depth", 3, (cam.height, cam.width))
     stride, min_height, max_height = cfg.depth_stride, cfg.depth_min_height, cfg.depth_max_height
     inflate = acm.robot_half_width + cfg.depth_margin
+    if shadows and exclude is not None:
+        raise ValueError("depth_obstacles: exclude works on the strided points, not with shadows=True")
     if shadows:
         d = _valid_depth(depth)
         pts = lift_depth(d, cam)
@@ -280,8 +289,79 @@ def depth_obstacles(
     else:
         pts, rng = lift_depth_strided(depth, acm, cfg) if lifted is None else lifted
         keep = (pts[..., 2] > min_height) & (pts[..., 2] < max_height) & (rng <= bev.max_range)
+        if exclude is not None:
+            if tuple(exclude.shape) != tuple(keep.shape) or exclude.dtype != torch.bool:
+                raise ValueError(
+                    f"exclude must be a bool tensor of shape {tuple(keep.shape)} (the strided points), "
+                    f"got {exclude.dtype} {tuple(exclude.shape)}"
+                )
+            keep = keep & ~exclude
         hit = _mark_cells(pts, keep, bev)
     return dilate(hit, inflate / bev.resolution)
+
+
+def person_points(
+    pts: torch.Tensor,
+    cam: CameraConfig,
+    stride: int,
+    boxes: torch.Tensor,
+    centres: torch.Tensor,
+    radius: float,
+) -> torch.Tensor:
+    """(B, P) bool: the strided depth points that lie on a detected person.
+
+    A point is a person's when its pixel lies inside one of the person's detection boxes
+    (B, Q, 4) (u0, v0, u1, v1) and its body-frame ground position lies within `radius`
+    metres of that person's point (B, Q, 2) (the box's ground point, or the centre estimate).
+    The box alone would take the wall behind someone too; the distance alone, a shelf beside
+    them. `pts` (B, P, 3) are `lift_depth_strided`'s points of the same frame with its
+    `stride`; rows of `boxes` with a non-finite centre are skipped.
+
+    Used by `NavigatorConfig.soft_people` (a named departure from the paper's M^C for people,
+    see there): those points leave the depth obstacle layer.
+    """
+    check_shape(pts, "pts", 3, (None, 3))
+    check_shape(boxes, "boxes", 3, (None, 4))
+    check_shape(centres, "centres", 3, (boxes.shape[1], 2))
+    b = pts.shape[0]
+    if boxes.shape[0] != b or centres.shape[0] != b:
+        raise ValueError(f"boxes and centres need batch {b}, got {boxes.shape[0]} and {centres.shape[0]}")
+    if not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be a finite distance > 0 m, got {radius}")
+    uv = pixel_centres(cam, torch.float32)[::stride, ::stride].reshape(-1, 2)
+    if uv.shape[0] != pts.shape[1]:
+        raise ValueError(f"pts has {pts.shape[1]} points, the camera at stride {stride} gives {uv.shape[0]}")
+    out = torch.zeros(pts.shape[:2], dtype=torch.bool)
+    bx, cx = boxes.to(torch.float32), centres.to(torch.float32)
+    for bi in range(b):
+        for q in range(bx.shape[1]):
+            if not bool(torch.isfinite(cx[bi, q]).all()):
+                continue
+            u0, v0, u1, v1 = bx[bi, q].tolist()
+            inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+            near = torch.linalg.norm(pts[bi, :, :2].to(torch.float32) - cx[bi, q], dim=-1) < radius
+            out[bi] |= inside & near
+    return out
+
+
+def person_cells(mine: torch.Tensor, acm: ACMapConfig, stride: int) -> torch.Tensor:
+    """(B, nx, ny) bool: the BEV cells whose ground-plane projection (Eq. 5's BEV(.),
+    `rasterize_ground`) reads a pixel on a person.
+
+    `mine` (B, P) marks the strided depth points on people (`person_points` at `stride`);
+    each marks its stride x stride block of pixels. A map's value at these cells is the
+    person's body seen as if it were ground (the image-space terrain of a pixel no surface
+    label covers, 0), so under `NavigatorConfig.soft_people` they leave the current and the
+    pivot map's coverage: the ground a person hides is unknown, not blocked.
+    """
+    cam = acm.camera
+    hs, ws = -(-cam.height // stride), -(-cam.width // stride)
+    check_shape(mine, "mine", 2, (hs * ws,))
+    if mine.dtype != torch.bool:
+        raise ValueError(f"mine must be bool, got {mine.dtype}")
+    img = mine.reshape(-1, hs, ws).repeat_interleave(stride, 1).repeat_interleave(stride, 2)
+    vals, cov = rasterize_ground(img[:, : cam.height, : cam.width].to(torch.float32), cam, acm.bev)
+    return (vals > 0) & cov
 
 
 def _valid_depth(depth: torch.Tensor) -> torch.Tensor:

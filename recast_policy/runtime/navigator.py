@@ -59,6 +59,8 @@ from recast_policy.planning import (
     depth_obstacles,
     escapable_near,
     lift_depth_strided,
+    person_cells,
+    person_points,
     select_memory,
     with_ground_memory,
     with_memory,
@@ -356,6 +358,28 @@ class NavigatorConfig:
     3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against 69.4 / 77.6 /
     93.8 and 68.2 / 72.9 / 92.2. On hospital 5 and 19 of offset 3 the frozen decisions went
     (12 and 20 to none), and both episodes still failed."""
+    soft_people: bool = False
+    """People as soft costs only (a named departure from the paper's M^C for people, off by
+    default). The paper cuts every object the judge calls a collision risk out of M^C,
+    people included, and the depth layer blocks every surface; both make a rollout that
+    touches a person's inflated disc infeasible, so near people the robot stops
+    (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed hospital episodes of
+    dynanav85 offset 3, 55 of 89 infeasibility stops and 87 of 115 back-offs had a person
+    within 1.2 m). With this on, the MPC grid leaves detected people out: their M^C holes of
+    the default radius (`person_radius`; a larger one the judge gave for an instruction, a
+    yield, stays) are not stamped into the maps the grid is built from, and the depth points
+    on them (`soft_people_radius`) leave the depth layer of the current and the pivot frame,
+    the route memory's included. The tracked people's predictions in the MPC's people term
+    (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps the robot off them, as a
+    social-navigation cost does; the veto and the infeasibility rules keep guarding against
+    static obstacles and against people the detector misses (their depth blobs stay)."""
+    soft_people_radius: float = 0.6
+    """Metres round a detected person's ground point within which the depth points inside
+    their box count as the person's (`planning.grid.person_points`) under `soft_people`."""
+    soft_people_pad: float = 0.1
+    """Fraction of a person's box width and height added on each side before `person_points`
+    reads it: a box is tighter than the body at its edges (the simulator's boxes cut a few
+    pixels at the image border), and the points so missed would dilate back into a blob."""
     person_slow_distance: float = 2.0
     """Within this distance (m) of a person ahead (|bearing| < 60°) the speed is scaled by
     `person_slow_factor` (people do not keep still; a slower robot gives both time)."""
@@ -559,6 +583,12 @@ class NavigatorConfig:
             raise ValueError(f"escape_people must be a finite distance >= 0 m, got {self.escape_people}")
         if self.escape_people > 0 and self.mpc.escape_slack is None:
             raise ValueError("escape_people needs the escape rule: set mpc.escape_slack (it is None)")
+        if not (math.isfinite(self.soft_people_pad) and 0.0 <= self.soft_people_pad <= 1.0):
+            raise ValueError(f"soft_people_pad must be a fraction in [0, 1], got {self.soft_people_pad}")
+        if not (math.isfinite(self.soft_people_radius) and self.soft_people_radius > 0.0):
+            raise ValueError(
+                f"soft_people_radius must be a finite distance > 0 m, got {self.soft_people_radius}"
+            )
         if self.yield_hole_radius is not None and not (
             math.isfinite(self.yield_hole_radius) and self.yield_hole_radius >= 0.0
         ):
@@ -583,6 +613,9 @@ class PivotMaps:
     obstacles: torch.Tensor
     preference: torch.Tensor
     """(1, nx, ny) BEV(M^H) * BEV(M^P) of the pivot (1 outside its coverage)."""
+    hidden: torch.Tensor | None = None
+    """(nx, ny) bool cells whose map value is a person's body (`planning.grid.person_cells`),
+    which leave the pivot's coverage in the MPC grid; None without `soft_people`."""
 
 
 @dataclass
@@ -937,7 +970,8 @@ class RecastMPCNavigator:
         ).float()[None]
         depth = torch.from_numpy(np.nan_to_num(np.asarray(frame.depth, np.float32), nan=0.0))[None]
         lifted = lift_depth_strided(depth, cfg.acmap, cfg.mpc)  # for the obstacles and the route's ground
-        obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted)
+        mine, hidden = self._soft_people_layers(self._detections, lifted)
+        obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted, exclude=mine)
         ground = depth_ground(depth, cfg.acmap, cfg.mpc, lifted=lifted)[0]
         coverage = cur.coverage
         named = None
@@ -948,13 +982,16 @@ class RecastMPCNavigator:
             ground = ground & ~unnamed
             if cfg.unnamed_ground == "unknown":
                 coverage = coverage & ~unnamed
+        if hidden is not None:  # `soft_people`: the ground a person hides is unknown, not blocked
+            coverage = coverage & ~hidden
+        coverage_pv = pv.maps.coverage if pv.hidden is None else pv.maps.coverage & ~pv.hidden
         grid = build_cost_grid(
             cur.score,
             coverage,
             cfg.acmap,
             cfg.mpc,
             score_pv=pv.maps.score,
-            coverage_pv=pv.maps.coverage,
+            coverage_pv=coverage_pv,
             pose_pv_cur=pose_pv_cur,
             obstacles_cur=obstacles,
             obstacles_pv=pv.obstacles,
@@ -1299,15 +1336,23 @@ class RecastMPCNavigator:
             raw = dataclasses.replace(o, radius=radius, scores=scores, obstacle=obstacle & o.mask)
             inputs = dataclasses.replace(inputs, objects=self._holes(raw, people))
         probs = self._probs(pivot.frame, inputs.labels)
+        people = torch.tensor([d.label == "person" for d in pivot.detections], dtype=torch.bool)
         maps = build_frame_maps(
             probs,
             inputs.label_scores,
-            inputs.objects,
+            self._soft_people_holes(inputs.objects, people),
             cfg.acmap,
             zone_scores=inputs.zone_scores,
             gaps=inputs.gaps,
         )
         depth = torch.from_numpy(np.nan_to_num(np.asarray(pivot.frame.depth, np.float32), nan=0.0))[None]
+        hidden = None
+        if cfg.soft_people:
+            lifted = lift_depth_strided(depth, cfg.acmap, cfg.mpc)
+            mine, hidden = self._soft_people_layers(pivot.detections, lifted)
+            obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted, exclude=mine)
+        else:
+            obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc)
         o = inputs.objects
         acm = cfg.acmap
         bev_h, cov = rasterize_ground(maps.heading, acm.camera, acm.bev)
@@ -1323,8 +1368,9 @@ class RecastMPCNavigator:
             obstacle=o.obstacle[0, :n].numpy().astype(bool),
             radius=raw_radius.numpy().astype(float),
             maps=maps,
-            obstacles=depth_obstacles(depth, cfg.acmap, cfg.mpc),
+            obstacles=obstacles,
             preference=pref,
+            hidden=hidden,
         )
 
     def _ground_memory(
@@ -1533,7 +1579,38 @@ class RecastMPCNavigator:
         if self.ground_memory is not None:  # the P_c mass of the surfaces the judge forbids
             low = (pv.label_scores.reshape(-1) < cfg.ground_memory_score).to(probs.dtype)
             self._forbidden_mass = (probs * low[None, :, None, None]).sum(1).clamp(0.0, 1.0)
-        return build_frame_maps(probs, pv.label_scores, objects, self.cfg.acmap)
+        holes = self._soft_people_holes(objects, people)
+        return build_frame_maps(probs, pv.label_scores, holes, self.cfg.acmap)
+
+    def _soft_people_holes(self, objects: ObjectSet, people: torch.Tensor) -> ObjectSet:
+        """`objects` as the maps stamp them: with `soft_people`, people whose hole has the
+        default radius (`person_radius`, no larger one from the judge) stamp no M^C hole."""
+        if not self.cfg.soft_people or objects.radius.shape[1] == 0:
+            return objects
+        n = people.shape[0]
+        drop = torch.zeros_like(objects.obstacle, dtype=torch.bool)
+        drop[0, :n] = people & (objects.radius[0, :n] <= self.cfg.person_radius + 1e-6)
+        return dataclasses.replace(objects, obstacle=objects.obstacle.bool() & ~drop)
+
+    def _soft_people_layers(
+        self, detections: Sequence[Detection], lifted: tuple[torch.Tensor, torch.Tensor]
+    ) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """With `soft_people`: the strided depth points on the detected people (1, P) bool and
+        the BEV cells whose map value is their body (nx, ny) bool; (None, None) without."""
+        cfg = self.cfg
+        if not cfg.soft_people:
+            return None, None
+        ppl = [d for d in detections if d.label == "person" and d.ground_xy is not None]
+        if not ppl:
+            return torch.zeros(lifted[0].shape[:2], dtype=torch.bool), None
+        boxes = torch.tensor([d.box for d in ppl], dtype=torch.float32)[None]
+        size = boxes[..., 2:] - boxes[..., :2]
+        pad = torch.cat([-size, size], -1) * cfg.soft_people_pad
+        boxes = boxes + pad
+        ground = torch.tensor([d.ground_xy for d in ppl], dtype=torch.float32)[None]
+        stride = cfg.mpc.depth_stride
+        mine = person_points(lifted[0], cfg.acmap.camera, stride, boxes, ground, cfg.soft_people_radius)
+        return mine, person_cells(mine, cfg.acmap, stride)[0]
 
     def _near_objects(self, pv: PivotMaps, pose: np.ndarray) -> torch.Tensor:
         """(nx, ny) bool BEV cells within `margin_object_clear` of a ground point of this

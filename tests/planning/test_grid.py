@@ -20,6 +20,7 @@ from recast_policy.planning import (
     escapable_near,
     lift_depth_strided,
     merge_maps,
+    person_points,
     select_memory,
     transport_grid,
     with_zones,
@@ -433,3 +434,96 @@ def test_escapable_near_a_person_frees_their_blob_and_not_a_far_obstacle_or_the_
 def test_escapable_near_refuses_bad_input(points, radius, match):
     with pytest.raises(ValueError, match=match):
         escapable_near(_escapable_grid(), points, radius)
+
+
+def _person_scene(person=(2.5, 0.3, 0.25), behind=(3.3, 0.3, 0.3)):
+    """Depth of a person cylinder with a post right behind them, the strided points, and the
+    person's detection box (the pixel extent of their points) and ground point (near side)."""
+    depth = render_depth([person, behind])
+    pts, rng = lift_depth_strided(depth, ACM, CFG)
+    from recast_policy.acmap.camera import pixel_centres as _uv
+
+    uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
+    on_person = (torch.linalg.norm(pts[0, :, :2] - torch.tensor(person[:2]), dim=-1) < person[2] + 0.02) & (
+        pts[0, :, 2] > CFG.depth_min_height
+    )
+    pad = 8.0  # a detector's box is looser than the body
+    box = torch.cat([uv[on_person].min(0).values - pad, uv[on_person].max(0).values + pad])
+    ground = torch.tensor([person[0] - person[2], person[1]])
+    return depth, (pts, rng), box[None, None], ground[None, None], on_person
+
+
+def test_person_points_take_the_person_and_not_the_post_behind_them():
+    depth, lifted, box, ground, on_person = _person_scene()
+    mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, 0.5)
+    assert mine.shape == lifted[0].shape[:2] and mine.dtype == torch.bool
+    assert bool(mine[0][on_person].all()), "every point on the person is theirs"
+    pts = lifted[0][0]
+    post = torch.linalg.norm(pts[:, :2] - torch.tensor([3.3, 0.3]), dim=-1) < 0.32
+    from recast_policy.acmap.camera import pixel_centres as _uv
+
+    uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
+    u0, v0, u1, v1 = box[0, 0].tolist()
+    inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+    assert bool((post & inside).any()), "some of the post shows inside the person's box"
+    assert not bool((mine[0] & post).any()), "the post behind them, in their box, is not theirs"
+    full = depth_obstacles(depth, ACM, CFG, lifted=lifted)[0]
+    soft = depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=mine)[0]
+    assert bool((soft <= full).all()), "excluding points only ever unblocks"
+    near_person = torch.linalg.norm(CELLS - torch.tensor([2.5, 0.3]), dim=-1) < 0.3
+    assert bool(full[near_person].any()) and not bool(soft[near_person].any())
+    post_pts = post & (pts[:, 2] > CFG.depth_min_height) & (pts[:, 2] < CFG.depth_max_height)
+    post_cells = _mark_cells(pts[None], post_pts[None], BEV)[0]
+    assert bool(post_cells.any()) and bool(soft[post_cells].all()), "the post stays blocked"
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.floats(1.2, 4.0), st.floats(-1.5, 1.5), st.floats(0.1, 1.0), st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)
+)
+def test_person_points_lie_in_the_box_and_within_the_radius(x, y, radius, du, dv):
+    """Whatever the box and the ground point: a point is the person's only when its pixel is in
+    the box and it lies within the radius; an empty list of people takes nothing."""
+    depth, lifted, box, _, _ = _person_scene(person=(x, y, 0.25), behind=(x + 1.0, y, 0.3))
+    box = box + torch.tensor([du, dv, du, dv]) * 20.0
+    ground = torch.tensor([[[x - 0.25 + du * 0.1, y + dv * 0.1]]])
+    mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, radius)[0]
+    from recast_policy.acmap.camera import pixel_centres as _uv
+
+    uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
+    u0, v0, u1, v1 = box[0, 0].tolist()
+    inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+    near = torch.linalg.norm(lifted[0][0, :, :2] - ground[0, 0], dim=-1) < radius
+    assert torch.equal(mine, inside & near)
+    none = person_points(
+        lifted[0], ACM.camera, CFG.depth_stride, torch.zeros(1, 0, 4), torch.zeros(1, 0, 2), 0.5
+    )
+    assert not bool(none.any())
+    assert torch.equal(
+        depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=none),
+        depth_obstacles(depth, ACM, CFG, lifted=lifted),
+    )
+
+
+def test_person_points_and_the_exclusion_refuse_bad_input():
+    depth, lifted, box, ground, _ = _person_scene()
+    pts = lifted[0]
+    with pytest.raises(ValueError, match="radius"):
+        person_points(pts, ACM.camera, CFG.depth_stride, box, ground, 0.0)
+    with pytest.raises(ValueError, match="radius"):
+        person_points(pts, ACM.camera, CFG.depth_stride, box, ground, math.nan)
+    with pytest.raises(ValueError, match="centres"):
+        person_points(pts, ACM.camera, CFG.depth_stride, box, ground[:, :, :1], 0.5)
+    with pytest.raises(ValueError, match="boxes"):
+        person_points(pts, ACM.camera, CFG.depth_stride, box[..., :3], ground, 0.5)
+    with pytest.raises(ValueError, match="stride"):
+        person_points(pts, ACM.camera, CFG.depth_stride + 1, box, ground, 0.5)
+    with pytest.raises(ValueError, match="batch"):
+        person_points(pts, ACM.camera, CFG.depth_stride, box.expand(2, -1, -1), ground.expand(2, -1, -1), 0.5)
+    mine = person_points(pts, ACM.camera, CFG.depth_stride, box, ground, 0.5)
+    with pytest.raises(ValueError, match="exclude"):
+        depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=mine[:, :-1])
+    with pytest.raises(ValueError, match="exclude"):
+        depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=mine.float())
+    with pytest.raises(ValueError, match="shadows"):
+        depth_obstacles(depth, ACM, CFG, shadows=True, exclude=mine)

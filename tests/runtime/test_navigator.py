@@ -970,3 +970,46 @@ def test_escape_people_keeps_only_the_depth_cells_round_people_escapable():
         seen[radius] = (shelf_escapable, checked)
     assert seen[0.0][0], "without the restriction the shelf's blob is escapable"
     assert not seen[1.0][0] and seen[1.0][1] >= 3, seen
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, math.inf, math.nan])
+def test_soft_people_radius_must_be_a_positive_distance(bad):
+    with pytest.raises(ValueError, match="soft_people_radius"):
+        NavigatorConfig(soft_people_radius=bad)
+
+
+def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
+    """A person standing 1.6 m ahead and a shelf 1.5 m ahead on the right. By default the
+    person's M^C hole and depth blob block the grid round them; with `soft_people` no cell
+    round the person is blocked (the people term alone keeps the robot off them), while the
+    shelf stays blocked."""
+    from envs.layout import Pedestrian
+
+    person = Pedestrian(((1.6, 0.6), (1.6, 0.62)), 0.01, ignores_robot=True, loop=False)
+    shelf = Body("shelf", 1.5, -1.2, size=(0.4, 0.4, 1.0))
+    layout = open_floor(goal=(8.0, 0.0), bodies=(shelf,), pedestrians=(person,))
+    cells = bev_cell_centres(NavigatorConfig().acmap.bev).numpy()
+    seen = {}
+    for soft in (False, True):
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": layout})
+        nav = navigator(config=NavigatorConfig(soft_people=soft))
+        person_blocked = shelf_blocked = checked = 0
+        for _ in range(25):  # the robot holds still until the first answer
+            obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+            grid = nav.record.grid
+            if grid is None or not nav._people.size:
+                continue
+            c, s = math.cos(env.state.yaw), math.sin(env.state.yaw)
+            rel = np.asarray(env.crowd.pos[0]) - np.array([env.state.x, env.state.y])
+            px, py = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
+            rel = np.array([1.5, -1.2]) - np.array([env.state.x, env.state.y])
+            sx, sy = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
+            blocked = grid.blocked[0].numpy()
+            person_blocked += bool(blocked[np.hypot(cells[..., 0] - px, cells[..., 1] - py) < 0.3].any())
+            shelf_blocked += bool(blocked[np.hypot(cells[..., 0] - sx, cells[..., 1] - sy) < 0.3].any())
+            checked += 1
+        env.close()
+        seen[soft] = (person_blocked, shelf_blocked, checked)
+    assert seen[False][0] >= 3 and seen[False][1] == seen[False][2] >= 3, seen
+    assert seen[True][0] == 0 and seen[True][1] == seen[True][2] >= 3, seen
