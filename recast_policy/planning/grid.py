@@ -307,12 +307,16 @@ def person_points(
     boxes: torch.Tensor,
     centres: torch.Tensor,
     radius: float,
+    *,
+    min_height: float = 0.0,
 ) -> torch.Tensor:
     """(B, P) bool: the strided depth points that lie on a detected person.
 
     A point is a person's when its pixel lies inside one of the person's detection boxes
-    (B, Q, 4) (u0, v0, u1, v1) and its body-frame ground position lies within `radius`
-    metres of that person's point (B, Q, 2) (the box's ground point, or the centre estimate).
+    (B, Q, 4) (u0, v0, u1, v1), its body-frame ground position lies within `radius` metres
+    of that person's point (B, Q, 2) (the box's ground point, or the centre estimate), and
+    it stands higher than `min_height` above the ground (the ground round their feet, which
+    the box also shows, is not theirs).
     The box alone would take the wall behind someone too; the distance alone, a shelf beside
     them. `pts` (B, P, 3) are `lift_depth_strided`'s points of the same frame with its
     `stride`; rows of `boxes` with a non-finite centre are skipped.
@@ -328,11 +332,14 @@ def person_points(
         raise ValueError(f"boxes and centres need batch {b}, got {boxes.shape[0]} and {centres.shape[0]}")
     if not (math.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be a finite distance > 0 m, got {radius}")
-    uv = pixel_centres(cam, torch.float32)[::stride, ::stride].reshape(-1, 2)
+    uv = _strided_uv(cam, stride)
     if uv.shape[0] != pts.shape[1]:
         raise ValueError(f"pts has {pts.shape[1]} points, the camera at stride {stride} gives {uv.shape[0]}")
     out = torch.zeros(pts.shape[:2], dtype=torch.bool)
+    if boxes.shape[1] == 0:
+        return out
     bx, cx = boxes.to(torch.float32), centres.to(torch.float32)
+    above = pts[..., 2] > min_height
     for bi in range(b):
         for q in range(bx.shape[1]):
             if not bool(torch.isfinite(cx[bi, q]).all()):
@@ -340,8 +347,14 @@ def person_points(
             u0, v0, u1, v1 = bx[bi, q].tolist()
             inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
             near = torch.linalg.norm(pts[bi, :, :2].to(torch.float32) - cx[bi, q], dim=-1) < radius
-            out[bi] |= inside & near
+            out[bi] |= inside & near & above[bi]
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def _strided_uv(cam: CameraConfig, stride: int) -> torch.Tensor:
+    """(P, 2) pixel centres (u, v) of every `stride`-th pixel, in `lift_depth_strided`'s order."""
+    return pixel_centres(cam, torch.float32)[::stride, ::stride].reshape(-1, 2)
 
 
 def person_cells(mine: torch.Tensor, acm: ACMapConfig, stride: int) -> torch.Tensor:
@@ -497,6 +510,7 @@ def build_cost_grid(
     obstacles_pv: torch.Tensor | None = None,
     preference_pv: torch.Tensor | None = None,
     margin_exclude: torch.Tensor | None = None,
+    defer_cur: torch.Tensor | None = None,
 ) -> CostGrid:
     """Build the MPC grid of DESIGN.md from the current map and (optionally) the pivot map.
 
@@ -519,6 +533,10 @@ def build_cost_grid(
         margin_exclude: optional (B, nx, ny) bool cells whose blocking earns no margin
             (`MPCConfig.semantic_margin`; the runtime passes the ground round detected
             objects, so the margin rings forbidden terrain, not object holes).
+        defer_cur: optional (B, nx, ny) bool cells where the carried pivot map, where it is
+            valid, takes precedence over the current map (`person_cells`: the current frame
+            sees a person's body there, not the ground); where the pivot is not valid the
+            current value stays. Needs the pivot arguments.
     """
     bev = acmap.bev
     check_shape(score_cur, "score_cur", 3, (bev.nx, bev.ny))
@@ -532,6 +550,8 @@ def build_cost_grid(
         raise ValueError("obstacles_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
     if preference_pv is not None and score_pv is None:
         raise ValueError("preference_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
+    if defer_cur is not None and score_pv is None:
+        raise ValueError("defer_cur needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
     obst_pv = carried = None
     if score_pv is not None:
         if score_pv.shape[0] != b:
@@ -539,6 +559,8 @@ def build_cost_grid(
         pv, valid_pv, obst_pv, carried = _carry_pivot(
             score_pv, coverage_pv, pose_pv_cur, bev, obstacles_pv, preference_pv
         )
+        if defer_cur is not None:
+            cov_cur = cov_cur & ~(_expand_mask(defer_cur, b, bev, "defer_cur") & valid_pv)
     else:
         pv = torch.zeros_like(score_cur, dtype=torch.float32)
         valid_pv = torch.zeros_like(cov_cur)

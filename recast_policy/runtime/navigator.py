@@ -369,10 +369,16 @@ class NavigatorConfig:
     the default radius (`person_radius`; a larger one the judge gave for an instruction, a
     yield, stays) are not stamped into the maps the grid is built from, and the depth points
     on them (`soft_people_radius`) leave the depth layer of the current and the pivot frame,
-    the route memory's included. The tracked people's predictions in the MPC's people term
+    the route memory's included. The cells whose ground-plane projection reads a person's
+    body (M^T of an unlabelled pixel, 0: the person seen as forbidden ground) leave that
+    frame's coverage (`planning.grid.person_cells`), so the ground a person hides is the
+    carried pivot's, or unknown, not blocked. The tracked people's predictions in the MPC's people term
     (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps the robot off them, as a
     social-navigation cost does; the veto and the infeasibility rules keep guarding against
     static obstacles and against people the detector misses (their depth blobs stay)."""
+    soft_people_yield: bool = True
+    """Whether `soft_people` holds under a yield instruction too (a judge gave people a
+    radius); False: people stay hard in the grid while the robot yields to them."""
     soft_people_radius: float = 0.6
     """Metres round a detected person's ground point within which the depth points inside
     their box count as the person's (`planning.grid.person_points`) under `soft_people`."""
@@ -982,8 +988,6 @@ class RecastMPCNavigator:
             ground = ground & ~unnamed
             if cfg.unnamed_ground == "unknown":
                 coverage = coverage & ~unnamed
-        if hidden is not None:  # `soft_people`: the ground a person hides is unknown, not blocked
-            coverage = coverage & ~hidden
         coverage_pv = pv.maps.coverage if pv.hidden is None else pv.maps.coverage & ~pv.hidden
         grid = build_cost_grid(
             cur.score,
@@ -997,6 +1001,7 @@ class RecastMPCNavigator:
             obstacles_pv=pv.obstacles,
             preference_pv=pv.preference if cfg.carry_preferences else None,
             margin_exclude=self._near_objects(pv, pose_now) if cfg.mpc.semantic_margin > 0 else None,
+            defer_cur=hidden,  # `soft_people`: where the pivot saw the ground a person hides now
         )
         if self.ground_memory is not None and named is not None:
             grid = self._ground_memory(grid, cur, named[0], obstacles[0], pose_now, now)
@@ -1347,7 +1352,7 @@ class RecastMPCNavigator:
         )
         depth = torch.from_numpy(np.nan_to_num(np.asarray(pivot.frame.depth, np.float32), nan=0.0))[None]
         hidden = None
-        if cfg.soft_people:
+        if self._soft_people_on():
             lifted = lift_depth_strided(depth, cfg.acmap, cfg.mpc)
             mine, hidden = self._soft_people_layers(pivot.detections, lifted)
             obstacles = depth_obstacles(depth, cfg.acmap, cfg.mpc, lifted=lifted, exclude=mine)
@@ -1582,10 +1587,15 @@ class RecastMPCNavigator:
         holes = self._soft_people_holes(objects, people)
         return build_frame_maps(probs, pv.label_scores, holes, self.cfg.acmap)
 
+    def _soft_people_on(self) -> bool:
+        """`soft_people`, unless a yield instruction holds and `soft_people_yield` is off."""
+        cfg = self.cfg
+        return cfg.soft_people and (cfg.soft_people_yield or self._yield_radius <= 0)
+
     def _soft_people_holes(self, objects: ObjectSet, people: torch.Tensor) -> ObjectSet:
         """`objects` as the maps stamp them: with `soft_people`, people whose hole has the
         default radius (`person_radius`, no larger one from the judge) stamp no M^C hole."""
-        if not self.cfg.soft_people or objects.radius.shape[1] == 0:
+        if not self._soft_people_on() or objects.radius.shape[1] == 0:
             return objects
         n = people.shape[0]
         drop = torch.zeros_like(objects.obstacle, dtype=torch.bool)
@@ -1598,7 +1608,7 @@ class RecastMPCNavigator:
         """With `soft_people`: the strided depth points on the detected people (1, P) bool and
         the BEV cells whose map value is their body (nx, ny) bool; (None, None) without."""
         cfg = self.cfg
-        if not cfg.soft_people:
+        if not self._soft_people_on():
             return None, None
         ppl = [d for d in detections if d.label == "person" and d.ground_xy is not None]
         if not ppl:
@@ -1609,7 +1619,15 @@ class RecastMPCNavigator:
         boxes = boxes + pad
         ground = torch.tensor([d.ground_xy for d in ppl], dtype=torch.float32)[None]
         stride = cfg.mpc.depth_stride
-        mine = person_points(lifted[0], cfg.acmap.camera, stride, boxes, ground, cfg.soft_people_radius)
+        mine = person_points(
+            lifted[0],
+            cfg.acmap.camera,
+            stride,
+            boxes,
+            ground,
+            cfg.soft_people_radius,
+            min_height=cfg.mpc.depth_min_height,
+        )
         return mine, person_cells(mine, cfg.acmap, stride)[0]
 
     def _near_objects(self, pv: PivotMaps, pose: np.ndarray) -> torch.Tensor:

@@ -20,6 +20,7 @@ from recast_policy.planning import (
     escapable_near,
     lift_depth_strided,
     merge_maps,
+    person_cells,
     person_points,
     select_memory,
     transport_grid,
@@ -455,7 +456,9 @@ def _person_scene(person=(2.5, 0.3, 0.25), behind=(3.3, 0.3, 0.3)):
 
 def test_person_points_take_the_person_and_not_the_post_behind_them():
     depth, lifted, box, ground, on_person = _person_scene()
-    mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, 0.5)
+    mine = person_points(
+        lifted[0], ACM.camera, CFG.depth_stride, box, ground, 0.5, min_height=CFG.depth_min_height
+    )
     assert mine.shape == lifted[0].shape[:2] and mine.dtype == torch.bool
     assert bool(mine[0][on_person].all()), "every point on the person is theirs"
     pts = lifted[0][0]
@@ -467,6 +470,8 @@ def test_person_points_take_the_person_and_not_the_post_behind_them():
     inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
     assert bool((post & inside).any()), "some of the post shows inside the person's box"
     assert not bool((mine[0] & post).any()), "the post behind them, in their box, is not theirs"
+    feet = inside & (pts[:, 2].abs() < 0.02) & (torch.linalg.norm(pts[:, :2] - ground[0, 0], dim=-1) < 0.3)
+    assert bool(feet.any()) and not bool(mine[0][feet].any()), "the ground round their feet is not theirs"
     full = depth_obstacles(depth, ACM, CFG, lifted=lifted)[0]
     soft = depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=mine)[0]
     assert bool((soft <= full).all()), "excluding points only ever unblocks"
@@ -479,22 +484,28 @@ def test_person_points_take_the_person_and_not_the_post_behind_them():
 
 @settings(max_examples=30, deadline=None)
 @given(
-    st.floats(1.2, 4.0), st.floats(-1.5, 1.5), st.floats(0.1, 1.0), st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)
+    st.floats(1.2, 4.0),
+    st.floats(-1.5, 1.5),
+    st.floats(0.1, 1.0),
+    st.floats(-2.0, 2.0),
+    st.floats(-2.0, 2.0),
+    st.floats(0.0, 0.5),
 )
-def test_person_points_lie_in_the_box_and_within_the_radius(x, y, radius, du, dv):
-    """Whatever the box and the ground point: a point is the person's only when its pixel is in
-    the box and it lies within the radius; an empty list of people takes nothing."""
+def test_person_points_lie_in_the_box_within_the_radius_and_above_the_ground(x, y, radius, du, dv, h):
+    """Whatever the box, the ground point and the height: a point is the person's only when
+    its pixel is in the box, it lies within the radius and above the height; an empty list of
+    people takes nothing."""
     depth, lifted, box, _, _ = _person_scene(person=(x, y, 0.25), behind=(x + 1.0, y, 0.3))
     box = box + torch.tensor([du, dv, du, dv]) * 20.0
     ground = torch.tensor([[[x - 0.25 + du * 0.1, y + dv * 0.1]]])
-    mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, radius)[0]
+    mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, radius, min_height=h)[0]
     from recast_policy.acmap.camera import pixel_centres as _uv
 
     uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
     u0, v0, u1, v1 = box[0, 0].tolist()
     inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
     near = torch.linalg.norm(lifted[0][0, :, :2] - ground[0, 0], dim=-1) < radius
-    assert torch.equal(mine, inside & near)
+    assert torch.equal(mine, inside & near & (lifted[0][0, :, 2] > h))
     none = person_points(
         lifted[0], ACM.camera, CFG.depth_stride, torch.zeros(1, 0, 4), torch.zeros(1, 0, 2), 0.5
     )
@@ -527,3 +538,52 @@ def test_person_points_and_the_exclusion_refuse_bad_input():
         depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=mine.float())
     with pytest.raises(ValueError, match="shadows"):
         depth_obstacles(depth, ACM, CFG, shadows=True, exclude=mine)
+
+
+def test_person_cells_are_the_ground_a_person_hides_and_nothing_else():
+    """The cells whose ground-plane projection reads a pixel on the person: behind the person
+    along the camera's rays (the body seen as ground), never in front of them or off to the
+    side; no person pixel, no cell."""
+    _, lifted, box, ground, _ = _person_scene(person=(2.0, 0.0, 0.25), behind=(6.0, 3.0, 0.3))
+    mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, 0.6)
+    hidden = person_cells(mine, ACM, CFG.depth_stride)
+    assert hidden.shape == (1, NX, NY) and hidden.dtype == torch.bool
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    assert bool(hidden[0][(x > 2.6) & (x < 3.5) & (y.abs() < 0.05)].all()), "straight behind them"
+    assert not bool(hidden[0][x < 1.6].any()), "nothing in front of them"
+    assert not bool(hidden[0][y.abs() > 0.3 * x].any()), "nothing off to the side"
+    none = torch.zeros_like(mine)
+    assert not bool(person_cells(none, ACM, CFG.depth_stride).any())
+    with pytest.raises(ValueError, match="mine"):
+        person_cells(mine[:, :-1], ACM, CFG.depth_stride)
+    with pytest.raises(ValueError, match="bool"):
+        person_cells(mine.float(), ACM, CFG.depth_stride)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**16), st.floats(0.0, 1.0))
+def test_deferred_cells_take_the_pivot_where_it_is_valid_and_keep_the_current_elsewhere(seed, pv_frac):
+    """`defer_cur` (the ground a person hides from the current frame): where the carried pivot
+    is valid it wins over the current map; where it is not, the current value stays; every
+    other cell is as without it."""
+    g = torch.Generator().manual_seed(seed)
+    score_cur = torch.rand(1, NX, NY, generator=g) * COV
+    score_pv = torch.rand(1, NX, NY, generator=g) * ACM.gamma
+    cov_pv = torch.rand(NX, NY, generator=g) < pv_frac
+    defer = torch.rand(1, NX, NY, generator=g) < 0.3
+    zero = torch.zeros(1, 3)
+    kw = dict(score_pv=score_pv, coverage_pv=cov_pv, pose_pv_cur=zero)
+    base = build_cost_grid(score_cur, COV, ACM, CFG, **kw)
+    grid = build_cost_grid(score_cur, COV, ACM, CFG, defer_cur=defer, **kw)
+    cov = COV.bool()[None]
+    took = defer & cov & cov_pv[None]
+    assert bool((grid.source[took] == GridSource.PIVOT).all())
+    assert torch.equal(grid.score[took], score_pv[took].clamp(0.0, ACM.gamma))
+    rest = ~took
+    assert torch.equal(grid.score[rest], base.score[rest])
+    assert torch.equal(grid.blocked[rest], base.blocked[rest])
+    assert torch.equal(grid.source[rest], base.source[rest])
+    with pytest.raises(ValueError, match="defer_cur"):
+        build_cost_grid(score_cur, COV, ACM, CFG, defer_cur=defer)
+    with pytest.raises(ValueError, match="defer_cur"):
+        build_cost_grid(score_cur, COV, ACM, CFG, defer_cur=defer[:, :5], **kw)

@@ -980,20 +980,32 @@ def test_soft_people_radius_must_be_a_positive_distance(bad):
 
 def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
     """A person standing 1.6 m ahead and a shelf 1.5 m ahead on the right. By default the
-    person's M^C hole and depth blob block the grid round them; with `soft_people` no cell
-    round the person is blocked (the people term alone keeps the robot off them), while the
-    shelf stays blocked."""
+    person's M^C hole and depth blob block the ground in front of them; with `soft_people` it
+    is free (the people term alone keeps the robot off them), while the shelf stays blocked;
+    under a yield instruction with `soft_people_yield` off the person blocks as by default."""
+    import dataclasses
+
     from envs.layout import Pedestrian
 
     person = Pedestrian(((1.6, 0.6), (1.6, 0.62)), 0.01, ignores_robot=True, loop=False)
     shelf = Body("shelf", 1.5, -1.2, size=(0.4, 0.4, 1.0))
     layout = open_floor(goal=(8.0, 0.0), bodies=(shelf,), pedestrians=(person,))
+    ins = Instruction("yield", "Let pedestrians go first.", distance=1.5)
     cells = bev_cell_centres(NavigatorConfig().acmap.bev).numpy()
     seen = {}
-    for soft in (False, True):
+    cases = {
+        "default": (NavigatorConfig(), layout),
+        "soft": (NavigatorConfig(soft_people=True), layout),
+        # under a yield with `soft_people_yield` off, people stay hard as by default
+        "yield": (
+            NavigatorConfig(soft_people=True, soft_people_yield=False),
+            dataclasses.replace(layout, instruction=ins),
+        ),
+    }
+    for soft, (config, lay) in cases.items():
         env = gym.make("recast_nav/Office-v0").unwrapped
-        obs, info = env.reset(options={"layout": layout})
-        nav = navigator(config=NavigatorConfig(soft_people=soft))
+        obs, info = env.reset(options={"layout": lay})
+        nav = navigator(config=config)
         person_blocked = shelf_blocked = checked = 0
         for _ in range(25):  # the robot holds still until the first answer
             obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
@@ -1006,10 +1018,14 @@ def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
             rel = np.array([1.5, -1.2]) - np.array([env.state.x, env.state.y])
             sx, sy = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
             blocked = grid.blocked[0].numpy()
-            person_blocked += bool(blocked[np.hypot(cells[..., 0] - px, cells[..., 1] - py) < 0.3].any())
+            # the ground in front of them, which their M^C hole and inflated depth blob block
+            d = np.hypot(cells[..., 0] - px, cells[..., 1] - py)
+            front = (d > 0.35) & (d < 0.7) & (cells[..., 0] < px - 0.2)
+            person_blocked += bool(blocked[front].any())
             shelf_blocked += bool(blocked[np.hypot(cells[..., 0] - sx, cells[..., 1] - sy) < 0.3].any())
             checked += 1
         env.close()
         seen[soft] = (person_blocked, shelf_blocked, checked)
-    assert seen[False][0] >= 3 and seen[False][1] == seen[False][2] >= 3, seen
-    assert seen[True][0] == 0 and seen[True][1] == seen[True][2] >= 3, seen
+    for hard in ("default", "yield"):
+        assert seen[hard][0] >= 3 and seen[hard][1] == seen[hard][2] >= 3, seen
+    assert seen["soft"][0] == 0 and seen["soft"][1] == seen["soft"][2] >= 3, seen
