@@ -510,7 +510,6 @@ def build_cost_grid(
     obstacles_pv: torch.Tensor | None = None,
     preference_pv: torch.Tensor | None = None,
     margin_exclude: torch.Tensor | None = None,
-    defer_cur: torch.Tensor | None = None,
 ) -> CostGrid:
     """Build the MPC grid of DESIGN.md from the current map and (optionally) the pivot map.
 
@@ -533,10 +532,6 @@ def build_cost_grid(
         margin_exclude: optional (B, nx, ny) bool cells whose blocking earns no margin
             (`MPCConfig.semantic_margin`; the runtime passes the ground round detected
             objects, so the margin rings forbidden terrain, not object holes).
-        defer_cur: optional (B, nx, ny) bool cells where the carried pivot map, where it is
-            valid, takes precedence over the current map (`person_cells`: the current frame
-            sees a person's body there, not the ground); where the pivot is not valid the
-            current value stays. Needs the pivot arguments.
     """
     bev = acmap.bev
     check_shape(score_cur, "score_cur", 3, (bev.nx, bev.ny))
@@ -550,8 +545,6 @@ def build_cost_grid(
         raise ValueError("obstacles_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
     if preference_pv is not None and score_pv is None:
         raise ValueError("preference_pv needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
-    if defer_cur is not None and score_pv is None:
-        raise ValueError("defer_cur needs the pivot map (score_pv, coverage_pv, pose_pv_cur)")
     obst_pv = carried = None
     if score_pv is not None:
         if score_pv.shape[0] != b:
@@ -559,8 +552,6 @@ def build_cost_grid(
         pv, valid_pv, obst_pv, carried = _carry_pivot(
             score_pv, coverage_pv, pose_pv_cur, bev, obstacles_pv, preference_pv
         )
-        if defer_cur is not None:
-            cov_cur = cov_cur & ~(_expand_mask(defer_cur, b, bev, "defer_cur") & valid_pv)
     else:
         pv = torch.zeros_like(score_cur, dtype=torch.float32)
         valid_pv = torch.zeros_like(cov_cur)

@@ -358,9 +358,9 @@ class NavigatorConfig:
     3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against 69.4 / 77.6 /
     93.8 and 68.2 / 72.9 / 92.2. On hospital 5 and 19 of offset 3 the frozen decisions went
     (12 and 20 to none), and both episodes still failed."""
-    soft_people: bool = False
-    """People as soft costs only (a named departure from the paper's M^C for people, off by
-    default). The paper cuts every object the judge calls a collision risk out of M^C,
+    soft_people: bool = True
+    """People as soft costs only (a named departure from the paper's M^C for people, on by
+    default since session 27). The paper cuts every object the judge calls a collision risk out of M^C,
     people included, and the depth layer blocks every surface; both make a rollout that
     touches a person's inflated disc infeasible, so near people the robot stops
     (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed hospital episodes of
@@ -370,15 +370,20 @@ class NavigatorConfig:
     yield, stays) are not stamped into the maps the grid is built from, and the depth points
     on them (`soft_people_radius`) leave the depth layer of the current and the pivot frame,
     the route memory's included. The cells whose ground-plane projection reads a person's
-    body (M^T of an unlabelled pixel, 0: the person seen as forbidden ground) leave that
-    frame's coverage (`planning.grid.person_cells`), so the ground a person hides is the
-    carried pivot's, or unknown, not blocked. The tracked people's predictions in the MPC's people term
+    body (M^T of an unlabelled pixel, 0: the person seen as forbidden ground;
+    `planning.grid.person_cells`) leave that frame's coverage, the current's and the pivot's,
+    so the ground a person hides is the carried pivot's where it saw it, else unknown, not
+    blocked. Keeping the current value where the pivot did not see it (measured, session 27,
+    offset 3 with `soft_people_yield` off: SR / CR / compliance 71.8 / 71.8 / 89.1) kept
+    most of the freeze. The tracked people's predictions in the MPC's people term
     (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps the robot off them, as a
     social-navigation cost does; the veto and the infeasibility rules keep guarding against
     static obstacles and against people the detector misses (their depth blobs stay)."""
-    soft_people_yield: bool = True
+    soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
-    radius); False: people stay hard in the grid while the robot yields to them."""
+    radius); False (the default): people stay hard in the grid, as the paper's M^C makes
+    them, while the robot yields to them. True, on dynanav85 offset 3 (session 27): the 13
+    yield episodes SR 6 and compliant 10, against 0 and 12 with False."""
     soft_people_radius: float = 0.6
     """Metres round a detected person's ground point within which the depth points inside
     their box count as the person's (`planning.grid.person_points`) under `soft_people`."""
@@ -988,6 +993,8 @@ class RecastMPCNavigator:
             ground = ground & ~unnamed
             if cfg.unnamed_ground == "unknown":
                 coverage = coverage & ~unnamed
+        if hidden is not None:  # `soft_people`: the ground a person hides is the pivot's or unknown
+            coverage = coverage & ~hidden
         coverage_pv = pv.maps.coverage if pv.hidden is None else pv.maps.coverage & ~pv.hidden
         grid = build_cost_grid(
             cur.score,
@@ -1001,7 +1008,6 @@ class RecastMPCNavigator:
             obstacles_pv=pv.obstacles,
             preference_pv=pv.preference if cfg.carry_preferences else None,
             margin_exclude=self._near_objects(pv, pose_now) if cfg.mpc.semantic_margin > 0 else None,
-            defer_cur=hidden,  # `soft_people`: where the pivot saw the ground a person hides now
         )
         if self.ground_memory is not None and named is not None:
             grid = self._ground_memory(grid, cur, named[0], obstacles[0], pose_now, now)

@@ -558,32 +558,3 @@ def test_person_cells_are_the_ground_a_person_hides_and_nothing_else():
         person_cells(mine[:, :-1], ACM, CFG.depth_stride)
     with pytest.raises(ValueError, match="bool"):
         person_cells(mine.float(), ACM, CFG.depth_stride)
-
-
-@settings(max_examples=25, deadline=None)
-@given(st.integers(0, 2**16), st.floats(0.0, 1.0))
-def test_deferred_cells_take_the_pivot_where_it_is_valid_and_keep_the_current_elsewhere(seed, pv_frac):
-    """`defer_cur` (the ground a person hides from the current frame): where the carried pivot
-    is valid it wins over the current map; where it is not, the current value stays; every
-    other cell is as without it."""
-    g = torch.Generator().manual_seed(seed)
-    score_cur = torch.rand(1, NX, NY, generator=g) * COV
-    score_pv = torch.rand(1, NX, NY, generator=g) * ACM.gamma
-    cov_pv = torch.rand(NX, NY, generator=g) < pv_frac
-    defer = torch.rand(1, NX, NY, generator=g) < 0.3
-    zero = torch.zeros(1, 3)
-    kw = dict(score_pv=score_pv, coverage_pv=cov_pv, pose_pv_cur=zero)
-    base = build_cost_grid(score_cur, COV, ACM, CFG, **kw)
-    grid = build_cost_grid(score_cur, COV, ACM, CFG, defer_cur=defer, **kw)
-    cov = COV.bool()[None]
-    took = defer & cov & cov_pv[None]
-    assert bool((grid.source[took] == GridSource.PIVOT).all())
-    assert torch.equal(grid.score[took], score_pv[took].clamp(0.0, ACM.gamma))
-    rest = ~took
-    assert torch.equal(grid.score[rest], base.score[rest])
-    assert torch.equal(grid.blocked[rest], base.blocked[rest])
-    assert torch.equal(grid.source[rest], base.source[rest])
-    with pytest.raises(ValueError, match="defer_cur"):
-        build_cost_grid(score_cur, COV, ACM, CFG, defer_cur=defer)
-    with pytest.raises(ValueError, match="defer_cur"):
-        build_cost_grid(score_cur, COV, ACM, CFG, defer_cur=defer[:, :5], **kw)
