@@ -358,9 +358,9 @@ class NavigatorConfig:
     3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against 69.4 / 77.6 /
     93.8 and 68.2 / 72.9 / 92.2. On hospital 5 and 19 of offset 3 the frozen decisions went
     (12 and 20 to none), and both episodes still failed."""
-    soft_people: bool = True
-    """People as soft costs only (a named departure from the paper's M^C for people, on by
-    default since session 27). The paper cuts every object the judge calls a collision risk out of M^C,
+    soft_people: bool = False
+    """People as soft costs only (a named departure from the paper's M^C for people, off by
+    default: it trades compliance for success, see below). The paper cuts every object the judge calls a collision risk out of M^C,
     people included, and the depth layer blocks every surface; both make a rollout that
     touches a person's inflated disc infeasible, so near people the robot stops
     (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed hospital episodes of

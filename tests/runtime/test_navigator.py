@@ -949,7 +949,9 @@ def test_escape_people_keeps_only_the_depth_cells_round_people_escapable():
     for radius in (0.0, 1.0):
         env = gym.make("recast_nav/Office-v0").unwrapped
         obs, info = env.reset(options={"layout": layout})
-        nav = navigator(config=NavigatorConfig(escape_people=radius, mpc=MPCConfig(escape_slack=0.05)))
+        # people's depth blobs are hard only without `soft_people`
+        config = NavigatorConfig(escape_people=radius, mpc=MPCConfig(escape_slack=0.05), soft_people=False)
+        nav = navigator(config=config)
         shelf_escapable, checked = False, 0
         for _ in range(25):  # the robot holds still until the first answer
             obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
@@ -994,7 +996,7 @@ def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
     cells = bev_cell_centres(NavigatorConfig().acmap.bev).numpy()
     seen = {}
     cases = {
-        "default": (NavigatorConfig(), layout),
+        "default": (NavigatorConfig(soft_people=False), layout),
         "soft": (NavigatorConfig(soft_people=True), layout),
         # under a yield with `soft_people_yield` off, people stay hard as by default
         "yield": (
