@@ -360,25 +360,32 @@ class NavigatorConfig:
     (12 and 20 to none), and both episodes still failed."""
     soft_people: bool = False
     """People as soft costs only (a named departure from the paper's M^C for people, off by
-    default: it trades compliance for success, see below). The paper cuts every object the judge calls a collision risk out of M^C,
-    people included, and the depth layer blocks every surface; both make a rollout that
-    touches a person's inflated disc infeasible, so near people the robot stops
-    (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed hospital episodes of
-    dynanav85 offset 3, 55 of 89 infeasibility stops and 87 of 115 back-offs had a person
-    within 1.2 m). With this on, the MPC grid leaves detected people out: their M^C holes of
-    the default radius (`person_radius`; a larger one the judge gave for an instruction, a
-    yield, stays) are not stamped into the maps the grid is built from, and the depth points
-    on them (`soft_people_radius`) leave the depth layer of the current and the pivot frame,
-    the route memory's included. The cells whose ground-plane projection reads a person's
-    body (M^T of an unlabelled pixel, 0: the person seen as forbidden ground;
+    default: it trades compliance for success, see below). The paper cuts every object the
+    judge calls a collision risk out of M^C, people included, and the depth layer blocks every
+    surface; both make a rollout that touches a person's inflated disc infeasible, so near
+    people the robot stops (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed
+    hospital episodes of dynanav85 offset 3, 55 of 89 infeasibility stops and 87 of 115
+    back-offs had a person within 1.2 m). With this on, the MPC grid leaves detected people
+    out: their M^C holes of the default radius (`person_radius`; a larger one the judge gave
+    for an instruction, a yield, stays) are not stamped into the maps the grid is built from,
+    and the depth points on them (`soft_people_radius`) leave the depth layer of the current
+    and the pivot frame, the route memory's included. The cells whose ground-plane projection
+    reads a person's body (M^T of an unlabelled pixel, 0: the person seen as forbidden ground;
     `planning.grid.person_cells`) leave that frame's coverage, the current's and the pivot's,
     so the ground a person hides is the carried pivot's where it saw it, else unknown, not
     blocked. Keeping the current value where the pivot did not see it (measured, session 27,
-    offset 3 with `soft_people_yield` off: SR / CR / compliance 71.8 / 71.8 / 89.1) kept
-    most of the freeze. The tracked people's predictions in the MPC's people term
+    offset 3 with `soft_people_yield` off: SR / CR / compliance 71.8 / 71.8 / 89.1) kept most
+    of the freeze. The tracked people's predictions in the MPC's people term
     (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps the robot off them, as a
     social-navigation cost does; the veto and the infeasibility rules keep guarding against
-    static obstacles and against people the detector misses (their depth blobs stay)."""
+    static obstacles and against people the detector misses (their depth blobs stay). Measured
+    on dynanav85 (session 27, AMD EPYC; `docs/results/dynanav85_epyc_offset*/
+    mpc_soft_people*.*`), SR / CR / compliance against the defaults' 69.4 / 77.6 / 93.8
+    (offset 2) and 68.2 / 72.9 / 92.2 (offset 3): with `soft_people_yield` off 68.2 / 80.0 /
+    85.9 and 72.9 / 69.4 / 89.1; on (people soft under a yield too) 80.0 / 68.2 / 85.9 at
+    offset 3 (the other offsets: `docs/results/README.md`). Success rises most in the hospital
+    (offset 3: 48 to 68-80), but forbidden-terrain grazes (4 over the two offsets, none by
+    default) and, with people soft under a yield, broken yields cost compliance."""
     soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
     radius); False (the default): people stay hard in the grid, as the paper's M^C makes
