@@ -316,10 +316,10 @@ def person_points(
     (B, Q, 4) (u0, v0, u1, v1), its body-frame ground position lies within `radius` metres
     of that person's point (B, Q, 2) (the box's ground point, or the centre estimate), and
     it stands higher than `min_height` above the ground (the ground round their feet, which
-    the box also shows, is not theirs).
-    The box alone would take the wall behind someone too; the distance alone, a shelf beside
-    them. `pts` (B, P, 3) are `lift_depth_strided`'s points of the same frame with its
-    `stride`; rows of `boxes` with a non-finite centre are skipped.
+    the box also shows, is not theirs). The box alone would take the wall behind someone
+    too; the distance alone, a shelf beside them. `pts` (B, P, 3) are `lift_depth_strided`'s
+    points of the same frame with its `stride`; rows of `boxes` with a non-finite centre are
+    skipped.
 
     Used by `NavigatorConfig.soft_people` (a named departure from the paper's M^C for people,
     see there): those points leave the depth obstacle layer.
@@ -365,7 +365,8 @@ def person_cells(mine: torch.Tensor, acm: ACMapConfig, stride: int) -> torch.Ten
     each marks its stride x stride block of pixels. A map's value at these cells is the
     person's body seen as if it were ground (the image-space terrain of a pixel no surface
     label covers, 0), so under `NavigatorConfig.soft_people` they leave the current and the
-    pivot map's coverage: the ground a person hides is unknown, not blocked.
+    pivot map's coverage: the ground a person hides is the carried pivot's, or unknown, not
+    blocked.
     """
     cam = acm.camera
     hs, ws = -(-cam.height // stride), -(-cam.width // stride)
