@@ -382,15 +382,16 @@ class NavigatorConfig:
     on dynanav85 (session 27, AMD EPYC; `docs/results/dynanav85_epyc_offset*/
     mpc_soft_people*.*`), SR / CR / compliance against the defaults' 69.4 / 77.6 / 93.8
     (offset 2) and 68.2 / 72.9 / 92.2 (offset 3): with `soft_people_yield` off 68.2 / 80.0 /
-    85.9 and 72.9 / 69.4 / 89.1; on (people soft under a yield too) 80.0 / 68.2 / 85.9 at
-    offset 3 (the other offsets: `docs/results/README.md`). Success rises most in the hospital
-    (offset 3: 48 to 68-80), but forbidden-terrain grazes (4 over the two offsets, none by
-    default) and, with people soft under a yield, broken yields cost compliance."""
+    85.9 and 72.9 / 69.4 / 89.1; on (people soft under a yield too) 71.8 / 80.0 / 82.8 and
+    80.0 / 68.2 / 85.9. Success rises most in the hospital (offset 3: 48 to 68-80), but
+    forbidden-terrain grazes (4 over the two offsets, none by default), missed pass-betweens
+    and, with people soft under a yield, broken yields cost compliance."""
     soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
     radius); False (the default): people stay hard in the grid, as the paper's M^C makes
-    them, while the robot yields to them. True, on dynanav85 offset 3 (session 27): the 13
-    yield episodes SR 6 and compliant 10, against 0 and 12 with False."""
+    them, while the robot yields to them. True, on dynanav85 (session 27): the 13 yield
+    episodes SR 7 and compliant 9 at offset 2, 6 and 10 at offset 3, against 4 and 11, 0 and
+    12 with False."""
     soft_people_radius: float = 0.6
     """Metres round a detected person's ground point within which the depth points inside
     their box count as the person's (`planning.grid.person_points`) under `soft_people`."""
