@@ -379,13 +379,14 @@ class NavigatorConfig:
     (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps the robot off them, as a
     social-navigation cost does; the veto and the infeasibility rules keep guarding against
     static obstacles and against people the detector misses (their depth blobs stay). Measured
-    on dynanav85 (session 27, AMD EPYC; `docs/results/dynanav85_epyc_offset*/
-    mpc_soft_people*.*`), SR / CR / compliance against the defaults' 69.4 / 77.6 / 93.8
-    (offset 2) and 68.2 / 72.9 / 92.2 (offset 3): with `soft_people_yield` off 68.2 / 80.0 /
-    85.9 and 72.9 / 69.4 / 89.1; on (people soft under a yield too) 71.8 / 80.0 / 82.8 and
-    80.0 / 68.2 / 85.9. Success rises most in the hospital (offset 3: 48 to 68-80), but
-    forbidden-terrain grazes (4 over the two offsets, none by default), missed pass-betweens
-    and, with people soft under a yield, broken yields cost compliance."""
+    on dynanav85 (session 27, AMD EPYC; `docs/results/dynanav85_epyc*/mpc_soft_people*.*`), SR
+    / CR / compliance at offsets 0-3 with `soft_people_yield` off: 80.0 / 72.9 / 90.6, 80.0 /
+    63.5 / 95.3, 68.2 / 80.0 / 85.9, 72.9 / 69.4 / 89.1, against the defaults' 71.8 / 74.1 /
+    92.2, 75.3 / 64.7 / 93.8, 69.4 / 77.6 / 93.8, 68.2 / 72.9 / 92.2: SR 256 of 340 against
+    242, compliant 231 of 256 against 238. The compliance lost is forbidden terrain (57 of 64
+    against 63: the robot's centre grazed the patch). With people soft under a yield too,
+    offsets 2 and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises most in the
+    hospital (offset 3: 48 to 68-80)."""
     soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
     radius); False (the default): people stay hard in the grid, as the paper's M^C makes
