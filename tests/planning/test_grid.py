@@ -485,16 +485,17 @@ def test_person_points_take_the_person_and_not_the_post_behind_them():
 @settings(max_examples=30, deadline=None)
 @given(
     st.floats(1.2, 4.0),
-    st.floats(-1.5, 1.5),
+    st.floats(-0.6, 0.6),
     st.floats(0.1, 1.0),
     st.floats(-2.0, 2.0),
     st.floats(-2.0, 2.0),
     st.floats(0.0, 0.5),
 )
-def test_person_points_lie_in_the_box_within_the_radius_and_above_the_ground(x, y, radius, du, dv, h):
+def test_person_points_lie_in_the_box_within_the_radius_and_above_the_ground(x, slope, radius, du, dv, h):
     """Whatever the box, the ground point and the height: a point is the person's only when
     its pixel is in the box, it lies within the radius and above the height; an empty list of
-    people takes nothing."""
+    people takes nothing. The person stands in view (bearing within 31 degrees)."""
+    y = slope * x
     depth, lifted, box, _, _ = _person_scene(person=(x, y, 0.25), behind=(x + 1.0, y, 0.3))
     box = box + torch.tensor([du, dv, du, dv]) * 20.0
     ground = torch.tensor([[[x - 0.25 + du * 0.1, y + dv * 0.1]]])
