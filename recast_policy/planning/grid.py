@@ -351,12 +351,6 @@ def person_points(
     return out
 
 
-@functools.lru_cache(maxsize=8)
-def _strided_uv(cam: CameraConfig, stride: int) -> torch.Tensor:
-    """(P, 2) pixel centres (u, v) of every `stride`-th pixel, in `lift_depth_strided`'s order."""
-    return pixel_centres(cam, torch.float32)[::stride, ::stride].reshape(-1, 2)
-
-
 def person_cells(mine: torch.Tensor, acm: ACMapConfig, stride: int) -> torch.Tensor:
     """(B, nx, ny) bool: the BEV cells whose ground-plane projection (Eq. 5's BEV(.),
     `rasterize_ground`) reads a pixel on a person.
@@ -385,11 +379,19 @@ def _valid_depth(depth: torch.Tensor) -> torch.Tensor:
 
 
 @functools.lru_cache(maxsize=8)
+def _strided_uv(cam: CameraConfig, stride: int) -> torch.Tensor:
+    """(P, 2) pixel centres (u, v) of every `stride`-th pixel, in `lift_depth_strided`'s order
+    (its rays, `_strided_rays`, are built from these)."""
+    return pixel_centres(cam, torch.float32)[::stride, ::stride].reshape(-1, 2)
+
+
+@functools.lru_cache(maxsize=8)
 def _strided_rays(cam: CameraConfig, stride: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Body-frame rays (h, w, 3) of every `stride`-th pixel (z = 1 along the optical axis),
     the camera's body-frame position (3,) and its mount (x, 0) (2,), float32, cached per camera."""
     rot, trans = camera_rotation(cam)
-    uv = pixel_centres(cam, torch.float32)[::stride, ::stride]
+    hs, ws = -(-cam.height // stride), -(-cam.width // stride)
+    uv = _strided_uv(cam, stride).reshape(hs, ws, 2)
     ray = torch.stack([(uv[..., 0] - cam.cx) / cam.fx, (uv[..., 1] - cam.cy) / cam.fy], -1)
     ray = torch.cat([ray, torch.ones_like(ray[..., :1])], -1) @ rot.to(torch.float32).T
     return ray, trans.to(torch.float32), torch.tensor([cam.mount_x, 0.0])

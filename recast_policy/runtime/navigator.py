@@ -366,33 +366,34 @@ class NavigatorConfig:
     people the robot stops (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed
     hospital episodes of dynanav85 offset 3, 55 of 89 infeasibility stops and 87 of 115
     back-offs had a person within 1.2 m). With this on, the MPC grid leaves detected people
-    out: their M^C holes of the default radius (`person_radius`; a larger one the judge gave
-    for an instruction, a yield, stays) are not stamped into the maps the grid is built from,
-    and the depth points on them (`soft_people_radius`) leave the depth layer of the current
-    and the pivot frame, the route memory's included. The cells whose ground-plane projection
-    reads a person's body (M^T of an unlabelled pixel, 0: the person seen as forbidden ground;
-    `planning.grid.person_cells`) leave that frame's coverage, the current's and the pivot's,
-    so the ground a person hides is the carried pivot's where it saw it, else unknown, not
-    blocked. Keeping the current value where the pivot did not see it (measured, session 27,
-    offset 3 with `soft_people_yield` off: SR / CR / compliance 71.8 / 71.8 / 89.1) kept most
-    of the freeze. The tracked people's predictions in the MPC's people term
-    (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps the robot off them, as a
-    social-navigation cost does; the veto and the infeasibility rules keep guarding against
-    static obstacles and against people the detector misses (their depth blobs stay). Measured
-    on dynanav85 (session 27, AMD EPYC; `docs/results/dynanav85_epyc*/mpc_soft_people*.*`), SR
-    / CR / compliance at offsets 0-3 with `soft_people_yield` off: 80.0 / 72.9 / 90.6, 80.0 /
-    63.5 / 95.3, 68.2 / 80.0 / 85.9, 72.9 / 69.4 / 89.1, against the defaults' 71.8 / 74.1 /
-    92.2, 75.3 / 64.7 / 93.8, 69.4 / 77.6 / 93.8, 68.2 / 72.9 / 92.2: SR 256 of 340 against
-    242, compliant 231 of 256 against 238. The compliance lost is forbidden terrain (57 of 64
-    against 63: the robot's centre grazed the patch). With people soft under a yield too,
-    offsets 2 and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises most in the
-    hospital (offset 3: 48 to 68-80)."""
+    out: their M^C holes of the default radius (`person_radius`; a larger one stays, which
+    only a yield's judge radius with `yield_hole_radius` None gives) are not stamped into the
+    maps the grid is built from, and the depth points on them (`soft_people_radius`) leave the
+    depth layer of the current and the pivot frame, the route memory's included. The cells
+    whose ground-plane projection reads a person's body (M^T of an unlabelled pixel, 0: the
+    person seen as forbidden ground; `planning.grid.person_cells`) leave that frame's
+    coverage, the current's and the pivot's, so the ground a person hides is the carried
+    pivot's where it saw it, else unknown, not blocked. Keeping the current value where the
+    pivot did not see it (measured, session 27, offset 3 with `soft_people_yield` off: SR / CR
+    / compliance 71.8 / 71.8 / 89.1) kept most of the freeze. The tracked people's predictions
+    in the MPC's people term (`MPCConfig.w_people`, `w_people_hard`) are then all that keeps
+    the robot off them, as a social-navigation cost does; the veto and the infeasibility rules
+    keep guarding against static obstacles and against people the detector misses (their depth
+    blobs stay). Measured on dynanav85 (session 27, AMD EPYC;
+    `docs/results/dynanav85_epyc*/mpc_soft_people*.*`), SR / CR / compliance at offsets 0-3
+    with `soft_people_yield` off: 80.0 / 72.9 / 90.6, 80.0 / 63.5 / 95.3, 68.2 / 80.0 / 85.9,
+    72.9 / 69.4 / 89.1, against the defaults' 71.8 / 74.1 / 92.2, 75.3 / 64.7 / 93.8, 69.4 /
+    77.6 / 93.8, 68.2 / 72.9 / 92.2: SR 256 of 340 against 242, compliant 231 of the 256
+    instructed against 238. The compliance lost is mostly forbidden terrain (57 of 64 against
+    63: the robot's centre grazed the patch). With people soft under a yield too, offsets 2
+    and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises most in the hospital
+    (offset 3: 48 to 68-80)."""
     soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
-    radius); False (the default): people stay hard in the grid, as the paper's M^C makes
-    them, while the robot yields to them. True, on dynanav85 (session 27): the 13 yield
-    episodes SR 7 and compliant 9 at offset 2, 6 and 10 at offset 3, against 4 and 11, 0 and
-    12 with False."""
+    radius, as `standing_verdicts` records it: False needs it); False (the default): people
+    stay hard in the grid, as the paper's M^C makes them, while the robot yields to them.
+    True, on dynanav85 (session 27): the 13 yield episodes SR 7 and compliant 9 at offset 2, 6
+    and 10 at offset 3, against 4 and 11, 0 and 12 with False."""
     soft_people_radius: float = 0.6
     """Metres round a detected person's ground point within which the depth points inside
     their box count as the person's (`planning.grid.person_points`) under `soft_people`."""
@@ -603,6 +604,11 @@ class NavigatorConfig:
             raise ValueError(f"escape_people must be a finite distance >= 0 m, got {self.escape_people}")
         if self.escape_people > 0 and self.mpc.escape_slack is None:
             raise ValueError("escape_people needs the escape rule: set mpc.escape_slack (it is None)")
+        if self.soft_people and not self.soft_people_yield and not self.standing_verdicts:
+            raise ValueError(
+                "soft_people with soft_people_yield off needs standing_verdicts: only they record "
+                "that a yield gave people a radius"
+            )
         if not (math.isfinite(self.soft_people_pad) and 0.0 <= self.soft_people_pad <= 1.0):
             raise ValueError(f"soft_people_pad must be a fraction in [0, 1], got {self.soft_people_pad}")
         if not (math.isfinite(self.soft_people_radius) and self.soft_people_radius > 0.0):
@@ -1338,8 +1344,8 @@ class RecastMPCNavigator:
             for label, dist in pivot.answer.keep_away:
                 self._stand(normalize_label(label), 0.0, dist)
         raw_radius = o.radius[0, :n]
+        people = torch.tensor([d.label == "person" for d in pivot.detections], dtype=torch.bool)
         if n:
-            people = torch.tensor([d.label == "person" for d in pivot.detections])
             radius, scores, obstacle = o.radius.clone(), o.scores.clone(), o.obstacle.clone()
             keep = ~people & (radius[0, :n] > 0)
             if cfg.standing_verdicts and bool(people.any()):
@@ -1356,7 +1362,6 @@ class RecastMPCNavigator:
             raw = dataclasses.replace(o, radius=radius, scores=scores, obstacle=obstacle & o.mask)
             inputs = dataclasses.replace(inputs, objects=self._holes(raw, people))
         probs = self._probs(pivot.frame, inputs.labels)
-        people = torch.tensor([d.label == "person" for d in pivot.detections], dtype=torch.bool)
         maps = build_frame_maps(
             probs,
             inputs.label_scores,

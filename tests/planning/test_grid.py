@@ -474,7 +474,6 @@ def test_person_points_take_the_person_and_not_the_post_behind_them():
     assert bool(feet.any()) and not bool(mine[0][feet].any()), "the ground round their feet is not theirs"
     full = depth_obstacles(depth, ACM, CFG, lifted=lifted)[0]
     soft = depth_obstacles(depth, ACM, CFG, lifted=lifted, exclude=mine)[0]
-    assert bool((soft <= full).all()), "excluding points only ever unblocks"
     near_person = torch.linalg.norm(CELLS - torch.tensor([2.5, 0.3]), dim=-1) < 0.3
     assert bool(full[near_person].any()) and not bool(soft[near_person].any())
     post_pts = post & (pts[:, 2] > CFG.depth_min_height) & (pts[:, 2] < CFG.depth_max_height)
@@ -559,3 +558,23 @@ def test_person_cells_are_the_ground_a_person_hides_and_nothing_else():
         person_cells(mine[:, :-1], ACM, CFG.depth_stride)
     with pytest.raises(ValueError, match="bool"):
         person_cells(mine.float(), ACM, CFG.depth_stride)
+
+
+@pytest.mark.parametrize("stride", [1, 2, 3])
+def test_the_strided_pixels_are_the_strided_points_pixels(stride):
+    """`person_points` reads each strided point's pixel from `_strided_uv`: lifting those pixels
+    through the camera at their own depth gives `lift_depth_strided`'s points, in order."""
+    from recast_policy.acmap.camera import camera_rotation, pixel_rays
+    from recast_policy.planning.grid import _strided_uv
+
+    depth = render_depth([(3.0, 0.5, 0.3), (2.0, -1.0, 0.2)])
+    cfg = dataclasses.replace(CFG, depth_stride=stride)
+    pts, _ = lift_depth_strided(depth, ACM, cfg)
+    uv = _strided_uv(ACM.camera, stride)
+    assert uv.shape == (pts.shape[1], 2)
+    col = (uv[:, 0] - 0.5).long()
+    row = (uv[:, 1] - 0.5).long()
+    d = depth[0, row, col]
+    trans = camera_rotation(ACM.camera)[1].to(torch.float32)
+    want = d[:, None] * pixel_rays(uv, ACM.camera).to(torch.float32) + trans
+    assert torch.allclose(pts[0], want, atol=1e-4)

@@ -980,11 +980,25 @@ def test_soft_people_radius_must_be_a_positive_distance(bad):
         NavigatorConfig(soft_people_radius=bad)
 
 
+@pytest.mark.parametrize("bad", [-0.1, 1.5, math.inf, math.nan])
+def test_soft_people_pad_must_be_a_fraction(bad):
+    with pytest.raises(ValueError, match="soft_people_pad"):
+        NavigatorConfig(soft_people_pad=bad)
+
+
+def test_soft_people_hard_under_a_yield_needs_the_standing_verdicts():
+    with pytest.raises(ValueError, match="standing_verdicts"):
+        NavigatorConfig(soft_people=True, standing_verdicts=False)
+    NavigatorConfig(soft_people=True, soft_people_yield=True, standing_verdicts=False)
+    NavigatorConfig(soft_people=False, standing_verdicts=False)
+
+
 def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
     """A person standing 1.6 m ahead and a shelf 1.5 m ahead on the right. By default the
     person's M^C hole and depth blob block the ground in front of them; with `soft_people` it
     is free (the people term alone keeps the robot off them), while the shelf stays blocked;
-    under a yield instruction with `soft_people_yield` off the person blocks as by default."""
+    under a yield instruction the person blocks as by default with `soft_people_yield` off and
+    not with it on."""
     import dataclasses
 
     from envs.layout import Pedestrian
@@ -1003,8 +1017,13 @@ def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
             NavigatorConfig(soft_people=True, soft_people_yield=False),
             dataclasses.replace(layout, instruction=ins),
         ),
+        # with `soft_people_yield` on, people are soft under the yield too
+        "soft yield": (
+            NavigatorConfig(soft_people=True, soft_people_yield=True),
+            dataclasses.replace(layout, instruction=ins),
+        ),
     }
-    for soft, (config, lay) in cases.items():
+    for case, (config, lay) in cases.items():
         env = gym.make("recast_nav/Office-v0").unwrapped
         obs, info = env.reset(options={"layout": lay})
         nav = navigator(config=config)
@@ -1027,7 +1046,8 @@ def test_soft_people_leave_a_person_out_of_the_grid_and_keep_the_shelf():
             shelf_blocked += bool(blocked[np.hypot(cells[..., 0] - sx, cells[..., 1] - sy) < 0.3].any())
             checked += 1
         env.close()
-        seen[soft] = (person_blocked, shelf_blocked, checked)
+        seen[case] = (person_blocked, shelf_blocked, checked)
     for hard in ("default", "yield"):
         assert seen[hard][0] >= 3 and seen[hard][1] == seen[hard][2] >= 3, seen
-    assert seen["soft"][0] == 0 and seen["soft"][1] == seen["soft"][2] >= 3, seen
+    for soft in ("soft", "soft yield"):
+        assert seen[soft][0] == 0 and seen[soft][1] == seen[soft][2] >= 3, seen
