@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, COV, render_depth
 
 from recast_policy.acmap import bev_cell_centres, bev_lookup
-from recast_policy.acmap.camera import lift_depth
+from recast_policy.acmap.camera import lift_depth, pixel_centres
 from recast_policy.geometry import se2_apply, se2_inverse
 from recast_policy.planning import (
     GridSource,
@@ -437,14 +437,26 @@ def test_escapable_near_refuses_bad_input(points, radius, match):
         escapable_near(_escapable_grid(), points, radius)
 
 
+def _strided_pixels() -> torch.Tensor:
+    """(P, 2) pixel centres (u, v) of `lift_depth_strided`'s points at CFG's stride, built
+    independently of the grid module (`test_the_strided_pixels_are_the_strided_points_pixels`
+    checks the module's own against the lift)."""
+    return pixel_centres(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
+
+
+def _in_box(box: torch.Tensor) -> torch.Tensor:
+    """(P,) bool: the strided points whose pixel lies in the box (1, 1, 4)."""
+    uv = _strided_pixels()
+    u0, v0, u1, v1 = box[0, 0].tolist()
+    return (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+
+
 def _person_scene(person=(2.5, 0.3, 0.25), behind=(3.3, 0.3, 0.3)):
     """Depth of a person cylinder with a post right behind them, the strided points, and the
     person's detection box (the pixel extent of their points) and ground point (near side)."""
     depth = render_depth([person, behind])
     pts, rng = lift_depth_strided(depth, ACM, CFG)
-    from recast_policy.acmap.camera import pixel_centres as _uv
-
-    uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
+    uv = _strided_pixels()
     on_person = (torch.linalg.norm(pts[0, :, :2] - torch.tensor(person[:2]), dim=-1) < person[2] + 0.02) & (
         pts[0, :, 2] > CFG.depth_min_height
     )
@@ -463,11 +475,7 @@ def test_person_points_take_the_person_and_not_the_post_behind_them():
     assert bool(mine[0][on_person].all()), "every point on the person is theirs"
     pts = lifted[0][0]
     post = torch.linalg.norm(pts[:, :2] - torch.tensor([3.3, 0.3]), dim=-1) < 0.32
-    from recast_policy.acmap.camera import pixel_centres as _uv
-
-    uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
-    u0, v0, u1, v1 = box[0, 0].tolist()
-    inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+    inside = _in_box(box)
     assert bool((post & inside).any()), "some of the post shows inside the person's box"
     assert not bool((mine[0] & post).any()), "the post behind them, in their box, is not theirs"
     feet = inside & (pts[:, 2].abs() < 0.02) & (torch.linalg.norm(pts[:, :2] - ground[0, 0], dim=-1) < 0.3)
@@ -499,11 +507,7 @@ def test_person_points_lie_in_the_box_within_the_radius_and_above_the_ground(x, 
     box = box + torch.tensor([du, dv, du, dv]) * 20.0
     ground = torch.tensor([[[x - 0.25 + du * 0.1, y + dv * 0.1]]])
     mine = person_points(lifted[0], ACM.camera, CFG.depth_stride, box, ground, radius, min_height=h)[0]
-    from recast_policy.acmap.camera import pixel_centres as _uv
-
-    uv = _uv(ACM.camera)[:: CFG.depth_stride, :: CFG.depth_stride].reshape(-1, 2)
-    u0, v0, u1, v1 = box[0, 0].tolist()
-    inside = (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+    inside = _in_box(box)
     near = torch.linalg.norm(lifted[0][0, :, :2] - ground[0, 0], dim=-1) < radius
     assert torch.equal(mine, inside & near & (lifted[0][0, :, 2] > h))
     none = person_points(
