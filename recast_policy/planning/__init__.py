@@ -41,6 +41,7 @@ from recast_policy.planning.grid import (
     select_memory,
     transport_grid,
     with_ground_memory,
+    with_margin,
     with_memory,
     with_zones,
 )
@@ -94,6 +95,7 @@ __all__ = [
     "transport_grid",
     "unicycle_rollout",
     "with_ground_memory",
+    "with_margin",
     "with_memory",
     "with_zones",
 ]

@@ -175,7 +175,10 @@ class MPCConfig:
     16 forbidden-terrain episodes of each offset, SR / compliant: offset 0 13 / 15 of 16 as
     without it, offset 1 9 / 14 against 12 / 11 (3 rug violations fewer, 3 successes lost)."""
     semantic_margin_free: float = 0.3
-    """Metres round the robot's own position where `semantic_margin` does not apply. A margin
+    """Metres round the robot's own position where `semantic_margin` does not apply, when the
+    robot's centre stands on a margin cell (so it can leave it); a robot outside the margin
+    gets no free zone (session 28: with one, a robot that stood 0.26 m from a wet floor, outside
+    a 0.1 m margin, drove its centre onto the floor's edge within the zone). A margin
     under one BEV cell (0.05 m sim) is none: the dilation works in whole cells. Cells the
     carried pivot blocked get the margin too."""
     escape_slack: float | None = None

@@ -677,6 +677,23 @@ def _with_blocks(grid: CostGrid, score: torch.Tensor, source: torch.Tensor, bloc
     )
 
 
+def with_margin(grid: CostGrid, source: torch.Tensor, radius: float) -> CostGrid:
+    """`grid` with the cells within `radius` metres of the (nx, ny) bool `source` cells added to
+    its margin (`CostGrid.margin`, which the MPC reads as `MPCConfig.semantic_margin`'s: a
+    rollout centre on one is infeasible off the robot's start). Blocked cells are never margin
+    cells. The runtime passes the ground the ground memory holds as judged forbidden
+    (`NavigatorConfig.forbidden_margin`), so the margin rings forbidden surfaces only, not
+    walls, object holes or unnamed ground."""
+    bev = grid.bev
+    check_shape(source, "source", 2, (bev.nx, bev.ny))
+    if not (math.isfinite(radius) and radius >= 0.0):
+        raise ValueError(f"radius must be a finite distance >= 0 m, got {radius}")
+    ring = dilate(source.to(torch.bool)[None], radius / bev.resolution)
+    if grid.margin is not None:
+        ring = ring | grid.margin
+    return dataclasses.replace(grid, margin=ring & ~grid.blocked)
+
+
 def with_ground_memory(
     grid: CostGrid, forbidden: torch.Tensor, *, keep_clear: torch.Tensor | None = None
 ) -> CostGrid:

@@ -159,6 +159,13 @@ def evaluate_rollouts(
             if r >= 0 and table[1, r, c] > 2.5 and depth[r, c] < np.inf:
                 start_run[f] = True
                 pen0[f] = float(depth[r, c])
+    # The margin's free zone (`MPCConfig.semantic_margin_free`) holds only for a robot whose
+    # centre starts on a margin cell: one that stands outside the margin never needs to enter it.
+    free_r = -1.0
+    if has_margin:
+        r, c = _cell(f32(0.0), f32(0.0), x_min, y_min, sx, sy, nx, ny)
+        if r >= 0 and table[3, r, c] > 0.5:
+            free_r = margin_free
     in_run = np.zeros(n_off, np.bool_)
     for i in range(n):
         in_run[:] = start_run
@@ -215,7 +222,7 @@ def evaluate_rollouts(
                         map_sum += cell_cost
                         if (flag < 0.5 or (flag > 1.5 and flag < 2.5)) and reach > unknown_max_range:
                             ok = False
-                        if marg > 0.5 and reach > margin_free:
+                        if marg > 0.5 and reach > free_r:
                             ok = False
                 if n_people > 0 and people_wt[t] > 0.0:
                     per = 0.0

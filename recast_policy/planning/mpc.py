@@ -480,7 +480,9 @@ class MPPIPlanner:
             hit = hit & ~(run & (pen <= pen0[:, None, None] + _escape_bound(c.escape_slack)))
         feasible = ~(hit.any(0).any(1) | (unknown_c & far).any(1))
         if margin:  # the centre in a margin cell (`MPCConfig.semantic_margin`), off its start
-            feasible &= ~((margin[0][centre] > 0.5) & (reach > c.semantic_margin_free)).any(1)
+            zero = torch.zeros(1)
+            free = c.semantic_margin_free if float(_sample(tab, grid.bev, zero, zero)[3][0]) > 0.5 else -1.0
+            feasible &= ~((margin[0][centre] > 0.5) & (reach > free)).any(1)
 
         wp = roll.waypoints(c.substeps)
         if field is None:

@@ -63,6 +63,7 @@ from recast_policy.planning import (
     person_points,
     select_memory,
     with_ground_memory,
+    with_margin,
     with_memory,
     with_zones,
 )
@@ -289,6 +290,15 @@ class NavigatorConfig:
     least half the mass below `ground_memory_score`, without the M^T test) gave offset 0 SR 69.4,
     compliance 90.6, and missed the rug's corner in office 10 (its edge cells hold less than half
     rug mass, yet M^T below tau)."""
+    forbidden_margin: float = 0.0
+    """Metres: a rollout whose centre comes this close to ground the ground memory holds as
+    judged forbidden (`ground_memory_mass`; this frame's judgement or a remembered one) is
+    infeasible, except within `MPCConfig.semantic_margin_free` of where the robot stands
+    (`planning.grid.with_margin`; a named addition, as `MPCConfig.semantic_margin`, which rings
+    every cell the map blocks, walls' and unnamed ground included). The metric tests the robot's
+    centre, and the pure-pursuit controller cuts corners: with `soft_people` on, the robot's
+    centre grazed a forbidden patch by 0-2 cm in 7 dynanav85 episodes over offsets 0-3 (session
+    27). 0, the default: off. Needs the ground memory (`ground_memory_s`)."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -600,6 +610,12 @@ class NavigatorConfig:
                 "ground_memory_score must be in [0, 1] and ground_memory_mass in (0, 1], got "
                 f"{self.ground_memory_score}, {self.ground_memory_mass}"
             )
+        if not (math.isfinite(self.forbidden_margin) and self.forbidden_margin >= 0.0):
+            raise ValueError(
+                f"forbidden_margin must be a finite distance >= 0 m, got {self.forbidden_margin}"
+            )
+        if self.forbidden_margin > 0 and self.ground_memory_s is None:
+            raise ValueError("forbidden_margin needs the ground memory: set ground_memory_s (it is None)")
         if not (math.isfinite(self.escape_people) and self.escape_people >= 0.0):
             raise ValueError(f"escape_people must be a finite distance >= 0 m, got {self.escape_people}")
         if self.escape_people > 0 and self.mpc.escape_slack is None:
@@ -1421,7 +1437,10 @@ class RecastMPCNavigator:
         judged = cur.coverage & (named >= cfg.unnamed_mass) & ~obstacles
         forbidden = judged & (terrain[0] < thr) & (mass[0] >= cfg.ground_memory_mass)
         mask = self.ground_memory.update(pose, forbidden, judged, now)
-        return with_ground_memory(grid, mask, keep_clear=_footprint_zone(cfg))
+        grid = with_ground_memory(grid, mask, keep_clear=_footprint_zone(cfg))
+        if cfg.forbidden_margin > 0:  # ring the forbidden ground the grid blocks, and only it
+            grid = with_margin(grid, mask & grid.blocked[0], cfg.forbidden_margin)
+        return grid
 
     def _remembered_surfaces(self, inputs: ACMapInputs) -> ACMapInputs:
         """`inputs` with every surface label an earlier answer named and this one did not

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -7,7 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG
 
-from recast_policy.planning import GridSource, GroundMemory, build_cost_grid, with_ground_memory
+from recast_policy.planning import (
+    GridSource,
+    GroundMemory,
+    build_cost_grid,
+    with_ground_memory,
+    with_margin,
+)
 
 NX, NY = BEV.nx, BEV.ny
 cx, cy = CELLS[..., 0], CELLS[..., 1]
@@ -106,6 +113,48 @@ def test_ground_memory_blocks_only_where_the_current_frame_does_not_see():
     assert bool((out.source[0][expect] == int(GridSource.MEMORY)).all())
     assert torch.equal(out.score[0][cov], grid.score[0][cov])  # what is seen now wins
     assert with_ground_memory(grid, torch.zeros(NX, NY, dtype=torch.bool)) is grid
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    x0=st.floats(0.6, 2.0),
+    y0=st.floats(-1.0, 0.6),
+    size=st.floats(0.1, 0.6),
+    radius=st.floats(0.0, 0.3),
+)
+def test_the_margin_rings_the_source_cells_and_nothing_else(x0, y0, size, radius):
+    # A blocked patch (the forbidden ground) and a blocked wall elsewhere: the margin is the
+    # cells within `radius` of the patch's cells (centre to centre, to half a cell of the disc's
+    # integer offsets) that are not blocked; the wall earns none.
+    patch = _patch(x0, x0 + size, y0, y0 + size)
+    wall = _patch(3.0, 3.2, -1.5, 1.5)
+    score = torch.where(patch | wall, torch.zeros(NX, NY), torch.ones(NX, NY))[None]
+    grid = build_cost_grid(score, torch.ones(NX, NY, dtype=torch.bool), ACM, CFG)
+    assert torch.equal(grid.blocked[0], patch | wall) and grid.margin is None
+    out = with_margin(grid, patch, radius)
+    ring = out.margin[0]
+    src = CELLS[patch]
+    d = torch.cdist(CELLS.reshape(-1, 2), src).min(1).values.reshape(NX, NY)
+    want = (d <= radius + 1e-6) & ~(patch | wall)
+    assert torch.equal(ring, want)
+    assert torch.equal(out.blocked, grid.blocked) and torch.equal(out.score, grid.score)
+    assert not bool((ring & wall).any())
+
+
+def test_the_margin_keeps_what_the_grid_had_and_refuses_bad_input():
+    patch = _patch(1.0, 1.2, -0.1, 0.1)
+    score = torch.where(patch, torch.zeros(NX, NY), torch.ones(NX, NY))[None]
+    cfg = dataclasses.replace(CFG, semantic_margin=0.1)
+    grid = build_cost_grid(score, torch.ones(NX, NY, dtype=torch.bool), ACM, cfg)
+    other = _patch(2.0, 2.1, 0.5, 0.6)
+    out = with_margin(grid, other, 0.1)
+    assert bool((out.margin & grid.margin).sum() == grid.margin.sum())  # the old margin stays
+    assert bool(out.margin[0][_patch(2.0, 2.1, 0.65, 0.7)].all())  # and the new ring is added
+    with pytest.raises(ValueError, match="source"):
+        with_margin(grid, other[:-1], 0.1)
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="radius"):
+            with_margin(grid, other, bad)
 
 
 def test_ground_memory_bad_inputs_name_the_problem():

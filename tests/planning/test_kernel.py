@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -87,13 +88,15 @@ def test_kernel_matches_the_torch_reference(world, goal, v0, w0, seed, n_people,
     )
 
 
-def test_kernel_matches_the_reference_with_a_margin_and_off_grid_goals():
+@pytest.mark.parametrize("cells", [(slice(40, 60), slice(50, 70)), (slice(38, 46), slice(96, 104))])
+def test_kernel_matches_the_reference_with_a_margin_and_off_grid_goals(cells):
     cfg = dataclasses.replace(CFG, semantic_margin=0.2)
     world = [(2.0, 0.0, 0.3), (3.5, 1.2, 0.4)]
     grid = current_grid(lambda xy: disc_score(xy, world), cfg=cfg)
-    # a margin channel: mark a ring of cells by hand (the runtime builds it from blocked cells)
+    # a margin channel: mark a ring of cells by hand (the runtime builds it from blocked cells);
+    # the first lies off the robot's start, the second holds it (the free zone applies)
     margin = torch.zeros_like(grid.blocked)
-    margin[0, 40:60, 50:70] = True
+    margin[0, cells[0], cells[1]] = True
     grid = dataclasses.replace(grid, margin=margin)
     gen = torch.Generator().manual_seed(3)
     u = clip_controls(

@@ -4,10 +4,11 @@ import math
 
 import pytest
 import torch
-from planning_helpers import ACM, BEV, CFG, COV, current_grid, disc_score, min_clearance, simulate
+from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, disc_score, min_clearance, simulate
 
 from recast_policy.acmap import bev_lookup
 from recast_policy.planning import MPPIPlanner, PlanStatus, TrainingFreePlanner, build_cost_grid
+from recast_policy.planning.mpc import _lookup_table, as_goal
 from recast_policy.planning.rollout import footprint_points, unicycle_rollout
 
 
@@ -159,6 +160,30 @@ def test_the_semantic_margin_keeps_the_centre_off_forbidden_ground_it_would_graz
     path = tight.path[torch.linalg.norm(tight.path, dim=-1) > cfg.semantic_margin_free]
     assert float(path[:, 1].max()) < 0.04 - 0.1 + BEV.resolution  # 0.1 m off the edge, to a cell
     assert float(tight.path[-1, 0]) > 2.0  # and still goes for the goal
+
+
+def test_the_margins_free_zone_holds_only_for_a_robot_standing_in_the_margin():
+    # A band of margin cells 0.1-0.2 m ahead, inside `semantic_margin_free` (0.3 m): driving
+    # straight through it is feasible when the robot's own cell is a margin cell too (it may
+    # leave the margin it stands in) and infeasible when it is not (a robot outside the margin
+    # never needs to enter it). Checked through the kernel and the torch reference alike.
+    cfg = dataclasses.replace(CFG, semantic_margin=0.1)
+    full = torch.ones(BEV.nx, BEV.ny, dtype=torch.bool)
+    grid = build_cost_grid(torch.ones(1, BEV.nx, BEV.ny), full, ACM, cfg)
+    x = CELLS[..., 0]
+    band = (x > 0.1) & (x < 0.2)
+    start = torch.zeros_like(band)  # the cell that holds the robot's centre
+    start[round(-BEV.x_min / BEV.resolution), round(-BEV.y_min / BEV.resolution)] = True
+    assert cfg.semantic_margin_free > 0.2 and not bool((band & start).any())
+    u = torch.zeros(2, cfg.horizon, 2)
+    u[:, :2, 0] = 0.3  # 0.3 m ahead, then stand
+    pl = MPPIPlanner(cfg)
+    for stands_in_it in (True, False):
+        marked = dataclasses.replace(grid, margin=(band | (start & stands_in_it))[None])
+        kernel = pl.evaluate(u, marked, (6.0, 0.0), 0.0, 0.0)[1]
+        tab = _lookup_table(marked, cfg.unknown_cost)
+        reference = pl._evaluate_reference(u, tab, marked, as_goal((6.0, 0.0)), 0.0, 0.0)[1]
+        assert kernel.tolist() == reference.tolist() == [stands_in_it, stands_in_it]
 
 
 def test_the_yield_term_charges_moving_toward_a_yielded_to_person_only():

@@ -163,6 +163,50 @@ def test_forbidden_ground_beside_the_robot_stays_blocked_after_it_leaves_the_vie
             NavigatorConfig(**bad)
 
 
+def test_the_forbidden_margin_rings_forbidden_ground_and_not_a_box():
+    """`forbidden_margin`: the grid's margin lies round the grass the instruction forbids, within
+    the margin of it, and nowhere near a box on the other side; off (the default) there is none."""
+    grass = TerrainPatch("grass", 2.5, -0.9, 1.2, 0.8, color=(0.1, 0.6, 0.1, 1))
+    box = Body("box", 2.5, 1.0, size=(0.5, 0.5, 0.8))
+    ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
+    layout = open_floor(terrain=(grass,), bodies=(box,), instruction=ins)
+    margin = 0.1
+    for fm in (0.0, margin):
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": layout})
+        nav = navigator(config=NavigatorConfig(forbidden_margin=fm))
+        cells = bev_cell_centres(nav.cfg.acmap.bev).numpy()
+        rings = 0
+        for _ in range(25):  # the robot holds still until the first answer, then sets off
+            obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+            grid = nav.record.grid
+            if grid is None:
+                continue
+            if fm == 0.0:
+                assert grid.margin is None
+                continue
+            x, y, yaw = nav._decide_pose
+            c, s = math.cos(yaw), math.sin(yaw)
+            wx, wy = x + c * cells[..., 0] - s * cells[..., 1], y + s * cells[..., 0] + c * cells[..., 1]
+            ring = grid.margin[0].numpy()
+            # the distance of each cell from the grass rectangle (half-sizes 0.6 x 0.4)
+            dx, dy = np.maximum(np.abs(wx - 2.5) - 0.6, 0.0), np.maximum(np.abs(wy + 0.9) - 0.4, 0.0)
+            off_grass = np.hypot(dx, dy)
+            # within the margin of the grass, give or take the map's edge (a few cells)
+            assert float(off_grass[ring].max(initial=0.0)) <= margin + 0.15
+            assert not bool(ring[(np.abs(wx - 2.5) < 0.6) & (np.abs(wy - 1.0) < 0.6)].any())  # the box
+            assert not bool((ring & grid.blocked[0].numpy()).any())
+            rings += int(ring.sum())
+        env.close()
+        if fm > 0:
+            assert rings > 0
+    for bad in ({"forbidden_margin": -0.1}, {"forbidden_margin": math.nan}):
+        with pytest.raises(ValueError, match="forbidden_margin"):
+            NavigatorConfig(**bad)
+    with pytest.raises(ValueError, match="ground memory"):
+        NavigatorConfig(forbidden_margin=0.1, ground_memory_s=None)
+
+
 @pytest.mark.parametrize(
     "mutate",
     [
