@@ -41,7 +41,8 @@ def main(out: str, family: str = "office", index: int = 10, offset: int = 0) -> 
         raise SystemExit(f"{family} {index} of offset {offset} has no forbidden-terrain instruction")
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     default = NavigatorConfig()
-    for ax, cfg in zip(axes, (dataclasses.replace(default, ground_memory_s=None), default), strict=True):
+    without = dataclasses.replace(default, ground_memory_s=None, forbidden_margin=0.0)  # the margin needs it
+    for ax, cfg in zip(axes, (without, default), strict=True):
         path, m = run_path(*start_mpc(spec.family, layout, cfg))
         path = np.array(path)
         for p in layout.terrain:

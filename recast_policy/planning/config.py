@@ -177,8 +177,11 @@ class MPCConfig:
     semantic_margin_free: float = 0.3
     """Metres round the robot's own position where `semantic_margin` does not apply, when the
     robot's centre stands on a margin cell (so it can leave it); a robot outside the margin
-    gets no free zone (session 28: with one, a robot that stood 0.26 m from a wet floor, outside
-    a 0.1 m margin, drove its centre onto the floor's edge within the zone). A margin
+    never needs to enter it and gets no free zone (session 28; before, a robot could creep
+    along a margin's inner edge 0.3 m at a time, each plan's first 0.3 m exempt). On the 64
+    forbidden-terrain episodes of dynanav85 offsets 0-3 with `NavigatorConfig.forbidden_margin`
+    0.1 and `soft_people`, SR / compliant 50 / 63 against 51 / 63 with the free zone for every
+    start: no measured difference. A margin
     under one BEV cell (0.05 m sim) is none: the dilation works in whole cells. Cells the
     carried pivot blocked get the margin too."""
     escape_slack: float | None = None

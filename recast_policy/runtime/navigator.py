@@ -167,7 +167,7 @@ class NavigatorConfig:
     40 (session 22): `survey=true` gave compliant 29 against 21, SR 34 against 28, collided 29
     against 28. A variant that skipped the turn when a member was seen first and ended it once
     the gate was fixed gave compliant 28, SR 29 (why the full turn does better was not
-    traced). At this default (`docs/results/dynanav85_epyc*/mpc.*`, session 22): compliant 30
+    traced). At this default (`docs/results/dynanav85_epyc*/mpc_session22.*`, session 22): compliant 30
     against 21 (11 won, 2 lost), SR 32 against 28 (9 won, 5 lost: 4 of them at offset 3;
     traced in its warehouse 6, the 10 s turn among people was followed by a 20 s standoff
     with them), with a collision 29 against 28; the other 300 episodes' records are
@@ -237,7 +237,7 @@ class NavigatorConfig:
     * "route" (default): the route memory does not record it (neither free nor blocked, so a
       route may still be planned through it); the MPC grid keeps Eq. (1)'s 0, so the robot
       never drives onto a surface before an answer has judged it. Measured on dynanav85
-      (session 20, AMD EPYC; `docs/results/dynanav85_epyc*/mpc.*` against session 18's
+      (session 20, AMD EPYC; `docs/results/dynanav85_epyc*/mpc_session20.*` against session 18's
       defaults, "blocked", `mpc_session18.*`), SR / CR / compliance: offset 0 67.1 / 77.6 /
       79.7 against 72.9 / 69.4 / 84.4, offset 1 67.1 / 61.2 / 89.1 against 70.6 / 63.5 / 90.6,
       offset 2 64.7 / 72.9 / 89.1 against 57.6 / 68.2 / 81.2, offset 3 69.4 / 72.9 / 90.6
@@ -290,15 +290,21 @@ class NavigatorConfig:
     least half the mass below `ground_memory_score`, without the M^T test) gave offset 0 SR 69.4,
     compliance 90.6, and missed the rug's corner in office 10 (its edge cells hold less than half
     rug mass, yet M^T below tau)."""
-    forbidden_margin: float = 0.0
+    forbidden_margin: float = 0.1
     """Metres: a rollout whose centre comes this close to ground the ground memory holds as
     judged forbidden (`ground_memory_mass`; this frame's judgement or a remembered one) is
-    infeasible, except within `MPCConfig.semantic_margin_free` of where the robot stands
-    (`planning.grid.with_margin`; a named addition, as `MPCConfig.semantic_margin`, which rings
-    every cell the map blocks, walls' and unnamed ground included). The metric tests the robot's
-    centre, and the pure-pursuit controller cuts corners: with `soft_people` on, the robot's
-    centre grazed a forbidden patch by 0-2 cm in 7 dynanav85 episodes over offsets 0-3 (session
-    27). 0, the default: off. Needs the ground memory (`ground_memory_s`)."""
+    infeasible, except within `MPCConfig.semantic_margin_free` of where the robot stands when
+    it stands in the margin (`planning.grid.with_margin`; a named addition, as
+    `MPCConfig.semantic_margin`, which rings every cell the map blocks, walls' and unnamed
+    ground included). The metric tests the robot's centre, and the tracked path is not the
+    planned one to the centimetre: with `soft_people` on and no margin, the robot's centre
+    entered a forbidden patch in 7 dynanav85 episodes over offsets 0-3 (session 27; one
+    traced, warehouse 10 of offset 2: it ran along the oil spill's edge between it and a wall,
+    0-2 cm inside). With 0.1 (the default since session 28, with `soft_people`):
+    forbidden-terrain compliance 63 of 64 over offsets 0-3 against 57 without it, SR on those
+    64 episodes 50 against 54 (`docs/results/dynanav85_epyc*/mpc.*`). The one left, hospital 6
+    of offset 3, came after the robot had stood 25 s beside the wet floor and the memory
+    (`ground_memory_s`) had let its edge go. 0: off. Needs the ground memory."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -350,7 +356,7 @@ class NavigatorConfig:
     is a 0.36 x 0.5 m box) short of the centre that every people rule assumes, so at 0 the
     people terms keep that much more room in front of people than their margins say. At 0.25
     (one body radius, `MPCConfig.person_radius`), measured on dynanav85 (session 25, AMD EPYC,
-    against `docs/results/dynanav85_epyc*/mpc.*`): SR / compliance / episodes with a
+    against `docs/results/dynanav85_epyc*/mpc_session24.*`): SR / compliance / episodes with a
     collision, offset 0: 59 / 59 / 64 of 85 against 61 / 59 / 63; offset 1: 63 / 57 / 57
     against 64 / 60 / 55 (offsets 2 and 3 not run): the people margins were measured with
     the bias in them. M^C holes stay at the ground points, as the paper draws them."""
@@ -368,13 +374,13 @@ class NavigatorConfig:
     3: SR / CR / compliance 68.2 / 78.8 / 93.8 and 65.9 / 72.9 / 90.6 against 69.4 / 77.6 /
     93.8 and 68.2 / 72.9 / 92.2. On hospital 5 and 19 of offset 3 the frozen decisions went
     (12 and 20 to none), and both episodes still failed."""
-    soft_people: bool = False
-    """People as soft costs only (a named departure from the paper's M^C for people, off by
-    default: it trades compliance for success, see below). The paper cuts every object the
-    judge calls a collision risk out of M^C, people included, and the depth layer blocks every
-    surface; both make a rollout that touches a person's inflated disc infeasible, so near
-    people the robot stops (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8 failed
-    hospital episodes of dynanav85 offset 3, 55 of 89 infeasibility stops and 87 of 115
+    soft_people: bool = True
+    """People as soft costs only (a named departure from the paper's M^C for people; on by
+    default since session 28, with `forbidden_margin`, see below). The paper cuts every object
+    the judge calls a collision risk out of M^C, people included, and the depth layer blocks
+    every surface; both make a rollout that touches a person's inflated disc infeasible, so
+    near people the robot stops (`STOP_INFEASIBLE`), backs off or creeps (session 26: on 8
+    failed hospital episodes of dynanav85 offset 3, 55 of 89 infeasibility stops and 87 of 115
     back-offs had a person within 1.2 m). With this on, the MPC grid leaves detected people
     out: their M^C holes of the default radius (`person_radius`; a larger one stays, which
     only a yield's judge radius with `yield_hole_radius` None gives) are not stamped into the
@@ -392,12 +398,16 @@ class NavigatorConfig:
     blobs stay). Measured on dynanav85 (session 27, AMD EPYC;
     `docs/results/dynanav85_epyc*/mpc_soft_people*.*`), SR / CR / compliance at offsets 0-3
     with `soft_people_yield` off: 80.0 / 72.9 / 90.6, 80.0 / 63.5 / 95.3, 68.2 / 80.0 / 85.9,
-    72.9 / 69.4 / 89.1, against the defaults' 71.8 / 74.1 / 92.2, 75.3 / 64.7 / 93.8, 69.4 /
-    77.6 / 93.8, 68.2 / 72.9 / 92.2: SR 256 of 340 against 242, compliant 231 of the 256
-    instructed against 238. The compliance lost is mostly forbidden terrain (57 of 64 against
-    63: the robot's centre grazed the patch). With people soft under a yield too, offsets 2
-    and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises most in the hospital
-    (offset 3: 48 to 68-80)."""
+    72.9 / 69.4 / 89.1, against session 24's defaults' (`mpc_session24.*`) 71.8 / 74.1 / 92.2,
+    75.3 / 64.7 / 93.8, 69.4 / 77.6 / 93.8, 68.2 / 72.9 / 92.2: SR 256 of 340 against 242,
+    compliant 231 of the 256 instructed against 238. The compliance lost is mostly forbidden
+    terrain (57 of 64 against 63: the robot's centre grazed the patch). With people soft under
+    a yield too, offsets 2 and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises
+    most in the hospital (offset 3: 48 to 68-80). With `forbidden_margin` 0.1 as well (session
+    28, the defaults since; `docs/results/dynanav85_epyc*/mpc.*`): 80.0 / 75.3 / 93.8, 77.6 /
+    65.9 / 96.9, 68.2 / 80.0 / 89.1, 70.6 / 68.2 / 90.6, SR 252 of 340 against 242 with
+    neither, compliant 237 of 256 against 238 (forbidden terrain 63 of 64 as without either),
+    with a collision 246 against 246. False: the paper's hard people."""
     soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
     radius, as `standing_verdicts` records it: False needs it); False (the default): people
@@ -615,7 +625,10 @@ class NavigatorConfig:
                 f"forbidden_margin must be a finite distance >= 0 m, got {self.forbidden_margin}"
             )
         if self.forbidden_margin > 0 and self.ground_memory_s is None:
-            raise ValueError("forbidden_margin needs the ground memory: set ground_memory_s (it is None)")
+            raise ValueError(
+                "forbidden_margin needs the ground memory: set ground_memory_s (it is None), or "
+                "forbidden_margin=0"
+            )
         if not (math.isfinite(self.escape_people) and self.escape_people >= 0.0):
             raise ValueError(f"escape_people must be a finite distance >= 0 m, got {self.escape_people}")
         if self.escape_people > 0 and self.mpc.escape_slack is None:
@@ -623,7 +636,7 @@ class NavigatorConfig:
         if self.soft_people and not self.soft_people_yield and not self.standing_verdicts:
             raise ValueError(
                 "soft_people with soft_people_yield off needs standing_verdicts: only they record "
-                "that a yield gave people a radius"
+                "that a yield gave people a radius (or set soft_people=False)"
             )
         if not (math.isfinite(self.soft_people_pad) and 0.0 <= self.soft_people_pad <= 1.0):
             raise ValueError(f"soft_people_pad must be a fraction in [0, 1], got {self.soft_people_pad}")

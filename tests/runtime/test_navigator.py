@@ -134,7 +134,7 @@ def test_forbidden_ground_beside_the_robot_stays_blocked_after_it_leaves_the_vie
     ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
     env = gym.make("recast_nav/Office-v0").unwrapped
     obs, info = env.reset(options={"layout": open_floor(terrain=(grass,), instruction=ins)})
-    nav = navigator(config=NavigatorConfig(ground_memory_s=memory))
+    nav = navigator(config=NavigatorConfig(ground_memory_s=memory, forbidden_margin=0.1 if memory else 0.0))
     cells = bev_cell_centres(nav.cfg.acmap.bev).numpy()
     shares, poses = [], []
     for k in range(70):
