@@ -23,9 +23,13 @@ surfaces the judge forbids (the runtime decides which cells: `RecastMPCNavigator
 traversable clears it. `body_mask` returns the cells remembered forbidden
 within `max_age` seconds, in the current body frame; `grid.with_ground_memory` blocks them
 where the current frame does not cover the ground (what the camera sees now always wins).
-Only the terrain map M^T is remembered: M^C's holes (people, objects) move or have their own
-memories (the keep-away zones), and the route memory's coarse 0.2 m cells would wall off
-corridors (`NavigatorConfig.memory_in_grid`).
+A remembered cell within `hold_radius` of the robot does not expire: the camera cannot judge
+the ground round the robot's base again (its blind zone), so the last verdict there stands
+until the robot moves off and a frame sees it (traced in session 28: on hospital 6 of dynanav85
+offset 3 the robot stood 25 s beside the wet floor, the edge it had seen expired after 10 s,
+and its centre then drove onto it). Only the terrain map M^T is remembered: M^C's holes
+(people, objects) move or have their own memories (the keep-away zones), and the route
+memory's coarse 0.2 m cells would wall off corridors (`NavigatorConfig.memory_in_grid`).
 """
 
 from __future__ import annotations
@@ -48,18 +52,31 @@ class GroundMemory:
         bev: the BEV grid (its resolution is the memory's).
         extent: side of the square world grid, m, centred on the first pose.
         max_age: seconds a cell stays remembered after it was last judged forbidden.
+        hold_radius: metres round the robot within which a remembered cell does not expire
+            (0: every cell expires after `max_age`).
     """
 
-    def __init__(self, bev: BEVConfig | None = None, extent: float = 60.0, max_age: float = 10.0) -> None:
+    def __init__(
+        self,
+        bev: BEVConfig | None = None,
+        extent: float = 60.0,
+        max_age: float = 10.0,
+        hold_radius: float = 0.0,
+    ) -> None:
         if not extent > 0:
             raise ValueError(f"GroundMemory extent must be > 0 m, got {extent}")
         if not max_age > 0:
             raise ValueError(f"GroundMemory max_age must be > 0 s, got {max_age}")
+        if not (math.isfinite(hold_radius) and hold_radius >= 0):
+            raise ValueError(f"GroundMemory hold_radius must be a finite distance >= 0 m, got {hold_radius}")
         self.bev = bev or BEVConfig()
         self.extent = float(extent)
         self.max_age = float(max_age)
+        self.hold_radius = float(hold_radius)
         self.n = math.ceil(self.extent / self.bev.resolution)
-        cells = bev_cell_centres(self.bev).reshape(-1, 2).numpy() / self.bev.resolution
+        cells = bev_cell_centres(self.bev).reshape(-1, 2).numpy()
+        self._near = np.hypot(cells[:, 0], cells[:, 1]) < self.hold_radius
+        cells = cells / self.bev.resolution
         self._px, self._py = cells[:, 0].astype(np.float32), cells[:, 1].astype(np.float32)
         self.reset()
 
@@ -113,5 +130,6 @@ class GroundMemory:
         return self._mask(*self._world_index(np.asarray(pose, float)), now)
 
     def _mask(self, flat: np.ndarray, ok: np.ndarray, now: float) -> torch.Tensor:
-        out = ok & (float(now) - self.seen[flat] <= self.max_age)
+        seen = self.seen[flat]
+        out = ok & ((float(now) - seen <= self.max_age) | (self._near & np.isfinite(seen)))
         return torch.from_numpy(out.reshape(self.bev.nx, self.bev.ny))

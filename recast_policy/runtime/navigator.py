@@ -268,6 +268,11 @@ class NavigatorConfig:
     mended (office 10's rug corner in the blind zone, outdoor 2's flower bed edge that fell back
     to the pivot's carried score, hospital 6's wet floor); hospital 6, which had reached the goal
     only by cutting across the wet floor, now fails within the limits."""
+    ground_memory_hold: float = 1.0
+    """Metres round the robot within which the ground memory's cells do not expire
+    (`GroundMemory.hold_radius`; the camera sees the ground only from ~0.56 m ahead and within
+    its 90 degrees, so what lies round the robot's base is never judged again while it stands
+    there). 1 m: `MPCConfig.unknown_max_range`, the r_cur window's near edge. 0: off."""
     ground_memory_score: float = 0.25
     """A surface whose verdict (the pivot's score) is below this counts as forbidden for the
     ground memory (`ground_memory_mass`)."""
@@ -620,6 +625,10 @@ class NavigatorConfig:
                 "ground_memory_score must be in [0, 1] and ground_memory_mass in (0, 1], got "
                 f"{self.ground_memory_score}, {self.ground_memory_mass}"
             )
+        if not (math.isfinite(self.ground_memory_hold) and self.ground_memory_hold >= 0.0):
+            raise ValueError(
+                f"ground_memory_hold must be a finite distance >= 0 m, got {self.ground_memory_hold}"
+            )
         if not (math.isfinite(self.forbidden_margin) and self.forbidden_margin >= 0.0):
             raise ValueError(
                 f"forbidden_margin must be a finite distance >= 0 m, got {self.forbidden_margin}"
@@ -707,7 +716,11 @@ class RecastMPCNavigator:
         self.memory = RouteMemory(route, self.cfg.acmap.bev) if route is not None and route.enabled else None
         self.tracker = PersonTracker(self.cfg.people) if self.cfg.people is not None else None
         gm = self.cfg.ground_memory_s
-        self.ground_memory = GroundMemory(self.cfg.acmap.bev, max_age=gm) if gm is not None else None
+        self.ground_memory = (
+            GroundMemory(self.cfg.acmap.bev, max_age=gm, hold_radius=self.cfg.ground_memory_hold)
+            if gm is not None
+            else None
+        )
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:

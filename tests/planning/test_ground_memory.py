@@ -157,11 +157,33 @@ def test_the_margin_keeps_what_the_grid_had_and_refuses_bad_input():
             with_margin(grid, other, bad)
 
 
+def test_remembered_ground_round_the_robot_does_not_expire_while_it_stands_there():
+    # A patch beside the robot (0.3-0.9 m to its left) and one farther ahead (2-2.4 m): after
+    # max_age the far one is forgotten, the near one is held within `hold_radius`, and a frame
+    # that judges the near ground free clears it at once.
+    near = _patch(-0.3, 0.3, 0.3, 0.9)
+    far = _patch(2.0, 2.4, -0.2, 0.2)
+    everything = torch.ones(NX, NY, dtype=torch.bool)
+    pose = np.array([1.0, 1.0, 0.3])
+    for hold, kept in ((1.0, True), (0.0, False)):
+        mem = GroundMemory(BEV, max_age=5.0, hold_radius=hold)
+        mem.update(pose, near | far, everything, now=0.0)
+        late = mem.body_mask(pose, now=20.0)
+        held = near & (torch.hypot(cx, cy) < hold)
+        assert not bool(late[far].any())
+        assert torch.equal(late, held) and bool(held.any()) == kept
+        # judged free now: the hold keeps no verdict the camera has replaced
+        assert not bool(mem.update(pose, torch.zeros_like(near), near, now=21.0).any())
+
+
 def test_ground_memory_bad_inputs_name_the_problem():
     with pytest.raises(ValueError, match="max_age"):
         GroundMemory(BEV, max_age=0.0)
     with pytest.raises(ValueError, match="extent"):
         GroundMemory(BEV, extent=-1.0)
+    for bad in (-0.5, math.nan, math.inf):
+        with pytest.raises(ValueError, match="hold_radius"):
+            GroundMemory(BEV, hold_radius=bad)
     mem = GroundMemory(BEV)
     ok = torch.zeros(NX, NY, dtype=torch.bool)
     with pytest.raises(ValueError, match="forbidden must be"):

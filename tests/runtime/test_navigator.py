@@ -158,7 +158,13 @@ def test_forbidden_ground_beside_the_robot_stays_blocked_after_it_leaves_the_vie
         assert min(shares) > 0.9
     p = np.array(poses)
     assert not bool(((np.abs(p[:, 0] - 2.5) < 0.6) & (np.abs(p[:, 1] + 1.1) < 0.4)).any())
-    for bad in ({"ground_memory_s": 0.0}, {"ground_memory_s": math.inf}, {"ground_memory_score": 1.5}):
+    for bad in (
+        {"ground_memory_s": 0.0},
+        {"ground_memory_s": math.inf},
+        {"ground_memory_score": 1.5},
+        {"ground_memory_hold": -1.0},
+        {"ground_memory_hold": math.nan},
+    ):
         with pytest.raises(ValueError, match=next(iter(bad))):
             NavigatorConfig(**bad)
 
