@@ -23,9 +23,11 @@ surfaces the judge forbids (the runtime decides which cells: `RecastMPCNavigator
 traversable clears it. `body_mask` returns the cells remembered forbidden
 within `max_age` seconds, in the current body frame; `grid.with_ground_memory` blocks them
 where the current frame does not cover the ground (what the camera sees now always wins).
-A remembered cell within `hold_radius` of the robot does not expire: the camera cannot judge
+A cell still remembered when a frame is recorded with the robot within `hold_radius` of it has
+its time renewed, so it does not expire while the robot stands by it: the camera cannot judge
 the ground round the robot's base again (its blind zone), so the last verdict there stands
-until the robot moves off and a frame sees it (traced in session 28: on hospital 6 of dynanav85
+until the robot moves off (and then ages as usual) or a frame sees it; a verdict that has
+already expired is not brought back (traced in session 28: on hospital 6 of dynanav85
 offset 3 the robot stood 25 s beside the wet floor, the edge it had seen expired after 10 s,
 and its centre then drove onto it). Only the terrain map M^T is remembered: M^C's holes
 (people, objects) move or have their own memories (the keep-away zones), and the route
@@ -52,8 +54,8 @@ class GroundMemory:
         bev: the BEV grid (its resolution is the memory's).
         extent: side of the square world grid, m, centred on the first pose.
         max_age: seconds a cell stays remembered after it was last judged forbidden.
-        hold_radius: metres round the robot within which a remembered cell does not expire
-            (0: every cell expires after `max_age`).
+        hold_radius: metres round the robot within which `update` renews the time of every
+            cell still remembered (0: every cell expires `max_age` after it was last judged).
     """
 
     def __init__(
@@ -121,6 +123,9 @@ class GroundMemory:
         free = judged.reshape(-1).numpy().astype(bool) & ok & ~forb
         self.seen[flat[free]] = -np.inf
         self.seen[flat[forb]] = float(now)
+        if self.hold_radius > 0:  # what is still remembered round the robot is held from now
+            held = flat[ok & self._near & (float(now) - self.seen[flat] <= self.max_age)]
+            self.seen[held] = float(now)
         return self._mask(flat, ok, now)
 
     def body_mask(self, pose: np.ndarray, now: float) -> torch.Tensor:
@@ -130,6 +135,5 @@ class GroundMemory:
         return self._mask(*self._world_index(np.asarray(pose, float)), now)
 
     def _mask(self, flat: np.ndarray, ok: np.ndarray, now: float) -> torch.Tensor:
-        seen = self.seen[flat]
-        out = ok & ((float(now) - seen <= self.max_age) | (self._near & np.isfinite(seen)))
+        out = ok & (float(now) - self.seen[flat] <= self.max_age)
         return torch.from_numpy(out.reshape(self.bev.nx, self.bev.ny))

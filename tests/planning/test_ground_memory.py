@@ -164,16 +164,24 @@ def test_remembered_ground_round_the_robot_does_not_expire_while_it_stands_there
     near = _patch(-0.3, 0.3, 0.3, 0.9)
     far = _patch(2.0, 2.4, -0.2, 0.2)
     everything = torch.ones(NX, NY, dtype=torch.bool)
+    nothing = torch.zeros_like(near)
     pose = np.array([1.0, 1.0, 0.3])
     for hold, kept in ((1.0, True), (0.0, False)):
         mem = GroundMemory(BEV, max_age=5.0, hold_radius=hold)
         mem.update(pose, near | far, everything, now=0.0)
-        late = mem.body_mask(pose, now=20.0)
+        for t in range(1, 21):  # the robot stands there, its frames judging nothing
+            late = mem.update(pose, nothing, nothing, now=float(t))
         held = near & (torch.hypot(cx, cy) < hold)
         assert not bool(late[far].any())
         assert torch.equal(late, held) and bool(held.any()) == kept
         # judged free now: the hold keeps no verdict the camera has replaced
-        assert not bool(mem.update(pose, torch.zeros_like(near), near, now=21.0).any())
+        assert not bool(mem.update(pose, nothing, near, now=21.0).any())
+    # Away from it for longer than max_age, the held ground expires as usual and coming back
+    # does not revive it.
+    mem = GroundMemory(BEV, max_age=5.0, hold_radius=1.0)
+    mem.update(pose, near, everything, now=0.0)
+    mem.update(np.array([9.0, 1.0, 0.3]), nothing, nothing, now=1.0)
+    assert not bool(mem.update(pose, nothing, nothing, now=7.0).any())
 
 
 def test_ground_memory_bad_inputs_name_the_problem():
