@@ -161,29 +161,30 @@ class MPCConfig:
     None: the selection's tau (0.35 sim), so every feasible rollout also clears the veto."""
     semantic_margin: float = 0.0
     """Metres: a rollout whose footprint centre comes this close to a cell the *map* blocked
-    (forbidden terrain, an object hole; not a depth obstacle, which is already inflated by
-    the half-width, nor a keep-away zone added after the grid is built) is infeasible, except
-    within `semantic_margin_free` of where the robot stands (so it can leave a margin it
-    stands in). A named addition: the disc centres are checked against 5 cm cells and the
-    pure-pursuit controller cuts corners, so the robot's centre grazed forbidden ground by
+    (forbidden terrain, an object hole; not a depth obstacle, which is already inflated by the
+    half-width, nor a keep-away zone added after the grid is built) is infeasible, except
+    within `semantic_margin_free` of where the robot stands when it stands in the margin (so
+    it can leave it). A named addition: the disc centres are checked against 5 cm cells and
+    the pure-pursuit controller cuts corners, so the robot's centre grazed forbidden ground by
     0-7 cm in every forbidden-terrain violation on dynanav85 (5 over both offsets at session
     7's defaults). 0, the default: off. At 0.1 on offset 1's 16 forbidden-terrain episodes it
     removed all 4 rug violations (SR 12/16 as before), but on the whole frozen offset 0 SR /
-    CR / compliance fell to 67.1 / 69.4 / 81.2 from 70.6 / 69.4 / 89.1 (keep-away violations
-    2 -> 6: object holes got the margin too; docs/results/dynanav85/mpc_semantic_margin.md).
+    CR / compliance fell to 67.1 / 69.4 / 81.2 from 70.6 / 69.4 / 89.1 (keep-away violations 2
+    -> 6: object holes got the margin too; docs/results/dynanav85/mpc_semantic_margin.md).
     With object holes excluded (`NavigatorConfig.margin_object_clear`, terrain only), on the
     16 forbidden-terrain episodes of each offset, SR / compliant: offset 0 13 / 15 of 16 as
     without it, offset 1 9 / 14 against 12 / 11 (3 rug violations fewer, 3 successes lost)."""
     semantic_margin_free: float = 0.3
     """Metres round the robot's own position where `semantic_margin` does not apply, when the
-    robot's centre stands on a margin cell (so it can leave it); a robot outside the margin
-    never needs to enter it and gets no free zone (session 28; before, a robot could creep
-    along a margin's inner edge 0.3 m at a time, each plan's first 0.3 m exempt). On the 64
-    forbidden-terrain episodes of dynanav85 offsets 0-3 with `NavigatorConfig.forbidden_margin`
-    0.1 and `soft_people`, SR / compliant 50 / 63 against 51 / 63 with the free zone for every
-    start: no measured difference. A margin
-    under one BEV cell (0.05 m sim) is none: the dilation works in whole cells. Cells the
-    carried pivot blocked get the margin too."""
+    robot's centre stands on a margin cell (so it can leave it; the centre lies on a corner of
+    four cells, and the one ahead and to the left, the kernel's and grid_sample's pick, is
+    read); a robot outside the margin never needs to enter it and gets no free zone (session
+    28; before, a robot could creep along a margin's inner edge 0.3 m at a time, each plan's
+    first 0.3 m exempt). On the 64 forbidden-terrain episodes of dynanav85 offsets 0-3 with
+    `NavigatorConfig.forbidden_margin` 0.1 and `soft_people`, SR / compliant 50 / 63 against
+    51 / 63 with the free zone for every start: no measured difference. A margin under one BEV
+    cell (0.05 m sim) is none: the dilation works in whole cells. Cells the carried pivot
+    blocked get the margin too."""
     escape_slack: float | None = None
     """Metres, or None (off): the escape rule (a named addition, the recovery from inflated
     ground of navigation costmaps). A footprint disc centre that *starts* on a blocked cell

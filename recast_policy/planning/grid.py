@@ -680,7 +680,8 @@ def _with_blocks(grid: CostGrid, score: torch.Tensor, source: torch.Tensor, bloc
 def with_margin(grid: CostGrid, source: torch.Tensor, radius: float) -> CostGrid:
     """`grid` with the cells within `radius` metres of the (nx, ny) bool `source` cells added to
     its margin (`CostGrid.margin`, which the MPC reads as `MPCConfig.semantic_margin`'s: a
-    rollout centre on one is infeasible off the robot's start). Blocked cells are never margin
+    rollout centre on one is infeasible, except within `MPCConfig.semantic_margin_free` of a
+    start that is itself a margin cell). Blocked cells are never margin
     cells. The runtime passes the ground the ground memory holds as judged forbidden
     (`NavigatorConfig.forbidden_margin`), so the margin rings forbidden surfaces only, not
     walls, object holes or unnamed ground."""

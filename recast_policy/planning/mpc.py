@@ -479,7 +479,7 @@ class MPPIPlanner:
             run = torch.cumprod(hit.to(torch.int32), dim=-1).bool() & start[:, None, None]
             hit = hit & ~(run & (pen <= pen0[:, None, None] + _escape_bound(c.escape_slack)))
         feasible = ~(hit.any(0).any(1) | (unknown_c & far).any(1))
-        if margin:  # the centre in a margin cell (`MPCConfig.semantic_margin`), off its start
+        if margin:  # the centre in a margin cell (`MPCConfig.semantic_margin`); free near a start in it
             zero = torch.zeros(1)
             free = c.semantic_margin_free if float(_sample(tab, grid.bev, zero, zero)[3][0]) > 0.5 else -1.0
             feasible &= ~((margin[0][centre] > 0.5) & (reach > free)).any(1)

@@ -203,7 +203,7 @@ class NavigatorConfig:
     77.6 / 76.6 against 67.1 / 77.6 / 79.7, offset 1 69.4 / 62.4 / 85.9 against 67.1 / 61.2 /
     89.1, offset 2 64.7 / 75.3 / 92.2 against 64.7 / 72.9 / 89.1, offset 3 70.6 / 72.9 / 89.1
     against 69.4 / 72.9 / 90.6 (`docs/results/dynanav85_epyc*/mpc_surface_memory.*` and
-    `mpc.*`). Over the 340 episodes SR 68.2 against 67.1 (outdoor 31 of 40 against 27), CR
+    `mpc_session20.*`). Over the 340 episodes SR 68.2 against 67.1 (outdoor 31 of 40 against 27), CR
     72.1 against 71.2, compliance 85.9 against 87.1, with 8 forbidden-terrain violations
     against 4: a remembered forbidden surface keeps its noisy score (up to ~0.2) where Eq. (1)
     would give 0, which narrows its blocked edge after the smoothing. A hallucinated surface
@@ -259,7 +259,8 @@ class NavigatorConfig:
     resampled to the cell as BEV(.) does, are below this."""
     ground_memory_s: float | None = 10.0
     """Seconds judged-forbidden ground stays blocked in the MPC grid after it leaves the current
-    view (`recast_policy.planning.ground_memory`, a named addition: the paper's current-frame
+    view (renewed while the robot stands within `ground_memory_hold` of it;
+    `recast_policy.planning.ground_memory`, a named addition: the paper's current-frame
     refresh holds only what the current frame sees). None: off, the grid falls back to the
     carried pivot map or unknown ground there. Measured on dynanav85 offsets 0-3 (session 24,
     against session 23's defaults, `docs/results/dynanav85_epyc*/mpc_session23.*`), SR /

@@ -138,7 +138,6 @@ def test_the_margin_rings_the_source_cells_and_nothing_else(x0, y0, size, radius
     want = (d <= radius + 1e-6) & ~(patch | wall)
     assert torch.equal(ring, want)
     assert torch.equal(out.blocked, grid.blocked) and torch.equal(out.score, grid.score)
-    assert not bool((ring & wall).any())
 
 
 def test_the_margin_keeps_what_the_grid_had_and_refuses_bad_input():

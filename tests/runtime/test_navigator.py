@@ -171,7 +171,8 @@ def test_forbidden_ground_beside_the_robot_stays_blocked_after_it_leaves_the_vie
 
 def test_the_forbidden_margin_rings_forbidden_ground_and_not_a_box():
     """`forbidden_margin`: the grid's margin lies round the grass the instruction forbids, within
-    the margin of it, and nowhere near a box on the other side; off (the default) there is none."""
+    the margin of it, and nowhere near a box on the other side; at 0 (and `MPCConfig.semantic_margin`
+    0) there is none."""
     grass = TerrainPatch("grass", 2.5, -0.9, 1.2, 0.8, color=(0.1, 0.6, 0.1, 1))
     box = Body("box", 2.5, 1.0, size=(0.5, 0.5, 0.8))
     ins = Instruction("forbidden_terrain", "Never step onto the grass.", terrain="grass")
