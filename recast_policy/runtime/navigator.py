@@ -270,10 +270,15 @@ class NavigatorConfig:
     to the pivot's carried score, hospital 6's wet floor); hospital 6, which had reached the goal
     only by cutting across the wet floor, now fails within the limits."""
     ground_memory_hold: float = 1.0
-    """Metres round the robot within which the ground memory's cells do not expire
+    """Metres round the robot within which every frame renews the time of the cells the ground
+    memory still holds, so they do not expire while the robot stands by them
     (`GroundMemory.hold_radius`; the camera sees the ground only from ~0.56 m ahead and within
     its 90 degrees, so what lies round the robot's base is never judged again while it stands
-    there). 1 m: `MPCConfig.unknown_max_range`, the r_cur window's near edge. 0: off."""
+    there). 1 m: `MPCConfig.unknown_max_range`, the r_cur window's near edge. 0: off. Measured
+    on dynanav85 offsets 0-3 with `soft_people` and `forbidden_margin` (session 28,
+    `docs/results/dynanav85_epyc*/mpc.*` against `mpc_soft_margin.*`): 335 of 340 records
+    identical, two outcomes changed: hospital 6 of offset 3 now reaches the goal without
+    entering the wet floor, outdoor 5 of offset 1 (preferred terrain) no longer reaches it."""
     ground_memory_score: float = 0.25
     """A surface whose verdict (the pivot's score) is below this counts as forbidden for the
     ground memory (`ground_memory_mass`)."""
@@ -308,9 +313,11 @@ class NavigatorConfig:
     traced, warehouse 10 of offset 2: it ran along the oil spill's edge between it and a wall,
     0-2 cm inside). With 0.1 (the default since session 28, with `soft_people`):
     forbidden-terrain compliance 63 of 64 over offsets 0-3 against 57 without it, SR on those
-    64 episodes 50 against 54 (`docs/results/dynanav85_epyc*/mpc.*`). The one left, hospital 6
-    of offset 3, came after the robot had stood 25 s beside the wet floor and the memory
-    (`ground_memory_s`) had let its edge go. 0: off. Needs the ground memory."""
+    64 episodes 50 against 54 (`docs/results/dynanav85_epyc*/mpc_soft_margin.*`). The one
+    violation, hospital 6 of offset 3 (compliant without the margin), came after the robot had
+    stood 25 s beside the wet floor and the memory had let its edge go; with
+    `ground_memory_hold` (the defaults, `mpc.*`) 64 of 64, SR 51. 0: off. Needs the ground
+    memory."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
     MPC grid after the object leaves the view (`_remember_zones`, `grid.with_zones`; a named
@@ -409,11 +416,12 @@ class NavigatorConfig:
     compliant 231 of the 256 instructed against 238. The compliance lost is mostly forbidden
     terrain (57 of 64 against 63: the robot's centre grazed the patch). With people soft under
     a yield too, offsets 2 and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises
-    most in the hospital (offset 3: 48 to 68-80). With `forbidden_margin` 0.1 as well (session
-    28, the defaults since; `docs/results/dynanav85_epyc*/mpc.*`): 80.0 / 75.3 / 93.8, 77.6 /
-    65.9 / 96.9, 68.2 / 80.0 / 89.1, 70.6 / 68.2 / 90.6, SR 252 of 340 against 242 with
-    neither, compliant 237 of 256 against 238 (forbidden terrain 63 of 64 as without either),
-    with a collision 246 against 246. False: the paper's hard people."""
+    most in the hospital (offset 3: 48 to 68-80). With `forbidden_margin` 0.1 and
+    `ground_memory_hold` 1 m as well (session 28, the defaults since;
+    `docs/results/dynanav85_epyc*/mpc.*`): 80.0 / 75.3 / 93.8, 76.5 / 65.9 / 96.9, 68.2 / 80.0
+    / 89.1, 71.8 / 68.2 / 92.2, SR 252 of 340 against 242 with none of the three, compliant
+    238 of 256 against 238 (forbidden terrain 64 of 64 against 63), with a collision 246
+    against 246. False: the paper's hard people."""
     soft_people_yield: bool = False
     """Whether `soft_people` holds under a yield instruction too (a judge gave people a
     radius, as `standing_verdicts` records it: False needs it); False (the default): people
