@@ -681,14 +681,17 @@ def with_margin(grid: CostGrid, source: torch.Tensor, radius: float) -> CostGrid
     """`grid` with the cells within `radius` metres of the (nx, ny) bool `source` cells added to
     its margin (`CostGrid.margin`, which the MPC reads as `MPCConfig.semantic_margin`'s: a
     rollout centre on one is infeasible, except within `MPCConfig.semantic_margin_free` of a
-    start that is itself a margin cell). Blocked cells are never margin
-    cells. The runtime passes the ground the ground memory holds as judged forbidden
+    start that is itself a margin cell). Blocked cells are never margin cells. The runtime
+    passes the ground the ground memory holds as judged forbidden
     (`NavigatorConfig.forbidden_margin`), so the margin rings forbidden surfaces only, not
-    walls, object holes or unnamed ground."""
+    walls, object holes or unnamed ground. With no source cell, `grid` itself (no empty
+    margin channel for the planner to read at every footprint sample)."""
     bev = grid.bev
     check_shape(source, "source", 2, (bev.nx, bev.ny))
     if not (math.isfinite(radius) and radius >= 0.0):
         raise ValueError(f"radius must be a finite distance >= 0 m, got {radius}")
+    if not bool(source.any()):
+        return grid
     ring = dilate(source.to(torch.bool)[None], radius / bev.resolution)
     if grid.margin is not None:
         ring = ring | grid.margin

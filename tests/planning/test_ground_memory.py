@@ -149,6 +149,7 @@ def test_the_margin_keeps_what_the_grid_had_and_refuses_bad_input():
     out = with_margin(grid, other, 0.1)
     assert bool((out.margin & grid.margin).sum() == grid.margin.sum())  # the old margin stays
     assert bool(out.margin[0][_patch(2.0, 2.1, 0.65, 0.7)].all())  # and the new ring is added
+    assert with_margin(grid, torch.zeros_like(other), 0.1) is grid  # nothing to ring
     with pytest.raises(ValueError, match="source"):
         with_margin(grid, other[:-1], 0.1)
     for bad in (-0.1, math.nan, math.inf):

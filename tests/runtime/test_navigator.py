@@ -195,7 +195,7 @@ def test_the_forbidden_margin_rings_forbidden_ground_and_not_a_box():
             x, y, yaw = nav._decide_pose
             c, s = math.cos(yaw), math.sin(yaw)
             wx, wy = x + c * cells[..., 0] - s * cells[..., 1], y + s * cells[..., 0] + c * cells[..., 1]
-            ring = grid.margin[0].numpy()
+            ring = np.zeros(cells.shape[:2], bool) if grid.margin is None else grid.margin[0].numpy()
             # the distance of each cell from the grass rectangle (half-sizes 0.6 x 0.4)
             dx, dy = np.maximum(np.abs(wx - 2.5) - 0.6, 0.0), np.maximum(np.abs(wy + 0.9) - 0.4, 0.0)
             off_grass = np.hypot(dx, dy)
