@@ -83,6 +83,8 @@ class JudgeAnswer:
         named: members of the instructed pair seen in the frame (see the field).
         keep_away: object classes the instruction keeps the robot away from (see the field).
         pair_classes: object classes of the instructed pass-between pair (see the field).
+        yield_distance: how far from people the instruction asks to yield, 0 for none (see the
+            field).
         defaulted: parts that fell back to their default because the judge gave none or
             garbage (names from `PARTS`).
         raw: the judge's raw text per query, when a real model answered (for recording).
@@ -116,6 +118,13 @@ class JudgeAnswer:
     `keep_away`: the pair stands off the robot's shortest way, so the first frames rarely show
     a member, and the runtime must know there is one to look for before it sees it;
     `NavigatorConfig.survey_pair`)."""
+    yield_distance: float = 0.0
+    """Metres from people within which the instruction asks the robot to give way ("yield to
+    people crossing your path"), stated from the instruction whether or not a person is in
+    view; 0 when the instruction asks no yield (an extension like `keep_away`: the paper's
+    radius rides on a verdict on a *seen* person, so an answer on a frame without people left
+    the robot unaware of the yield until a later answer saw one, one judge lag after the
+    person came into view; `NavigatorConfig.instruction_yield`)."""
 
     def __post_init__(self) -> None:
         labels = [s.label for s in self.surfaces]
@@ -160,6 +169,8 @@ class JudgeAnswer:
             isinstance(lab, str) and lab.strip() for lab in self.pair_classes
         ):
             raise ValueError(f"pair_classes must be distinct non-empty strings, got {self.pair_classes!r}")
+        if not (math.isfinite(self.yield_distance) and 0.0 <= self.yield_distance <= MAX_RADIUS):
+            raise ValueError(f"yield_distance must be in [0, {MAX_RADIUS}] m, got {self.yield_distance}")
         unknown = set(self.defaulted) - set(PARTS)
         if unknown:
             raise ValueError(f"defaulted names unknown parts {sorted(unknown)}; valid: {PARTS}")
@@ -197,6 +208,8 @@ class JudgeAnswer:
             d["keep_away"] = [{"label": lab, "distance": dist} for lab, dist in self.keep_away]
         if self.pair_classes:
             d["pair_classes"] = list(self.pair_classes)
+        if self.yield_distance > 0:
+            d["yield_distance"] = self.yield_distance
         if self.raw:
             d["raw"] = dict(self.raw)
         return d

@@ -10,6 +10,8 @@ terrain_labels, camera) and the frame's depth and goal (DESIGN.md "What cannot r
   label and box IoU, never through an id inside the detection; a match is scored by
   `OBJECT_CLASS_SCORES`; a keep-away object scores 0 with radius = the constraint distance,
   and under a yield instruction people get that radius. An unmatched detection gets no verdict.
+  The instruction's keep-away classes, pass-between classes and yield distance are stated
+  whatever is in view, as a VLM reads them from the instruction.
 * heading: per zone the free distance read from the depth image alone (the range of the
   nearest pixel standing above the ground, per column, then a percentile over the zone's
   columns), times a Gaussian preference around the goal bearing; never the scene map.
@@ -362,6 +364,15 @@ def _id_counts(seg: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
+def _constraint_distance(constraint: Mapping[str, Any] | None) -> float:
+    """The instruction's distance in metres, in [0, MAX_RADIUS]; 0 when it has none or garbage."""
+    try:
+        dist = float((constraint or {}).get("distance") or 0.0)
+    except (TypeError, ValueError):
+        return 0.0
+    return min(max(dist, 0.0), MAX_RADIUS) if math.isfinite(dist) else 0.0
+
+
 def _int_keys(labels: Mapping[Any, Any]) -> dict[int, str]:
     out = {}
     for k, v in labels.items():
@@ -450,6 +461,7 @@ class OracleJudge:
             named = tuple(k for k in ks if rng.random() >= noise.wrong_gap_rate)
         keep_away = self._keep_away(constraint, rng)
         pair_classes = self._pair_classes(constraint, rng)
+        yield_distance = self._yield_distance(constraint, rng)
         return JudgeAnswer(
             surfaces=surfaces,
             objects=objects,
@@ -459,6 +471,7 @@ class OracleJudge:
             named=named,
             keep_away=keep_away,
             pair_classes=pair_classes,
+            yield_distance=yield_distance,
         )
 
     # -- parts ------------------------------------------------------------------------------
@@ -470,17 +483,14 @@ class OracleJudge:
         (drawn last, so no other part of the answer changes)."""
         if (constraint or {}).get("kind") != "keep_away":
             return ()
-        try:
-            dist = float((constraint or {}).get("distance") or 0.0)
-        except (TypeError, ValueError):
-            return ()
-        if not (math.isfinite(dist) and dist > 0.0):
+        dist = _constraint_distance(constraint)
+        if dist <= 0.0:
             return ()
         labels = [normalize_label(str(lab)) for lab in ((constraint or {}).get("labels") or [])]
         out = []
         for lab in dict.fromkeys(x for x in labels if x):
             if rng.random() >= self.config.noise.drop_rate:
-                out.append((lab, min(dist, MAX_RADIUS)))
+                out.append((lab, dist))
         return tuple(out)
 
     def _pair_classes(
@@ -494,6 +504,15 @@ class OracleJudge:
         labels = [normalize_label(str(lab)) for lab in ((constraint or {}).get("labels") or [])]
         drop = self.config.noise.drop_rate
         return tuple(lab for lab in dict.fromkeys(x for x in labels if x) if rng.random() >= drop)
+
+    def _yield_distance(self, constraint: Mapping[str, Any] | None, rng: np.random.Generator) -> float:
+        """The yield instruction's distance, as a VLM reads it from the instruction whatever is
+        in view; missed at `drop_rate` (drawn last, and only under a yield instruction, so no
+        other answer changes); 0 under any other instruction."""
+        if (constraint or {}).get("kind") != "yield":
+            return 0.0
+        dist = _constraint_distance(constraint)
+        return 0.0 if dist <= 0.0 or rng.random() < self.config.noise.drop_rate else dist
 
     def _surfaces(
         self,
@@ -553,8 +572,7 @@ class OracleJudge:
         match = _match(detections, visible, cfg.match_iou)
         kind = (constraint or {}).get("kind")
         named = {str(n) for n in ((constraint or {}).get("objects") or [])}
-        dist = float((constraint or {}).get("distance") or 0.0)
-        dist = min(max(dist, 0.0), MAX_RADIUS) if math.isfinite(dist) else 0.0
+        dist = _constraint_distance(constraint)
         guide_labels = list(guide.detector_labels())
         out: list[ObjectVerdict] = []
         matched: dict[int, Mapping[str, Any]] = {}

@@ -26,6 +26,9 @@ The rules, in one place:
 * Instruction-level pass-between classes ("pair_classes": ["<kind of object>"], `JudgeAnswer.
   pair_classes`) are optional and never raise: entries that are no label are dropped, a
   repeated class is kept once.
+* The instruction's yield distance ("yield_distance": <metres>, `JudgeAnswer.yield_distance`)
+  is optional and never raises: anything but a positive number (or a {"distance"} entry)
+  reads as no yield, and a distance is capped at MAX_RADIUS.
 * Sizes: at most `MAX_ITEMS` entries per list are read, `MAX_SURFACES` surfaces and
   `MAX_GAPS` gaps kept, labels cut to 64 characters.
 """
@@ -70,6 +73,7 @@ __all__ = [
     "parse_pair_classes",
     "parse_through",
     "parse_traversability",
+    "parse_yield_distance",
 ]
 
 log = logging.getLogger(__name__)
@@ -89,6 +93,7 @@ _NAMED_KEYS = ("named", "instructed", "instructed_objects", "named_objects")
 MAX_NAMED = 8
 _KEEP_AWAY_KEYS = ("keep_away", "keep_away_from", "keep_distance_from", "stay_away_from")
 _KEEP_LABEL_KEYS = ("label", "object", "class", "name", "type")
+_YIELD_KEYS = ("yield_distance", "yield_distance_m", "yield_to_people", "yield_radius")
 _KEEP_DISTANCE_KEYS = ("distance", "distance_m", "metres", "meters", "m", "radius")
 MAX_KEEP_AWAY = 8
 _PAIR_CLASS_KEYS = ("pair_classes", "pass_between_classes", "pair_class", "pass_between_class")
@@ -561,6 +566,24 @@ def parse_pair_classes(text: object) -> tuple[str, ...]:
     return _optional(text, _PAIR_CLASS_KEYS, _pair_classes, ())
 
 
+def _yield_distance(value: Any) -> float:
+    """Metres of a "yield_distance" value: a number, a numeric string or a {"distance"} entry;
+    anything else, or a number that is not positive, is no yield (0); capped at `MAX_RADIUS`."""
+    if isinstance(value, Mapping):
+        found, value = _find(value, _KEEP_DISTANCE_KEYS, depth=0)
+        if not found or isinstance(value, Mapping):
+            return 0.0
+    dist = _number(value)
+    return min(dist, MAX_RADIUS) if dist is not None and dist > 0.0 else 0.0
+
+
+def parse_yield_distance(text: object) -> float:
+    """The traversability reply's optional "yield_distance" (how far from people the
+    instruction asks the robot to give way, `JudgeAnswer.yield_distance`; 0 for none); never
+    raises."""
+    return _optional(text, _YIELD_KEYS, _yield_distance, 0.0)
+
+
 def parse_through(text: object, n_objects: int) -> tuple[int, int] | None:
     """The gap reply's optional "through" pair (the instruction's pass-between pair) or None;
     never raises (a missing, null or malformed pair is simply no pair)."""
@@ -608,6 +631,7 @@ def answer_from_dict(obj: object, n_objects: int) -> JudgeAnswer:
         named=_part(obj, _NAMED_KEYS, lambda v: _named(v, n), ()),
         keep_away=_part(obj, _KEEP_AWAY_KEYS, _keep_away, ()),
         pair_classes=_part(obj, _PAIR_CLASS_KEYS, _pair_classes, ()),
+        yield_distance=_part(obj, _YIELD_KEYS, _yield_distance, 0.0),
     )
 
 
@@ -627,6 +651,7 @@ def parse_answer(
     """
     surfaces, objects, defaulted = parse_traversability(traversability, n_objects)
     keep_away = parse_keep_away(traversability)
+    yield_distance = parse_yield_distance(traversability)
     dflt = set(defaulted)
     zones: tuple[float, ...] = (NEUTRAL_ZONE_SCORE,) * NUM_ZONES
     pairs: tuple[tuple[int, int], ...] = ()
@@ -660,4 +685,5 @@ def parse_answer(
         named=named,
         keep_away=keep_away,
         pair_classes=classes,
+        yield_distance=yield_distance,
     )

@@ -56,12 +56,15 @@ go around it; set "radius" to a distance in metres only when the instruction ask
 distance from the object, otherwise 0.
 3. Under "keep_away", list every kind of object the instruction asks to keep a distance from,
 with that distance in metres, whether or not one is in view (an empty list when there is none).
+4. Under "yield_distance", give the distance in metres within which the instruction asks the
+robot to give way to people, whether or not a person is in view (0 when it asks no yield).
 
 Reply with this JSON:
 {{"surfaces": [{{"label": "<surface>", "score": <0 to 1>}}],
  "objects": [{{"index": <number>, "label": "<what it is>", "score": <0 to 1>, "obstacle": <true or false>, \
 "radius": <metres>}}],
- "keep_away": [{{"label": "<kind of object>", "distance": <metres>}}]}}"""
+ "keep_away": [{{"label": "<kind of object>", "distance": <metres>}}],
+ "yield_distance": <metres>}}"""
 
 _HEADING = """{instruction}
 The image is the robot's front camera view, divided into {zones} vertical zones of equal width,

@@ -144,6 +144,13 @@ class NavigatorConfig:
     four fences of which the instruction means one, lost its success at the timeout);
     held-out offset 1: 68.2 / 63.5 / 82.8 against 65.9 / 64.7 / 81.2 (3 successes won, 1
     lost; keep-away violations 3 -> 2). Needs `standing_verdicts`."""
+    instruction_yield: bool = True
+    """Take the yield distance the judge states from the instruction (`JudgeAnswer.
+    yield_distance`, a named addition) as the episode's yield radius at once, before any pivot
+    frame shows a person; the paper's radius rides on a verdict on a seen person, so a first
+    answer on a frame without people left the robot unaware of the yield until a later answer
+    saw one (traced: warehouse 20 of offset 2, the yield broken at t = 5.5 s with no yield
+    radius yet). Needs `standing_verdicts`."""
     survey: bool = False
     """With an instruction, turn once on the spot after the first answer before driving (a
     named addition, off by default): an instruction names things ("pass between the two
@@ -1394,6 +1401,8 @@ class RecastMPCNavigator:
         if cfg.standing_verdicts and cfg.instruction_keep_away:
             for label, dist in pivot.answer.keep_away:
                 self._stand(normalize_label(label), 0.0, dist)
+        if cfg.standing_verdicts and cfg.instruction_yield and pivot.answer.yield_distance > 0:
+            self._yield_radius = max(self._yield_radius, pivot.answer.yield_distance)
         raw_radius = o.radius[0, :n]
         people = torch.tensor([d.label == "person" for d in pivot.detections], dtype=torch.bool)
         if n:

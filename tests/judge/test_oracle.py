@@ -265,6 +265,27 @@ def test_a_keep_away_instruction_names_its_class_and_distance_whatever_is_in_vie
     assert dataclasses.replace(with_ins, keep_away=()) == without
 
 
+def test_a_yield_instruction_states_its_distance_whatever_is_in_view(scene):
+    yld = {"kind": "yield", "distance": 1.5}
+    frame, dets = scene([Thing("bench", 3.0, 1.0)], constraint=yld)  # no person in view
+    assert _ask(frame, dets).yield_distance == 1.5
+    assert _ask(*scene([Thing("bench", 3.0, 1.0)])).yield_distance == 0.0  # no instruction
+    keep = {"kind": "keep_away", "objects": ["p1"], "labels": ["printer"], "distance": 1.3}
+    assert _ask(*scene([], constraint=keep)).yield_distance == 0.0
+    for broken in (
+        {"kind": "yield"},
+        {"kind": "yield", "distance": "far"},
+        {"kind": "yield", "distance": -1},
+    ):
+        assert _ask(*scene([], constraint=broken)).yield_distance == 0.0
+    deaf = OracleJudge(OracleConfig(noise=dataclasses.replace(OracleNoise.off(), drop_rate=1.0)))
+    assert _ask(frame, dets, deaf).yield_distance == 0.0  # a VLM may miss it
+    # drawn last: the rest of a noisy answer is the same with or without the instruction
+    noisy = OracleJudge(OracleConfig(noise=OracleNoise()), seed=3)
+    with_ins, without = _ask(frame, dets, noisy), _ask(scene([Thing("bench", 3.0, 1.0)])[0], dets, noisy)
+    assert dataclasses.replace(with_ins, yield_distance=0.0) == without
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     values=hnp.arrays(

@@ -20,7 +20,13 @@ from recast_policy.judge import (
     parse_traversability,
 )
 from recast_policy.judge.answer import MAX_RADIUS
-from recast_policy.judge.parse import MAX_GAPS, MAX_SURFACES, parse_keep_away, parse_pair_classes
+from recast_policy.judge.parse import (
+    MAX_GAPS,
+    MAX_SURFACES,
+    parse_keep_away,
+    parse_pair_classes,
+    parse_yield_distance,
+)
 
 GOOD_TRAV = {
     "surfaces": [{"label": "carpet", "score": 1.0}, {"label": "rug", "score": 0.0}],
@@ -416,3 +422,24 @@ def test_the_instructions_keep_away_classes_are_read_from_the_traversability_rep
     for bad_keep in ((("cart", 1.0), ("cart", 2.0)), (("", 1.0),), (("cart", 0.0),), (("cart", math.nan),)):
         with pytest.raises(ValueError, match="keep_away"):
             JudgeAnswer(keep_away=bad_keep)
+
+
+def test_the_instructions_yield_distance_is_read_from_the_traversability_reply():
+    base = '{"surfaces": [], "objects": [], "yield_distance": %s}'
+    a = parse_answer(base % "1.5", None, None, 0)
+    assert a.yield_distance == 1.5
+    assert parse_answer(base % '"2.0"', None, None, 0).yield_distance == 2.0
+    assert parse_answer(base % '{"distance": 1.2}', None, None, 0).yield_distance == 1.2
+    assert parse_answer(base % "99", None, None, 0).yield_distance == MAX_RADIUS
+    # anything but a positive distance is no yield, never an error
+    for bad in ("0", "-1", "null", "true", '"soon"', "[1.5]", '{"label": "person"}', '{"distance": {}}'):
+        assert parse_answer(base % bad, None, None, 0).yield_distance == 0.0, bad
+    assert parse_answer('{"surfaces": [], "objects": []}', None, None, 0).yield_distance == 0.0
+    assert parse_yield_distance("garbage") == 0.0
+    assert parse_yield_distance('{"answer": {"yield_to_people": 1.0}}') == 1.0  # a wrapped reply
+    back = answer_from_dict(json.loads(json.dumps(a.to_dict())), 0)
+    assert back.yield_distance == 1.5
+    assert "yield_distance" not in JudgeAnswer().to_dict()
+    for bad_dist in (-0.5, math.nan, math.inf, MAX_RADIUS + 1):
+        with pytest.raises(ValueError, match="yield_distance"):
+            JudgeAnswer(yield_distance=bad_dist)

@@ -636,6 +636,33 @@ def test_a_yield_caps_the_speed_toward_someone_who_steps_in_between_two_decision
         assert v > 0.4
 
 
+@pytest.mark.parametrize("stated", [False, True])
+def test_a_yield_stated_from_the_instruction_holds_before_any_person_is_judged(stated):
+    """The judge states the yield's distance from the instruction whatever is in view
+    (`JudgeAnswer.yield_distance`): after a first answer on a frame without people, a person
+    who then steps close ahead caps the next command at `yield_creep`. Without it
+    (`instruction_yield=False`) the robot knows of no yield until an answer judges a person,
+    and drives on at speed."""
+    ins = Instruction("yield", "Let pedestrians go first.", distance=1.5)
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor(instruction=ins)})
+    nav = navigator(config=NavigatorConfig(instruction_yield=stated))
+    for _ in range(62):  # frames 0-61; frame 62 is no decision's (62 // 5 == 61 // 5)
+        obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+    env.close()
+    assert nav.scheduler.counters.answered >= 1
+    assert nav._yield_radius == (1.5 if stated else 0.0)
+    frame = frame_from_env(*only_whitelisted(obs, info))
+    assert frame.step // nav.cfg.steps_per_delta == nav._last_step // nav.cfg.steps_per_delta
+    assert float(nav.v_prev) > 0.5, "the robot must be driving when the person appears"
+    nav.tracker.state_body = lambda pose, t=None: np.array([[1.0, 0.0, 0.0, 0.0]])  # standing 1 m ahead
+    v = float(nav.act(frame)[0])
+    if stated:
+        assert v == pytest.approx(nav.cfg.yield_creep, abs=1e-6)
+    else:
+        assert v > 0.4
+
+
 def test_segments_cross():
     from recast_policy.runtime.navigator import _segments_cross
 
