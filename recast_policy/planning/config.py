@@ -289,6 +289,23 @@ class MPCConfig:
     dynanav85 offsets 0-3 (session 25, `scripts/eval.py --instruction=yield --set
     mpc.wait_back_off=false`, a scratch run): SR 20 against 18, compliant 46 against 47, with a
     collision 48 either way (offset 3 won 4, offsets 0-1 lost 2)."""
+    give_way_after: int = 0
+    """Under a yield instruction, Delta steps the robot may stand still (|v| < 0.05 m/s) with a
+    tracked person standing (slower than `give_way_speed`) within the yield zone ahead before
+    it gives way: it backs off (`back_off_speed`, over cells the grid does not block) for up
+    to `give_way_max` Delta steps while they still stand there (a named addition). People who
+    see the robot stop for it when it blocks their way, and a robot that yields to them waits
+    for them: in a doorway neither moves again (traced: hospital 11 of offset 3, a person
+    bound for the room the robot leaves stood 1.5 m from it from t = 20 s to the timeout).
+    0 (the default): never. At 4 on the 52 yield episodes of dynanav85 offsets 0-3 (session
+    29, `scripts/eval.py --instruction=yield --set mpc.give_way_after=4`, scratch runs): SR
+    19, compliant 48, with a collision 47, against 19, 49 and 46 at 0 (2 successes won, 2
+    lost); hospital 11 of offset 3 leaves the doorway once the person has passed, then meets
+    the next ones in the corridor and still times out."""
+    give_way_speed: float = 0.2
+    """m/s below which a tracked person counts as standing for `give_way_after`."""
+    give_way_max: int = 6
+    """Most Delta steps of one give-way back-off (`give_way_after`)."""
     wait_max_delta: int = 8
     """Consecutive WAIT Delta steps before the search rotations resume (until the next GO)."""
     memory_vouch: bool = True
@@ -376,6 +393,14 @@ class MPCConfig:
             (self.wait_people_distance >= 0, "wait_people_distance must be >= 0"),
             (self.clearance >= 0 and self.w_clearance >= 0, "clearance and w_clearance must be >= 0"),
             (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),
+            (
+                self.give_way_after >= 0 and self.give_way_max >= 0,
+                "give_way_after and give_way_max must be >= 0",
+            ),
+            (
+                0 < self.give_way_speed < float("inf"),
+                "give_way_speed must be > 0 m/s",
+            ),
             (0 < self.lookahead_min <= self.lookahead_max, "0 < lookahead_min <= lookahead_max"),
             (self.brake_decel > 0, "brake_decel must be > 0"),
             (self.tracker in ("pursuit", "trajectory"), f"tracker: pursuit or trajectory, {self.tracker!r}"),

@@ -207,6 +207,18 @@ def people_ahead(
     return bool(hit.any())
 
 
+def _standing_ahead(people: torch.Tensor | None, distance: float, cone_deg: float, speed: float) -> bool:
+    """True when a tracked person (P, 4) within `distance` m and `cone_deg` of the heading
+    moves slower than `speed` m/s."""
+    if people is None or len(people) == 0:
+        return False
+    p = torch.as_tensor(people, dtype=torch.float32).reshape(-1, 4)
+    near = (torch.linalg.norm(p[:, :2], dim=-1) < distance) & (
+        torch.atan2(p[:, 1], p[:, 0]).abs() < math.radians(cone_deg)
+    )
+    return bool((near & (torch.linalg.norm(p[:, 2:], dim=-1) < speed)).any())
+
+
 def _sweep_blocked_beyond_zones(grid: CostGrid, sweep: torch.Tensor) -> bool:
     """Whether a cell of the rotation `sweep` mask is blocked by more than a keep-away zone
     (`CostGrid.zone_only`)."""
@@ -244,6 +256,8 @@ class TrainingFreePlanner:
         self._search = 0  # consecutive search rotations (< 0: cooling down after a full turn)
         self._rot_lock = 0  # a rotation direction forced after the other one stalled (until GO)
         self._waited = 0  # WAIT Delta steps since the last GO
+        self._pinned = 0  # Delta steps stood still with a standing person ahead (give way)
+        self._giving = 0  # Delta steps of the ongoing give-way back-off
         self._people: object | None = None
         self._yield_zone: tuple[float, float, float] | None = None
 
@@ -256,6 +270,33 @@ class TrainingFreePlanner:
         self._search = 0
         self._rot_lock = 0
         self._waited = 0
+        self._pinned = 0
+        self._giving = 0
+
+    def _give_way(self, grid: CostGrid, v0: float) -> Plan | None:
+        """The give-way back-off (`MPCConfig.give_way_after`) when it is due, else None."""
+        c = self.cfg
+        zone = self._yield_zone
+        if c.give_way_after <= 0 or zone is None:
+            return None
+        standing = _standing_ahead(self._people, zone[0], zone[1], c.give_way_speed)
+        if not standing or self._giving >= c.give_way_max:  # nobody waits, or one back-off done
+            self._pinned = self._giving = 0
+        if not standing:
+            return None
+        if self._giving > 0 or abs(v0) < 0.05:
+            self._pinned += 1
+        else:
+            self._pinned = 0
+        if self._pinned <= c.give_way_after:
+            return None
+        back = self._back_off(grid)
+        if back is None:
+            self._giving = 0
+            return None
+        self._giving += 1
+        self.mpc.reset_warm_start()
+        return dataclasses.replace(back, message="a person stands waiting ahead: giving way")
 
     def _wait_or_rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
         """WAIT while tracked people close ahead are what blocks the way (at most
@@ -413,6 +454,10 @@ class TrainingFreePlanner:
             return plan
         self._people = people
         self._yield_zone = yield_zone
+        plan = self._give_way(grid, v0)
+        if plan is not None:
+            self._last_status = plan.status
+            return plan
         plan = self._decide(grid, g, v0, w0, route)
         if plan.status in (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_VETOED):
             self._stopped += 1

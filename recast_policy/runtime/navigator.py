@@ -434,7 +434,10 @@ class NavigatorConfig:
     radius, as `standing_verdicts` records it: False needs it); False (the default): people
     stay hard in the grid, as the paper's M^C makes them, while the robot yields to them.
     True, on dynanav85 (session 27): the 13 yield episodes SR 7 and compliant 9 at offset 2, 6
-    and 10 at offset 3, against 4 and 11, 0 and 12 with False."""
+    and 10 at offset 3, against 4 and 11, 0 and 12 with False. Again with the yield stated
+    from the instruction (`instruction_yield`, session 29, scratch runs, offsets 0-2's 39
+    yield episodes): SR 24 against 16, compliant 32 against 37, with a collision 37 against
+    34 (the robot nearer people turns into those beside it, out of the camera's view)."""
     soft_people_radius: float = 0.6
     """Metres round a detected person's ground point within which the depth points inside
     their box count as the person's (`planning.grid.person_points`) under `soft_people`."""
@@ -852,7 +855,14 @@ class RecastMPCNavigator:
             np.array(pts, float).reshape(-1, 2), self.cfg.acmap.camera.mount_x, self.cfg.person_depth
         )
         world = body_to_world(np.asarray(frame.pose, float), centres)
-        self.tracker.update(world, frame.step * self.cfg.env_dt)
+        self.tracker.update(world, frame.step * self.cfg.env_dt, view=self._camera_view(frame))
+
+    def _camera_view(self, frame: Frame) -> tuple[np.ndarray, float]:
+        """The camera's world pose and half field of view (`PersonTracker.update(view=)`)."""
+        cam = self.cfg.acmap.camera
+        pose = np.asarray(frame.pose, float)
+        xy = body_to_world(pose, np.array([[cam.mount_x, 0.0]]))[0]
+        return np.array([xy[0], xy[1], pose[2]]), math.radians(cam.hfov_deg) / 2.0
 
     def _measure_velocity(self, frame: Frame) -> None:
         """The base's (v, w) over the last env step, from two odometry poses (a named addition:
@@ -1117,7 +1127,7 @@ class RecastMPCNavigator:
         if self.tracker is not None:
             pose = np.asarray(frame.pose, float)
             world = body_to_world(pose, self._people)
-            self.tracker.update(world, frame.step * cfg.env_dt)
+            self.tracker.update(world, frame.step * cfg.env_dt, view=self._camera_view(frame))
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
             if self._yield_radius > 0 and cfg.yield_in_mpc:
                 yield_zone = (self._yield_radius + cfg.yield_margin, cfg.yield_cone_deg, cfg.yield_away_speed)

@@ -77,6 +77,19 @@ class TrackerConfig:
     mpc_unseen2.*) SR / CR / compliance 69.4 / 67.1 / 84.4 against 69.4 / 71.8 / 90.6: four
     instructions newly broken by a few centimetres (two keep-away grazes, a rug, a missed
     pass-between), 156 collisions with people against 162."""
+    max_unseen_hidden: float = 1.0
+    """Seconds a track survives unseen while its prediction lies outside the camera's view
+    (`PersonTracker.update(view=)`: beyond the field of view's edge), where no detection can
+    continue it; a track unseen inside the view is dropped after `max_unseen`, as a missed or
+    false detection. 1.0 (= `max_unseen`): no difference. A person who walks out of the 90°
+    view beside the robot was forgotten after 1 s and the robot turned into them (traced:
+    hospital 20 of offset 2 under a yield, the person lost at bearing -72° at t = 19.3 s,
+    the yield broken at 20.2 s after a right turn at 0.8 m/s). At 3.0 on the 52 yield
+    episodes of dynanav85 offsets 0-3 (session 29, `scripts/eval.py --instruction=yield --set
+    people.max_unseen_hidden=3`, scratch runs): SR 18, compliant 44, with a collision 48,
+    against 19, 49 and 46 at 1.0 (a track predicted on for 3 s drifts from the person it
+    stood for: traced on hospital 2 of offset 1, a stale track beside the robot while the
+    real person, out of view at 54°, was walked toward); not adopted."""
     merge_distance: float = 0.0
     """Metres: of two tracks closer than this (two people's 0.25 m bodies would overlap) the
     younger is dropped: a person whose box was split or cut at the image edge, not two. 0 (the
@@ -89,6 +102,20 @@ class TrackerConfig:
             raise ValueError(f"TrackerConfig: smoothing must be in (0, 1], got {self.smoothing}")
         if self.gate <= 0 or self.max_speed <= 0 or self.max_unseen < 0:
             raise ValueError("TrackerConfig: gate and max_speed must be > 0, max_unseen >= 0")
+        if not (math.isfinite(self.max_unseen_hidden) and self.max_unseen_hidden >= self.max_unseen):
+            raise ValueError(
+                "TrackerConfig: max_unseen_hidden must be finite and >= max_unseen, "
+                f"got {self.max_unseen_hidden} (max_unseen {self.max_unseen})"
+            )
+
+
+def _in_view(point: np.ndarray, cam_pose: np.ndarray, half_fov: float) -> bool:
+    """Whether a world point lies ahead of the camera at world pose (x, y, yaw) within
+    `half_fov` radians of its axis."""
+    dx, dy = float(point[0]) - float(cam_pose[0]), float(point[1]) - float(cam_pose[1])
+    c, s = math.cos(float(cam_pose[2])), math.sin(float(cam_pose[2]))
+    fwd, side = c * dx + s * dy, -s * dx + c * dy
+    return fwd > 0.0 and abs(math.atan2(side, fwd)) <= half_fov
 
 
 @dataclass
@@ -110,8 +137,17 @@ class PersonTracker:
         self.tracks: list[_Track] = []
         self._time: float | None = None
 
-    def update(self, points_world: np.ndarray, t: float) -> None:
-        """Associate this frame's person ground points (P, 2), world frame, at time t (s)."""
+    def update(
+        self,
+        points_world: np.ndarray,
+        t: float,
+        view: tuple[np.ndarray, float] | None = None,
+    ) -> None:
+        """Associate this frame's person ground points (P, 2), world frame, at time t (s).
+
+        `view`: the camera's world pose (x, y, yaw) and half field of view (rad). A track
+        unmatched with its prediction outside it survives `max_unseen_hidden` instead of
+        `max_unseen` (None: every track is taken to be in view)."""
         pts = np.asarray(points_world, float).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(1)]
         dt = 0.0 if self._time is None else max(float(t) - self._time, 0.0)
@@ -146,10 +182,13 @@ class PersonTracker:
             tr.age += 1
         kept = []
         for i, tr in enumerate(self.tracks):
+            limit = cfg.max_unseen
             if i not in matched:
                 tr.pos = pred[i]
                 tr.unseen += dt
-            if tr.unseen <= cfg.max_unseen + 1e-9:
+                if view is not None and not _in_view(tr.pos, *view):
+                    limit = cfg.max_unseen_hidden
+            if tr.unseen <= limit + 1e-9:
                 kept.append(tr)
         kept += [_Track(pts[j].copy(), np.zeros(2)) for j in range(len(pts)) if not used[j]]
         self.tracks = self._merge(kept)

@@ -6,6 +6,7 @@ import torch
 from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, min_clearance, simulate
 
 from recast_policy.planning import (
+    MPCConfig,
     PlanStatus,
     TrainingFreePlanner,
     WaypointController,
@@ -315,6 +316,41 @@ def test_people_close_ahead_make_it_wait_facing_them_instead_of_turning_away():
     assert not PlanStatus.WAIT.moves
     v, w = WaypointController(CFG).command(wait, torch.zeros(3), 0.0, 0.5, 0.3)
     assert v == pytest.approx(0.5 - CFG.a_max * CFG.control_dt) and abs(w) < 0.3  # braking
+
+
+def test_a_robot_that_stood_still_with_a_person_standing_in_its_yield_zone_gives_way():
+    """`give_way_after`: a person standing in the yield zone while the robot stands still is
+    waiting for it; after that many Delta steps it backs off (over cells the grid does not
+    block) for at most `give_way_max` steps, then counts afresh. Someone walking, or no
+    yield zone, or the rule off (the default): no give-way."""
+    score = torch.where((CELLS[..., 0] > 1.0) & (CELLS[..., 0] < 1.6), 0.0, 1.0) * COV
+    grid = build_cost_grid(score[None], COV & (CELLS[..., 0] >= 1.0), ACM, CFG)
+    zone = (1.8, 65.0, 0.3)
+    standing = torch.tensor([[1.5, 0.2, 0.05, 0.0]])
+    pl = planner(give_way_after=2, give_way_max=3)
+    plans = [pl.plan(grid, (6.0, 0.0), people=standing, yield_zone=zone) for _ in range(8)]
+    statuses = [p.status for p in plans]
+    w, b = PlanStatus.WAIT, PlanStatus.BACK_OFF
+    assert statuses == [w, w, b, b, b, w, w, b], statuses
+    assert "giving way" in plans[2].message and float(plans[2].controls[0, 0]) < 0
+    crossing = torch.tensor([[1.5, 0.2, 0.0, 0.8]])  # walking across: not waiting for the robot
+    pl = planner(give_way_after=2)
+    assert {pl.plan(grid, (6.0, 0.0), people=crossing, yield_zone=zone).status for _ in range(5)} == {w}
+    pl = planner(give_way_after=2)
+    moving = [pl.plan(grid, (6.0, 0.0), 0.3, people=standing, yield_zone=zone).status for _ in range(5)]
+    assert b not in moving  # the robot is moving: it is not the one in the way
+    pl = planner(give_way_after=2, **WAITING)
+    assert {pl.plan(grid, (6.0, 0.0), people=standing).status for _ in range(5)} == {w}  # no yield
+    pl = planner()
+    assert {pl.plan(grid, (6.0, 0.0), people=standing, yield_zone=zone).status for _ in range(5)} == {w}
+    walled = build_cost_grid(  # nothing free behind the robot: no back-off, it waits
+        score[None], COV & (CELLS[..., 0] >= 1.0), ACM, CFG, obstacles_cur=(CELLS[..., 0] < -0.3)[None]
+    )
+    pl = planner(give_way_after=1)
+    assert {pl.plan(walled, (6.0, 0.0), people=standing, yield_zone=zone).status for _ in range(4)} == {w}
+    for bad in ({"give_way_after": -1}, {"give_way_max": -1}, {"give_way_speed": 0.0}):
+        with pytest.raises(ValueError, match="give_way"):
+            MPCConfig(**bad)
 
 
 def test_a_yield_zone_makes_it_wait_for_the_people_in_it_with_the_wait_rule_off():

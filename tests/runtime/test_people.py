@@ -40,6 +40,35 @@ def test_tracker_drops_unseen_tracks_and_clamps_speed():
     assert tr.tracks == []
 
 
+def test_a_track_out_of_the_view_survives_longer_than_one_unseen_inside_it():
+    """`max_unseen_hidden`: a person who walks out of the camera's view beside the robot is
+    predicted on for that long; one that is no longer detected in view goes after
+    `max_unseen`, as before; without a view every track counts as in view."""
+    cfg = TrackerConfig(max_unseen=1.0, max_unseen_hidden=3.0)
+    view = (np.array([0.0, 0.0, 0.0]), math.radians(45.0))  # camera at the origin, facing +x
+    out = PersonTracker(cfg)  # walking past the robot's left side, out of the 90° view
+    inside = PersonTracker(cfg)  # 3 m ahead, then no longer detected
+    unviewed = PersonTracker(cfg)
+    for k in range(3):
+        t = 0.5 * k
+        out.update(np.array([[1.0 - 0.5 * t, 0.5 + t]]), t, view=view)
+        inside.update(np.array([[3.0, 0.0]]), t, view=view)
+        unviewed.update(np.array([[1.0 - 0.5 * t, 0.5 + t]]), t)
+    for k in range(1, 5):  # unseen for 0.5 .. 2.0 s
+        t = 1.0 + 0.5 * k
+        for tr, v in ((out, view), (inside, view), (unviewed, None)):
+            tr.update(np.zeros((0, 2)), t, view=v)
+    assert len(out.tracks) == 1 and out.tracks[0].unseen == pytest.approx(2.0)
+    assert out.tracks[0].pos[1] > 2.5  # predicted on, beside and behind the robot
+    assert inside.tracks == [] and unviewed.tracks == []
+    for k in range(5, 8):  # and gone once unseen for more than 3 s
+        out.update(np.zeros((0, 2)), 1.0 + 0.5 * k, view=view)
+    assert out.tracks == []
+    for bad in (0.5, math.nan, math.inf):
+        with pytest.raises(ValueError, match="max_unseen_hidden"):
+            TrackerConfig(max_unseen=1.0, max_unseen_hidden=bad)
+
+
 def test_tracks_of_one_person_merge_and_updates_at_any_rate_give_the_same_velocity():
     tr = PersonTracker(TrackerConfig(merge_distance=0.45))
     tr.update(np.array([[2.0, 0.0]]), 0.0)
