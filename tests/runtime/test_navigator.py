@@ -613,23 +613,35 @@ def test_a_yield_lets_the_robot_creep_past_a_person_a_wide_hole_shuts_out():
             NavigatorConfig(yield_hole_radius=bad)
 
 
-@pytest.mark.parametrize("always", [False, True])
-def test_a_yield_caps_the_speed_toward_someone_who_steps_in_between_two_decisions(always):
-    """Under a yield, a person who appears close ahead between two decisions caps the very next
-    command's forward speed at `yield_creep` (`yield_cap_always`); without it the robot drives
-    on at speed until the next decision."""
+def driving_between_decisions(layout: SceneLayout, config: NavigatorConfig):
+    """The navigator after frames 0-61 on `layout` and frame 61's successor, which is no
+    decision's (62 // 5 == 61 // 5), with the robot driving."""
     env = gym.make("recast_nav/Office-v0").unwrapped
-    obs, info = env.reset(options={"layout": open_floor()})
-    nav = navigator(config=NavigatorConfig(yield_cap_always=always))
-    for _ in range(62):  # frames 0-61; frame 62 is no decision's (62 // 5 == 61 // 5)
+    obs, info = env.reset(options={"layout": layout})
+    nav = navigator(config=config)
+    for _ in range(62):
         obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
     env.close()
     frame = frame_from_env(*only_whitelisted(obs, info))
     assert frame.step // nav.cfg.steps_per_delta == nav._last_step // nav.cfg.steps_per_delta
     assert float(nav.v_prev) > 0.5, "the robot must be driving when the person appears"
+    return nav, frame
+
+
+def speed_with_a_person_stepping_in(nav: RecastMPCNavigator, frame) -> float:
+    """The next command's forward speed with a tracked person standing 1 m ahead."""
+    nav.tracker.state_body = lambda pose, t=None: np.array([[1.0, 0.0, 0.0, 0.0]])
+    return float(nav.act(frame)[0])
+
+
+@pytest.mark.parametrize("always", [False, True])
+def test_a_yield_caps_the_speed_toward_someone_who_steps_in_between_two_decisions(always):
+    """Under a yield, a person who appears close ahead between two decisions caps the very next
+    command's forward speed at `yield_creep` (`yield_cap_always`); without it the robot drives
+    on at speed until the next decision."""
+    nav, frame = driving_between_decisions(open_floor(), NavigatorConfig(yield_cap_always=always))
     nav._yield_radius = 1.5  # as after a judge answer that gave people the yield's distance
-    nav.tracker.state_body = lambda pose, t=None: np.array([[1.0, 0.0, 0.0, 0.0]])  # standing 1 m ahead
-    v = float(nav.act(frame)[0])
+    v = speed_with_a_person_stepping_in(nav, frame)
     if always:
         assert v == pytest.approx(nav.cfg.yield_creep, abs=1e-6)
     else:
@@ -644,19 +656,12 @@ def test_a_yield_stated_from_the_instruction_holds_before_any_person_is_judged(s
     (`instruction_yield=False`) the robot knows of no yield until an answer judges a person,
     and drives on at speed."""
     ins = Instruction("yield", "Let pedestrians go first.", distance=1.5)
-    env = gym.make("recast_nav/Office-v0").unwrapped
-    obs, info = env.reset(options={"layout": open_floor(instruction=ins)})
-    nav = navigator(config=NavigatorConfig(instruction_yield=stated))
-    for _ in range(62):  # frames 0-61; frame 62 is no decision's (62 // 5 == 61 // 5)
-        obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
-    env.close()
+    nav, frame = driving_between_decisions(
+        open_floor(instruction=ins), NavigatorConfig(instruction_yield=stated)
+    )
     assert nav.scheduler.counters.answered >= 1
     assert nav._yield_radius == (1.5 if stated else 0.0)
-    frame = frame_from_env(*only_whitelisted(obs, info))
-    assert frame.step // nav.cfg.steps_per_delta == nav._last_step // nav.cfg.steps_per_delta
-    assert float(nav.v_prev) > 0.5, "the robot must be driving when the person appears"
-    nav.tracker.state_body = lambda pose, t=None: np.array([[1.0, 0.0, 0.0, 0.0]])  # standing 1 m ahead
-    v = float(nav.act(frame)[0])
+    v = speed_with_a_person_stepping_in(nav, frame)
     if stated:
         assert v == pytest.approx(nav.cfg.yield_creep, abs=1e-6)
     else:
