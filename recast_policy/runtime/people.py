@@ -80,8 +80,9 @@ class TrackerConfig:
     max_unseen_hidden: float = 1.0
     """Seconds a track survives unseen while its prediction lies outside the camera's view
     (`PersonTracker.update(view=)`: beyond the field of view's edge), where no detection can
-    continue it; a track unseen inside the view is dropped after `max_unseen`, as a missed or
-    false detection. 1.0 (= `max_unseen`): no difference. A person who walks out of the 90°
+    continue it, and never less than `max_unseen`; a track unseen inside the view is dropped
+    after `max_unseen`, as a missed or false detection. 1.0 (at most `max_unseen`): no
+    difference. A person who walks out of the 90°
     view beside the robot was forgotten after 1 s and the robot turned into them (traced:
     hospital 20 of offset 2 under a yield, the person lost at bearing -72° at t = 19.3 s,
     the yield broken at 20.2 s after a right turn at 0.8 m/s). At 3.0 on the 52 yield
@@ -102,10 +103,9 @@ class TrackerConfig:
             raise ValueError(f"TrackerConfig: smoothing must be in (0, 1], got {self.smoothing}")
         if self.gate <= 0 or self.max_speed <= 0 or self.max_unseen < 0:
             raise ValueError("TrackerConfig: gate and max_speed must be > 0, max_unseen >= 0")
-        if not (math.isfinite(self.max_unseen_hidden) and self.max_unseen_hidden >= self.max_unseen):
+        if not (math.isfinite(self.max_unseen_hidden) and self.max_unseen_hidden >= 0.0):
             raise ValueError(
-                "TrackerConfig: max_unseen_hidden must be finite and >= max_unseen, "
-                f"got {self.max_unseen_hidden} (max_unseen {self.max_unseen})"
+                f"TrackerConfig: max_unseen_hidden must be a finite time >= 0 s, got {self.max_unseen_hidden}"
             )
 
 
@@ -187,7 +187,7 @@ class PersonTracker:
                 tr.pos = pred[i]
                 tr.unseen += dt
                 if view is not None and not _in_view(tr.pos, *view):
-                    limit = cfg.max_unseen_hidden
+                    limit = max(cfg.max_unseen, cfg.max_unseen_hidden)
             if tr.unseen <= limit + 1e-9:
                 kept.append(tr)
         kept += [_Track(pts[j].copy(), np.zeros(2)) for j in range(len(pts)) if not used[j]]

@@ -64,9 +64,15 @@ def test_a_track_out_of_the_view_survives_longer_than_one_unseen_inside_it():
     for k in range(5, 8):  # and gone once unseen for more than 3 s
         out.update(np.zeros((0, 2)), 1.0 + 0.5 * k, view=view)
     assert out.tracks == []
-    for bad in (0.5, math.nan, math.inf):
+    for bad in (-0.5, math.nan, math.inf):
         with pytest.raises(ValueError, match="max_unseen_hidden"):
-            TrackerConfig(max_unseen=1.0, max_unseen_hidden=bad)
+            TrackerConfig(max_unseen_hidden=bad)
+    # never shorter than `max_unseen` (raising that alone raises both)
+    longer = PersonTracker(TrackerConfig(max_unseen=2.5, max_unseen_hidden=1.0))
+    longer.update(np.array([[1.0, 0.5]]), 0.0, view=view)
+    longer.update(np.array([[0.5, 1.5]]), 1.0, view=view)
+    longer.update(np.zeros((0, 2)), 3.0, view=view)  # out of view, unseen 2 s
+    assert len(longer.tracks) == 1
 
 
 def test_tracks_of_one_person_merge_and_updates_at_any_rate_give_the_same_velocity():
