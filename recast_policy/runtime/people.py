@@ -82,8 +82,8 @@ class TrackerConfig:
     (`PersonTracker.update(view=)`: beyond the field of view's edge), where no detection can
     continue it, and never less than `max_unseen`; a track unseen inside the view is dropped
     after `max_unseen`, as a missed or false detection. 1.0 (at most `max_unseen`): no
-    difference. A person who walks out of the 90°
-    view beside the robot was forgotten after 1 s and the robot turned into them (traced:
+    difference. A person who walks out of the 90° view beside the robot was forgotten after
+    1 s and the robot turned into them (traced:
     hospital 20 of offset 2 under a yield, the person lost at bearing -72° at t = 19.3 s,
     the yield broken at 20.2 s after a right turn at 0.8 m/s). At 3.0 on the 52 yield
     episodes of dynanav85 offsets 0-3 (session 29, `scripts/eval.py --instruction=yield --set
