@@ -191,12 +191,16 @@ def person_closing_in(people: torch.Tensor | None, cfg: MPCConfig) -> bool:
 
 
 def people_ahead(
-    people: torch.Tensor | None, distance: float, cone_deg: float, closing: float | None = None
+    people: torch.Tensor | None,
+    distance: float,
+    cone_deg: float,
+    closing: float | None = None,
+    slower_than: float | None = None,
 ) -> bool:
     """True when a tracked person (P, 4) body-frame (x, y, vx, vy) stands within `distance`
     m of the robot's centre and `cone_deg` of its heading (and, with `closing`, walks toward
     the robot faster than that many m/s; a negative `closing` -s: is not walking away faster
-    than s)."""
+    than s; with `slower_than`, moves slower than that many m/s)."""
     if people is None or len(people) == 0 or distance <= 0:
         return False
     p = torch.as_tensor(people, dtype=torch.float32).reshape(-1, 4)
@@ -204,19 +208,9 @@ def people_ahead(
     hit = (dist < distance) & (torch.atan2(p[:, 1], p[:, 0]).abs() < math.radians(cone_deg))
     if closing is not None:
         hit &= -(p[:, :2] * p[:, 2:]).sum(-1) / dist.clamp_min(1e-6) > closing
+    if slower_than is not None:
+        hit &= torch.linalg.norm(p[:, 2:], dim=-1) < slower_than
     return bool(hit.any())
-
-
-def _standing_ahead(people: torch.Tensor | None, distance: float, cone_deg: float, speed: float) -> bool:
-    """True when a tracked person (P, 4) within `distance` m and `cone_deg` of the heading
-    moves slower than `speed` m/s."""
-    if people is None or len(people) == 0:
-        return False
-    p = torch.as_tensor(people, dtype=torch.float32).reshape(-1, 4)
-    near = (torch.linalg.norm(p[:, :2], dim=-1) < distance) & (
-        torch.atan2(p[:, 1], p[:, 0]).abs() < math.radians(cone_deg)
-    )
-    return bool((near & (torch.linalg.norm(p[:, 2:], dim=-1) < speed)).any())
 
 
 def _sweep_blocked_beyond_zones(grid: CostGrid, sweep: torch.Tensor) -> bool:
@@ -279,7 +273,7 @@ class TrainingFreePlanner:
         zone = self._yield_zone
         if c.give_way_after <= 0 or zone is None:
             return None
-        standing = _standing_ahead(self._people, zone[0], zone[1], c.give_way_speed)
+        standing = people_ahead(self._people, zone[0], zone[1], slower_than=c.give_way_speed)
         if not standing or self._giving >= c.give_way_max:  # nobody waits, or one back-off done
             self._pinned = self._giving = 0
         if not standing:
