@@ -452,6 +452,13 @@ class NavigatorConfig:
     """Measured on dynanav85 (offset 0, session 12): 1.0 (no slowing) gives SR / CR /
     compliance 69.4 / 68.2 / 81.2 against 69.4 / 71.8 / 90.6 at 0.5 (compliance 8 episodes
     lost, 2 won; `docs/results/dynanav85/mpc_person_slow_off.md`)."""
+    person_slow_uninstructed: bool = True
+    """Whether the `person_slow_factor` slow-down also holds in an episode without an
+    instruction. Its measured use is the instruction's: at 1.0 everywhere (session 30,
+    dynanav85 offsets 0-3, `docs/results/dynanav85_epyc*/mpc_person_slow_off_session30.*`)
+    SR 262 of 340 against 256, compliant 233 of 256 against 241 (offset 2 87.5 %), with a
+    collision 240 against 242; the 84 episodes without an instruction alone: SR 77 against 74,
+    with a collision 53 against 60."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
@@ -1671,7 +1678,8 @@ class RecastMPCNavigator:
             and abs(math.atan2(g[1], g[0])) < math.radians(60)
             for g in self._people
         )
-        self.person_scale = cfg.person_slow_factor if close else 1.0
+        slow = close and (cfg.person_slow_uninstructed or bool(frame.instruction))
+        self.person_scale = cfg.person_slow_factor if slow else 1.0
         probs = self._probs(frame, pv.labels)
         self._named_mass = probs.sum(1).clamp(0.0, 1.0)
         if self.ground_memory is not None:  # the P_c mass of the surfaces the judge forbids
