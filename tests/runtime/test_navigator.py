@@ -668,6 +668,32 @@ def test_a_yield_stated_from_the_instruction_holds_before_any_person_is_judged(s
         assert v > 0.4
 
 
+@pytest.mark.parametrize(
+    ("instructed", "uninstructed_slow", "slowed"),
+    [(False, True, True), (False, False, False), (True, False, True)],
+)
+def test_the_slow_down_near_people_ahead_holds_without_an_instruction_only_if_asked(
+    instructed, uninstructed_slow, slowed
+):
+    """Someone standing 1.6 m ahead of the robot's line: the robot slows to
+    `person_slow_factor` while they are within `person_slow_distance` ahead, unless the
+    episode has no instruction and `person_slow_uninstructed` is off."""
+    from envs.layout import Pedestrian
+
+    person = Pedestrian(((4.0, 0.9), (4.0, 0.91)), 0.01, ignores_robot=False, loop=False)
+    ins = Instruction("forbidden_terrain", "Do not walk on the grass.", terrain="grass") if instructed else None
+    nav = navigator(config=NavigatorConfig(person_slow_uninstructed=uninstructed_slow))
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor(instruction=ins, pedestrians=(person,))})
+    scales = []
+    for _ in range(90):
+        obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
+        scales.append(nav.person_scale)
+    env.close()
+    assert env.state.x > 4.5, "the robot must pass the person"
+    assert min(scales) == (nav.cfg.person_slow_factor if slowed else 1.0)
+
+
 def test_segments_cross():
     from recast_policy.runtime.navigator import _segments_cross
 
