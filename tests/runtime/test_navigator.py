@@ -681,7 +681,8 @@ def test_the_slow_down_near_people_ahead_holds_without_an_instruction_only_if_as
     from envs.layout import Pedestrian
 
     person = Pedestrian(((4.0, 0.9), (4.0, 0.91)), 0.01, ignores_robot=False, loop=False)
-    ins = Instruction("forbidden_terrain", "Do not walk on the grass.", terrain="grass") if instructed else None
+    grass = Instruction("forbidden_terrain", "Do not walk on the grass.", terrain="grass")
+    ins = grass if instructed else None
     nav = navigator(config=NavigatorConfig(person_slow_uninstructed=uninstructed_slow))
     env = gym.make("recast_nav/Office-v0").unwrapped
     obs, info = env.reset(options={"layout": open_floor(instruction=ins, pedestrians=(person,))})
