@@ -452,13 +452,16 @@ class NavigatorConfig:
     """Measured on dynanav85 (offset 0, session 12): 1.0 (no slowing) gives SR / CR /
     compliance 69.4 / 68.2 / 81.2 against 69.4 / 71.8 / 90.6 at 0.5 (compliance 8 episodes
     lost, 2 won; `docs/results/dynanav85/mpc_person_slow_off.md`)."""
-    person_slow_uninstructed: bool = True
+    person_slow_uninstructed: bool = False
     """Whether the `person_slow_factor` slow-down also holds in an episode without an
-    instruction. Its measured use is the instruction's: at 1.0 everywhere (session 30,
-    dynanav85 offsets 0-3, `docs/results/dynanav85_epyc*/mpc_person_slow_off_session30.*`)
-    SR 262 of 340 against 256, compliant 233 of 256 against 241 (offset 2 87.5 %), with a
-    collision 240 against 242; the 84 episodes without an instruction alone: SR 77 against 74,
-    with a collision 53 against 60."""
+    instruction (session 30: off). Its measured use is the instruction's: at 1.0 everywhere
+    (dynanav85 offsets 0-3, `docs/results/dynanav85_epyc*/mpc_person_slow_off_session30.*`)
+    SR 262 of 340 against 256, compliant 233 of 256 against 241 (offset 2 87.5 %). Without an
+    instruction it only lengthens the time among people, who walk into a slow robot: on the 84
+    uninstructed episodes of offsets 0-3 without it SR 77 against 74, with a collision 53
+    against 60; on those of offsets 4-7, never used for a choice (`scripts/eval.py
+    --instruction=none --seed-offset=4..7`), SR 78 against 74 (5 won, none lost), with a
+    collision 48 against 51, time 2248 s against 2461."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
