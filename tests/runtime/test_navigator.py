@@ -1062,16 +1062,17 @@ def test_escape_people_keeps_only_the_depth_cells_round_people_escapable():
         # people's depth blobs are hard only without `soft_people`
         config = NavigatorConfig(escape_people=radius, mpc=MPCConfig(escape_slack=0.05), soft_people=False)
         nav = navigator(config=config)
-        shelf_escapable, checked = False, 0
-        for _ in range(25):  # the robot holds still until the first answer
-            obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
-            grid = nav.record.grid
-            if grid is None or grid.escapable is None or not bool(grid.escapable.any()):
-                continue
+        shelf_escapable, checked, grid = False, 0, None
+        for _ in range(40):  # the robot holds still until the first answer
+            frame = frame_from_env(*only_whitelisted(obs, info))
+            obs, *_, info = env.step(nav.act(frame))
+            grid, last = nav.record.grid, grid
+            if grid is None or grid is last or grid.escapable is None or not bool(grid.escapable.any()):
+                continue  # none yet, or the last decision's grid (its frame's people, not this one's)
             esc = grid.escapable[0].numpy()
             shelf_escapable |= bool((esc & shelf_body).any())
             if radius > 0:
-                pose = np.asarray([env.state.x, env.state.y, env.state.yaw])
+                pose = np.asarray(frame.pose, float)  # the pose the grid was built at
                 pts = [np.asarray(nav._people, float).reshape(-1, 2), nav.tracker.state_body(pose)[:, :2]]
                 pts = np.concatenate(pts)
                 assert len(pts), "escapable cells with no person to own them"
@@ -1081,7 +1082,7 @@ def test_escape_people_keeps_only_the_depth_cells_round_people_escapable():
         env.close()
         seen[radius] = (shelf_escapable, checked)
     assert seen[0.0][0], "without the restriction the shelf's blob is escapable"
-    assert not seen[1.0][0] and seen[1.0][1] >= 3, seen
+    assert not seen[1.0][0] and seen[1.0][1] >= 2, seen
 
 
 @pytest.mark.parametrize("bad", [0.0, -0.1, math.inf, math.nan])
