@@ -124,8 +124,9 @@ def test_ground_memory_blocks_only_where_the_current_frame_does_not_see():
 )
 def test_the_margin_rings_the_source_cells_and_nothing_else(x0, y0, size, radius):
     # A blocked patch (the forbidden ground) and a blocked wall elsewhere: the margin is the
-    # cells within `radius` of the patch's cells (centre to centre, to half a cell of the disc's
-    # integer offsets) that are not blocked; the wall earns none.
+    # cells within `radius` of the patch's cells that are not blocked; the wall earns none.
+    # Distances between cell centres are counted from the cells' integer indices (the disc's
+    # integer offsets), not from the float32 centres, whose spacing is off by about 1e-6 m.
     patch = _patch(x0, x0 + size, y0, y0 + size)
     wall = _patch(3.0, 3.2, -1.5, 1.5)
     score = torch.where(patch | wall, torch.zeros(NX, NY), torch.ones(NX, NY))[None]
@@ -133,9 +134,10 @@ def test_the_margin_rings_the_source_cells_and_nothing_else(x0, y0, size, radius
     assert torch.equal(grid.blocked[0], patch | wall) and grid.margin is None
     out = with_margin(grid, patch, radius)
     ring = out.margin[0]
-    src = CELLS[patch]
-    d = torch.cdist(CELLS.reshape(-1, 2), src).min(1).values.reshape(NX, NY)
-    want = (d <= radius + 1e-6) & ~(patch | wall)
+    ij = torch.stack(torch.meshgrid(torch.arange(NX), torch.arange(NY), indexing="ij"), -1)
+    ij = ij.reshape(-1, 2).to(torch.float64)
+    d = torch.cdist(ij, ij[patch.reshape(-1)]).min(1).values.reshape(NX, NY)  # cell widths
+    want = (d <= radius / BEV.resolution + 1e-9) & ~(patch | wall)
     assert torch.equal(ring, want)
     assert torch.equal(out.blocked, grid.blocked) and torch.equal(out.score, grid.score)
 
