@@ -283,7 +283,7 @@ class NavigatorConfig:
     its 90 degrees, so what lies round the robot's base is never judged again while it stands
     there). 1 m: `MPCConfig.unknown_max_range`, the r_cur window's near edge. 0: off. Measured
     on dynanav85 offsets 0-3 with `soft_people` and `forbidden_margin` (session 28,
-    `docs/results/dynanav85_epyc*/mpc.*` against `mpc_soft_margin.*`): 335 of 340 records
+    `docs/results/dynanav85_epyc*/mpc_session28.*` against `mpc_soft_margin.*`): 335 of 340 records
     identical, two outcomes changed: hospital 6 of offset 3 now reaches the goal without
     entering the wet floor, outdoor 5 of offset 1 (preferred terrain) no longer reaches it."""
     ground_memory_score: float = 0.25
@@ -323,7 +323,7 @@ class NavigatorConfig:
     64 episodes 50 against 54 (`docs/results/dynanav85_epyc*/mpc_soft_margin.*`). The one
     violation, hospital 6 of offset 3 (compliant without the margin), came after the robot had
     stood 25 s beside the wet floor and the memory had let its edge go; with
-    `ground_memory_hold` (the defaults, `mpc.*`) 64 of 64, SR 51. 0: off. Needs the ground
+    `ground_memory_hold` (the defaults, `mpc_session28.*`) 64 of 64, SR 51. 0: off. Needs the ground
     memory."""
     keep_away_memory: bool = True
     """Remember each keep-away object's hole core in the world frame and keep it blocked in the
@@ -425,7 +425,7 @@ class NavigatorConfig:
     a yield too, offsets 2 and 3: 71.8 / 80.0 / 82.8 and 80.0 / 68.2 / 85.9. Success rises
     most in the hospital (offset 3: 48 to 68-80). With `forbidden_margin` 0.1 and
     `ground_memory_hold` 1 m as well (session 28, the defaults since;
-    `docs/results/dynanav85_epyc*/mpc.*`): 80.0 / 75.3 / 93.8, 76.5 / 65.9 / 96.9, 68.2 / 80.0
+    `docs/results/dynanav85_epyc*/mpc_session28.*`): 80.0 / 75.3 / 93.8, 76.5 / 65.9 / 96.9, 68.2 / 80.0
     / 89.1, 71.8 / 68.2 / 92.2, SR 252 of 340 against 242 with none of the three, compliant
     238 of 256 against 238 (forbidden terrain 64 of 64 against 63), with a collision 246
     against 246. False: the paper's hard people."""
