@@ -459,7 +459,7 @@ class NavigatorConfig:
     SR 262 of 340 against 256, compliant 233 of 256 against 241 (offset 2 87.5 %). Without an
     instruction it only lengthens the time among people, who walk into a slow robot: on the 84
     uninstructed episodes of offsets 0-3 without it SR 77 against 74, with a collision 53
-    against 60; on those of offsets 4-7, never used for a choice (`scripts/eval.py
+    against 60; on those of offsets 4-7, which no earlier choice had seen (`scripts/eval.py
     --instruction=none --seed-offset=4..7`), SR 78 against 74 (5 won, none lost), with a
     collision 48 against 51, time 2248 s against 2461."""
     yield_margin: float = 0.3
