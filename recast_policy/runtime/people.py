@@ -181,13 +181,14 @@ class PersonTracker:
             tr.unseen = 0.0
             tr.age += 1
         kept = []
+        hidden = view is not None and cfg.max_unseen_hidden > cfg.max_unseen  # else no difference
         for i, tr in enumerate(self.tracks):
             limit = cfg.max_unseen
             if i not in matched:
                 tr.pos = pred[i]
                 tr.unseen += dt
-                if view is not None and not _in_view(tr.pos, *view):
-                    limit = max(cfg.max_unseen, cfg.max_unseen_hidden)
+                if hidden and not _in_view(tr.pos, *view):
+                    limit = cfg.max_unseen_hidden
             if tr.unseen <= limit + 1e-9:
                 kept.append(tr)
         kept += [_Track(pts[j].copy(), np.zeros(2)) for j in range(len(pts)) if not used[j]]
