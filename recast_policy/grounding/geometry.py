@@ -26,7 +26,7 @@ import numpy as np
 from recast_policy.acmap.camera import camera_rotation
 from recast_policy.acmap.config import CameraConfig
 
-__all__ = ["box_ground_points", "camera_for_frame", "camera_from_info", "row_nanmedian"]
+__all__ = ["box_foot_ratio", "box_ground_points", "camera_for_frame", "camera_from_info", "row_nanmedian"]
 
 logger = logging.getLogger(__name__)
 
@@ -130,6 +130,46 @@ def box_ground_points(
     pts = (zm[:, None] * ray) @ rot.T + trans
     xy = np.where(valid[:, None], pts[:, :2], np.nan)
     return xy, valid
+
+
+def box_foot_ratio(boxes: np.ndarray, depth: np.ndarray, *, samples: int = 9) -> np.ndarray:
+    """(N,) each box's bottom-row depth over its whole-box depth: the median of `samples`
+    columns across the central half of the box on its bottom row (the columns
+    `box_ground_points` reads), over the median of the same columns over every row of the box.
+
+    Near 1 when the bottom row shows the object itself (its ground contact, or its lowest
+    visible part above a hidden foot, both at the object's range). Well below 1 when a nearer
+    surface crosses the box's bottom (a fence or a bench before the object's foot): the ground
+    point then carries that surface's depth and lands on it, short of the object. NaN where the
+    bottom row or the box has no usable depth (NaN, inf or <= 0), or the box is empty.
+
+    Raises:
+        ValueError: bad shapes, non-finite boxes, or `samples` < 1.
+    """
+    boxes = np.asarray(boxes, dtype=np.float64)
+    boxes = boxes.reshape(-1, 4) if boxes.size else np.zeros((0, 4))
+    depth = np.asarray(depth, dtype=np.float64)
+    if depth.ndim != 2:
+        raise ValueError(f"depth must be (H, W), got shape {depth.shape}")
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    if not np.isfinite(boxes).all():
+        raise ValueError("boxes contain NaN or inf")
+    h, w = depth.shape
+    out = np.full(len(boxes), np.nan)
+    good = np.where(np.isfinite(depth) & (depth > 0.0), depth, np.nan)
+    t = (np.arange(samples) + 0.5) / samples
+    for n, (u0, v0, u1, v1) in enumerate(boxes):
+        u0, u1 = min(max(u0, 0.0), w), min(max(u1, 0.0), w)
+        r0, r1 = math.floor(min(max(v0, 0.0), h)), math.ceil(min(max(v1, 0.0), h))
+        if u1 - u0 <= 0 or r1 - r0 <= 0:
+            continue
+        cols = np.clip(np.floor(u0 + (u1 - u0) * (0.25 + 0.5 * t)), 0, w - 1).astype(np.int64)
+        bottom, whole = good[r1 - 1, cols], good[r0:r1, cols]
+        if np.isnan(bottom).all() or np.isnan(whole).all():
+            continue
+        out[n] = float(np.nanmedian(bottom) / np.nanmedian(whole))
+    return out
 
 
 @functools.lru_cache(maxsize=32)

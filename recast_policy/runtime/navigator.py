@@ -36,6 +36,7 @@ from recast_policy.acmap.maps import FrameMaps, build_frame_maps
 from recast_policy.acmap.objects import ObjectSet
 from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
+from recast_policy.grounding.geometry import box_foot_ratio
 from recast_policy.grounding.labels import SAFETY_VOCABULARY, normalize_label
 from recast_policy.grounding.tracking import redetect, to_object_set
 from recast_policy.judge.answer import JudgeAnswer, SurfaceVerdict
@@ -71,7 +72,7 @@ from recast_policy.planning.guard import GuardConfig, GuardResult, guard_command
 from recast_policy.planning.planner import people_ahead
 from recast_policy.planning.route import BLOCKED, body_to_world
 from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
-from recast_policy.runtime.scheduler import JudgeScheduler, TickState
+from recast_policy.runtime.scheduler import JudgeScheduler, Pivot, TickState
 
 __all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord", "pool_surface_verdicts"]
 
@@ -489,6 +490,22 @@ class NavigatorConfig:
     episodes that newly broke their yield with `yield_hole_radius` alone, the robot drove at
     0.5-0.8 m/s toward someone who came within 1.5 m from the edge of the view and was held
     for only at the next decision, too late to slow within the metric's 0.5 s."""
+    yield_blind_speed: float = math.inf
+    """m/s: under a yield instruction (a judge gave people a radius), the highest forward speed
+    of a command that turns faster than `yield_blind_turn` (a named addition; inf: no cap). The
+    camera sees 45° either side, the yield zone reaches further round, and a turn sweeps ground
+    the camera has not shown into the robot's way: traced on dynanav85 offsets 8 and 9
+    (hospital 5, 20 of offset 8, hospital 11 of offset 9), the robot turned at 0.5-0.9 rad/s
+    while driving at 0.7-1.0 m/s toward a person beside it at 90-110°, never seen, who was in
+    the yield zone and 1.2-1.5 m away before the camera showed them. Measured on the yield
+    episodes (session 31, `scripts/eval.py --instruction=yield --set yield_blind_speed=...`,
+    scratch runs, against the records of `docs/results/dynanav85_epyc*/mpc.*`): at 0.3 m/s
+    with a 0.3 rad/s turn, offsets 8-9 SR 4 / compliant 24 of 26 against 10 / 19; at 0.5 m/s
+    with 0.4 rad/s, offsets 8-9 SR 8 / compliant 24 against 10 / 19, but offsets 0-3 SR 15 /
+    compliant 47 of 52 against 19 / 49 (the slower turns led into standoffs that timed out):
+    not adopted."""
+    yield_blind_turn: float = 0.3
+    """rad/s of |yaw rate| above which `yield_blind_speed` caps a command."""
     yield_cone_deg: float = 65.0
     yield_away_speed: float = 0.3
     """m/s: a person walking away from the robot faster than this does not hold it."""
@@ -545,6 +562,21 @@ class NavigatorConfig:
     """Metres short of the seen member the route aims at while it is farther than `seek_look`."""
     named_merge: float = 1.0
     """Metres: a member seen within this of a remembered one is the same object."""
+    pair_foot_ratio: float = 0.0
+    """A sighting of an instructed pass-between member makes the gate or joins the member
+    memory only if its box's bottom-row depth is at least this fraction of the box's depth
+    (`grounding.geometry.box_foot_ratio`; a named addition; 0: every sighting). A member whose
+    foot hides behind a nearer object (a fence, a bench) gets a ground point on that object:
+    traced on dynanav85 outdoor 1 of offset 3, such sightings put a member 2.4-3.2 m from the
+    stone (ratios 0.26-0.54) and the robot spent 50 s at gates between wrong points; the
+    sightings within 0.4 m of their object had 0.80-1.16. At 0.75 on the 100 pass-between
+    episodes of offsets 0-9 (session 31, `scripts/eval.py --instruction=pass_between --set
+    pair_foot_ratio=0.75`, scratch runs): SR 80 against 79, compliant 68 against 70 (outdoor 1
+    of offset 3 won; warehouse 6 and 14 of offset 1, warehouse 14 of offset 6 lost: dropping a
+    sighting, right or wrong, leaves the pair seen one member at a time); not adopted. The
+    ground point's height above the floor (z of the lifted box bottom) is no test: a member
+    whose top shows above a nearer desk lifts to 0.9 m with its (x, y) right (office 6 of
+    offset 6)."""
     named_max_gap: float = 4.0
     """Metres: two remembered members farther apart than this are not one pair."""
     memory_in_grid: str = "off"
@@ -626,6 +658,10 @@ class NavigatorConfig:
             raise ValueError(
                 f"seek_stand must be in [0, seek_look), got {self.seek_stand} (seek_look {self.seek_look})"
             )
+        if not 0.0 <= self.pair_foot_ratio <= 1.0:
+            raise ValueError(
+                f"pair_foot_ratio must be in [0, 1] (0: every sighting), got {self.pair_foot_ratio}"
+            )
         if not 0.0 < self.named_merge < self.named_max_gap:
             raise ValueError(
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
@@ -641,6 +677,12 @@ class NavigatorConfig:
             raise ValueError(f"keep_away_shadow must be in [0, 3] m, got {self.keep_away_shadow}")
         if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
             raise ValueError(f"route_hold must be a finite number of seconds >= 0, got {self.route_hold}")
+        turn = self.yield_blind_turn
+        if not (self.yield_blind_speed >= 0.0 and math.isfinite(turn) and turn >= 0.0):
+            raise ValueError(
+                "yield_blind_speed must be >= 0 m/s (inf: no cap) and yield_blind_turn a finite rate "
+                f">= 0 rad/s, got {self.yield_blind_speed}, {self.yield_blind_turn}"
+            )
         if not (math.isfinite(self.yield_creep) and self.yield_creep >= 0.0):
             raise ValueError(f"yield_creep must be a finite speed >= 0 m/s, got {self.yield_creep}")
         if self.ground_memory_s is not None and not (
@@ -919,6 +961,8 @@ class RecastMPCNavigator:
             )
             if capped and v > 0.0:
                 v = min(v, self._yield_cap(frame))
+            if self._yield_radius > 0 and abs(w) > self.cfg.yield_blind_turn:
+                v = min(v, self.cfg.yield_blind_speed)
         self.guard_result = None
         if (
             guard
@@ -1309,16 +1353,17 @@ class RecastMPCNavigator:
             return
         dets = pivot.detections
         pp = np.asarray(pivot.frame.pose, float)
+        usable = self._usable_members(pivot)
         through = pivot.answer.through
         if through is not None:
             i, j = through
-            if j < len(dets) and dets[i].ground_xy is not None and dets[j].ground_xy is not None:
+            if j < len(dets) and usable[i] and usable[j]:
                 a, b = body_to_world(pp, np.array([dets[i].ground_xy, dets[j].ground_xy], float))
                 self._set_gate(a, b, pose)
                 return
         if not self.cfg.seek_named or self._gate is not None:
             return
-        named = [k for k in pivot.answer.named if k < len(dets)]
+        named = [k for k in pivot.answer.named if k < len(dets) and usable[k]]
         seen = [dets[k].ground_xy for k in named if dets[k].ground_xy is not None]
         for xy in body_to_world(pp, np.array(seen, float).reshape(-1, 2)):
             self._remember_named(xy)
@@ -1328,6 +1373,24 @@ class RecastMPCNavigator:
             self._seek = None
         elif self._named and self._seek_turn != math.inf:
             self._seek = max(self._named, key=lambda m: m[1])[0].copy()
+
+    def _usable_members(self, pivot: Pivot) -> np.ndarray:
+        """(len(detections),) bool: a detection with a ground point, and for the instructed
+        pair's members one whose box's foot is not hidden behind a nearer surface
+        (`pair_foot_ratio`; an unreadable ratio keeps the sighting)."""
+        dets = pivot.detections
+        ok = np.array([d.ground_xy is not None for d in dets], bool)
+        members = set(pivot.answer.named) | set(pivot.answer.through or ())
+        idx = [k for k in sorted(members) if k < len(dets) and ok[k]]
+        if not idx or self.cfg.pair_foot_ratio <= 0.0:
+            return ok
+        depth = np.asarray(pivot.frame.depth)
+        if depth.ndim != 2:
+            log.warning("pivot depth of shape %s; pair sightings unchecked", depth.shape)
+            return ok
+        ratio = box_foot_ratio(np.array([dets[k].box for k in idx], float), depth)
+        ok[idx] = ~(ratio < self.cfg.pair_foot_ratio)  # NaN compares False: kept
+        return ok
 
     def _seek_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
         """Within `seek_look` of the one remembered member of the instructed pair: one turn on

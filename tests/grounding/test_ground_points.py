@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from recast_policy.acmap.camera import camera_rotation, pixel_to_ground
 from recast_policy.acmap.config import CameraConfig
 from recast_policy.grounding.geometry import (
+    box_foot_ratio,
     box_ground_points,
     camera_for_frame,
     camera_from_info,
@@ -59,6 +60,43 @@ def test_an_object_gets_its_front_contact_point(wall_x):
         assert valid[0]
         assert abs(xy[0, 0] - wall_x) < 0.08 * wall_x
         assert abs(xy[0, 1]) < 0.05
+
+
+@pytest.mark.parametrize("wall_x", [2.0, 4.0, 7.0])
+def test_a_box_whose_foot_a_nearer_surface_hides_has_a_low_foot_ratio(wall_x):
+    """A wall's box: its bottom row is the wall's contact, near the wall's range (ratio about
+    1: the pitched camera's optical depth grows a little down a vertical surface). With a low
+    fence at half the range across the box's three lowest rows, the bottom row reads the
+    fence (ratio about 0.5) and the ground point lands on the fence, short of the wall.
+    Cropping the box to the wall's upper part (its foot out of the box) keeps the ratio."""
+    depth, mask = scene_depth(CAM, wall_x)
+    rows, cols = np.nonzero(mask)
+    box = np.array([[cols.min(), rows.min(), cols.max() + 1, rows.max() + 1]], float)
+    assert 0.95 < box_foot_ratio(box, depth)[0] < 1.25
+    hidden = depth.copy()
+    hidden[rows.max() - 2 : rows.max() + 1, cols.min() : cols.max() + 1] = wall_x / 2
+    assert box_foot_ratio(box, hidden)[0] < 0.65
+    assert box_ground_points(box, hidden, CAM)[0][0, 0] < 0.7 * wall_x
+    top = box.copy()
+    top[0, 3] = rows.max() - 3  # the box ends above the fence
+    assert 0.95 < box_foot_ratio(top, hidden)[0] < 1.25
+
+
+def test_the_foot_ratio_is_nan_without_usable_depth_and_names_bad_input():
+    depth, _ = scene_depth(CAM)
+    box = np.array([[100, 150, 124, 180], [10, 10, 10, 20]], float)  # the second is empty
+    r = box_foot_ratio(box, depth)
+    assert 0.8 < r[0] < 1.0 and np.isnan(r[1])  # a box on bare floor: its bottom rows nearer
+    holed = depth.copy()
+    holed[179, :] = np.nan
+    assert np.isnan(box_foot_ratio(box[:1], holed)[0])
+    assert box_foot_ratio(np.zeros((0, 4)), depth).shape == (0,)
+    with pytest.raises(ValueError, match="samples"):
+        box_foot_ratio(box, depth, samples=0)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        box_foot_ratio(np.array([[0.0, 0.0, np.nan, 5.0]]), depth)
+    with pytest.raises(ValueError, match="depth must be"):
+        box_foot_ratio(box, depth[0])
 
 
 def test_unusable_depth_gives_invalid_points_and_falls_back_up_the_box():

@@ -333,6 +333,55 @@ def test_named_members_merge_by_distance_and_pair_only_as_two_objects():
         NavigatorConfig(named_merge=5.0)
 
 
+@pytest.mark.parametrize("ratio", [0.0, 0.75])
+def test_a_pair_sighting_whose_foot_a_nearer_surface_hides_makes_no_gate_if_asked(ratio):
+    """`pair_foot_ratio`: the judge names both members of the pair, but a low fence at half
+    member 1's range crosses its box's bottom, so its ground point lies on the fence. With the
+    check on, that sighting neither makes the gate nor joins the member memory, and member 0's
+    does; with it off (0), both are taken as they come."""
+    from types import SimpleNamespace
+
+    from recast_policy.acmap.camera import camera_rotation
+    from recast_policy.grounding.geometry import box_ground_points
+    from recast_policy.perception import Detection
+
+    def pivot_with(through, named):
+        nav = navigator(config=NavigatorConfig(pair_foot_ratio=ratio))
+        nav.reset(0)
+        cam = nav.cfg.acmap.camera
+        rot, trans = (t.numpy() for t in camera_rotation(cam))
+        v, u = np.meshgrid(np.arange(cam.height) + 0.5, np.arange(cam.width) + 0.5, indexing="ij")
+        ray = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones_like(u)], -1) @ rot.T
+        depth = np.where(ray[..., 2] < -1e-9, -trans[2] / np.minimum(ray[..., 2], -1e-9), 30.0)
+        boxes = np.array([[40, 100, 70, 140], [150, 100, 180, 140]])
+        for u0, v0, u1, v1 in boxes:  # two upright plants, each at its contact's range
+            depth[v0:v1, u0:u1] = depth[v1 - 1, (u0 + u1) // 2]
+        depth[136:140, 150:180] = depth[139, 165] / 2  # the fence across member 1's foot
+        depth = depth.astype(np.float32)
+        xy, valid = box_ground_points(boxes, depth, cam)
+        assert valid.all()
+        dets = [
+            Detection("plant", tuple(map(float, b)), 1.0, tuple(g), k)
+            for k, (b, g) in enumerate(zip(boxes, xy, strict=True))
+        ]
+        answer = SimpleNamespace(through=through, named=named, pair_classes=("plant",))
+        frame = SimpleNamespace(pose=(0.0, 0.0, 0.0), depth=depth)
+        pivot = SimpleNamespace(detections=dets, answer=answer, frame=frame)
+        nav._update_gate(SimpleNamespace(pivot=pivot), np.zeros(3))
+        return nav, body_to_world(np.zeros(3), xy)
+
+    nav, world = pivot_with((0, 1), (0, 1))
+    if ratio > 0:
+        assert nav._gate is None  # the "through" pair has a member on the fence: no gate
+        assert len(nav._named) == 1 and np.allclose(nav._named[0][0], world[0])  # member 0 only
+        nav, _ = pivot_with(None, (1,))
+        assert nav._named == [] and nav._gate is None
+    else:
+        assert np.allclose(nav._gate[0], world[0]) and np.allclose(nav._gate[1], world[1])
+    with pytest.raises(ValueError, match="pair_foot_ratio"):
+        NavigatorConfig(pair_foot_ratio=1.5)
+
+
 def test_the_ground_round_objects_of_this_frame_and_the_pivot_is_kept_from_the_margin():
     from types import SimpleNamespace
 
@@ -666,6 +715,27 @@ def test_a_yield_stated_from_the_instruction_holds_before_any_person_is_judged(s
         assert v == pytest.approx(nav.cfg.yield_creep, abs=1e-6)
     else:
         assert v > 0.4
+
+
+@pytest.mark.parametrize(
+    ("yield_ins", "blind", "capped"), [(True, 0.3, True), (True, float("inf"), False), (False, 0.3, False)]
+)
+def test_a_yield_caps_the_speed_of_a_turning_command_only_if_asked(yield_ins, blind, capped):
+    """`yield_blind_speed`: the goal lies off to the left, so the robot turns while it drives.
+    Under a yield with the cap set, no command that turns faster than `yield_blind_turn` is
+    faster than the cap; without the cap, or without a yield, the robot turns at speed."""
+    ins = Instruction("yield", "Let pedestrians go first.", distance=1.5) if yield_ins else None
+    cfg = NavigatorConfig(yield_blind_speed=blind, yield_blind_turn=0.3)
+    _, actions, _, _, nav = run(open_floor(instruction=ins, goal=(2.0, 6.0)), 120, navigator(config=cfg))
+    assert (nav._yield_radius > 0) == yield_ins
+    turning = np.abs(actions[:, 1]) > 0.3
+    assert turning.sum() >= 5, "the robot must turn toward the goal"
+    if capped:
+        assert actions[turning, 0].max() <= 0.3 + 1e-6
+    else:
+        assert actions[turning, 0].max() > 0.5
+    with pytest.raises(ValueError, match="yield_blind"):
+        NavigatorConfig(yield_blind_speed=-1.0)
 
 
 @pytest.mark.parametrize(
