@@ -104,14 +104,15 @@ def _typed(old: object, text: str, name: str, annotation: object = None) -> obje
 
 def navigator_config(overrides: tuple[str, ...]) -> NavigatorConfig:
     """NavigatorConfig with "FIELD=VALUE" / "SECTION.FIELD=VALUE" overrides, SECTION one of its
-    dataclass-valued fields (mpc, route, people, guard); a clear error otherwise."""
+    dataclass-valued fields (acmap, mpc, route, people, guard; only their scalar fields); a
+    clear error otherwise."""
     top: dict = {}
     nested: dict[str, dict] = {}
     base = NavigatorConfig()
     sections = {
         f.name: getattr(base, f.name)
         for f in dataclasses.fields(base)
-        if dataclasses.is_dataclass(getattr(base, f.name)) and f.name != "acmap"
+        if dataclasses.is_dataclass(getattr(base, f.name))
     }
     for item in overrides:
         key, sep, text = item.partition("=")

@@ -47,6 +47,7 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
     sys.path.insert(0, str(ROOT))
     import pytest
 
+    from recast_policy.runtime.navigator import NavigatorConfig
     from scripts.eval import navigator_config
 
     cfg = navigator_config(("person_slow_factor=1.0", "mpc.w_people=0.5", "mpc.memory_vouch=false"))
@@ -57,6 +58,8 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
     cfg = navigator_config(("mpc.escape_slack=0.05", "mpc.hard_threshold=0.3"))
     assert cfg.mpc.escape_slack == 0.05 and cfg.mpc.hard_threshold == 0.3
     assert navigator_config(("mpc.escape_slack=None",)).mpc.escape_slack is None
+    cfg = navigator_config(("acmap.collision_skirt_sigma=0.05",))
+    assert cfg.acmap.collision_skirt_sigma == 0.05 and cfg.acmap.radius == NavigatorConfig().acmap.radius
     for bad, msg in (
         ("mpc.v_max=none", "not a valid float"),
         ("mpc.escape_slack=-1", "escape_slack"),
@@ -66,6 +69,8 @@ def test_set_overrides_navigator_and_mpc_fields_and_names_bad_ones():
         ("mpc.w_people=lots", "not a valid float"),
         ("person_slow_factor", "FIELD=VALUE"),
         ("memory_in_grid=sometimes", "memory_in_grid"),
+        ("acmap.gamma=0.5", "gamma"),
+        ("acmap.camera=none", "only bool, int, float and str"),
     ):
         with pytest.raises(SystemExit, match=msg):
             navigator_config((bad,))
