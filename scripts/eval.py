@@ -288,7 +288,8 @@ def cli(argv: list[str] | None = None, description: str | None = None) -> Args:
         action="append",
         default=[],
         metavar="FIELD=VALUE",
-        help="RECAST methods: override a NavigatorConfig field (mpc.FIELD: MPCConfig); repeatable",
+        help="RECAST methods: override a NavigatorConfig field, or SECTION.FIELD of acmap, mpc, route, "
+        "people, guard; repeatable",
     )
     return Args(**vars(p.parse_args(argv)))
 
