@@ -106,13 +106,12 @@ def box_ground_points(
     u0, u1 = np.clip(boxes[:, 0], 0.0, w), np.clip(boxes[:, 2], 0.0, w)
     v0, v1 = np.clip(boxes[:, 1], 0.0, h), np.clip(boxes[:, 3], 0.0, h)
     nonempty = (u1 - u0 > 0) & (v1 - v0 > 0)
-    t = (np.arange(samples) + 0.5) / samples
-    ci = np.clip(np.floor(u0[:, None] + (u1 - u0)[:, None] * (0.25 + 0.5 * t[None])), 0, w - 1)
+    ci = _central_columns(u0, u1, w, samples)
     bottom = np.ceil(v1) - 1  # the last row the box covers
     rows = bottom[:, None] - np.arange(max_rows)[None]  # (N, R), bottom row first
     row_in_box = rows >= np.floor(v0)[:, None]
     ri = np.clip(rows, 0, h - 1)
-    z = depth[ri.astype(np.int64)[:, :, None], ci.astype(np.int64)[:, None, :]].astype(np.float64)
+    z = depth[ri.astype(np.int64)[:, :, None], ci[:, None, :]].astype(np.float64)
     ok = np.isfinite(z) & (z > 0.0) & row_in_box[:, :, None] & nonempty[:, None, None]
     if max_depth is not None:
         ok &= z <= max_depth
@@ -130,6 +129,15 @@ def box_ground_points(
     pts = (zm[:, None] * ray) @ rot.T + trans
     xy = np.where(valid[:, None], pts[:, :2], np.nan)
     return xy, valid
+
+
+def _central_columns(u0: np.ndarray, u1: np.ndarray, w: int, samples: int) -> np.ndarray:
+    """(N, samples) int64 pixel columns spread across the central half of boxes spanning
+    columns [u0, u1) (already clipped to the image's width w)."""
+    t = (np.arange(samples) + 0.5) / samples
+    return np.clip(np.floor(u0[:, None] + (u1 - u0)[:, None] * (0.25 + 0.5 * t[None])), 0, w - 1).astype(
+        np.int64
+    )
 
 
 def box_foot_ratio(boxes: np.ndarray, depth: np.ndarray, *, samples: int = 9) -> np.ndarray:
@@ -158,14 +166,13 @@ def box_foot_ratio(boxes: np.ndarray, depth: np.ndarray, *, samples: int = 9) ->
     h, w = depth.shape
     out = np.full(len(boxes), np.nan)
     good = np.where(np.isfinite(depth) & (depth > 0.0), depth, np.nan)
-    t = (np.arange(samples) + 0.5) / samples
-    for n, (u0, v0, u1, v1) in enumerate(boxes):
-        u0, u1 = min(max(u0, 0.0), w), min(max(u1, 0.0), w)
+    u0, u1 = np.clip(boxes[:, 0], 0.0, w), np.clip(boxes[:, 2], 0.0, w)
+    cols = _central_columns(u0, u1, w, samples)
+    for n, (v0, v1) in enumerate(boxes[:, [1, 3]]):
         r0, r1 = math.floor(min(max(v0, 0.0), h)), math.ceil(min(max(v1, 0.0), h))
-        if u1 - u0 <= 0 or r1 - r0 <= 0:
+        if u1[n] - u0[n] <= 0 or r1 - r0 <= 0:
             continue
-        cols = np.clip(np.floor(u0 + (u1 - u0) * (0.25 + 0.5 * t)), 0, w - 1).astype(np.int64)
-        bottom, whole = good[r1 - 1, cols], good[r0:r1, cols]
+        bottom, whole = good[r1 - 1, cols[n]], good[r0:r1, cols[n]]
         if np.isnan(bottom).all() or np.isnan(whole).all():
             continue
         out[n] = float(np.nanmedian(bottom) / np.nanmedian(whole))
