@@ -579,6 +579,18 @@ class NavigatorConfig:
     offset 6)."""
     named_max_gap: float = 4.0
     """Metres: two remembered members farther apart than this are not one pair."""
+    centre_holes: float = 0.0
+    """Metres (0: off, the paper's hole at the box's ground point): centre each obstacle's M^C
+    hole (not a person's, not a keep-away object's) on the object's estimated centre, its
+    ground point plus min(hw, this) along the viewing ray (hw: the box's metric half-width, a
+    square footprint assumed), with radius max(R, min(hw, this)) before the robot half-width
+    (`_holes`; a named departure from Section III-A). Why: the ground point is the object's
+    front contact, which moves round the object as the robot does, and the route memory keeps
+    the union of every view's hole, so round an object wider than R the blocked ring reached
+    ~1.0 m from its centre against the 0.65 m the robot needs, and 1.3-1.7 m gaps closed
+    (traced on dynanav85 outdoor 1 of offset 8, session 31). The cap keeps a wide object (a
+    rack, a fence) from a disc reaching far behind its front face; depth obstacles cover its
+    ends."""
     memory_in_grid: str = "off"
     """What of the route memory fills the MPC grid's unknown cells (beside and behind the
     camera's view, its blind strip; needs `route`; `select_memory`): "off"; "semantic", only
@@ -661,6 +673,10 @@ class NavigatorConfig:
         if not 0.0 <= self.pair_foot_ratio <= 1.0:
             raise ValueError(
                 f"pair_foot_ratio must be in [0, 1] (0: every sighting), got {self.pair_foot_ratio}"
+            )
+        if not (math.isfinite(self.centre_holes) and self.centre_holes >= 0.0):
+            raise ValueError(
+                f"centre_holes must be a finite distance >= 0 m (0: off), got {self.centre_holes}"
             )
         if not 0.0 < self.named_merge < self.named_max_gap:
             raise ValueError(
@@ -1630,7 +1646,8 @@ class RecastMPCNavigator:
         object's surface, but the ground point lies on its near face (the middle of the box's
         bottom edge), so the hole is centred half a width behind it, on the object's estimated
         centre (a square footprint of the box's metric half-width hw assumed), with radius
-        r + `keep_away_extent` * hw + `keep_away_margin`.
+        r + `keep_away_extent` * hw + `keep_away_margin`. With `centre_holes` > 0, every other
+        obstacle's hole moves onto its centre too (see there).
         """
         cfg = self.cfg
         cam = cfg.acmap.camera
@@ -1640,12 +1657,18 @@ class RecastMPCNavigator:
         if cfg.yield_hole_radius is not None:
             r = torch.where(people, r.clamp_max(max(cfg.yield_hole_radius, cfg.person_radius)), r)
         keep = ~people & (r > 0) & objects.mask[0]
-        if cfg.keep_away_surface:  # the surface zones keep the distance; M^C as in the paper
-            rk = torch.where(people, r.clamp_min(cfg.person_radius), r)
-            return dataclasses.replace(objects, radius=rk[None])
         hw = object_half_widths(objects, cam)[0]
         ray = g - torch.tensor([cam.mount_x, 0.0])
         unit = ray / torch.linalg.norm(ray, dim=-1, keepdim=True).clamp_min(1e-6)
+        if cfg.centre_holes > 0.0:  # a named departure: holes on objects' centres
+            plain = ~people & ~keep & objects.mask[0] & objects.obstacle[0].bool()
+            shift = hw.clamp_max(cfg.centre_holes)
+            g = torch.where(plain[:, None], g + shift[:, None] * unit, g)
+            r = torch.where(plain, torch.maximum(r, shift), r)
+            objects = dataclasses.replace(objects, ground_xy=g[None], radius=r[None])
+        if cfg.keep_away_surface:  # the surface zones keep the distance; M^C as in the paper
+            rk = torch.where(people, r.clamp_min(cfg.person_radius), r)
+            return dataclasses.replace(objects, radius=rk[None])
         centre = torch.where(keep[:, None], g + hw[:, None] * unit, g)
         rk = torch.where(keep, r + cfg.keep_away_extent * hw + cfg.keep_away_margin, r)
         rk = torch.where(people, rk.clamp_min(cfg.person_radius), rk)

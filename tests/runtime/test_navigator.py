@@ -505,6 +505,65 @@ def test_keep_away_holes_sit_on_the_object_and_are_remembered_out_of_view():
     assert float(paper.radius[0, 1]) == pytest.approx(cfg.person_radius)
 
 
+def test_centre_holes_moves_plain_obstacles_onto_their_centres_and_leaves_the_rest():
+    """`centre_holes`: a plain obstacle's hole moves from its front contact along the viewing
+    ray by min(hw, cap) and takes that as its radius; a person, a keep-away object and a
+    non-obstacle keep theirs, and the option off gives the paper's holes. Across two views
+    from opposite sides the centred holes coincide, the paper's do not."""
+    import dataclasses
+
+    import torch
+
+    from recast_policy.acmap.gap import object_half_widths
+    from recast_policy.grounding.tracking import to_object_set
+    from recast_policy.perception import Detection
+
+    base = navigator()
+    nav = RecastMPCNavigator(
+        base.scheduler, base.segmenter, base.detector, dataclasses.replace(base.cfg, centre_holes=0.5)
+    )
+    nav.reset(0)
+    cam = nav.cfg.acmap.camera
+    dets = [
+        Detection("rock", (100, 40, 130, 90), ground_xy=(3.0, 0.0)),  # hw ~0.36 m
+        Detection("rack", (0, 20, 320, 90), ground_xy=(2.0, 0.0)),  # wide: capped
+        Detection("person", (10, 40, 30, 90), ground_xy=(2.0, 1.0)),
+        Detection("puddle", (100, 80, 160, 90), ground_xy=(1.5, -1.0)),
+        Detection("printer", (200, 40, 260, 90), ground_xy=(4.0, -1.0)),
+    ]
+    nav._remember_standing(
+        dets, torch.zeros(5), torch.tensor([0.0, 0.0, 0.0, 0.0, 1.0]), torch.tensor([False] * 4 + [True])
+    )
+    obstacle = [True, True, True, False, True]
+    objects = to_object_set(dets, [0.0, 0.0, 0.0, 0.5, 0.0], obstacle, [0.0] * 4 + [1.0])
+    hw = object_half_widths(objects, cam)[0]
+    assert 0.1 < float(hw[0]) < 0.5 < float(hw[1])
+    people = torch.tensor([False, False, True, False, False])
+    holes = nav._holes(objects, people)
+    assert holes.ground_xy[0, 0].tolist() == pytest.approx([3.0 + float(hw[0]), 0.0], abs=1e-4)
+    assert float(holes.radius[0, 0]) == pytest.approx(float(hw[0]), abs=1e-4)
+    assert holes.ground_xy[0, 1].tolist() == pytest.approx([2.5, 0.0], abs=1e-4)  # capped at 0.5
+    assert float(holes.radius[0, 1]) == pytest.approx(0.5, abs=1e-4)
+    for k in (2, 3, 4):  # a person, a non-obstacle, a keep-away object (surface zones): unchanged
+        assert holes.ground_xy[0, k].tolist() == pytest.approx(list(dets[k].ground_xy), abs=1e-5)
+    assert float(holes.radius[0, 2]) == pytest.approx(nav.cfg.person_radius)
+    assert float(holes.radius[0, 4]) == pytest.approx(1.0)
+    paper = base._holes(objects, people)
+    assert paper.ground_xy[0, 0].tolist() == pytest.approx([3.0, 0.0])
+    assert float(paper.radius[0, 0]) == 0.0
+    # the rock, its centre at world x = c = 3 + hw, seen from x = 0 facing +x and from x = 2c
+    # facing -x (the same box in both views): the centred holes coincide on c, the paper's
+    # sit on the two front contacts, 2 hw apart
+    h = float(hw[0])
+    c = 3.0 + h
+    centred = [float(holes.ground_xy[0, 0, 0]), 2 * c - float(holes.ground_xy[0, 0, 0])]
+    assert centred == pytest.approx([c, c], abs=1e-4)
+    contacts = [float(paper.ground_xy[0, 0, 0]), 2 * c - float(paper.ground_xy[0, 0, 0])]
+    assert contacts[1] - contacts[0] == pytest.approx(2 * h, abs=1e-4)
+    with pytest.raises(ValueError, match="centre_holes"):
+        dataclasses.replace(base.cfg, centre_holes=-0.1)
+
+
 @pytest.mark.parametrize("tracker", ["pursuit", "trajectory"])
 def test_a_keep_away_class_stated_from_the_instruction_is_kept_away_from_before_its_verdict(tracker):
     """The judge states the instruction's keep-away class and distance whatever is in view
