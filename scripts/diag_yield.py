@@ -15,6 +15,9 @@ episode it describes the person who held the robot longest in the violating stre
   `SPAWN_CLEARANCE` m from their spawn point, which may be inside the yield distance);
 * where they were when they entered the zone (distance, bearing from the robot's centre and
   from the camera, whether the camera's field of view held them), and the robot's speed then;
+* `in_fov_before_s`: seconds since they last stood in the camera's field of view (within
+  `FOV_RANGE`; occlusion not tested, so an upper bound on when the camera could have seen
+  them), None if never;
 * `brake_steps`: the env steps, the entry step included, that the robot's speed toward them
   stays above `yield_speed` under a full stop at its acceleration limit from that speed (the
   metric breaks the yield at `yield_seconds` of them: "unavoidable at entry"), and whether the
@@ -56,6 +59,8 @@ APPEARED_WINDOW = 1.0
 """Seconds: a person who appeared this shortly before entering the zone 'appeared' in it."""
 APPEARED_MARGIN = 0.5
 """Metres beyond the yield distance within which an appearance counts as in the zone."""
+FOV_RANGE = 8.0
+"""Metres from the camera within which a person in its field of view counts as in it."""
 TRACK_GATE = 0.6
 """Metres: a track this close to the person's true position counts as tracking them."""
 
@@ -81,6 +86,20 @@ def zone_test(
     zone = (dist < distance) & (np.abs(bearing) < math.radians(params.yield_cone_deg)) & ~away
     breaking = zone & (v * np.cos(bearing) > params.yield_speed)
     return zone, breaking, dist, bearing
+
+
+def camera_fov(
+    robot_xy: np.ndarray, yaw: float, people_xy: np.ndarray, mount_x: float, hfov_deg: float, reach: float
+) -> np.ndarray:
+    """(P,) whether each person stands within the camera's horizontal field of view (bearing from
+    the camera, `mount_x` m ahead of the robot's centre) and `reach` m of it. Occlusion is not
+    tested: a person in it may still have been hidden behind a wall or another person."""
+    rel = np.asarray(people_xy, float).reshape(-1, 2) - np.asarray(robot_xy, float)
+    c, s = math.cos(yaw), math.sin(yaw)
+    bx = c * rel[:, 0] + s * rel[:, 1] - mount_x
+    by = -s * rel[:, 0] + c * rel[:, 1]
+    bearing = np.degrees(np.arctan2(by, bx))
+    return (np.abs(bearing) <= hfov_deg / 2.0) & (np.hypot(bx, by) <= reach)
 
 
 def brake_steps(v: float, bearing: float, params: MetricParams, limits: RobotLimits, dt: float = DT) -> int:
@@ -143,6 +162,7 @@ def yield_of(
     n = len(env.crowd)
     appeared = np.where(env.crowd.started, 0.0, np.nan) if n else np.zeros(0)
     appear_dist = np.full(n, np.nan)  # the robot's distance to each person as they appeared
+    last_fov = np.full(n, np.nan)  # when each person was last inside the camera's field of view
     entry: dict[int, dict] = {}  # person -> their state when they last entered the zone
     stretch: Counter = Counter()  # person -> steps they held the robot in the violating stretch
     t = 0.0
@@ -164,6 +184,8 @@ def yield_of(
         robot = np.array([st.x, st.y])
         appear_dist[new] = np.linalg.norm(crowd.pos[new] - robot, axis=1)
         active = np.flatnonzero(crowd.started)
+        in_fov = camera_fov(robot, st.yaw, crowd.pos, cam.mount_x, cam.hfov_deg, FOV_RANGE) & crowd.started
+        last_fov = np.where(in_fov, t, last_fov)
         zone, breaking, dist, bearing = zone_test(
             robot, st.yaw, st.v, crowd.pos[active], crowd.vel[active], ins.distance, params
         )
@@ -187,6 +209,7 @@ def yield_of(
                     "brake_steps": brake_steps(float(st.v), float(bearing[k]), params, limits),
                     "tracked": bool(gap <= TRACK_GATE),
                     "appeared_before_s": None if np.isnan(appeared[p]) else round(t - float(appeared[p]), 1),
+                    "in_fov_before_s": None if np.isnan(last_fov[p]) else round(t - float(last_fov[p]), 1),
                     "ignores_robot": bool(crowd.ignores[p]),
                 }
         if bool(breaking.any()):

@@ -46,6 +46,14 @@ def test_the_zone_test_breaks_the_yield_exactly_when_the_env_monitor_counts_it(x
     assert dist[0] == pytest.approx(math.hypot(x, y)) and -math.pi <= bearing[0] <= math.pi
 
 
+def test_the_camera_field_of_view_is_taken_from_the_camera_not_the_robots_centre():
+    people = np.array([[1.35, 1.0], [3.0, 0.0], [-1.0, 0.0], [20.0, 0.0], [0.0, 3.0]])
+    got = mod.camera_fov(np.zeros(2), 0.0, people, 0.3, 90.0, 8.0).tolist()
+    # (1.35, 1.0): 36.5 deg from the centre, 43.6 deg from the camera 0.3 m ahead: just in
+    assert got == [True, True, False, False, False]
+    assert mod.camera_fov(np.zeros(2), math.pi / 2, people, 0.3, 90.0, 8.0).tolist()[4]  # turned to it
+
+
 def test_brake_steps_count_the_steps_above_the_yield_speed_from_the_entry_state():
     p, lim = MetricParams(), RobotLimits()
     # 0.85 m/s straight at them: 0.85, 0.70, 0.55, 0.40, 0.25 above 0.2 -> 5 steps = 0.5 s, the limit
@@ -108,6 +116,7 @@ def test_a_robot_driving_at_a_person_breaks_the_yield_and_the_record_says_how_th
         assert 1.5 <= e["appeared_at_distance"] <= 2.0
     else:
         assert v["cause"] == "in view" and e["appeared_before_s"] == pytest.approx(e["t"])
+    assert e["in_fov_before_s"] == 0.0  # straight ahead all along
     assert mod.summarize([rec])["unavoidable_at_entry"] == 1
 
 
