@@ -591,6 +591,11 @@ class NavigatorConfig:
     (traced on dynanav85 outdoor 1 of offset 8, session 31). The cap keeps a wide object (a
     rack, a fence) from a disc reaching far behind its front face; depth obstacles cover its
     ends."""
+    centre_holes_scope: str = "all"
+    """Which obstacles `centre_holes` moves: "all" plain obstacles, or "pair": only those of
+    the classes a judge answer named as the instructed pass-between pair (`JudgeAnswer.
+    pair_classes`, remembered over the episode), so nothing changes under any other
+    instruction."""
     memory_in_grid: str = "off"
     """What of the route memory fills the MPC grid's unknown cells (beside and behind the
     camera's view, its blind strip; needs `route`; `select_memory`): "off"; "semantic", only
@@ -674,6 +679,8 @@ class NavigatorConfig:
             raise ValueError(
                 f"pair_foot_ratio must be in [0, 1] (0: every sighting), got {self.pair_foot_ratio}"
             )
+        if self.centre_holes_scope not in ("all", "pair"):
+            raise ValueError(f"centre_holes_scope must be 'all' or 'pair', got {self.centre_holes_scope!r}")
         if not (math.isfinite(self.centre_holes) and self.centre_holes >= 0.0):
             raise ValueError(
                 f"centre_holes must be a finite distance >= 0 m (0: off), got {self.centre_holes}"
@@ -853,6 +860,8 @@ class RecastMPCNavigator:
         self._survey: float | None = None
         """Radians turned by the survey so far (None: not started; inf: done or skipped)."""
         self._pair_wanted = False
+        self._pair_labels: set[str] = set()
+        """Classes judge answers named as the instructed pass-between pair (`centre_holes_scope`)."""
         """An answer said the instruction names a pass-between pair (`JudgeAnswer.pair_classes`)."""
         self._survey_yaw = 0.0
         self._yield_radius = 0.0
@@ -1484,6 +1493,7 @@ class RecastMPCNavigator:
         pivot = tick.pivot
         assert pivot is not None
         answer = pivot.answer
+        self._pair_labels.update(normalize_label(lab) for lab in answer.pair_classes)
         if cfg.pool_surfaces:
             if self._pooled_query != pivot.query_id or self._pooled_answer is None:
                 surfaces = pool_surface_verdicts(answer.surfaces, self._surface_scores)
@@ -1519,7 +1529,7 @@ class RecastMPCNavigator:
                 self._apply_standing(pivot.detections, scores[0, :n], obstacle[0, :n], radius[0, :n])
             raw_radius = radius[0, :n]
             raw = dataclasses.replace(o, radius=radius, scores=scores, obstacle=obstacle & o.mask)
-            inputs = dataclasses.replace(inputs, objects=self._holes(raw, people))
+            inputs = dataclasses.replace(inputs, objects=self._holes(raw, people, pivot.detections))
         probs = self._probs(pivot.frame, inputs.labels)
         maps = build_frame_maps(
             probs,
@@ -1639,7 +1649,9 @@ class RecastMPCNavigator:
             radius[j] = max(float(radius[j]), st[1])
             obstacle[j] = True
 
-    def _holes(self, objects: ObjectSet, people: torch.Tensor) -> ObjectSet:
+    def _holes(
+        self, objects: ObjectSet, people: torch.Tensor, detections: Sequence[Detection] = ()
+    ) -> ObjectSet:
         """The M^C hole geometry of verdicts (`objects.radius` as the judge gave it).
 
         A person's hole has at least `person_radius`. A keep-away radius is a distance from the
@@ -1647,7 +1659,8 @@ class RecastMPCNavigator:
         bottom edge), so the hole is centred half a width behind it, on the object's estimated
         centre (a square footprint of the box's metric half-width hw assumed), with radius
         r + `keep_away_extent` * hw + `keep_away_margin`. With `centre_holes` > 0, every other
-        obstacle's hole moves onto its centre too (see there).
+        obstacle's hole moves onto its centre too (see there); with `centre_holes_scope` "pair",
+        only the `detections` (one per object, in order) of the instructed pair's classes.
         """
         cfg = self.cfg
         cam = cfg.acmap.camera
@@ -1662,6 +1675,12 @@ class RecastMPCNavigator:
         unit = ray / torch.linalg.norm(ray, dim=-1, keepdim=True).clamp_min(1e-6)
         if cfg.centre_holes > 0.0:  # a named departure: holes on objects' centres
             plain = ~people & ~keep & objects.mask[0] & objects.obstacle[0].bool()
+            if cfg.centre_holes_scope == "pair":
+                names = [normalize_label(d.label) in self._pair_labels for d in detections]
+                member = torch.zeros_like(plain)
+                k = min(len(names), member.numel())
+                member[:k] = torch.tensor(names[:k], dtype=torch.bool)
+                plain = plain & member
             shift = hw.clamp_max(cfg.centre_holes)
             g = torch.where(plain[:, None], g + shift[:, None] * unit, g)
             r = torch.where(plain, torch.maximum(r, shift), r)
@@ -1753,7 +1772,9 @@ class RecastMPCNavigator:
         if cfg.standing_verdicts:
             self._apply_standing(redet.detections, scores, obstacle, radius)
             radius = np.where(people.numpy(), np.maximum(radius, self._yield_radius), radius)
-        objects = self._holes(to_object_set(redet.detections, scores, obstacle, radius), people)
+        objects = self._holes(
+            to_object_set(redet.detections, scores, obstacle, radius), people, redet.detections
+        )
         if cfg.keep_away_memory:
             self._remember_zones(redet.detections, objects, np.asarray(frame.pose, float), frame)
         ground = np.array(

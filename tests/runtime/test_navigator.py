@@ -562,6 +562,27 @@ def test_centre_holes_moves_plain_obstacles_onto_their_centres_and_leaves_the_re
     assert contacts[1] - contacts[0] == pytest.approx(2 * h, abs=1e-4)
     with pytest.raises(ValueError, match="centre_holes"):
         dataclasses.replace(base.cfg, centre_holes=-0.1)
+    with pytest.raises(ValueError, match="centre_holes_scope"):
+        dataclasses.replace(base.cfg, centre_holes_scope="some")
+    # scope "pair": only the classes an answer named as the instructed pair move
+    pair = RecastMPCNavigator(
+        base.scheduler,
+        base.segmenter,
+        base.detector,
+        dataclasses.replace(base.cfg, centre_holes=0.5, centre_holes_scope="pair"),
+    )
+    pair.reset(0)
+    pair._remember_standing(
+        dets, torch.zeros(5), torch.tensor([0.0, 0.0, 0.0, 0.0, 1.0]), torch.tensor([False] * 4 + [True])
+    )
+    none_named = pair._holes(objects, people, dets)
+    assert torch.allclose(none_named.ground_xy, paper.ground_xy)
+    pair._pair_labels = {"rock"}
+    rocks = pair._holes(objects, people, dets)
+    assert rocks.ground_xy[0, 0].tolist() == pytest.approx(holes.ground_xy[0, 0].tolist(), abs=1e-5)
+    assert rocks.ground_xy[0, 1].tolist() == pytest.approx([2.0, 0.0])  # the rack is no member
+    pair.reset(0)
+    assert pair._pair_labels == set()
 
 
 @pytest.mark.parametrize("tracker", ["pursuit", "trajectory"])
