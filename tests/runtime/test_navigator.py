@@ -519,6 +519,7 @@ def test_centre_holes_moves_plain_obstacles_onto_their_centres_and_leaves_the_re
     from recast_policy.perception import Detection
 
     base = navigator()
+    assert base.cfg.centre_holes == 0.5  # the default since session 32
     nav = RecastMPCNavigator(
         base.scheduler, base.segmenter, base.detector, dataclasses.replace(base.cfg, centre_holes=0.5)
     )
@@ -548,7 +549,14 @@ def test_centre_holes_moves_plain_obstacles_onto_their_centres_and_leaves_the_re
         assert holes.ground_xy[0, k].tolist() == pytest.approx(list(dets[k].ground_xy), abs=1e-5)
     assert float(holes.radius[0, 2]) == pytest.approx(nav.cfg.person_radius)
     assert float(holes.radius[0, 4]) == pytest.approx(1.0)
-    paper = base._holes(objects, people)
+    off = RecastMPCNavigator(
+        base.scheduler, base.segmenter, base.detector, dataclasses.replace(base.cfg, centre_holes=0.0)
+    )
+    off.reset(0)
+    off._remember_standing(
+        dets, torch.zeros(5), torch.tensor([0.0, 0.0, 0.0, 0.0, 1.0]), torch.tensor([False] * 4 + [True])
+    )
+    paper = off._holes(objects, people)
     assert paper.ground_xy[0, 0].tolist() == pytest.approx([3.0, 0.0])
     assert float(paper.radius[0, 0]) == 0.0
     # the rock, its centre at world x = c = 3 + hw, seen from x = 0 facing +x and from x = 2c
