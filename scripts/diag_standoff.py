@@ -30,6 +30,7 @@ import argparse
 import json
 import multiprocessing as mp
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -182,23 +183,23 @@ def selected_episodes(ap: argparse.ArgumentParser, args: argparse.Namespace) -> 
     return specs
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_episode_arguments(ap)
-    args = ap.parse_args(argv)
-    specs = selected_episodes(ap, args)
-    out = Path(args.out)
+def run_resumable(
+    specs: list[EpisodeSpec], job: Callable[[EpisodeSpec], dict], out: Path, workers: int, desc: str
+) -> list[dict]:
+    """Run `job` on every spec that OUT/episodes.jsonl does not hold yet (`workers` processes)
+    and return the records of `specs` it then holds. Each finished episode is appended at once,
+    so an interrupted run loses only the episodes it was running; a rerun goes on from there.
+    Shared by the diagnostics that write one record per episode."""
     out.mkdir(parents=True, exist_ok=True)
     rec_file = out / "episodes.jsonl"
     done = set()
     if rec_file.exists():
         done = {(d["family"], d["index"]) for d in map(json.loads, rec_file.read_text().splitlines())}
     todo = [s for s in specs if (s.family, s.index) not in done]
-    pool = mp.get_context("fork").Pool(args.workers) if args.workers > 1 and len(todo) > 1 else None
+    pool = mp.get_context("fork").Pool(workers) if workers > 1 and len(todo) > 1 else None
     try:
-        jobs = pool.imap_unordered(standoff_of, todo) if pool is not None else map(standoff_of, todo)
-        for rec in tqdm(jobs, total=len(todo), desc="standoff"):
-            # Each finished episode is kept at once: an interrupted run loses only what runs.
+        jobs = pool.imap_unordered(job, todo) if pool is not None else map(job, todo)
+        for rec in tqdm(jobs, total=len(todo), desc=desc):
             with rec_file.open("a") as f:
                 f.write(json.dumps(rec) + "\n")
     finally:
@@ -207,7 +208,16 @@ def main(argv: list[str] | None = None) -> dict:
             pool.join()
     keys = {(s.family, s.index) for s in specs}
     recs = [json.loads(line) for line in rec_file.read_text().splitlines()]
-    recs = [r for r in recs if (r["family"], r["index"]) in keys]
+    return [r for r in recs if (r["family"], r["index"]) in keys]
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_episode_arguments(ap)
+    args = ap.parse_args(argv)
+    specs = selected_episodes(ap, args)
+    out = Path(args.out)
+    recs = run_resumable(specs, standoff_of, out, args.workers, "standoff")
     summary = summarize(recs)
     summary.update(suite=args.suite, seed_offset=args.seed_offset)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -33,20 +33,19 @@ counts by cause).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
-import multiprocessing as mp
 import sys
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev
-from diag_standoff import add_episode_arguments, selected_episodes
+from diag_standoff import add_episode_arguments, run_resumable, selected_episodes
 
 from envs.layout import SceneLayout
 from envs.metrics import MetricParams
@@ -241,8 +240,8 @@ def summarize(recs: list[dict]) -> dict:
     }
 
 
-def _job(args: tuple[EpisodeSpec, tuple[str, ...]]) -> dict:
-    return yield_of(*args)
+def _job(spec: EpisodeSpec, overrides: tuple[str, ...] = ()) -> dict:
+    return yield_of(spec, overrides)
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -255,27 +254,9 @@ def main(argv: list[str] | None = None) -> dict:
     specs = [s for s in selected_episodes(ap, args) if s.instruction == "yield"]
     if not specs:
         ap.error("no yield episode among the selected ones")
+    job = functools.partial(_job, overrides=overrides)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    rec_file = out / "episodes.jsonl"
-    done = set()
-    if rec_file.exists():
-        done = {(d["family"], d["index"]) for d in map(json.loads, rec_file.read_text().splitlines())}
-    todo = [(s, overrides) for s in specs if (s.family, s.index) not in done]
-    pool = mp.get_context("fork").Pool(args.workers) if args.workers > 1 and len(todo) > 1 else None
-    try:
-        jobs = pool.imap_unordered(_job, todo) if pool is not None else map(_job, todo)
-        for rec in tqdm(jobs, total=len(todo), desc="yield"):
-            # Each finished episode is kept at once: an interrupted run loses only what runs.
-            with rec_file.open("a") as f:
-                f.write(json.dumps(rec) + "\n")
-    finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
-    keys = {(s.family, s.index) for s in specs}
-    recs = [json.loads(line) for line in rec_file.read_text().splitlines()]
-    recs = [r for r in recs if (r["family"], r["index"]) in keys]
+    recs = run_resumable(specs, job, out, args.workers, "yield")
     summary = summarize(recs)
     summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(overrides))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
