@@ -872,9 +872,9 @@ class RecastMPCNavigator:
         self._survey: float | None = None
         """Radians turned by the survey so far (None: not started; inf: done or skipped)."""
         self._pair_wanted = False
+        """An answer said the instruction names a pass-between pair (`JudgeAnswer.pair_classes`)."""
         self._pair_labels: set[str] = set()
         """Classes judge answers named as the instructed pass-between pair (`centre_holes_scope`)."""
-        """An answer said the instruction names a pass-between pair (`JudgeAnswer.pair_classes`)."""
         self._survey_yaw = 0.0
         self._yield_radius = 0.0
         """The largest radius a judge answer gave a person (a yield instruction), 0 if none."""
