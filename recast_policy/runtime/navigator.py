@@ -599,7 +599,9 @@ class NavigatorConfig:
     CR 66.9 against 67.6, clean SR 28.9 against 27.8; pass-between SR 89 of 100 against 79.
     Per offset, compliance >= 90 at 8 of the 10 offsets against 6 (offset 2 falls to 89.1
     from 92.2, offset 8 rises to 89.1 from 85.9). Adopted (session 32) on the ten offsets
-    together; no offset was held out of this choice."""
+    together; no offset was held out of this choice. Offset 10, run after it (`docs/results/
+    dynanav85_epyc_offset10/`): SR / CR / compliance 83.5 / 75.3 / 89.1 against 81.2 / 70.6 /
+    90.6 with the paper's holes."""
     centre_holes_scope: str = "all"
     """Which obstacles `centre_holes` moves: "all" plain obstacles, or "pair": only those of
     the classes a judge answer named as the instructed pass-between pair (`JudgeAnswer.
