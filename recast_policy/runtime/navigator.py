@@ -595,7 +595,7 @@ class NavigatorConfig:
     offsets 0-9 (session 32, `scripts/eval.py --method=mpc --set centre_holes=0.5` at da6103d,
     against the paper's holes, `docs/results/dynanav85_epyc*/mpc_session30.*`): SR 78.9
     against 75.6 (56 won, 28 lost: McNemar p = 0.003), compliance 91.6 against 92.2 (20 won,
-    24 lost: p = 0.65; keep-away 144 of 150 against 149, four of the five by at most 0.04 m),
+    24 lost: p = 0.65; keep-away 144 of 150 against 149, each new one by <= 0.04 m),
     CR 66.9 against 67.6, clean SR 28.9 against 27.8; pass-between SR 89 of 100 against 79.
     Per offset, compliance >= 90 at 8 of the 10 offsets against 6 (offset 2 falls to 89.1
     from 92.2, offset 8 rises to 89.1 from 85.9). Adopted (session 32) on the ten offsets
