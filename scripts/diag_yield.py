@@ -45,6 +45,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev
+from diag_collisions import describe
 from diag_standoff import add_episode_arguments, run_resumable, selected_episodes
 
 from envs.layout import SceneLayout
@@ -193,17 +194,14 @@ def yield_of(
                 entry.pop(p, None)
                 continue
             if p not in entry:
-                rel = crowd.pos[p] - robot
-                c, s = math.cos(st.yaw), math.sin(st.yaw)
-                body = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
-                cam_bearing = math.degrees(math.atan2(body[1], body[0] - cam.mount_x))
+                seen = describe(crowd.pos[p] - robot, crowd.vel[p], st.yaw, cam.mount_x, cam.hfov_deg)
                 gap = float(np.linalg.norm(tracks - crowd.pos[p], axis=1).min()) if len(tracks) else math.inf
                 entry[p] = {
                     "t": round(t, 1),
                     "distance": round(float(dist[k]), 2),
                     "bearing_deg": round(math.degrees(float(bearing[k])), 1),
-                    "camera_bearing_deg": round(cam_bearing, 1),
-                    "in_view": bool(abs(cam_bearing) <= cam.hfov_deg / 2.0),
+                    "camera_bearing_deg": seen["bearing_deg"],
+                    "in_view": seen["in_view"],
                     "robot_speed": round(float(st.v), 2),
                     "brake_steps": brake_steps(float(st.v), float(bearing[k]), params, limits),
                     "tracked": bool(gap <= TRACK_GATE),
