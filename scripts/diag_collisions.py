@@ -141,15 +141,31 @@ def collisions_of(
 
 
 def summarize(recs: list[dict], episodes: int) -> dict:
-    """Shares of the collisions by what the robot knew 1 s before."""
+    """Shares of the collisions by what the robot knew 1 s before, and the episodes that hold
+    a collision with a person neither in view nor tracked 1 s before: a planner that kept clear
+    of every person it saw or tracked would still collide in those, so their share of the
+    episodes is a floor on its CR (unless it kept out of those encounters altogether). Records
+    without `family`/`index` count as one episode each."""
     one = [r["before_1s"] for r in recs if "before_1s" in r]
     n = len(one)
 
     def share(xs: list[bool]) -> float | None:
         return round(100.0 * sum(xs) / len(xs), 1) if xs else None
 
+    def episode(k: int, r: dict) -> tuple:
+        return (r["family"], r["index"]) if "family" in r and "index" in r else ("record", k)
+
+    hit = {episode(k, r) for k, r in enumerate(recs)}
+    unseen = {
+        episode(k, r)
+        for k, r in enumerate(recs)
+        if "before_1s" in r and not (r["before_1s"]["in_view"] or r["before_1s"]["tracked"])
+    }
     return {
         "episodes": episodes,
+        "episodes_with_collision": len(hit),
+        "episodes_unseen_untracked_1s": len(unseen),
+        "cr_floor_unseen_pct": round(100.0 * len(unseen) / episodes, 1) if episodes else None,
         "collisions": len(recs),
         "described_1s_before": n,
         "in_view_1s_before_pct": share([d["in_view"] for d in one]),

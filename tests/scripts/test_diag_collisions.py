@@ -48,6 +48,12 @@ def test_the_summary_shares_count_what_the_robot_knew():
     ]
     s = mod.summarize(recs, episodes=3)
     assert s["collisions"] == 2 and s["episodes"] == 3
+    assert s["episodes_with_collision"] == 2 and s["episodes_unseen_untracked_1s"] == 1
+    assert s["cr_floor_unseen_pct"] == pytest.approx(33.3)
+    # Two collisions of one episode, one of them unseen: one episode each way.
+    same = [{**r, "family": "office", "index": 4} for r in recs]
+    s = mod.summarize(same, episodes=3)
+    assert s["episodes_with_collision"] == 1 and s["episodes_unseen_untracked_1s"] == 1
     assert s["in_view_1s_before_pct"] == 50.0 and s["tracked_1s_before_pct"] == 50.0
     assert s["robot_below_0.1_m_s_pct"] == 50.0 and s["person_ignores_robot_pct"] == 50.0
     assert s["tracked_0.5s_before_pct"] == 0.0 and s["in_view_2s_before_pct"] is None
