@@ -89,6 +89,9 @@ class PlanStatus(enum.IntEnum):
     WAIT = 10
     """People close ahead leave no way toward the goal: hold still facing them instead of
     turning to search (`MPCConfig.wait_people_distance`, a named addition)."""
+    LOOK = 11
+    """A turn on the spot to look round (the navigator's survey and look-around) holds still
+    until the judge is asked on a frame at this heading (`NavigatorConfig.turn_pace`)."""
 
     @property
     def moves(self) -> bool:

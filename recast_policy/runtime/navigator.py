@@ -166,6 +166,27 @@ class NavigatorConfig:
     turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
     unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
+    turn_pace: float = 0.0
+    """Radians, 0 (off, the default): the survey and look-around turns (`survey`,
+    `survey_pair`, `seek_named`) go at most this far past the heading of the frame the judge
+    was last asked on, then hold still (`PlanStatus.LOOK`) until it is asked on a frame at the
+    new heading, so the asked frames cover the whole turn with the camera's 90 degrees (1.57
+    rad). A named addition. Unpaced, a query is asked only when the last answer arrives, 1-3 s
+    later at the simulated judge's lag, and at `MPCConfig.rotate_speed` (0.8 rad/s) the turn
+    sweeps 0.8-2.4 rad between asked frames: traced on dynanav85 warehouse 14 of offset 7, the
+    survey asked on headings -0.05 and 2.35 rad, and the box 1.52 rad off the start was never
+    in a judged frame (it stands behind a rack there, so pacing did not find it either). On
+    the 100 pass-between episodes of offsets 0-9 (session 33, `scripts/eval.py
+    --instruction=pass_between --set turn_pace=1.2`, scratch runs), against the defaults'
+    records: SR 89 -> 79, compliant 71 -> 73 (outdoor 1 ran out of time at 5 offsets: the holds
+    lengthen every survey); at 1.5: SR 89 -> 88, compliant 71 -> 74 (12 won, 9 lost), with
+    collision 74 -> 72. Only pass-between episodes can change, so at 1.5 the whole suite's
+    compliance would be >= 90 at offsets 2 and 8 and 89.1 at offset 3: a reshuffle within the
+    noise, not a gain. Off, then, on this benchmark; a judge slower than the simulated one
+    leaves wider blind sectors, and a deployment with one may want it."""
+    turn_pace_wait: float = 3.0
+    """Seconds a paced turn holds for one asked frame at most before it turns on regardless
+    (the simulated judge's lag is at most 3 s)."""
     survey_pair: bool = True
     """The survey turn (as `survey`) only for an instruction that names a pass-between pair,
     from the first answer that says so (`JudgeAnswer.pair_classes`; a named addition). The
@@ -685,6 +706,16 @@ class NavigatorConfig:
                 "memory_near_radius must be >= 0 and memory_clear_score in [0, 1], got "
                 f"{self.memory_near_radius}, {self.memory_clear_score}"
             )
+        if not 0.0 <= self.turn_pace < 2.0 * math.pi or not 0.0 <= self.turn_pace_wait < math.inf:
+            raise ValueError(
+                f"turn_pace must be in [0, 2 pi) rad and turn_pace_wait a finite number of seconds "
+                f">= 0, got {self.turn_pace}, {self.turn_pace_wait}"
+            )
+        if 0.0 < self.turn_pace <= self.mpc.rotate_speed * self.mpc.delta:
+            raise ValueError(
+                f"turn_pace {self.turn_pace} rad is within one decision's rotation "
+                f"({self.mpc.rotate_speed * self.mpc.delta} rad): the turn could never go on"
+            )
         if not 0.0 <= self.seek_stand < self.seek_look:
             raise ValueError(
                 f"seek_stand must be in [0, seek_look), got {self.seek_stand} (seek_look {self.seek_look})"
@@ -859,6 +890,10 @@ class RecastMPCNavigator:
         """Radians of the look-around turn so far (None: not started; inf: done)."""
         self._seek_yaw = 0.0
         self._seek_dir = 1
+        self._paced_for = -1
+        self._paced_wait = 0.0
+        """The step of the asked frame a paced turn last held for, and the seconds it held
+        (`turn_pace_wait`)."""
         self._surface_scores: dict[str, list[float]] = {}
         """label -> every surface score the episode's answers gave it (`pool_surfaces`)."""
         self._surface_memory: dict[str, tuple[str, float]] = {}
@@ -1286,6 +1321,25 @@ class RecastMPCNavigator:
         self._survey_yaw = yaw
         return plan
 
+    def _pace_hold(self, yaw: float, direction: int) -> bool:
+        """Whether a turn on the spot in `direction` at heading `yaw` holds this Delta
+        (`NavigatorConfig.turn_pace`): one more Delta of rotation would take the camera more
+        than `turn_pace` past the heading of the frame the judge was last asked on, and it has
+        not held `turn_pace_wait` seconds for it yet. Nothing in flight: no hold."""
+        cfg = self.cfg
+        asked = getattr(self.scheduler, "asked", None)
+        if cfg.turn_pace <= 0.0 or asked is None:
+            return False
+        if int(asked.step) != self._paced_for:  # a newly asked frame: a new wait
+            self._paced_for, self._paced_wait = int(asked.step), 0.0
+        # Radians turned past the asked heading (negative: not yet at it, so no hold).
+        ahead = direction * math.remainder(yaw - float(asked.pose[2]), 2.0 * math.pi)
+        step = cfg.mpc.rotate_speed * cfg.mpc.delta
+        if ahead + step <= cfg.turn_pace + 1e-9 or self._paced_wait >= cfg.turn_pace_wait - 1e-9:
+            return False
+        self._paced_wait += cfg.mpc.delta
+        return True
+
     def _turn_step(
         self,
         turned: float | None,
@@ -1298,11 +1352,15 @@ class RecastMPCNavigator:
         what: str,
     ) -> tuple[float, Plan | None]:
         """One Delta of a turn on the spot of `total` radians (the survey, the look-around):
-        the radians turned so far (None: starting now) and the ROTATE plan, or (inf, None) once
-        the turn is done or its footprint sweep is unsafe."""
+        the radians turned so far (None: starting now) and the ROTATE plan (a LOOK hold while
+        `turn_pace` waits for the judge), or (inf, None) once the turn is done or its footprint
+        sweep is unsafe."""
         turned = 0.0 if turned is None else turned + abs(math.remainder(yaw - prev_yaw, 2.0 * math.pi))
         # Stop half a Delta of rotation early: the last command finishes the turn.
         if turned < total - 0.5 * self.cfg.mpc.rotate_speed * self.cfg.mpc.delta:
+            if self._pace_hold(yaw, direction):
+                hold = f"{message}: holding for the judge's view"
+                return turned, Plan.stopped(PlanStatus.LOOK, self.cfg.mpc.horizon, hold)
             plan = self.planner.turn(grid, direction, message)
             if plan is not None:
                 return turned, plan

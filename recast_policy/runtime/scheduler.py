@@ -356,6 +356,13 @@ class JudgeScheduler:
     def pivot(self) -> Pivot | None:
         return self._s.pivot
 
+    @property
+    def asked(self) -> Frame | None:
+        """The frame of the query in flight (the newest frame the judge was asked on), or None
+        while none is in flight."""
+        q = self._s.in_flight
+        return None if q is None else q.request.frame
+
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: no pivot, nothing in flight, counters at 0 (`seed`: the
         simulated clock's new episode seed)."""

@@ -282,6 +282,78 @@ def test_a_pair_seen_one_member_at_a_time_is_looked_for_and_passed_between():
     assert not nav0._gate_done and info0["episode_metrics"]["compliant"] is False
 
 
+def test_a_paced_turn_holds_until_the_judge_is_asked_at_the_new_heading():
+    """`turn_pace`: a turn on the spot goes at most `turn_pace` past the heading of the frame in
+    flight with the judge, then holds (LOOK) until a frame at the new heading is asked, or for
+    `turn_pace_wait` seconds per asked frame; a heading not yet reached, no frame in flight or
+    pacing off never holds."""
+    from types import SimpleNamespace
+
+    nav = navigator(config=NavigatorConfig(turn_pace=1.2))  # a decision turns 0.8 rad/s x 0.5 s = 0.4 rad
+    nav.reset(0)
+    sched = nav.scheduler
+    ask = lambda step, yaw: SimpleNamespace(asked=SimpleNamespace(step=step, pose=(0.0, 0.0, yaw)))  # noqa: E731
+    nav.scheduler = ask(5, 0.0)
+    assert not nav._pace_hold(0.0, 1) and not nav._pace_hold(0.8, 1)  # 0.8 + 0.4 <= 1.2
+    holds = [nav._pace_hold(0.9, 1) for _ in range(8)]
+    assert holds == [True] * 6 + [False] * 2  # 3 s of holding for this frame, then on
+    nav.scheduler = ask(10, 0.9)  # asked at the new heading: turn on
+    assert not nav._pace_hold(0.9, 1) and nav._pace_hold(2.2, 1)
+    nav.scheduler = ask(15, 0.0)
+    assert nav._pace_hold(-0.9, -1) and not nav._pace_hold(0.9, -1)  # turning right: 0.9 is behind
+    assert nav._pace_hold(math.pi + 0.1, 1) is False  # more than pi past it reads as behind it
+    nav.scheduler = SimpleNamespace(asked=None)
+    assert not nav._pace_hold(2.0, 1)
+    off = navigator()  # the default: off
+    off.reset(0)
+    off.scheduler = ask(5, 0.0)
+    assert not off._pace_hold(3.0, 1)
+    nav.scheduler = sched
+    bads = ({"turn_pace": -0.1}, {"turn_pace": 7.0}, {"turn_pace": math.nan}, {"turn_pace_wait": math.inf})
+    for bad in bads:
+        with pytest.raises(ValueError, match="turn_pace"):
+            NavigatorConfig(**bad)
+    with pytest.raises(ValueError, match="within one decision"):
+        NavigatorConfig(turn_pace=0.3)
+
+
+def test_a_slow_judge_paces_the_survey_turn_so_every_heading_is_judged():
+    """With the judge 3 s late, the survey turn of `test_a_pair_out_of_view_from_the_start_...`
+    holds (LOOK) between asked frames: consecutive asked headings of the turn stay within
+    `turn_pace` plus one decision's rotation of each other (without pacing they are 2.4 rad
+    apart, more than the camera's 90 degrees), and the robot still passes between the pair."""
+    plants = (
+        Body("plant", 0.5, 3.0, 0.0, "cylinder", (0.25, 1.0), name="plant_1"),
+        Body("plant", 0.5, 4.9, 0.0, "cylinder", (0.25, 1.0), name="plant_2"),
+    )
+    ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
+    layout = open_floor(bodies=plants, instruction=ins, goal=(7.0, 0.0))
+    gaps = {}
+    for pace in (1.2, 0.0):
+        nav = navigator(latency=(6, 6), config=NavigatorConfig(turn_pace=pace))
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": layout})
+        asked, statuses = [], []
+        for _ in range(600):
+            o, i = only_whitelisted(obs, info)
+            a = nav.act(frame_from_env(o, i))
+            statuses.append(nav.plan.status if nav.plan is not None else None)
+            f = nav.scheduler.asked
+            surveying = nav._survey not in (None, math.inf)
+            if f is not None and surveying and (not asked or asked[-1][0] != f.step):
+                asked.append((f.step, float(f.pose[2])))
+            obs, _, term, _, info = env.step(a)
+            if term or (nav._survey == math.inf and pace == 0.0):
+                break
+        env.close()
+        yaws = np.unwrap([y for _, y in asked])
+        gaps[pace] = float(np.max(np.diff(yaws))) if len(yaws) > 1 else math.inf
+        if pace > 0:
+            assert PlanStatus.LOOK in statuses and nav._gate_done
+            assert info["episode_metrics"]["compliant"] and info["success"]
+    assert gaps[1.2] <= 1.2 + 0.4 + 0.05 < gaps[0.0], gaps
+
+
 def test_a_pair_out_of_view_from_the_start_is_found_by_one_survey_turn():
     """`survey_pair`: the pair stands beside and behind the camera's 90 degrees and only falls
     further out of view on the way to the goal. The judge says the instruction names plants

@@ -74,6 +74,18 @@ def test_hold_until_the_first_answer_then_pivot_and_lag():
     assert states[-1].counters.issued == 4 and states[-1].counters.answered == 3
 
 
+def test_asked_is_the_frame_in_flight():
+    sched = JudgeScheduler.simulated(FakeJudge(latencies=[3]), seed=0)
+    assert sched.asked is None
+    asked = []
+    for d in range(7):
+        sched.tick(_frame(d))
+        asked.append(sched.asked.step // 5)
+    assert asked == [0, 0, 0, 3, 3, 3, 6]  # asked anew the tick each answer arrives
+    sched.reset(1)
+    assert sched.asked is None
+
+
 def test_lag_token_is_clamped_and_the_true_lag_kept():
     s = _run(JudgeScheduler.simulated(FakeJudge([1]), seed=0), range(4))
     assert (s[1].lag, s[1].lag_token) == (1, 2)
