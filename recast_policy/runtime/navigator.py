@@ -179,8 +179,8 @@ class NavigatorConfig:
     the 100 pass-between episodes of offsets 0-9 (session 33, `scripts/eval.py
     --instruction=pass_between --set turn_pace=1.2`, scratch runs), against the defaults'
     records: SR 89 -> 79, compliant 71 -> 73 (outdoor 1 ran out of time at 5 offsets: the holds
-    lengthen every survey); at 1.5: SR 89 -> 88, compliant 71 -> 74 (12 won, 9 lost), with
-    collision 74 -> 72. Only pass-between episodes can change, so at 1.5 the whole suite's
+    lengthen every survey); at 1.5: SR 89 -> 88, compliant 71 -> 74 (12 won, 9 lost),
+    episodes with a collision 74 -> 72. Only pass-between episodes can change, so at 1.5 the whole suite's
     compliance would be >= 90 at offsets 2 and 8 and 89.1 at offset 3: a reshuffle within the
     noise, not a gain. Off, then, on this benchmark; a judge slower than the simulated one
     leaves wider blind sectors, and a deployment with one may want it."""
@@ -1327,7 +1327,7 @@ class RecastMPCNavigator:
         than `turn_pace` past the heading of the frame the judge was last asked on, and it has
         not held `turn_pace_wait` seconds for it yet. Nothing in flight: no hold."""
         cfg = self.cfg
-        asked = getattr(self.scheduler, "asked", None)
+        asked = self.scheduler.asked
         if cfg.turn_pace <= 0.0 or asked is None:
             return False
         if int(asked.step) != self._paced_for:  # a newly asked frame: a new wait
