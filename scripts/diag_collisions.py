@@ -19,7 +19,10 @@ before 44 were within the camera's 90 degrees, 69 held by a track and 91 neither
 85 episodes hold a collision with someone neither seen nor tracked 1 s before: a planner that
 avoided every person it tracked would still leave CR near 49 % on this suite, unless it kept
 out of those encounters altogether (people who ignore the robot, walking at it from the side
-or behind).
+or behind). At session 32's defaults (session 33, `docs/results/dynanav85_epyc*/diag_collisions.*`;
+`summary.json`'s `cr_floor_unseen_pct`): offset 0, 42 of 85 episodes (49.4 %); offset 8, 29 of
+85 (34.1 %). It is an estimate on the same trajectories: a planner that avoided more would
+drive others.
 
 Writes DIR/collisions.jsonl (one line per collision, appended as episodes finish; a rerun
 skips the episodes DIR/episodes.jsonl lists), DIR/summary.json (the shares) and
