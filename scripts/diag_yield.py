@@ -238,10 +238,6 @@ def summarize(recs: list[dict]) -> dict:
     }
 
 
-def _job(spec: EpisodeSpec, overrides: tuple[str, ...] = ()) -> dict:
-    return yield_of(spec, overrides)
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_episode_arguments(ap)
@@ -252,7 +248,7 @@ def main(argv: list[str] | None = None) -> dict:
     specs = [s for s in selected_episodes(ap, args) if s.instruction == "yield"]
     if not specs:
         ap.error("no yield episode among the selected ones")
-    job = functools.partial(_job, overrides=overrides)
+    job = functools.partial(yield_of, overrides=overrides)
     out = Path(args.out)
     recs = run_resumable(specs, job, out, args.workers, "yield")
     summary = summarize(recs)
