@@ -44,6 +44,7 @@ from recast_policy.planning.grid import (
     with_margin,
     with_memory,
     with_zones,
+    zone_depth,
 )
 from recast_policy.planning.ground_memory import GroundMemory
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner
@@ -54,6 +55,7 @@ from recast_policy.planning.planner import (
     TrainingFreePlanner,
     goal_in_view,
     rotation_direction,
+    zone_turn_depths,
 )
 from recast_policy.planning.rollout import Rollout, clip_controls, footprint_points, unicycle_rollout
 from recast_policy.planning.route import RouteConfig, RouteGuide, RouteMemory
@@ -98,4 +100,6 @@ __all__ = [
     "with_margin",
     "with_memory",
     "with_zones",
+    "zone_depth",
+    "zone_turn_depths",
 ]

@@ -253,6 +253,18 @@ class MPCConfig:
     `max_search_delta` 13, still about one turn; session 19, `mpc_rotate1.*`): SR / CR /
     compliance on dynanav85 offset 2 54.1 / 70.6 / 89.1 against 57.6 / 68.2 / 81.2, offset 3
     61.2 / 71.8 / 82.8 against 63.5 / 75.3 / 87.5."""
+    zone_turn_depth: float = 0.05
+    """Metres a turn on the spot inside a keep-away zone's edge may take a footprint disc
+    centre into the zone (`grid.zone_depth`) over the next Delta at `rotate_speed`, for a
+    robot no deeper in than that now (a named addition, session 34): less than the
+    navigator's `keep_away_surface_margin` (0.1), the room between the zone's edge and the
+    instruction's distance. A turn that would go deeper goes the other way; when both would,
+    the shallower way. A robot already deeper (a zone that appeared round it) turns as before
+    (inf: always), toward its route: restricted there too, it dithered between the two ways
+    until the search gave up (office 11 of dynanav85's offset 3). Before it a turn went either
+    way: the end discs swing up to 0.2 m, and a robot turning at a zone's edge from Delta to
+    Delta ratcheted in (office 16 of offset 8 to 1.50 m of a printer it was told to keep 1.5 m
+    from)."""
     rotate_side_radius: float = 2.0
     """Radius (m) of the half-discs left and right of the robot whose mean cost decides the
     rotation side when the goal bearing alone does not."""
@@ -390,6 +402,7 @@ class MPCConfig:
             (self.depth_min_height < self.depth_max_height, "depth_min_height < depth_max_height"),
             (self.depth_stride >= 1, "depth_stride must be >= 1"),
             (0 < self.rotate_speed <= self.w_max, "rotate_speed must be in (0, w_max]"),
+            (self.zone_turn_depth >= 0, "zone_turn_depth must be >= 0"),
             (self.wait_people_distance >= 0, "wait_people_distance must be >= 0"),
             (self.clearance >= 0 and self.w_clearance >= 0, "clearance and w_clearance must be >= 0"),
             (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),

@@ -59,6 +59,7 @@ __all__ = [
     "with_ground_memory",
     "with_memory",
     "with_zones",
+    "zone_depth",
 ]
 
 logger = logging.getLogger(__name__)
@@ -474,6 +475,11 @@ class CostGrid:
             (`with_zones`: no obstacle, map hole or remembered block under them): a rotation
             in place that nothing else refuses may sweep them (`TrainingFreePlanner`'s
             rotation rule). None: none.
+        zone_discs: body-frame (Z, 2) centres and (Z,) radii of the keep-away zones'
+            discs as remembered, before `with_zones` shrinks them round the robot's own
+            footprint: how deep a disc centre stands inside a zone (`zone_depth`), which the
+            rotation rule reads so that a turn on the spot never takes the footprint deeper
+            into one. None: no zones.
     """
 
     score: torch.Tensor
@@ -486,6 +492,7 @@ class CostGrid:
     margin: torch.Tensor | None = None
     escapable: torch.Tensor | None = None
     zone_only: torch.Tensor | None = None
+    zone_discs: tuple[torch.Tensor, torch.Tensor] | None = None
 
     @property
     def known(self) -> torch.Tensor:
@@ -770,6 +777,14 @@ def with_zones(
     check_finite(r, "zone radii")
     if c.shape[0] == 0:
         return grid
+    discs = (
+        (c, r)
+        if grid.zone_discs is None
+        else (
+            torch.cat([grid.zone_discs[0], c]),
+            torch.cat([grid.zone_discs[1], r]),
+        )
+    )
     fp = (
         torch.zeros(1, 2)
         if footprint is None
@@ -796,4 +811,17 @@ def with_zones(
         blocked=(grid.blocked[0] | inside)[None],
         escapable=None if grid.escapable is None else grid.escapable & ~inside[None],
         zone_only=(only if grid.zone_only is None else grid.zone_only[0] | only)[None],
+        zone_discs=discs,
     )
+
+
+def zone_depth(grid: CostGrid, points: torch.Tensor) -> torch.Tensor:
+    """(...,) metres by which body-frame `points` (..., 2) lie inside the deepest keep-away
+    zone disc of `grid.zone_discs` (radius minus distance to its centre; <= 0 outside every
+    zone, -inf without zones)."""
+    pts = torch.as_tensor(points, dtype=torch.float32)
+    if grid.zone_discs is None or grid.zone_discs[0].shape[0] == 0:
+        return torch.full(pts.shape[:-1], -math.inf)
+    c, r = grid.zone_discs
+    d = torch.linalg.norm(pts[..., None, :] - c, dim=-1)  # (..., Z)
+    return (r - d).amax(-1)

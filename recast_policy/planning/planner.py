@@ -33,7 +33,9 @@ the goal side with the lower cost"): each direction s (left, right) gets
 J_s = (angle to turn toward the goal in direction s) / pi + `rotate_side_weight` * (mean cell
 cost of the half-disc of radius `rotate_side_radius` on that side); the lower J wins (left on
 a tie). The goal bearing decides unless the goal is nearly behind, where the cheaper side
-does. A rotation whose footprint sweep touches a blocked cell is refused (STOP_INFEASIBLE).
+does. A rotation whose footprint sweep touches a blocked cell is refused (STOP_INFEASIBLE),
+unless only keep-away zones' cells lie there (the robot stands in a zone's edge): then it
+turns, a way that keeps the footprint within `MPCConfig.zone_turn_depth` of the zone's edge.
 """
 
 from __future__ import annotations
@@ -51,11 +53,19 @@ import torch
 from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.acmap.config import ACMapConfig, BEVConfig, SelectionConfig
 from recast_policy.planning.config import MPCConfig
-from recast_policy.planning.grid import CostGrid
+from recast_policy.planning.grid import CostGrid, zone_depth
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner, as_goal
 from recast_policy.selection import StopReason, current_term, densify
 
-__all__ = ["Plan", "PlanStatus", "RouteTarget", "TrainingFreePlanner", "goal_in_view", "rotation_direction"]
+__all__ = [
+    "Plan",
+    "PlanStatus",
+    "RouteTarget",
+    "TrainingFreePlanner",
+    "goal_in_view",
+    "rotation_direction",
+    "zone_turn_depths",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -225,6 +235,28 @@ def _sweep_blocked_beyond_zones(grid: CostGrid, sweep: torch.Tensor) -> bool:
     return bool(blocked[sweep].any())
 
 
+def zone_turn_depths(
+    grid: CostGrid, offsets: tuple[float, ...], angle: float, step: float = 0.05
+) -> tuple[float, float, float]:
+    """(now, left, right): metres by which the deepest footprint disc centre (body-axis
+    `offsets`) stands inside a keep-away zone of `grid.zone_discs` now, and at its deepest
+    over a turn on the spot of `angle` rad to the left (+) and to the right (-), sampled every
+    `step` rad (<= 0: outside every zone; -inf without zones)."""
+    if angle < 0 or step <= 0:
+        raise ValueError(f"angle must be >= 0 and step > 0, got {angle} and {step}")
+    o = torch.tensor(offsets, dtype=torch.float32)
+    now = float(zone_depth(grid, torch.stack([o, torch.zeros_like(o)], -1)).max())
+    phi = torch.arange(1, max(1, math.ceil(angle / step)) + 1, dtype=torch.float32) * (
+        angle / max(1, math.ceil(angle / step))
+    )
+    out = []
+    for s in (1.0, -1.0):
+        a = s * phi[:, None]
+        pts = torch.stack([o * torch.cos(a), o * torch.sin(a)], -1)  # (S, F, 2)
+        out.append(float(zone_depth(grid, pts).max()))
+    return now, out[0], out[1]
+
+
 @functools.lru_cache(maxsize=8)
 def _near_masks(bev: BEVConfig, side_radius: float, sweep_radius: float) -> tuple[torch.Tensor, ...]:
     cells = bev_cell_centres(bev)
@@ -319,16 +351,25 @@ class TrainingFreePlanner:
             grid.bev, c.rotate_side_radius, max(abs(o) for o in c.footprint_offsets)
         )
         self.mpc.reset_warm_start()
+        allowed = {1: True, -1: True}
         if bool(grid.blocked[0][sweep].any()):
             if not _sweep_blocked_beyond_zones(grid, sweep):
                 # Only a keep-away zone's cells lie in the sweep (the robot stands in its edge):
-                # turn. The centre stays where it is; the end discs swing at most 0.2 m, which
-                # the zone's 0.1 m margin mostly absorbs, and the turn goes to the cheaper side
-                # (away from the zone's blocked cells) unless the aim clearly lies the other
-                # way. A stop here never ended (office 16 of offset 2 stood 42 s to the
+                # turn. A stop here never ended (office 16 of offset 2 stood 42 s to the
                 # timeout), and a back-off only brought the robot back to the same edge
-                # (outdoor 3 of offset 1: 27 s of backing off and creeping forward).
+                # (outdoor 3 of offset 1: 27 s of backing off and creeping forward). But a robot
+                # no deeper in than `MPCConfig.zone_turn_depth` turns a way that keeps every
+                # footprint disc centre within that depth, else the shallower way: turning
+                # either way let the end discs ratchet in, Delta by Delta.
                 message = f"{message} (turning within a keep-away zone's edge)"
+                if math.isfinite(c.zone_turn_depth):
+                    now, d_left, d_right = zone_turn_depths(
+                        grid, tuple(c.footprint_offsets), c.rotate_speed * c.delta
+                    )
+                    if now <= c.zone_turn_depth:
+                        allowed = {1: d_left <= c.zone_turn_depth, -1: d_right <= c.zone_turn_depth}
+                        if not any(allowed.values()):
+                            allowed = {1: d_left <= d_right, -1: d_right < d_left}
             else:
                 return self._back_off(grid) or Plan.stopped(
                     PlanStatus.STOP_INFEASIBLE, h, "rotation blocked: unsafe cells within the footprint sweep"
@@ -343,6 +384,8 @@ class TrainingFreePlanner:
             s = self._rot_dir  # keep searching the same way (no left-right dithering)
         if self._rot_lock:
             s = self._rot_lock  # the other way stalled against something the grid does not hold
+        if not allowed[s] and not self._rot_lock:
+            s = -s  # the other way keeps out of the keep-away zone, or less deep (checked above)
         self._rot_dir = s
         # A search lasts until the next GO; turning back toward the goal is part of it.
         self._search = self._search + 1 if (searching or self._search > 0) else 0

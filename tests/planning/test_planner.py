@@ -3,6 +3,8 @@ import math
 
 import pytest
 import torch
+from hypothesis import given
+from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, min_clearance, simulate
 
 from recast_policy.planning import (
@@ -14,6 +16,8 @@ from recast_policy.planning import (
     goal_in_view,
     rotation_direction,
     with_zones,
+    zone_depth,
+    zone_turn_depths,
 )
 from recast_policy.selection import StopReason
 
@@ -97,16 +101,23 @@ def test_blocked_rotation_stops():
     assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
 
 
+OFFSETS = torch.tensor([[o, 0.0] for o in CFG.footprint_offsets])
+
+
+def _walled(grid):
+    """`grid` with a wall behind the robot: beyond the back-off's reach, outside the sweep."""
+    wall = grid.blocked.clone()
+    wall[0][CELLS[..., 0] < -0.45] = True
+    return dataclasses.replace(grid, blocked=wall)
+
+
 def test_a_robot_in_a_keep_away_zones_edge_turns_where_an_obstacle_would_stop_it():
     """Only a keep-away zone's cells in the rotation sweep (the robot stands in the zone's
     edge): the robot turns toward the route, where the same cells blocked by an obstacle stop
     it, a wall behind refusing the back-off (office 16 of offset 2 stood 42 s so)."""
-    grid = current_grid(free)
-    wall = grid.blocked.clone()
-    wall[0][CELLS[..., 0] < -0.45] = True  # behind the back-off's reach, outside the sweep
-    grid = dataclasses.replace(grid, blocked=wall)
-    offsets = torch.tensor([[o, 0.0] for o in CFG.footprint_offsets])
-    zoned = with_zones(grid, torch.tensor([[-0.3, -0.5]]), torch.tensor([0.6]), footprint=offsets)
+    grid = _walled(current_grid(free))
+    # rear left: a left turn swings the rear disc out of the zone
+    zoned = with_zones(grid, torch.tensor([[-0.3, 0.5]]), torch.tensor([0.6]), footprint=OFFSETS)
     assert torch.equal(zoned.zone_only, zoned.blocked & ~grid.blocked)
     sweep = torch.linalg.norm(CELLS, dim=-1) <= 0.2 + 0.5 * math.sqrt(2.0) * BEV.resolution
     assert bool(zoned.zone_only[0][sweep].any())  # the zone reaches into the sweep
@@ -115,6 +126,77 @@ def test_a_robot_in_a_keep_away_zones_edge_turns_where_an_obstacle_would_stop_it
     as_obstacle = dataclasses.replace(zoned, zone_only=None)
     plan = planner().plan(as_obstacle, (-3.0, 1.0))
     assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
+
+
+def test_a_turn_in_a_keep_away_zones_edge_keeps_within_zone_turn_depth():
+    """Rear right, the rear disc 0.04 m in: a left turn toward the route would swing it 0.11 m
+    in, past `zone_turn_depth` (the ratchet that took office 16 of offset 8 to 1.50 m of its
+    1.5 m), so the robot turns right; with the rule off (inf) it turns left, as before. A robot
+    already deeper in than `zone_turn_depth` (0.09 m) turns toward its route: restricted there,
+    it dithered (office 11 of offset 3)."""
+    grid = _walled(current_grid(free))
+    angle = CFG.rotate_speed * CFG.delta
+    zoned = with_zones(grid, torch.tensor([[-0.3, -0.5]]), torch.tensor([0.55]), footprint=OFFSETS)
+    now, left, right = zone_turn_depths(zoned, CFG.footprint_offsets, angle)
+    assert now == pytest.approx(0.55 - math.hypot(0.1, 0.5), abs=1e-5)  # the rear disc, 0.04 m in
+    assert left > CFG.zone_turn_depth >= now > right
+    plan = planner().plan(zoned, (-3.0, 1.0))
+    assert plan.status == PlanStatus.ROTATE and plan.rotate == -1 and "keep-away zone" in plan.message
+    assert planner(zone_turn_depth=math.inf).plan(zoned, (-3.0, 1.0)).rotate == 1
+    deep = with_zones(grid, torch.tensor([[-0.3, -0.5]]), torch.tensor([0.6]), footprint=OFFSETS)
+    assert zone_turn_depths(deep, CFG.footprint_offsets, angle)[0] > CFG.zone_turn_depth
+    assert planner().plan(deep, (-3.0, 1.0)).rotate == 1
+
+
+def test_a_turn_may_take_the_footprint_into_a_zone_by_zone_turn_depth():
+    """A robot just outside a zone's remembered edge may turn toward the route although the
+    rear disc swings 0.04 m in: within `zone_turn_depth`, the room the zone's margin leaves;
+    with no room (0) it turns the other way."""
+    grid = _walled(current_grid(free))
+    zoned = with_zones(grid, torch.tensor([[-0.3, -0.5]]), torch.tensor([0.48]), footprint=OFFSETS)
+    now, left, right = zone_turn_depths(zoned, CFG.footprint_offsets, CFG.rotate_speed * CFG.delta)
+    assert right < now < 0 < left <= CFG.zone_turn_depth
+    plan = planner().plan(zoned, (-3.0, 1.0))
+    assert plan.status == PlanStatus.ROTATE and plan.rotate == 1 and "keep-away zone" in plan.message
+    assert planner(zone_turn_depth=0.0).plan(zoned, (-3.0, 1.0)).rotate == -1
+
+
+def test_a_robot_whose_every_turn_goes_deeper_into_a_zone_turns_the_shallower_way():
+    """Zones at the rear right and the front right: either turn swings one end disc past
+    `zone_turn_depth`, so the robot turns the way that goes less deep (right, although the
+    route lies left); a stop or a back-off here looped (hospital 1 of offset 3)."""
+    centres = torch.tensor([[-0.3, -0.5], [0.3, -0.5]])
+    zoned = with_zones(_walled(current_grid(free)), centres, torch.tensor([0.55, 0.53]), footprint=OFFSETS)
+    now, left, right = zone_turn_depths(zoned, CFG.footprint_offsets, CFG.rotate_speed * CFG.delta)
+    assert now <= CFG.zone_turn_depth < right < left
+    plan = planner().plan(zoned, (-3.0, 1.0))
+    assert plan.status == PlanStatus.ROTATE and plan.rotate == -1
+
+
+@given(
+    st.floats(-2.0, 2.0),
+    st.floats(-2.0, 2.0),
+    st.floats(0.3, 1.5),
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+)
+def test_zone_depth_is_the_remembered_radius_minus_the_distance(x, y, r, px, py):
+    """`zone_depth` reads the zones as remembered, not as `with_zones` shrank them round the
+    robot's own footprint; a second call's zones join the first's."""
+    grid = current_grid(free)
+    assert zone_depth(grid, torch.tensor([px, py])) == -math.inf
+    zoned = with_zones(grid, torch.tensor([[x, y]]), torch.tensor([r]), footprint=OFFSETS)
+    d = float(zone_depth(zoned, torch.tensor([px, py])))
+    assert d == pytest.approx(r - math.hypot(px - x, py - y), abs=1e-5)
+    twice = with_zones(zoned, torch.tensor([[px, py]]), torch.tensor([0.5]), footprint=OFFSETS)
+    assert float(zone_depth(twice, torch.tensor([px, py]))) == pytest.approx(max(d, 0.5), abs=1e-5)
+    with pytest.raises(ValueError, match="angle"):
+        zone_turn_depths(zoned, CFG.footprint_offsets, -0.1)
+
+
+def test_zone_turn_depth_must_not_be_negative():
+    with pytest.raises(ValueError, match="zone_turn_depth"):
+        MPCConfig(zone_turn_depth=-0.01)
 
 
 def test_goal_reached_and_short_final_approach():
