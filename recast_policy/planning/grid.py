@@ -478,8 +478,8 @@ class CostGrid:
         zone_discs: body-frame (Z, 2) centres and (Z,) radii of the keep-away zones'
             discs as remembered, before `with_zones` shrinks them round the robot's own
             footprint: how deep a disc centre stands inside a zone (`zone_depth`), which the
-            rotation rule reads so that a turn on the spot never takes the footprint deeper
-            into one. None: no zones.
+            rotation rule reads to keep a turn on the spot within `MPCConfig.zone_turn_depth`
+            of a zone's edge. None: no zones.
     """
 
     score: torch.Tensor

@@ -246,9 +246,8 @@ def zone_turn_depths(
         raise ValueError(f"angle must be >= 0 and step > 0, got {angle} and {step}")
     o = torch.tensor(offsets, dtype=torch.float32)
     now = float(zone_depth(grid, torch.stack([o, torch.zeros_like(o)], -1)).max())
-    phi = torch.arange(1, max(1, math.ceil(angle / step)) + 1, dtype=torch.float32) * (
-        angle / max(1, math.ceil(angle / step))
-    )
+    n = max(1, math.ceil(angle / step))
+    phi = torch.arange(1, n + 1, dtype=torch.float32) * (angle / n)
     out = []
     for s in (1.0, -1.0):
         a = s * phi[:, None]
