@@ -8,11 +8,19 @@ collision and compliance (instructed episodes only) it prints how many episodes 
 got, the exact McNemar p-value of the difference and the rates with their 95 % Wilson
 intervals, then every episode whose outcome changed. A p-value well above 0.05 says the two
 runs differ by no more than the churn of flipped episodes would give by chance.
+
+It also compares the collision rate on the episodes *both* runs completed, with each run's
+median time and path length there. A run's CR counts every episode, so a method that fails
+often can score a lower CR partly because a robot stuck against a wall meets fewer people
+(session 35, `dwa` on dynanav85 offsets 1, 3, 8 and 9: CR 39.6 % over its 212 failures,
+50.0 % over its 128 successes); on episodes both completed, both crossed the same scene
+from start to goal.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 from pathlib import Path
 
@@ -52,6 +60,7 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
             f"| {name} | {n} | {100 * ka / n:.1f} | {100 * kb / n:.1f} | {pc.a_only} | {pc.b_only} | "
             f"{pc.p_value:.3f} | {_interval(ka, n)} | {_interval(kb, n)} |"
         )
+    lines += _both_completed(a, b, keys)
     lines += ["", "Changed episodes (A -> B):", ""]
     for k in keys:
         diffs = [
@@ -63,6 +72,35 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
             ins = a[k].get("instruction") or "none"
             lines.append(f"- {k[2]} {k[3]} (offset {k[1]}, {ins}): " + "; ".join(diffs))
     return "\n".join(lines) + "\n"
+
+
+def _median(values: list[float]) -> str:
+    return f"{statistics.median(values):.1f}" if values else "-"
+
+
+def _both_completed(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple]) -> list[str]:
+    """Report lines: CR (paired) and median time and path length on the episodes both runs
+    completed."""
+    both = [k for k in keys if a[k].get("success") is True and b[k].get("success") is True]
+    lines = ["", f"On the {len(both)} episodes both runs completed:", ""]
+    if not both:
+        return lines
+    pc = paired_count(
+        [bool(a[k].get("collision")) for k in both], [bool(b[k].get("collision")) for k in both]
+    )
+    ka, kb, n = pc.both + pc.a_only, pc.both + pc.b_only, pc.n
+    lines += [
+        "| run | CR | CR 95 % | median time (s) | median path (m) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, run, k in (("A", a, ka), ("B", b, kb)):
+        times = [float(run[e]["time"]) for e in both if run[e].get("time") is not None]
+        paths = [float(run[e]["path_length"]) for e in both if run[e].get("path_length") is not None]
+        lines.append(
+            f"| {name} | {100 * k / n:.1f} | {_interval(k, n)} | {_median(times)} | {_median(paths)} |"
+        )
+    lines += ["", f"CR: A only {pc.a_only}, B only {pc.b_only}, McNemar p {pc.p_value:.3f}."]
+    return lines
 
 
 def main(argv: list[str] | None = None) -> str:

@@ -43,6 +43,35 @@ def test_the_paired_report_counts_flips_and_names_the_changed_episodes(tmp_path)
     assert "office 0 " not in report.split("Changed episodes")[1]
 
 
+def test_the_collision_rate_is_also_compared_on_the_episodes_both_runs_completed(tmp_path):
+    # Run a fails often and collides only where it succeeds; b succeeds everywhere.
+    a = [(True, True, None), (False, False, None), (False, False, None), (True, False, None)]
+    b = [(True, True, None), (True, True, None), (True, True, None), (True, True, None)]
+    _write(tmp_path / "a", a)
+    _write(tmp_path / "b", b)
+    for path, times in (
+        (tmp_path / "a", (10.0, 60.0, 60.0, 20.0)),
+        (tmp_path / "b", (30.0, 30.0, 30.0, 50.0)),
+    ):
+        lines = (path / "episodes.jsonl").read_text().splitlines()
+        recs = [
+            {**json.loads(line), "time": t, "path_length": 2 * t}
+            for line, t in zip(lines, times, strict=True)
+        ]
+        (path / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs))
+    report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
+    assert "On the 2 episodes both runs completed:" in report  # office 0 and office 3
+    part = report.split("both runs completed:")[1]
+    row_a = next(line for line in part.splitlines() if line.startswith("| A |")).split("|")
+    row_b = next(line for line in part.splitlines() if line.startswith("| B |")).split("|")
+    assert [row_a[2], row_a[4], row_a[5]] == [" 50.0 ", " 15.0 ", " 30.0 "]
+    assert [row_b[2], row_b[4], row_b[5]] == [" 100.0 ", " 40.0 ", " 80.0 "]
+    assert "CR: A only 0, B only 1, McNemar p 1.000." in part
+    _write(tmp_path / "c", [(False, False, None)] * 4)
+    none = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "c")])
+    assert "On the 0 episodes both runs completed:" in none and "median time" not in none
+
+
 def test_bad_inputs_get_errors_that_name_the_problem(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"no episodes\.jsonl"):
         compare_runs.load(str(tmp_path / "missing"))
