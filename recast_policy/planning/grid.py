@@ -520,6 +520,7 @@ def build_cost_grid(
     obstacles_pv: torch.Tensor | None = None,
     preference_pv: torch.Tensor | None = None,
     margin_exclude: torch.Tensor | None = None,
+    unblock: torch.Tensor | None = None,
 ) -> CostGrid:
     """Build the MPC grid of DESIGN.md from the current map and (optionally) the pivot map.
 
@@ -542,6 +543,13 @@ def build_cost_grid(
         margin_exclude: optional (B, nx, ny) bool cells whose blocking earns no margin
             (`MPCConfig.semantic_margin`; the runtime passes the ground round detected
             objects, so the margin rings forbidden terrain, not object holes).
+        unblock: optional (B, nx, ny) gap boost BEV(M^P) in [1, gamma] (1 outside every
+            corridor), current body frame (the runtime carries the pivot's): a current cell is
+            blocked when score_cur * unblock falls below the threshold, so a pair's corridor
+            reopens the passage its M^C halos close (the paper's M^P "restoring narrow
+            passages that M^C would otherwise close"; a named addition: Eq. 5's
+            M_score,cur has no M^P). Cells M^C or M^T zeroes stay blocked; the score is
+            unchanged.
     """
     bev = acmap.bev
     check_shape(score_cur, "score_cur", 3, (bev.nx, bev.ny))
@@ -568,7 +576,14 @@ def build_cost_grid(
     score, source = merge_maps(pv, valid_pv, score_cur, cov_cur)
 
     thr_cur = acmap.selection.tau if cfg.hard_threshold is None else cfg.hard_threshold
-    blocked = (source == int(GridSource.CURRENT)) & (score < thr_cur)
+    blocking = score
+    if unblock is not None:
+        check_shape(unblock, "unblock", 3, (bev.nx, bev.ny))
+        check_finite(unblock, "unblock")
+        if bool((unblock < 1.0).any()):
+            raise ValueError("unblock is a gap boost: every value must be >= 1")
+        blocking = score * unblock.to(torch.float32)
+    blocked = (source == int(GridSource.CURRENT)) & (blocking < thr_cur)
     blocked |= (source == int(GridSource.PIVOT)) & (score < cfg.pivot_hard_threshold)
     margin = None
     if cfg.semantic_margin > 0:

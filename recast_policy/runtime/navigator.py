@@ -33,7 +33,7 @@ from recast_policy.acmap.camera import camera_rotation, pixel_centres, pixel_ray
 from recast_policy.acmap.config import ACMapConfig, BEVConfig
 from recast_policy.acmap.gap import gap_map_bev, object_half_widths
 from recast_policy.acmap.maps import FrameMaps, build_frame_maps
-from recast_policy.acmap.objects import ObjectSet
+from recast_policy.acmap.objects import GapPairs, ObjectSet
 from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
 from recast_policy.grounding.geometry import box_foot_ratio
@@ -63,6 +63,7 @@ from recast_policy.planning import (
     person_cells,
     person_points,
     select_memory,
+    transport_grid,
     with_ground_memory,
     with_margin,
     with_memory,
@@ -564,6 +565,26 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
+    gap_unblock: str = "instructed"
+    """Which judged gaps' M^P may reopen cells the current map blocks, in the MPC grid and the
+    route memory (`build_cost_grid(unblock=)`, a named addition): "off" (M^P shapes the cost
+    only, as before session 35), "instructed" (the instructed pass-between pair the answer
+    names, `JudgeAnswer.through`) or "all" (every passable pair). Between a pair on grass
+    (0.5, so M_in,cur = 0.385 (1 - M^C)) the two objects' M^C halos blocked the whole gap,
+    and the route to the gate found no way (traced: outdoor 1 of dynanav85 offset 2 at grass
+    0.51)."""
+    gate_hold: float = 6.0
+    """Seconds the last route found to the instructed pass-between gate stands in for a failed
+    one (a named addition; 0: a failed route to the gate falls back on the goal at once, as
+    before session 35). The ground between a pair is often a surface that composes near tau:
+    grass at 0.5 is 0.385 in M_in,cur, so under the oracle's score noise one answer in three
+    blocks all the grass in view, and the route memory keeps those cells blocked until the
+    camera sees them again. With no way to the gate the route took the goal's at once and the
+    robot drove off, never to see the gap under a kinder answer (traced: outdoor 1 of
+    dynanav85 offsets 1 and 2, each after one answer scored grass 0.30 and 0.32). Held, the
+    robot keeps heading for the gap (the MPC grid and the veto still read the current map)
+    until a later answer unblocks it; a gate still unreachable after this long gives way to
+    the goal as before."""
     margin_object_clear: float = 1.0
     """Metres round every detected object's ground point (current frame and pivot) where a
     blocked cell earns no `MPCConfig.semantic_margin`: the margin is for forbidden terrain,
@@ -743,6 +764,10 @@ class NavigatorConfig:
             raise ValueError(f"unnamed_ground must be one of {UNNAMED_GROUND}, got {self.unnamed_ground!r}")
         if not (math.isfinite(self.keep_away_shadow) and 0.0 <= self.keep_away_shadow <= 3.0):
             raise ValueError(f"keep_away_shadow must be in [0, 3] m, got {self.keep_away_shadow}")
+        if self.gap_unblock not in ("off", "instructed", "all"):
+            raise ValueError(f"gap_unblock must be 'off', 'instructed' or 'all', got {self.gap_unblock!r}")
+        if not (math.isfinite(self.gate_hold) and self.gate_hold >= 0.0):
+            raise ValueError(f"gate_hold must be a finite number of seconds >= 0, got {self.gate_hold}")
         if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
             raise ValueError(f"route_hold must be a finite number of seconds >= 0, got {self.route_hold}")
         turn = self.yield_blind_turn
@@ -819,6 +844,9 @@ class PivotMaps:
     hidden: torch.Tensor | None = None
     """(nx, ny) bool cells whose map value is a person's body (`planning.grid.person_cells`),
     which leave the pivot's coverage in the MPC grid; None without `soft_people`."""
+    unblock: torch.Tensor | None = None
+    """(1, nx, ny) BEV(M^P) of the pairs whose corridors may reopen blocked cells
+    (`NavigatorConfig.gap_unblock`), pivot body frame; None: no such pair."""
 
 
 @dataclass
@@ -881,6 +909,8 @@ class RecastMPCNavigator:
         self._gate_done = False
         self._last_route: tuple[RouteGuide, float] | None = None
         """(the last route the memory found, its time in s) for `NavigatorConfig.route_hold`."""
+        self._gate_route: tuple[RouteGuide, float] | None = None
+        """(the last route found to the gate now set, its time in s) for `NavigatorConfig.gate_hold`."""
         self._gate_prev: np.ndarray | None = None
         self._named: list[tuple[np.ndarray, int]] = []
         """(world ground point, times seen) of instructed pass-between members (`seek_named`)."""
@@ -1207,6 +1237,9 @@ class RecastMPCNavigator:
         if hidden is not None:  # `soft_people`: the ground a person hides is the pivot's or unknown
             coverage = coverage & ~hidden
         coverage_pv = pv.maps.coverage if pv.hidden is None else pv.maps.coverage & ~pv.hidden
+        unblock = None
+        if pv.unblock is not None:  # carried as (boost - 1): off the pivot's grid reads 1
+            unblock = transport_grid((pv.unblock - 1.0)[:, None], pose_pv_cur, cfg.acmap.bev)[:, 0] + 1.0
         grid = build_cost_grid(
             cur.score,
             coverage,
@@ -1219,6 +1252,7 @@ class RecastMPCNavigator:
             obstacles_pv=pv.obstacles,
             preference_pv=pv.preference if cfg.carry_preferences else None,
             margin_exclude=self._near_objects(pv, pose_now) if cfg.mpc.semantic_margin > 0 else None,
+            unblock=unblock,
         )
         if self.ground_memory is not None and named is not None:
             grid = self._ground_memory(grid, cur, named[0], obstacles[0], pose_now, now)
@@ -1231,7 +1265,8 @@ class RecastMPCNavigator:
         route = None
         if self.memory is not None:
             t = time.perf_counter()
-            route = self._route(frame, ground, obstacles[0], cur.score[0], goal)
+            score_cur = cur.score[0] if unblock is None else cur.score[0] * unblock[0]
+            route = self._route(frame, ground, obstacles[0], score_cur, goal)
             if cfg.memory_in_grid != "off":
                 state, score = self.memory.body_layers(
                     np.asarray(frame.pose, float), semantic_only=cfg.memory_in_grid == "semantic"
@@ -1408,11 +1443,18 @@ class RecastMPCNavigator:
             aimed = False
         discs = tuple(self._zone_discs()) if cfg.keep_away_memory else ()
         guide = self.memory.route(pose, target, fences, discs)
+        now = frame.step * cfg.env_dt
+        if self._gate is not None:
+            if guide is not None:
+                self._gate_route = (guide, now)
+            elif self._gate_route is not None and now - self._gate_route[1] <= cfg.gate_hold:
+                guide = self._gate_route[0].seen_from(pose[:2], self.memory.cfg.view_distance)
+                age = now - self._gate_route[1]
+                log.debug("route: no way to the gate; following the one of %.1f s ago", age)
         if guide is None and aimed:  # no way to the gate or the look-out: the goal's
             guide = self.memory.route(pose, goal_world, discs=discs)
         if guide is None and discs:
             guide = self.memory.route(pose, goal_world)  # no way round a zone: the MPC decides
-        now = frame.step * cfg.env_dt
         if guide is not None:
             self._last_route = (guide, now)
         elif (
@@ -1536,6 +1578,10 @@ class RecastMPCNavigator:
         return out
 
     def _set_gate(self, a: np.ndarray, b: np.ndarray, pose: np.ndarray) -> None:
+        if self._gate is not None:  # a gate seen again: its route stands; one moved: forgotten
+            moved = float(np.linalg.norm((a + b) / 2 - (self._gate[0] + self._gate[1]) / 2))
+            if moved > self.cfg.named_merge:
+                self._gate_route = None
         e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
         nrm = np.array([-e[1], e[0]])
         if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
@@ -1623,7 +1669,18 @@ class RecastMPCNavigator:
         acm = cfg.acmap
         bev_h, cov = rasterize_ground(maps.heading, acm.camera, acm.bev)
         pref = torch.where(cov, bev_h, torch.ones_like(bev_h))
-        pref = pref * gap_map_bev(o, inputs.gaps, object_half_widths(o, acm.camera), acm.bev, gamma=acm.gamma)
+        half = object_half_widths(o, acm.camera)
+        gap_bev = gap_map_bev(o, inputs.gaps, half, acm.bev, gamma=acm.gamma)
+        pref = pref * gap_bev
+        unblock = None
+        through = pivot.answer.through
+        if cfg.gap_unblock == "all" and bool(inputs.gaps.mask.any()):
+            unblock = gap_bev
+        elif cfg.gap_unblock == "instructed" and through is not None:
+            i, j = through
+            if j < o.mask.shape[1] and bool(o.mask[0, i]) and bool(o.mask[0, j]):
+                pair = GapPairs(torch.tensor([[[i, j]]]), torch.ones(1, 1, dtype=torch.bool))
+                unblock = gap_map_bev(o, pair, half, acm.bev, gamma=acm.gamma)
         return PivotMaps(
             delta_index=pivot.delta_index,
             pose=np.asarray(pivot.frame.pose, float),
@@ -1637,6 +1694,7 @@ class RecastMPCNavigator:
             obstacles=obstacles,
             preference=pref,
             hidden=hidden,
+            unblock=unblock,
         )
 
     def _ground_memory(

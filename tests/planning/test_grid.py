@@ -169,6 +169,38 @@ def test_the_margin_rings_map_blocked_cells_and_not_depth_obstacles():
         build_cost_grid(score, COV, ACM, cfg, margin_exclude=torch.zeros(3, 3, dtype=torch.bool))
 
 
+def test_a_gap_boost_reopens_cells_the_current_map_blocks_and_nothing_it_zeroes():
+    """`build_cost_grid(unblock=)`: a current cell is blocked when score * boost < tau, so a
+    corridor's M^P reopens a halo's cells near tau; a zeroed cell (a hole, forbidden ground)
+    and a depth obstacle stay blocked, the score itself is unchanged, and cells outside the
+    corridor (boost 1) block as without it."""
+    tau = ACM.selection.tau
+    score = torch.ones(1, NX, NY) * COV
+    score[0, 100:110, 95:105] = 0.3  # a halo near tau: 0.3 * 1.3 = 0.39 >= tau
+    score[0, 130:140, 95:105] = 0.3  # the same outside the corridor
+    score[0, 104, 100] = 0.0  # a hole inside the corridor
+    obst = torch.zeros(1, NX, NY, dtype=torch.bool)
+    obst[0, 106, 100] = True
+    boost = torch.ones(1, NX, NY)
+    boost[0, 95:115, 90:110] = ACM.gamma
+    plain = build_cost_grid(score, COV, ACM, CFG, obstacles_cur=obst)
+    grid = build_cost_grid(score, COV, ACM, CFG, obstacles_cur=obst, unblock=boost)
+    assert 0.3 < tau <= 0.3 * ACM.gamma
+    assert bool(plain.blocked[0, 100:110, 95:105].all())
+    assert not bool(grid.blocked[0, 100, 95]) and not bool(grid.blocked[0, 109, 104])
+    assert bool(grid.blocked[0, 104, 100]) and bool(grid.blocked[0, 106, 100])
+    assert torch.equal(grid.blocked[0, 130:140], plain.blocked[0, 130:140])
+    assert torch.equal(grid.score, plain.score)
+    ones = build_cost_grid(score, COV, ACM, CFG, obstacles_cur=obst, unblock=torch.ones(1, NX, NY))
+    assert torch.equal(ones.blocked, plain.blocked)
+    with pytest.raises(ValueError, match="unblock is a gap boost"):
+        build_cost_grid(score, COV, ACM, CFG, unblock=torch.full((1, NX, NY), 0.5))
+    with pytest.raises(ValueError, match="unblock"):
+        build_cost_grid(score, COV, ACM, CFG, unblock=torch.ones(NX, NY))
+    with pytest.raises(ValueError, match="NaN"):
+        build_cost_grid(score, COV, ACM, CFG, unblock=torch.full((1, NX, NY), float("nan")))
+
+
 def test_cost_grid_bad_inputs():
     good = torch.ones(1, NX, NY)
     with pytest.raises(ValueError, match="together"):

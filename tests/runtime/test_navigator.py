@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -261,6 +262,89 @@ def test_pass_between_goes_through_the_named_pair():
     poses0, *_ = run(open_floor(bodies=plants, goal=(8.0, 0.0)), 300)
     at = lambda p: float(np.interp(3.5, p[:, 0], p[:, 1]))  # noqa: E731
     assert 1.25 < at(poses) < 2.65 and at(poses0) < 0.75
+
+
+def _pair_layout() -> SceneLayout:
+    plants = (
+        Body("plant", 3.5, 1.0, 0.0, "cylinder", (0.25, 1.0), name="plant_1"),
+        Body("plant", 3.5, 2.9, 0.0, "cylinder", (0.25, 1.0), name="plant_2"),
+    )
+    ins = Instruction("pass_between", "Pass between the two plants.", objects=("plant_1", "plant_2"))
+    return open_floor(bodies=plants, instruction=ins, goal=(8.0, 0.0))
+
+
+def test_a_route_to_the_gate_the_memory_no_longer_finds_is_followed_on_for_gate_hold_seconds():
+    """`gate_hold`: once the gate is set, a decision whose route to the gate fails follows the
+    last route to the gate found, for up to `gate_hold` seconds, then takes the goal's; at 0
+    it takes the goal's at once."""
+    for hold in (1.0, 0.0):
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": _pair_layout()})
+        nav = navigator(config=NavigatorConfig(gate_hold=hold, survey_pair=False))
+
+        def steps(n: int, env=env, nav=nav) -> None:
+            nonlocal obs, info
+            for _ in range(n):
+                o, i = only_whitelisted(obs, info)
+                obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
+
+        for _ in range(40):
+            steps(5)
+            if nav._gate is not None:
+                break
+        assert nav._gate is not None
+        steps(5)
+        found = nav.record.route
+        assert found is not None and nav._gate is not None
+        real = nav.memory.route
+        nav.memory.route = lambda pose, target, fences=(), discs=(), real=real: (  # no way to the gate
+            None if fences else real(pose, target, fences, discs)
+        )
+        steps(5)  # the next decision
+        assert nav._gate is not None and not nav._gate_done
+        to_goal = lambda route: bool(np.allclose(route.path[-1], (8.0, 0.0), atol=1e-6))  # noqa: E731
+        if hold > 0:
+            held = nav.record.route
+            assert held is not None and np.array_equal(held.path, found.path) and not to_goal(held)
+            steps(10)  # 1.5 s after the last route to the gate: past gate_hold
+        assert nav.record.route is not None and to_goal(nav.record.route)
+        env.close()
+    with pytest.raises(ValueError, match="gate_hold"):
+        NavigatorConfig(gate_hold=-1.0)
+
+
+def _pivots(layout: SceneLayout, config: NavigatorConfig, steps: int = 60) -> list:
+    """Every `PivotMaps` the navigator builds over `steps` env steps of `layout`."""
+    nav = navigator(config=config)
+    built = []
+    make = nav._pivot_maps
+    nav._pivot_maps = lambda tick: built.append(make(tick)) or built[-1]
+    run(layout, steps, nav)
+    assert built
+    return built
+
+
+def test_only_the_instructed_pair_s_corridor_may_reopen_blocked_cells():
+    """`gap_unblock`: "instructed" keeps the M^P of the pair the answer names `through` as the
+    pivot's `unblock` layer (its corridor lies between the two plants, rising to gamma); "off"
+    keeps none, and neither does an episode with no pass-between instruction."""
+    cfg = NavigatorConfig(survey_pair=False)
+    named = [pv for pv in _pivots(_pair_layout(), cfg) if pv.unblock is not None]
+    assert named
+    bev = cfg.acmap.bev
+    for pv in named:
+        assert pv.unblock.shape == (1, bev.nx, bev.ny)
+        inside = pv.unblock[0] > 1.0
+        assert bool(inside.any()) and float(pv.unblock.max()) <= cfg.acmap.gamma + 1e-6
+        world = body_to_world(pv.pose, bev_cell_centres(bev)[inside].numpy().astype(float))
+        assert world[:, 0].min() > 2.0 and world[:, 0].max() < 5.0  # along the passing direction
+        assert world[:, 1].min() > 1.0 and world[:, 1].max() < 2.9  # between the plants' centres
+    off = dataclasses.replace(cfg, gap_unblock="off")
+    assert all(pv.unblock is None for pv in _pivots(_pair_layout(), off))
+    plain = dataclasses.replace(_pair_layout(), instruction=None)
+    assert all(pv.unblock is None for pv in _pivots(plain, cfg))
+    with pytest.raises(ValueError, match="gap_unblock"):
+        NavigatorConfig(gap_unblock="some")
 
 
 def test_a_pair_seen_one_member_at_a_time_is_looked_for_and_passed_between():
