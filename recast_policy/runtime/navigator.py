@@ -565,6 +565,13 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
+    gate_past: float = 0.3
+    """Metres beyond the gate's line the robot's centre must get, after crossing the segment
+    between the pair's estimated ground points, before the gate is done and the route turns
+    to the goal (0: done on crossing, as before session 35). The estimate lies 0.1-0.3 m off
+    the pair (ground points of boxes seen at an angle), and a robot that had crossed it by
+    0.18 m, 0.08 m short of the real pair's line, turned back for the goal's route and never
+    passed between them (outdoor 6 of dynanav85 offset 2)."""
     gap_unblock: str = "instructed"
     """Which judged gaps' M^P may reopen cells the current map blocks, in the MPC grid and the
     route memory (`build_cost_grid(unblock=)`, a named addition): "off" (M^P shapes the cost
@@ -766,6 +773,8 @@ class NavigatorConfig:
             raise ValueError(f"keep_away_shadow must be in [0, 3] m, got {self.keep_away_shadow}")
         if self.gap_unblock not in ("off", "instructed", "all"):
             raise ValueError(f"gap_unblock must be 'off', 'instructed' or 'all', got {self.gap_unblock!r}")
+        if not (math.isfinite(self.gate_past) and self.gate_past >= 0.0):
+            raise ValueError(f"gate_past must be a finite number of metres >= 0, got {self.gate_past}")
         if not (math.isfinite(self.gate_hold) and self.gate_hold >= 0.0):
             raise ValueError(f"gate_hold must be a finite number of seconds >= 0, got {self.gate_hold}")
         if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
@@ -912,6 +921,8 @@ class RecastMPCNavigator:
         self._gate_route: tuple[RouteGuide, float] | None = None
         """(the last route found to the gate now set, its time in s) for `NavigatorConfig.gate_hold`."""
         self._gate_prev: np.ndarray | None = None
+        self._gate_cross: np.ndarray | None = None
+        """The gate's normal as the robot crossed its segment, until it is `gate_past` beyond."""
         self._named: list[tuple[np.ndarray, int]] = []
         """(world ground point, times seen) of instructed pass-between members (`seek_named`)."""
         self._seek: np.ndarray | None = None
@@ -1586,23 +1597,39 @@ class RecastMPCNavigator:
         nrm = np.array([-e[1], e[0]])
         if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
             nrm = -nrm  # from the robot's side through the gap
+        if self._gate_cross is not None:  # crossed, not yet `gate_past` beyond: keep going on
+            nrm = nrm if float(np.dot(nrm, self._gate_cross)) > 0 else -nrm
+            self._gate_cross = nrm.copy()
         self._gate = (np.asarray(a, float), np.asarray(b, float), nrm)
 
     def _check_gate(self, pose: np.ndarray) -> None:
         """The gate is done once the robot's centre crossed the segment between the pair
-        (between the last decision and this one). Until then the route aims through the gap
-        from whichever side the robot is on: a robot that went round the pair (the route may
-        leave the fences' ends) comes back through it."""
+        (between the last decision and this one) and then got `gate_past` metres beyond its
+        line; back on the near side first, it must cross again. Until it crosses, the route
+        aims through the gap from whichever side the robot is on: a robot that went round the
+        pair (the route may leave the fences' ends) comes back through it."""
         if self._gate is None:
             return
         a, b, nrm = self._gate
         prev = self._gate_prev if self._gate_prev is not None else pose[:2]
         self._gate_prev = np.asarray(pose[:2], float).copy()
-        if _segments_cross(prev, pose[:2], a, b):
-            log.debug("passed the instructed gap")
-            self._gate, self._gate_done = None, True
+        mid = (a + b) / 2
+        if self._gate_cross is not None:
+            past = float(np.dot(pose[:2] - mid, self._gate_cross))
+            if past >= self.cfg.gate_past:
+                log.debug("passed the instructed gap")
+                self._gate, self._gate_done, self._gate_cross = None, True, None
+            elif past < 0.0:
+                self._gate_cross = None  # back on the near side: through it again
             return
-        if float(np.dot(pose[:2] - (a + b) / 2, nrm)) > 0:
+        if _segments_cross(prev, pose[:2], a, b):
+            if self.cfg.gate_past <= 0.0:
+                log.debug("passed the instructed gap")
+                self._gate, self._gate_done = None, True
+                return
+            self._gate_cross = nrm.copy()  # the route keeps aiming beyond the gap
+            return
+        if float(np.dot(pose[:2] - mid, nrm)) > 0:
             self._gate = (a, b, -nrm)
 
     def _pivot_maps(self, tick: TickState) -> PivotMaps:

@@ -313,6 +313,37 @@ def test_a_route_to_the_gate_the_memory_no_longer_finds_is_followed_on_for_gate_
         NavigatorConfig(gate_hold=-1.0)
 
 
+def test_the_gate_is_done_only_gate_past_metres_beyond_its_line():
+    """`gate_past`: crossing the segment between the pair's estimated points is not enough, the
+    robot's centre must get `gate_past` beyond the line (the estimate lies off the real pair);
+    back on the near side it must cross again; a pivot naming the pair meanwhile keeps the
+    gate's normal pointing on; at 0 the crossing itself is done."""
+    a, b = np.array([3.0, -1.0]), np.array([3.0, 1.0])
+    for past in (0.3, 0.0):
+        nav = navigator(config=NavigatorConfig(gate_past=past))
+        nav.reset(0)
+        nav._set_gate(a, b, np.array([0.0, 0.0, 0.0]))
+        nrm = nav._gate[2].copy()
+        assert nrm[0] > 0  # from the robot's side through the gap
+        for x in (2.5, 2.9, 3.1):
+            nav._check_gate(np.array([x, 0.0, 0.0]))
+        if past == 0.0:
+            assert nav._gate_done and nav._gate is None
+            continue
+        assert not nav._gate_done and np.array_equal(nav._gate[2], nrm)  # still aiming beyond
+        nav._set_gate(a, b, np.array([3.1, 0.0, 0.0]))  # named again from the far side
+        assert np.array_equal(nav._gate[2], nrm)
+        nav._check_gate(np.array([2.9, 0.0, 0.0]))  # backed over the line
+        nav._check_gate(np.array([3.25, 0.0, 0.0]))  # crossed again, 0.25 m beyond
+        assert not nav._gate_done
+        nav._check_gate(np.array([3.28, 0.0, 0.0]))
+        assert not nav._gate_done
+        nav._check_gate(np.array([3.31, 0.0, 0.0]))
+        assert nav._gate_done and nav._gate is None
+    with pytest.raises(ValueError, match="gate_past"):
+        NavigatorConfig(gate_past=float("nan"))
+
+
 def _pivots(layout: SceneLayout, config: NavigatorConfig, steps: int = 60) -> list:
     """Every `PivotMaps` the navigator builds over `steps` env steps of `layout`."""
     nav = navigator(config=config)
