@@ -1623,7 +1623,7 @@ class RecastMPCNavigator:
                 self._gate_cross = None  # back on the near side: through it again
             return
         if _segments_cross(prev, pose[:2], a, b):
-            if self.cfg.gate_past <= 0.0:
+            if float(np.dot(pose[:2] - mid, nrm)) >= self.cfg.gate_past:
                 log.debug("passed the instructed gap")
                 self._gate, self._gate_done = None, True
                 return
