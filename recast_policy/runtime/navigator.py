@@ -576,10 +576,13 @@ class NavigatorConfig:
     """Which judged gaps' M^P may reopen cells the current map blocks, in the MPC grid and the
     route memory (`build_cost_grid(unblock=)`, a named addition): "off" (M^P shapes the cost
     only, as before session 35), "instructed" (the instructed pass-between pair the answer
-    names, `JudgeAnswer.through`) or "all" (every passable pair). Between a pair on grass
-    (0.5, so M_in,cur = 0.385 (1 - M^C)) the two objects' M^C halos blocked the whole gap,
-    and the route to the gate found no way (traced: outdoor 1 of dynanav85 offset 2 at grass
-    0.51)."""
+    names, `JudgeAnswer.through`) or "all" (every passable pair; not measured). Between a pair
+    on grass (0.5, so M_in,cur = 0.385 (1 - M^C)) the two objects' M^C halos blocked the whole
+    gap, and the route to the gate found no way (traced: outdoor 1 of dynanav85 offset 2 at
+    grass 0.51). The veto's r_cur still reads M_score,cur without M^P (Eq. 7). With
+    `gate_hold` and `gate_past`, on the 100 pass-between episodes of dynanav85 offsets 0-9
+    (session 35): compliant 74 against 71, SR 90 against 89, none lost; with the unblock in
+    the route memory only, 73 and 88."""
     gate_hold: float = 6.0
     """Seconds the last route found to the instructed pass-between gate stands in for a failed
     one (a named addition; 0: a failed route to the gate falls back on the goal at once, as
@@ -591,7 +594,9 @@ class NavigatorConfig:
     dynanav85 offsets 1 and 2, each after one answer scored grass 0.30 and 0.32). Held, the
     robot keeps heading for the gap (the MPC grid and the veto still read the current map)
     until a later answer unblocks it; a gate still unreachable after this long gives way to
-    the goal as before."""
+    the goal as before. Outdoor 1 of offset 2 still drives off: the held route leads along
+    the sidewalk while the current map blocks the grass, and the camera does not look back at
+    the gap before the hold ends."""
     margin_object_clear: float = 1.0
     """Metres round every detected object's ground point (current frame and pivot) where a
     blocked cell earns no `MPCConfig.semantic_margin`: the margin is for forbidden terrain,
