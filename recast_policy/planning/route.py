@@ -450,6 +450,36 @@ class RouteMemory:
         sc[ok] = 1.0 - self.cost[ij[ok, 0], ij[ok, 1]]
         return torch.from_numpy(st.reshape(shape)), torch.from_numpy(sc.reshape(shape))
 
+    def unseen_ring(self, centre: np.ndarray, r_lo: float, r_hi: float, bins: int = 12) -> np.ndarray:
+        """(bins,) int: per bearing bin round world `centre` (bin k spans bearings [k, k + 1) *
+        2 pi / bins from +x), how many cells whose centres lie between `r_lo` and `r_hi`
+        metres from it the memory never observed (off the grid counts as never observed)."""
+        if not 0.0 <= r_lo < r_hi:
+            raise ValueError(f"the ring needs 0 <= r_lo < r_hi, got {r_lo}, {r_hi}")
+        if bins < 1:
+            raise ValueError(f"bins must be at least 1, got {bins}")
+        c = np.asarray(centre, float).reshape(2)
+        if not np.isfinite(c).all():
+            raise ValueError(f"centre must be a finite (x, y), got {centre!r}")
+        if self.origin is None:
+            return np.zeros(bins, np.int64)
+        res = self.cfg.resolution
+        k = math.ceil(r_hi / res) + 1
+        ci = self.index(c)
+        di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+        ij = np.stack([ci[0] + di, ci[1] + dj], -1).reshape(-1, 2)
+        rel = self.centre(ij) - c
+        r = np.hypot(rel[:, 0], rel[:, 1])
+        ring = (r >= r_lo) & (r <= r_hi)
+        ij, rel = ij[ring], rel[ring]
+        ok = ((ij >= 0) & (ij < self.n)).all(1)
+        unseen = ~ok
+        unseen[ok] = self.state[ij[ok, 0], ij[ok, 1]] == UNKNOWN
+        b = (np.floor(np.arctan2(rel[:, 1], rel[:, 0]) % (2.0 * math.pi) / (2.0 * math.pi / bins))).astype(
+            int
+        )
+        return np.bincount(np.minimum(b[unseen], bins - 1), minlength=bins)
+
     def free_at(self, points_body: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """(N,) bool: the body-frame points (N, 2) of the frame at world `pose` lie on cells the
         memory last observed as free ground (False off the grid, never seen or blocked)."""

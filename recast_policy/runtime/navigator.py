@@ -614,6 +614,24 @@ class NavigatorConfig:
     (members stand 1.3-1.7 m apart plus their own widths)."""
     seek_stand: float = 2.0
     """Metres short of the seen member the route aims at while it is farther than `seek_look`."""
+    seek_probe: int = 1
+    """Probes after a look-around that found no partner (`seek_named`; a named addition; 0:
+    none). The partner stands 1.3-1.7 m plus both widths from the seen member, so it hides in
+    the ring `probe_ring` round it; a rack or wall between the look-around's spot and the
+    partner hides it from a turn on the spot. A probe routes to the ring's point on the bearing
+    whose `probe_bins` arc (with its two neighbours) holds the most cells the route memory never
+    observed, until the robot is within `probe_reach` of it or `probe_time` has passed; a
+    partner seen on the way makes the gate. Fewer than `probe_min_cells` unseen: no probe."""
+    probe_ring: tuple[float, float] = (1.4, 3.0)
+    """Metres (inner, outer) of the ring round the seen member where a probe looks."""
+    probe_bins: int = 12
+    """Bearing bins of the probe's ring."""
+    probe_reach: float = 1.0
+    """Metres from the probe's point at which the probe is done."""
+    probe_time: float = 15.0
+    """Seconds after which a probe that has not reached its point is given up."""
+    probe_min_cells: int = 6
+    """Fewest never-observed ring cells (a bin and its two neighbours) worth a probe."""
     named_merge: float = 1.0
     """Metres: a member seen within this of a remembered one is the same object."""
     pair_foot_ratio: float = 0.0
@@ -752,6 +770,19 @@ class NavigatorConfig:
         if not 0.0 <= self.seek_stand < self.seek_look:
             raise ValueError(
                 f"seek_stand must be in [0, seek_look), got {self.seek_stand} (seek_look {self.seek_look})"
+            )
+        if self.seek_probe < 0:
+            raise ValueError(f"seek_probe must be >= 0 (0: no probe), got {self.seek_probe}")
+        if not 0.0 <= self.probe_ring[0] < self.probe_ring[1]:
+            raise ValueError(
+                f"probe_ring must be (inner, outer) with 0 <= inner < outer, got {self.probe_ring}"
+            )
+        if self.probe_bins < 3:
+            raise ValueError(f"probe_bins must be at least 3, got {self.probe_bins}")
+        if self.probe_reach <= 0.0 or self.probe_time <= 0.0 or self.probe_min_cells < 1:
+            raise ValueError(
+                "probe_reach and probe_time must be > 0 and probe_min_cells >= 1, got "
+                f"{self.probe_reach}, {self.probe_time}, {self.probe_min_cells}"
             )
         if not 0.0 <= self.pair_foot_ratio <= 1.0:
             raise ValueError(
@@ -936,6 +967,9 @@ class RecastMPCNavigator:
         """Radians of the look-around turn so far (None: not started; inf: done)."""
         self._seek_yaw = 0.0
         self._seek_dir = 1
+        self._probe: tuple[np.ndarray, float] | None = None
+        """(world point, start time in s) of the probe under way (`seek_probe`), or None."""
+        self._probes_left = self.cfg.seek_probe
         self._paced_for = -1
         self._paced_wait = 0.0
         """The step of the asked frame a paced turn last held for, and the seconds it held
@@ -1446,12 +1480,15 @@ class RecastMPCNavigator:
             obstacles=obstacles,
         )
         goal_world = body_to_world(pose, np.array([[float(goal[0]), float(goal[1])]]))[0]
+        self._check_probe(pose, frame.step * cfg.env_dt)
         target, fences, aimed = goal_world, (), True
         if self._gate is not None:
             a, b, nrm = self._gate
             e = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
             target = (a + b) / 2 + cfg.gate_beyond * nrm
             fences = ((a - 0.3 * e, a - cfg.gate_fence * e), (b + 0.3 * e, b + cfg.gate_fence * e))
+        elif self._probe is not None:
+            target = self._probe[0]
         elif self._seek is not None and not self._gate_done and self._seek_turn is None:
             away = pose[:2] - self._seek
             target = self._seek + cfg.seek_stand * away / max(float(np.linalg.norm(away)), 1e-6)
@@ -1567,8 +1604,39 @@ class RecastMPCNavigator:
         )  # fmt: skip
         self._seek_yaw = yaw
         if plan is None:
+            self._start_probe(self._seek, frame.step * cfg.env_dt)
             self._seek = None
         return plan
+
+    def _start_probe(self, member: np.ndarray, now: float) -> None:
+        """After a look-around that found no partner of `member`: a probe toward the ring's
+        most unseen arc (`seek_probe`), if one is left and worth it."""
+        cfg = self.cfg
+        if self._probes_left <= 0 or self.memory is None or self._gate is not None or self._gate_done:
+            return
+        counts = self.memory.unseen_ring(member, *cfg.probe_ring, bins=cfg.probe_bins)
+        arcs = counts + np.roll(counts, 1) + np.roll(counts, -1)
+        k = int(np.argmax(arcs))
+        if arcs[k] < cfg.probe_min_cells:
+            return
+        bearing = (k + 0.5) * 2.0 * math.pi / cfg.probe_bins
+        point = member + 0.5 * sum(cfg.probe_ring) * np.array([math.cos(bearing), math.sin(bearing)])
+        self._probe, self._probes_left = (point, now), self._probes_left - 1
+        log.debug("probing for the partner at (%.2f, %.2f): %d cells unseen", *point, int(arcs[k]))
+
+    def _check_probe(self, pose: np.ndarray, now: float) -> None:
+        """The probe is done once a gate is set, the robot is within `probe_reach` of its point
+        or `probe_time` has passed."""
+        if self._probe is None:
+            return
+        point, t0 = self._probe
+        if (
+            self._gate is not None
+            or self._gate_done
+            or math.dist(pose[:2], point) <= self.cfg.probe_reach
+            or now - t0 > self.cfg.probe_time
+        ):
+            self._probe = None
 
     def _remember_named(self, xy: np.ndarray) -> None:
         """Fold a sighting into the nearest remembered member within `named_merge` (running

@@ -341,3 +341,32 @@ def test_a_persons_map_hole_is_remembered_as_ground_only_when_asked(hole_free):
     assert mem.state[tuple(mem.index(np.array([2.0, 3.0])))] == BLOCKED  # map block beyond the radius
     with pytest.raises(ValueError, match="person_hole_free"):
         RouteConfig(person_hole_free=-1.0)
+
+
+def test_the_unseen_ring_counts_what_a_wall_hid_by_bearing():
+    """A member seen at (4, 0) with everything within 8 m observed except the cells beyond a
+    wall (y > 1, x > 2): the ring round the member is unseen only on its +y side, and the
+    bearing bins there hold every unseen cell; an empty memory has seen nothing."""
+    mem = RouteMemory(RouteConfig(), BEV)
+    member = np.array([4.0, 0.0])
+    assert mem.unseen_ring(member, 1.4, 3.0).sum() == 0  # nothing recorded: no grid yet
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = (torch.hypot(x, y) < 8.0) & ~((y > 1.0) & (x > 2.0))
+    mem.update(np.zeros(3), observed, torch.zeros(SHAPE, dtype=torch.bool), torch.zeros(SHAPE))
+    counts = mem.unseen_ring(member, 1.4, 3.0, bins=12)
+    assert counts.shape == (12,) and counts.sum() > 20
+    # Unseen cells lie at y > 1 - 0.2 (cells straddling the edge): bearings in (0, 180) degrees.
+    assert counts[6:].sum() == 0 and counts[1:5].sum() > 0.8 * counts.sum()
+    assert int(np.argmax(counts + np.roll(counts, 1) + np.roll(counts, -1))) in (2, 3)  # about +y
+    # The same ring seen from a pose turned 90 degrees: counts are in the world frame.
+    mem.update(
+        np.array([0.0, 0.0, math.pi / 2]), observed, torch.zeros(SHAPE, dtype=torch.bool), torch.zeros(SHAPE)
+    )
+    assert mem.unseen_ring(member, 1.4, 3.0, bins=12)[1:5].sum() < counts[1:5].sum()
+    for bad in ((3.0, 1.4), (-1.0, 2.0)):
+        with pytest.raises(ValueError, match="r_lo < r_hi"):
+            mem.unseen_ring(member, *bad)
+    with pytest.raises(ValueError, match="bins"):
+        mem.unseen_ring(member, 1.4, 3.0, bins=0)
+    with pytest.raises(ValueError, match="finite"):
+        mem.unseen_ring(np.array([np.nan, 0.0]), 1.4, 3.0)

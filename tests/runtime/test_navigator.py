@@ -397,6 +397,52 @@ def test_a_pair_seen_one_member_at_a_time_is_looked_for_and_passed_between():
     assert not nav0._gate_done and info0["episode_metrics"]["compliant"] is False
 
 
+def test_a_partner_the_look_around_missed_is_probed_for_where_the_memory_never_looked():
+    """`seek_probe`: after a look-around that found no partner, the route aims at the point of
+    the ring round the seen member whose arc the route memory never observed (here the +y side,
+    hidden behind a wall), once; the probe ends at its point, after `probe_time` or when a gate
+    is set. A ring seen all round, or `seek_probe=0`, starts none."""
+    cfg = NavigatorConfig(survey_pair=False)
+    nav = navigator(config=cfg)
+    bev = cfg.acmap.bev
+    cells = bev_cell_centres(bev)
+    x, y = cells[..., 0], cells[..., 1]
+    observed = (torch.hypot(x, y) < 8.0) & ~((y > 1.0) & (x > 2.0))
+    none = torch.zeros(observed.shape, dtype=torch.bool)
+    nav.memory.update(np.zeros(3), observed, none, torch.zeros(observed.shape))
+    member = np.array([4.0, 0.0])
+    nav._start_probe(member, 10.0)
+    assert nav._probe is not None and nav._probes_left == 0
+    point, t0 = nav._probe
+    assert t0 == 10.0 and point[1] > 1.5 and abs(math.dist(point, member) - 2.2) < 1e-6
+    nav._check_probe(np.array([0.0, 0.0, 0.0]), 10.0 + cfg.probe_time - 0.5)
+    assert nav._probe is not None  # far from its point and in time: still under way
+    nav._check_probe(np.array([*point + 0.5, 0.0]), 11.0)
+    assert nav._probe is None  # within probe_reach: done
+    nav._start_probe(member, 12.0)
+    assert nav._probe is None  # one probe only (seek_probe=1)
+    nav._probes_left = 1
+    nav._start_probe(member, 12.0)
+    nav._check_probe(np.zeros(3), 12.0 + cfg.probe_time + 0.1)
+    assert nav._probe is None  # given up after probe_time
+    nav._probes_left = 1
+    nav._start_probe(member, 30.0)
+    nav._gate = (np.array([4.0, 1.0]), np.array([4.0, 3.0]), np.array([1.0, 0.0]))
+    nav._check_probe(np.zeros(3), 30.5)
+    assert nav._probe is None  # a gate set: the gate's route takes over
+    seen = navigator(config=cfg)
+    seen.memory.update(np.zeros(3), torch.hypot(x, y) < 8.0, none, torch.zeros(observed.shape))
+    seen._start_probe(member, 0.0)
+    assert seen._probe is None  # nothing unseen round the member: no probe
+    off = navigator(config=dataclasses.replace(cfg, seek_probe=0))
+    off.memory.update(np.zeros(3), observed, none, torch.zeros(observed.shape))
+    off._start_probe(member, 0.0)
+    assert off._probe is None
+    for bad in (dict(seek_probe=-1), dict(probe_ring=(3.0, 1.0)), dict(probe_bins=2), dict(probe_time=0.0)):
+        with pytest.raises(ValueError, match="probe"):
+            NavigatorConfig(**bad)
+
+
 def test_a_paced_turn_holds_until_the_judge_is_asked_at_the_new_heading():
     """`turn_pace`: a turn on the spot goes at most `turn_pace` past the heading of the frame in
     flight with the judge, then holds (LOOK) until a frame at the new heading is asked, or for
