@@ -621,15 +621,24 @@ class NavigatorConfig:
     partner hides it from a turn on the spot. A probe routes to the ring's point on the bearing
     whose `probe_bins` arc (with its two neighbours) holds the most cells the route memory never
     observed, until the robot is within `probe_reach` of it or `probe_time` has passed; a
-    partner seen on the way makes the gate. Fewer than `probe_min_cells` unseen: no probe."""
+    partner seen on the way makes the gate. Fewer than `probe_min_cells` unseen: no probe.
+    Measured on the 100 pass-between episodes of dynanav85 offsets 0-9 (session 36,
+    `scripts/eval.py --instruction=pass_between`): compliant 80 against 74 without (warehouse
+    14 of offsets 1 and 8, warehouse 1 of offset 7, warehouse 6 and 22 of offset 9, office 22
+    of offset 6 won; none lost), SR 89 against 90 (warehouse 1 of offset 6 won; warehouse 14
+    of offsets 3 and 8 lost), with a collision 71 against 72. The probe's point fell within
+    0.4 m of the hidden partner in the traced warehouse episodes."""
     probe_ring: tuple[float, float] = (1.4, 3.0)
     """Metres (inner, outer) of the ring round the seen member where a probe looks."""
     probe_bins: int = 12
     """Bearing bins of the probe's ring."""
     probe_reach: float = 1.0
     """Metres from the probe's point at which the probe is done."""
-    probe_time: float = 15.0
-    """Seconds after which a probe that has not reached its point is given up."""
+    probe_time: float = 8.0
+    """Seconds after which a probe that has not reached its point is given up. At 15 the same
+    100 episodes gave compliant 80, SR 89, with a collision 72: warehouse 14 of offset 8 kept
+    its success, warehouse 22 of offset 3 (its partner outside the outer wall,
+    `docs/results/audit_suite_dynanav85.json`) ran out of time probing."""
     probe_min_cells: int = 6
     """Fewest never-observed ring cells (a bin and its two neighbours) worth a probe."""
     named_merge: float = 1.0
