@@ -597,6 +597,15 @@ class NavigatorConfig:
     the goal as before. Outdoor 1 of offset 2 still drives off: the held route leads along
     the sidewalk while the current map blocks the grass, and the camera does not look back at
     the gap before the hold ends."""
+    gate_look: bool = False
+    """While the route to the instructed gate fails and `gate_hold` stands in for it, turn on
+    the spot to face the gap's middle (within `gate_look_cone`) and hold there instead of
+    following the held route (a named addition; False: follow it). The camera then sees the
+    gap's ground again, so the route memory and the next answer can reopen it; the held route
+    may lead along a sidewalk away from the gap (outdoor 1 of dynanav85 offset 2). An unsafe
+    rotation sweep falls back on the held route."""
+    gate_look_cone: float = math.radians(25.0)
+    """Radians off the camera's axis within which the gap's middle counts as faced."""
     margin_object_clear: float = 1.0
     """Metres round every detected object's ground point (current frame and pivot) where a
     blocked cell earns no `MPCConfig.semantic_margin`: the margin is for forbidden terrain,
@@ -780,6 +789,8 @@ class NavigatorConfig:
             raise ValueError(
                 f"seek_stand must be in [0, seek_look), got {self.seek_stand} (seek_look {self.seek_look})"
             )
+        if not 0.0 < self.gate_look_cone < math.pi:
+            raise ValueError(f"gate_look_cone must be in (0, pi) radians, got {self.gate_look_cone}")
         if self.seek_probe < 0:
             raise ValueError(f"seek_probe must be >= 0 (0: no probe), got {self.seek_probe}")
         if not 0.0 <= self.probe_ring[0] < self.probe_ring[1]:
@@ -979,6 +990,8 @@ class RecastMPCNavigator:
         self._probe: tuple[np.ndarray, float] | None = None
         """(world point, start time in s) of the probe under way (`seek_probe`), or None."""
         self._probes_left = self.cfg.seek_probe
+        self._gate_held = False
+        """This decision's route to the gate failed and the held one stands in (`gate_look`)."""
         self._paced_for = -1
         self._paced_wait = 0.0
         """The step of the asked frame a paced turn last held for, and the seconds it held
@@ -1374,7 +1387,11 @@ class RecastMPCNavigator:
         self._remember_guard_grid(grid, people, np.asarray(frame.pose, float))
         times["people"] = _ms(t)
         t = time.perf_counter()
-        survey = self._survey_plan(frame, grid) or self._seek_plan(frame, grid)
+        survey = (
+            self._survey_plan(frame, grid)
+            or self._seek_plan(frame, grid)
+            or self._gate_look_plan(frame, grid)
+        )
         if survey is not None:
             # Recorded apart from "plan": the control-step benchmark times MPC decisions only.
             self.plan = survey
@@ -1506,10 +1523,12 @@ class RecastMPCNavigator:
         discs = tuple(self._zone_discs()) if cfg.keep_away_memory else ()
         guide = self.memory.route(pose, target, fences, discs)
         now = frame.step * cfg.env_dt
+        self._gate_held = False
         if self._gate is not None:
             if guide is not None:
                 self._gate_route = (guide, now)
             elif self._gate_route is not None and now - self._gate_route[1] <= cfg.gate_hold:
+                self._gate_held = True
                 guide = self._gate_route[0].seen_from(pose[:2], self.memory.cfg.view_distance)
                 age = now - self._gate_route[1]
                 log.debug("route: no way to the gate; following the one of %.1f s ago", age)
@@ -1616,6 +1635,21 @@ class RecastMPCNavigator:
             self._start_probe(self._seek, frame.step * cfg.env_dt)
             self._seek = None
         return plan
+
+    def _gate_look_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
+        """`gate_look`: while the held route stands in for a failed one to the gate, a turn on
+        the spot toward the gap's middle, then a LOOK hold facing it; else None."""
+        cfg = self.cfg
+        if not cfg.gate_look or not self._gate_held or self._gate is None:
+            return None
+        a, b, _ = self._gate
+        rel = (a + b) / 2 - np.asarray(frame.pose[:2], float)
+        side = math.remainder(math.atan2(rel[1], rel[0]) - float(frame.pose[2]), 2.0 * math.pi)
+        if abs(side) <= cfg.gate_look_cone:
+            return Plan.stopped(
+                PlanStatus.LOOK, cfg.mpc.horizon, "facing the instructed gap: no route to it yet"
+            )
+        return self.planner.turn(grid, 1 if side > 0 else -1, "turning to face the instructed gap")
 
     def _start_probe(self, member: np.ndarray, now: float) -> None:
         """After a look-around that found no partner of `member`: a probe toward the ring's

@@ -313,6 +313,51 @@ def test_a_route_to_the_gate_the_memory_no_longer_finds_is_followed_on_for_gate_
         NavigatorConfig(gate_hold=-1.0)
 
 
+def test_with_gate_look_a_robot_with_no_route_to_the_gate_faces_the_gap_and_waits():
+    """`gate_look`: while the route to the gate fails and `gate_hold` stands in, the robot turns
+    on the spot until the gap's middle lies within `gate_look_cone` of its heading and then
+    holds (LOOK), staying where it was; past `gate_hold` it takes the goal's route and moves."""
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": _pair_layout()})
+    cfg = NavigatorConfig(gate_hold=3.0, gate_look=True, survey_pair=False)
+    nav = navigator(config=cfg)
+
+    def step() -> None:
+        nonlocal obs, info
+        o, i = only_whitelisted(obs, info)
+        obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
+
+    for _ in range(200):
+        step()
+        if nav._gate is not None and nav.record.route is not None:
+            break
+    assert nav._gate is not None
+    real = nav.memory.route
+    nav.memory.route = lambda pose, target, fences=(), discs=(), real=real: (  # no way to the gate
+        None if fences else real(pose, target, fences, discs)
+    )
+    for _ in range(5):  # to the next decision, the first without a route to the gate
+        step()
+    start = np.array([env.state.x, env.state.y])
+    statuses = [nav.plan.status]
+    for _ in range(15):  # 2 s in all: within gate_hold
+        step()
+        statuses.append(nav.plan.status)
+    assert set(statuses) <= {PlanStatus.ROTATE, PlanStatus.LOOK} and statuses[-1] == PlanStatus.LOOK
+    a, b, _ = nav._gate
+    mid = (a + b) / 2 - np.array([env.state.x, env.state.y])
+    off = abs(math.remainder(math.atan2(mid[1], mid[0]) - env.state.yaw, 2.0 * math.pi))
+    assert off <= cfg.gate_look_cone + 0.15  # faced, to within one Delta of turning
+    assert np.linalg.norm(np.array([env.state.x, env.state.y]) - start) < 0.1
+    for _ in range(30):  # past gate_hold: the goal's route
+        step()
+    assert nav.plan.status != PlanStatus.LOOK and nav.record.route is not None
+    assert np.allclose(nav.record.route.path[-1], (8.0, 0.0), atol=1e-6)
+    env.close()
+    with pytest.raises(ValueError, match="gate_look_cone"):
+        NavigatorConfig(gate_look_cone=0.0)
+
+
 def test_the_gate_is_done_only_gate_past_metres_beyond_its_line():
     """`gate_past`: crossing the segment between the pair's estimated points is not enough, the
     robot's centre must get `gate_past` beyond the line (the estimate lies off the real pair);
