@@ -594,16 +594,20 @@ class NavigatorConfig:
     dynanav85 offsets 1 and 2, each after one answer scored grass 0.30 and 0.32). Held, the
     robot keeps heading for the gap (the MPC grid and the veto still read the current map)
     until a later answer unblocks it; a gate still unreachable after this long gives way to
-    the goal as before. Outdoor 1 of offset 2 still drives off: the held route leads along
-    the sidewalk while the current map blocks the grass, and the camera does not look back at
-    the gap before the hold ends."""
-    gate_look: bool = False
+    the goal as before. Following the held route alone, outdoor 1 of offset 2 still drove
+    off: it led along the sidewalk while the current map blocked the grass, and the camera did
+    not look back at the gap before the hold ended; `gate_look` faces the gap instead."""
+    gate_look: bool = True
     """While the route to the instructed gate fails and `gate_hold` stands in for it, turn on
     the spot to face the gap's middle (within `gate_look_cone`) and hold there instead of
-    following the held route (a named addition; False: follow it). The camera then sees the
-    gap's ground again, so the route memory and the next answer can reopen it; the held route
-    may lead along a sidewalk away from the gap (outdoor 1 of dynanav85 offset 2). An unsafe
-    rotation sweep falls back on the held route."""
+    following the held route (a named addition; False: follow it, as in session 35). The
+    camera then sees the gap's ground again, so the route memory and the next answer can
+    reopen it; the held route may lead along a sidewalk away from the gap. An unsafe rotation
+    sweep falls back on the held route. Measured on the 100 pass-between episodes of
+    dynanav85 offsets 0-9 (session 36, `scripts/eval.py --instruction=pass_between`, with
+    `seek_probe`): compliant 81 against 80 without (outdoor 1 of offset 2 won: it faced the
+    gap, the next answer reopened the grass and it passed between the stones; none lost), SR
+    89 as without, with a collision 71 as without."""
     gate_look_cone: float = math.radians(25.0)
     """Radians off the camera's axis within which the gap's middle counts as faced."""
     margin_object_clear: float = 1.0
