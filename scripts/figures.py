@@ -76,17 +76,20 @@ def run_path(env, method, obs: dict, info: dict) -> tuple[list[tuple[float, floa
     return path, info["episode_metrics"]
 
 
-def compare_runs(family: str, index: int, switch: str) -> tuple[object, plt.Figure, list[tuple]]:
-    """The frozen suite's (offset 0) episode `family` `index` run to its end by RECAST-MPC with
-    the `NavigatorConfig` flag `switch` off and on (one torch thread, as the benchmark runs):
-    its layout, a row of two panels and, per panel, (axes, flag, path (T, 2), episode metrics)."""
+def compare_runs(
+    family: str, index: int, switch: str, offset: int = 0
+) -> tuple[object, plt.Figure, list[tuple]]:
+    """The suite's episode `family` `index` (offset 0: the frozen suite) run to its end by
+    RECAST-MPC with the `NavigatorConfig` flag `switch` off and on (one torch thread, as the
+    benchmark runs): its layout, a row of two panels and, per panel, (axes, flag, path (T, 2),
+    episode metrics)."""
     import numpy as np
     import torch
 
     from recast_policy.runtime.navigator import NavigatorConfig
 
     torch.set_num_threads(1)
-    spec = next(s for s in suite_episodes("dynanav85", 0) if s.family == family and s.index == index)
+    spec = next(s for s in suite_episodes("dynanav85", offset) if s.family == family and s.index == index)
     layout = episode_layout(spec)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     runs = []
