@@ -19,27 +19,16 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "scripts")]
 
-from figures import compare_runs, draw_bodies, draw_start_goal, finish_side_by_side, frame_panel  # noqa: E402
+from figures import compare_runs, draw_pair_runs, finish_side_by_side  # noqa: E402
 
 
 def main(out: str, family: str = "warehouse", index: int = 1, offset: int = 7) -> Path:
     layout, fig, runs = compare_runs(family, index, "seek_probe", offset=offset)
     ins = layout.instruction
-    a, b = (layout.body_named(n) for n in ins.objects)
-    for ax, probe, path, m in runs:
-        draw_bodies(ax, layout, ins.objects)
-        ax.plot([a.x, b.x], [a.y, b.y], "r--", lw=1, label="between the pair")
-        ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
-        draw_start_goal(ax, layout)
-        frame_panel(ax, np.minimum(path.min(0), [a.x, a.y]) - 2.0, np.maximum(path.max(0), [a.x, a.y]) + 2.0)
-        verdict = "passed between" if m["compliant"] else "never passed between"
-        ax.set_title(f"{'with' if probe else 'without'} the probe: {verdict}, success {m['success']}")
-    axes = [r[0] for r in runs]
+    axes = draw_pair_runs(layout, runs, "the probe")
     title = f'{family} {index} of offset {offset}: "{ins.text}"'
     return finish_side_by_side(fig, axes, title, out, dpi=100)
 

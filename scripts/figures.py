@@ -97,3 +97,22 @@ def compare_runs(
         path, m = run_path(*start_mpc(spec.family, layout, NavigatorConfig(**{switch: on})))
         runs.append((ax, on, np.array(path), m))
     return layout, fig, runs
+
+
+def draw_pair_runs(layout, runs: list[tuple], what: str) -> list[plt.Axes]:
+    """Each panel of `compare_runs` on a pass-between episode: the bodies (the instructed pair
+    in red), the segment between the pair the metric counts a crossing of, the robot's path,
+    the start and the goal, titled with or without `what` and the episode's verdict; the axes."""
+    import numpy as np
+
+    ins = layout.instruction
+    a, b = (layout.body_named(n) for n in ins.objects)
+    for ax, on, path, m in runs:
+        draw_bodies(ax, layout, ins.objects)
+        ax.plot([a.x, b.x], [a.y, b.y], "r--", lw=1, label="between the pair")
+        ax.plot(path[:, 0], path[:, 1], "tab:green", lw=1.5, label="robot")
+        draw_start_goal(ax, layout)
+        frame_panel(ax, np.minimum(path.min(0), [a.x, a.y]) - 2.0, np.maximum(path.max(0), [a.x, a.y]) + 2.0)
+        verdict = "passed between" if m["compliant"] else "never passed between"
+        ax.set_title(f"{'with' if on else 'without'} {what}: {verdict}, success {m['success']}")
+    return [r[0] for r in runs]
