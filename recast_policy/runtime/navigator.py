@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import logging
 import math
 import time
@@ -565,6 +566,15 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
+    gate_through: bool = True
+    """A route to the gate's target beyond the pair that does not cross the segment between
+    the pair's estimated ground points goes round the fences' ends, not through the gap, and
+    counts as no route to the gate (`gate_hold`, `gate_look`, then the goal's) (a named
+    addition; False: any route to the target, as before session 36). Not applied once the robot
+    has crossed (`gate_past`). Traced on dynanav85 warehouse 14 of offset 2: with the gap
+    blocked in the memory after a collision there, the route to the target went 10 m round,
+    and each time the robot crossed the line through the pair on the way the gate's side
+    flipped and so did the route, for 40 s until time ran out."""
     gate_past: float = 0.3
     """Metres beyond the gate's line the robot's centre must get, after crossing the segment
     between the pair's estimated ground points, before the gate is done and the route turns
@@ -1529,6 +1539,14 @@ class RecastMPCNavigator:
         now = frame.step * cfg.env_dt
         self._gate_held = False
         if self._gate is not None:
+            if (
+                guide is not None
+                and cfg.gate_through
+                and self._gate_cross is None
+                and not _path_crosses(guide.path, self._gate[0], self._gate[1])
+            ):
+                log.debug("route: the way to the gate goes round the pair, not through it")
+                guide = None
             if guide is not None:
                 self._gate_route = (guide, now)
             elif self._gate_route is not None and now - self._gate_route[1] <= cfg.gate_hold:
@@ -2217,6 +2235,12 @@ def _segments_cross(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray
     d1, d2 = orient(a, b, p0), orient(a, b, p1)
     d3, d4 = orient(p0, p1, a), orient(p0, p1, b)
     return d1 * d2 <= 0 and d3 * d4 <= 0 and not (d1 == d2 == 0)
+
+
+def _path_crosses(path: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the polyline `path` (N, 2) meets the segment a-b (`_segments_cross` per leg)."""
+    pts = np.asarray(path, float)
+    return any(_segments_cross(p, q, a, b) for p, q in itertools.pairwise(pts))
 
 
 def _yielding(people: torch.Tensor, radius: float, cfg: NavigatorConfig) -> bool:

@@ -24,7 +24,7 @@ from recast_policy.perception import INFO_KEYS, OBS_KEYS, frame_from_env
 from recast_policy.planning import PlanStatus
 from recast_policy.planning.grid import depth_ground
 from recast_policy.planning.route import BLOCKED, body_to_world
-from recast_policy.runtime.navigator import UNNAMED_GROUND, NavigatorConfig, RecastMPCNavigator
+from recast_policy.runtime.navigator import UNNAMED_GROUND, NavigatorConfig, RecastMPCNavigator, _path_crosses
 from recast_policy.runtime.scheduler import JudgeScheduler
 
 
@@ -311,6 +311,53 @@ def test_a_route_to_the_gate_the_memory_no_longer_finds_is_followed_on_for_gate_
         env.close()
     with pytest.raises(ValueError, match="gate_hold"):
         NavigatorConfig(gate_hold=-1.0)
+
+
+def test_a_route_to_the_gate_that_goes_round_the_pair_counts_as_none():
+    """`gate_through`: a route to the gate's target that never crosses the segment between the
+    pair (round a fence's end) is no route to the gate: the held one stands in. Off, it is
+    followed. The polyline test counts a crossing only within the segment."""
+    for through in (True, False):
+        env = gym.make("recast_nav/Office-v0").unwrapped
+        obs, info = env.reset(options={"layout": _pair_layout()})
+        nav = navigator(config=NavigatorConfig(gate_through=through, gate_look=False, survey_pair=False))
+
+        def steps(n: int, env=env, nav=nav) -> None:
+            nonlocal obs, info
+            for _ in range(n):
+                o, i = only_whitelisted(obs, info)
+                obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
+
+        for _ in range(40):
+            steps(5)
+            if nav._gate is not None and nav.record.route is not None:
+                break
+        found = nav.record.route
+        assert found is not None and nav._gate is not None and nav._gate_cross is None
+        real = nav.memory.route
+
+        def round_the_pair(pose, target, fences=(), discs=(), real=real):
+            guide = real(pose, target, fences, discs)
+            if not fences or guide is None:
+                return guide
+            detour = np.array([pose[:2], [3.5, -0.6], target], float)  # below plant_1 (3.5, 1.0)
+            return dataclasses.replace(guide, path=detour)
+
+        nav.memory.route = round_the_pair
+        steps(5)
+        route = nav.record.route
+        assert route is not None and nav._gate is not None
+        if through:
+            assert nav._gate_held and np.array_equal(route.path, found.path)
+        else:
+            assert not nav._gate_held and np.allclose(route.path[1], (3.5, -0.6))
+        env.close()
+    cross = _path_crosses
+    a, b = np.array([3.5, 1.0]), np.array([3.5, 2.9])
+    assert cross(np.array([[0.0, 2.0], [5.0, 2.0]]), a, b)
+    assert cross(np.array([[0.0, 0.0], [2.0, 1.5], [4.0, 1.5], [6.0, 0.0]]), a, b)  # the middle leg
+    assert not cross(np.array([[0.0, 0.0], [3.5, -0.6], [5.0, 2.0]]), a, b)  # round plant_1
+    assert not cross(np.array([[0.0, 2.0]]), a, b)  # a single point: no leg
 
 
 def test_with_gate_look_a_robot_with_no_route_to_the_gate_faces_the_gap_and_waits():
