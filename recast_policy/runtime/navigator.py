@@ -566,15 +566,22 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
-    gate_through: bool = True
+    gate_through: bool = False
     """A route to the gate's target beyond the pair that does not cross the segment between
-    the pair's estimated ground points goes round the fences' ends, not through the gap, and
-    counts as no route to the gate (`gate_hold`, `gate_look`, then the goal's) (a named
-    addition; False: any route to the target, as before session 36). Not applied once the robot
-    has crossed (`gate_past`). Traced on dynanav85 warehouse 14 of offset 2: with the gap
-    blocked in the memory after a collision there, the route to the target went 10 m round,
-    and each time the robot crossed the line through the pair on the way the gate's side
-    flipped and so did the route, for 40 s until time ran out."""
+    the pair's estimated ground points goes round the fences' ends, not through the gap; True
+    counts it as no route to the gate (`gate_hold`, `gate_look`, then the goal's) (a named
+    addition, measured and not adopted; False: any route to the target). Not applied once the
+    robot has crossed (`gate_past`). Traced on dynanav85 warehouse 14 of offset 2 (session 36):
+    with the gap blocked in the memory after a collision there, the route to the target went
+    10 m round, and each time the robot crossed the line through the pair on the way the
+    gate's side flipped and so did the route, for 40 s until time ran out. On the 100
+    pass-between episodes of offsets 0-9 (`scripts/eval.py --instruction=pass_between --set
+    gate_through=true`, at the other defaults): SR 92 against 89 (warehouse 22 of offset 1,
+    outdoor 6 of offset 5, office 6 of offset 6, office 22 of offset 7 won; outdoor 1 of offset
+    6 lost), compliant 80 against 81 (warehouse 14 of offset 2 won; office 1 of offset 2 and
+    outdoor 6 of offset 4 lost, not traced), with a collision 72 against 71. Not adopted: it
+    trades compliance, the issue's target, for SR, and brings offset 2's compliance over
+    successful episodes to 90.2 (37 of 41)."""
     gate_past: float = 0.3
     """Metres beyond the gate's line the robot's centre must get, after crossing the segment
     between the pair's estimated ground points, before the gate is done and the route turns
