@@ -580,8 +580,8 @@ class NavigatorConfig:
     outdoor 6 of offset 5, office 6 of offset 6, office 22 of offset 7 won; outdoor 1 of offset
     6 lost), compliant 80 against 81 (warehouse 14 of offset 2 won; office 1 of offset 2 and
     outdoor 6 of offset 4 lost, not traced), with a collision 72 against 71. Not adopted: it
-    trades compliance, the issue's target, for SR, and brings offset 2's compliance over
-    successful episodes to 90.2 (37 of 41)."""
+    trades compliance, the issue's target, for SR, and the two lost episodes are not yet
+    understood."""
     gate_past: float = 0.3
     """Metres beyond the gate's line the robot's centre must get, after crossing the segment
     between the pair's estimated ground points, before the gate is done and the route turns
