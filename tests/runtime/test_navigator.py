@@ -273,27 +273,33 @@ def _pair_layout() -> SceneLayout:
     return open_floor(bodies=plants, instruction=ins, goal=(8.0, 0.0))
 
 
+class _GatedPairRun:
+    """`_pair_layout` run by a navigator of `config` until its gate is set, then one Delta on."""
+
+    def __init__(self, config: NavigatorConfig) -> None:
+        self.env = gym.make("recast_nav/Office-v0").unwrapped
+        self.obs, self.info = self.env.reset(options={"layout": _pair_layout()})
+        self.nav = navigator(config=config)
+        for _ in range(40):
+            self.steps(5)
+            if self.nav._gate is not None:
+                break
+        assert self.nav._gate is not None
+        self.steps(5)
+
+    def steps(self, n: int) -> None:
+        for _ in range(n):
+            o, i = only_whitelisted(self.obs, self.info)
+            self.obs, _, _, _, self.info = self.env.step(self.nav.act(frame_from_env(o, i)))
+
+
 def test_a_route_to_the_gate_the_memory_no_longer_finds_is_followed_on_for_gate_hold_seconds():
     """`gate_hold`: once the gate is set, a decision whose route to the gate fails follows the
     last route to the gate found, for up to `gate_hold` seconds, then takes the goal's; at 0
     it takes the goal's at once."""
     for hold in (1.0, 0.0):
-        env = gym.make("recast_nav/Office-v0").unwrapped
-        obs, info = env.reset(options={"layout": _pair_layout()})
-        nav = navigator(config=NavigatorConfig(gate_hold=hold, survey_pair=False))
-
-        def steps(n: int, env=env, nav=nav) -> None:
-            nonlocal obs, info
-            for _ in range(n):
-                o, i = only_whitelisted(obs, info)
-                obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
-
-        for _ in range(40):
-            steps(5)
-            if nav._gate is not None:
-                break
-        assert nav._gate is not None
-        steps(5)
+        run_ = _GatedPairRun(NavigatorConfig(gate_hold=hold, survey_pair=False))
+        env, nav, steps = run_.env, run_.nav, run_.steps
         found = nav.record.route
         assert found is not None and nav._gate is not None
         real = nav.memory.route
@@ -318,20 +324,8 @@ def test_a_route_to_the_gate_that_goes_round_the_pair_counts_as_none():
     pair (round a fence's end) is no route to the gate: the held one stands in. Off, it is
     followed. The polyline test counts a crossing only within the segment."""
     for through in (True, False):
-        env = gym.make("recast_nav/Office-v0").unwrapped
-        obs, info = env.reset(options={"layout": _pair_layout()})
-        nav = navigator(config=NavigatorConfig(gate_through=through, gate_look=False, survey_pair=False))
-
-        def steps(n: int, env=env, nav=nav) -> None:
-            nonlocal obs, info
-            for _ in range(n):
-                o, i = only_whitelisted(obs, info)
-                obs, _, _, _, info = env.step(nav.act(frame_from_env(o, i)))
-
-        for _ in range(40):
-            steps(5)
-            if nav._gate is not None and nav.record.route is not None:
-                break
+        run_ = _GatedPairRun(NavigatorConfig(gate_through=through, gate_look=False, survey_pair=False))
+        env, nav, steps = run_.env, run_.nav, run_.steps
         found = nav.record.route
         assert found is not None and nav._gate is not None and nav._gate_cross is None
         real = nav.memory.route
