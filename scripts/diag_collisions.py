@@ -1,7 +1,7 @@
 """Diagnostic: where the people RECAST-MPC collides with come from, and whether it saw them.
 
     python scripts/diag_collisions.py --suite=dynanav85 [--seed-offset=S] [--limit=N] \\
-        [--workers=W] --out=outputs/diag/collisions
+        [--workers=W] [--people=tracker|true] --out=outputs/diag/collisions
 
 Runs RECAST-MPC at its defaults (the oracle judge at noise x1, lag 2-6 Δ, as `scripts/eval.py
 --method=mpc`) and, for every collision with a person (a new event of the env's monitor),
@@ -24,6 +24,13 @@ or behind). At session 32's defaults (session 33, `docs/results/dynanav85_epyc*/
 85 (34.1 %). It is an estimate on the same trajectories: a planner that avoided more would
 drive others.
 
+`--people=true` hands the planner every pedestrian's true state in place of its tracks
+(`diag_true_people.TruePeopleMPC`; a diagnostic that breaks the data-flow rule on purpose):
+every collision left is then the planner's, and "tracked" means "within the 10 m the truth
+covers". The summary also files each episode's first collision with a person under the plan
+status 0.5 s before it (`first_collision_status_0.5s`): CR counts episodes, so that is the
+collision a planner has to avoid.
+
 Writes DIR/collisions.jsonl (one line per collision, appended as episodes finish; a rerun
 skips the episodes DIR/episodes.jsonl lists), DIR/summary.json (the shares) and
 DIR/collisions.png (where the people were 1 s before, in the robot's frame).
@@ -36,7 +43,7 @@ import json
 import math
 import multiprocessing as mp
 import sys
-from collections import deque
+from collections import Counter, deque
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +61,8 @@ LAGS = (0.5, 1.0, 2.0)
 """Seconds before a collision at which the person is described."""
 TRACK_GATE = 0.6
 """Metres: a track this close to the person's true position counts as tracking them."""
+PEOPLE = ("tracker", "true")
+"""Where the planner's people come from: the navigator's tracker, or the simulator's truth."""
 
 
 def describe(
@@ -75,17 +84,40 @@ def describe(
     }
 
 
+def _planner_people(nav, st) -> np.ndarray:
+    """(P, 2) world positions of the people the planner was handed this step: what
+    `tracker.state_body` gives (the tracks, or the truth under `people="true"`), in world."""
+    if nav.tracker is None:
+        return np.zeros((0, 2))
+    pose = np.array([st.x, st.y, st.yaw])
+    body = np.asarray(nav.tracker.state_body(pose), float).reshape(-1, 4)[:, :2]
+    c, s = math.cos(st.yaw), math.sin(st.yaw)
+    return body @ np.array([[c, s], [-s, c]]) + pose[:2]
+
+
 def collisions_of(
-    spec: EpisodeSpec, layout: SceneLayout | None = None, max_seconds: float | None = None
+    spec: EpisodeSpec,
+    layout: SceneLayout | None = None,
+    max_seconds: float | None = None,
+    people: str = "tracker",
 ) -> list[dict]:
     """Run one episode (the suite's layout of `spec`, or `layout`; to its end, or at most
-    `max_seconds`) and describe each of its collisions with a person."""
+    `max_seconds`) and describe each of its collisions with a person. `people="true"` runs
+    `diag_true_people.TruePeopleMPC` (every pedestrian's true state in place of the tracker's
+    tracks), so a collision there is the planner's, not the camera's."""
     import torch
 
     torch.set_num_threads(1)
+    if people not in PEOPLE:
+        raise ValueError(f"people must be one of {PEOPLE}, got {people!r}")
     layout = layout if layout is not None else episode_layout(spec)
     env = RecastNavEnv(spec.family)
-    method = RecastMPCMethod()
+    if people == "true":
+        from diag_true_people import TruePeopleMPC
+
+        method = TruePeopleMPC()
+    else:
+        method = RecastMPCMethod()
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info, env)
     nav = method.nav
@@ -100,7 +132,7 @@ def collisions_of(
         action = method.act(obs, info)
         st, crowd = env.state, env.crowd
         plan = nav.record.plan
-        tracks = np.array([tr.pos for tr in nav.tracker.tracks]) if nav.tracker else np.zeros((0, 2))
+        tracks = _planner_people(nav, st)
         history.append(
             (
                 np.array([st.x, st.y, st.yaw]),
@@ -164,9 +196,20 @@ def summarize(recs: list[dict], episodes: int) -> dict:
         for k, r in enumerate(recs)
         if "before_1s" in r and not (r["before_1s"]["in_view"] or r["before_1s"]["tracked"])
     }
+    first: dict[tuple, dict] = {}
+    for k, r in enumerate(recs):
+        key = episode(k, r)
+        if key not in first or r.get("t", 0.0) < first[key].get("t", 0.0):
+            first[key] = r
+    # What the plan was 0.5 s before each episode's first collision with a person (the
+    # decision the robot was acting on), and whether it stood: CR counts episodes, so the
+    # first collision is the one a planner must avoid for the episode to count as clean.
+    status = Counter(r.get("before_0.5s", {}).get("status") or "none" for r in first.values())
     return {
         "episodes": episodes,
         "episodes_with_collision": len(hit),
+        "first_collision_status_0.5s": dict(status.most_common()),
+        "first_collision_robot_below_0.1_m_s": sum(abs(r["robot_speed"]) < 0.1 for r in first.values()),
         "episodes_unseen_untracked_1s": len(unseen),
         "cr_floor_unseen_pct": round(100.0 * len(unseen) / episodes, 1) if episodes else None,
         "collisions": len(recs),
@@ -224,6 +267,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed-offset", type=int, default=0)
     ap.add_argument("--limit", type=int, default=None)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument(
+        "--people",
+        default="tracker",
+        choices=PEOPLE,
+        help="the planner's people: its tracker (the method) or every pedestrian's true state",
+    )
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     if args.workers < 1 or (args.limit is not None and args.limit < 1):
@@ -232,13 +281,19 @@ def main(argv: list[str] | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     done_file, col_file = out / "episodes.jsonl", out / "collisions.jsonl"
     done = set()
+    run_file = out / "run.json"
+    run = {"suite": args.suite, "seed_offset": args.seed_offset, "people": args.people}
     if done_file.exists():
+        if run_file.exists() and json.loads(run_file.read_text()) != run:
+            ap.error(f"{out} holds a run of {run_file.read_text().strip()}, not {run}: use another --out")
         done = {(d["family"], d["index"]) for d in map(json.loads, done_file.read_text().splitlines())}
+    run_file.write_text(json.dumps(run) + "\n")
     specs = suite_episodes(args.suite, args.seed_offset, args.limit)
     todo = [s for s in specs if (s.family, s.index) not in done]
     pool = mp.get_context("fork").Pool(args.workers) if args.workers > 1 and len(todo) > 1 else None
     try:
-        jobs = pool.imap_unordered(_job, todo) if pool is not None else map(_job, todo)
+        work = [(spec, args.people) for spec in todo]
+        jobs = pool.imap_unordered(_job, work) if pool is not None else map(_job, work)
         for spec, recs in tqdm(jobs, total=len(todo), desc="collisions"):
             # Each finished episode is kept at once: an interrupted run loses only what runs.
             with col_file.open("a") as f:
@@ -252,15 +307,16 @@ def main(argv: list[str] | None = None) -> dict:
             pool.join()
     recs = [json.loads(line) for line in col_file.read_text().splitlines()] if col_file.exists() else []
     summary = summarize(recs, len(specs))
-    summary.update(suite=args.suite, seed_offset=args.seed_offset)
+    summary.update(suite=args.suite, seed_offset=args.seed_offset, people=args.people)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     cam = RecastMPCMethod().config.acmap.camera
     figure(recs, out / "collisions.png", cam.hfov_deg, cam.mount_x)
     return summary
 
 
-def _job(spec: EpisodeSpec) -> tuple[EpisodeSpec, list[dict]]:
-    return spec, collisions_of(spec)
+def _job(job: tuple[EpisodeSpec, str]) -> tuple[EpisodeSpec, list[dict]]:
+    spec, people = job
+    return spec, collisions_of(spec, people=people)
 
 
 if __name__ == "__main__":

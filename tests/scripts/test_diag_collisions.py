@@ -74,3 +74,50 @@ def test_a_walker_who_ignores_the_robot_is_recorded_with_its_history(tmp_path):
     mod.figure(recs, tmp_path / "c.png", 90.0, 0.2)
     assert (tmp_path / "c.png").stat().st_size > 1000
     json.dumps(recs)  # plain data
+
+
+def test_the_summary_counts_each_episodes_first_collision_by_the_plan_before_it():
+    mod = _module()
+
+    def rec(index: int, t: float, status: str, speed: float) -> dict:
+        before = {"in_view": True, "tracked": True, "status": status}
+        return {"family": "office", "index": index, "t": t, "ignores_robot": True, "robot_speed": speed,
+                "before_0.5s": before, "before_1s": before}  # fmt: skip
+
+    # Episode 1: a ROTATE collision at 3 s comes first, the GO one at 9 s does not count.
+    recs = [rec(1, 9.0, "GO", 0.8), rec(1, 3.0, "ROTATE", 0.0), rec(2, 5.0, "GO", 0.05)]
+    s = mod.summarize(recs, episodes=4)
+    assert s["first_collision_status_0.5s"] == {"ROTATE": 1, "GO": 1}
+    assert s["first_collision_robot_below_0.1_m_s"] == 2
+
+
+def test_the_planner_is_handed_the_true_people_on_request(tmp_path):
+    mod = _module()
+    spec = EpisodeSpec("test", 0, "office", 0, 0, None)
+    with pytest.raises(ValueError, match="people must be one of"):
+        mod.collisions_of(spec, layout=open_floor(goal=(9.0, 0.0)), people="oracle")
+    # A walker from behind, who reaches the robot while it still waits for the first answer:
+    # never in the camera's view, so no track holds them; the truth does.
+    walker = Pedestrian(((-2.5, 0.0), (8.0, 0.0)), speed=1.2, ignores_robot=True)
+    layout = open_floor(goal=(9.0, 0.0), pedestrians=(walker,))
+    tracked = {}
+    for people in mod.PEOPLE:
+        recs = mod.collisions_of(spec, layout=layout, max_seconds=3.0, people=people)
+        assert recs and "before_0.5s" in recs[0], people
+        tracked[people] = recs[0]["before_0.5s"]["tracked"]
+        assert not recs[0]["before_0.5s"]["in_view"]
+    assert tracked == {"tracker": False, "true": True}
+    with pytest.raises(SystemExit):
+        mod.main(["--people=oracle", f"--out={tmp_path}"])
+
+
+def test_a_rerun_refuses_an_out_dir_of_another_run(tmp_path):
+    mod = _module()
+    (tmp_path / "episodes.jsonl").write_text(
+        json.dumps({"family": "office", "index": 0, "collisions": 0}) + "\n"
+    )
+    (tmp_path / "run.json").write_text(
+        json.dumps({"suite": "dynanav85", "seed_offset": 0, "people": "tracker"})
+    )
+    with pytest.raises(SystemExit):
+        mod.main(["--people=true", "--limit=1", f"--out={tmp_path}"])
