@@ -582,6 +582,14 @@ class NavigatorConfig:
     outdoor 6 of offset 4 lost, not traced), with a collision 72 against 71. Not adopted: it
     trades compliance, the issue's target, for SR, and the two lost episodes are not yet
     understood."""
+    gate_approach: float = 0.6
+    """With `gate_through`, a route round the pair is replaced by the route to the point
+    `gate_beyond` short of the gap's middle on the robot's side (the expert's first sub-goal),
+    while the robot is farther than this (m) from it; within it, or with no such route, the
+    held route (`gate_hold`, `gate_look`) stands in as before (a named addition; 0: no
+    approach). Traced on dynanav85 office 1 of offset 2 (session 37): with `gate_through`
+    alone, the route to the target went round a fence's end from 27 s on, counted as none,
+    and after `gate_hold` the goal's route took the robot away: it never passed between."""
     gate_past: float = 0.3
     """Metres beyond the gate's line the robot's centre must get, after crossing the segment
     between the pair's estimated ground points, before the gate is done and the route turns
@@ -852,6 +860,8 @@ class NavigatorConfig:
             raise ValueError(f"gap_unblock must be 'off', 'instructed' or 'all', got {self.gap_unblock!r}")
         if not (math.isfinite(self.gate_past) and self.gate_past >= 0.0):
             raise ValueError(f"gate_past must be a finite number of metres >= 0, got {self.gate_past}")
+        if not (math.isfinite(self.gate_approach) and self.gate_approach >= 0.0):
+            raise ValueError(f"gate_approach must be finite metres >= 0, got {self.gate_approach}")
         if not (math.isfinite(self.gate_hold) and self.gate_hold >= 0.0):
             raise ValueError(f"gate_hold must be a finite number of seconds >= 0, got {self.gate_hold}")
         if not (math.isfinite(self.route_hold) and self.route_hold >= 0.0):
@@ -1553,7 +1563,7 @@ class RecastMPCNavigator:
                 and not _path_crosses(guide.path, self._gate[0], self._gate[1])
             ):
                 log.debug("route: the way to the gate goes round the pair, not through it")
-                guide = None
+                guide = self._gate_approach_route(pose, fences, discs)
             if guide is not None:
                 self._gate_route = (guide, now)
             elif self._gate_route is not None and now - self._gate_route[1] <= cfg.gate_hold:
@@ -1590,6 +1600,19 @@ class RecastMPCNavigator:
         return RouteTarget(
             field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance, free=free
         )
+
+    def _gate_approach_route(self, pose: np.ndarray, fences: tuple, discs: tuple) -> RouteGuide | None:
+        """`gate_approach`: the route to the point `gate_beyond` short of the gap's middle on
+        the robot's side, for a robot farther than `gate_approach` from it; else None."""
+        assert self._gate is not None
+        a, b, nrm = self._gate
+        near = (a + b) / 2 - self.cfg.gate_beyond * nrm
+        if self.cfg.gate_approach <= 0 or float(np.linalg.norm(pose[:2] - near)) <= self.cfg.gate_approach:
+            return None
+        guide = self.memory.route(pose, near, fences, discs)
+        if guide is not None:
+            log.debug("route: to the gap's near side first (%.2f, %.2f)", near[0], near[1])
+        return guide
 
     def _update_gate(self, tick: TickState, pose: np.ndarray) -> None:
         """A pivot answer naming the instruction's pass-between pair ("through") fixes the gate

@@ -321,10 +321,14 @@ def test_a_route_to_the_gate_the_memory_no_longer_finds_is_followed_on_for_gate_
 
 def test_a_route_to_the_gate_that_goes_round_the_pair_counts_as_none():
     """`gate_through`: a route to the gate's target that never crosses the segment between the
-    pair (round a fence's end) is no route to the gate: the held one stands in. Off, it is
-    followed. The polyline test counts a crossing only within the segment."""
-    for through in (True, False):
-        run_ = _GatedPairRun(NavigatorConfig(gate_through=through, gate_look=False, survey_pair=False))
+    pair (round a fence's end) is no route to the gate: the route to the gap's near side
+    (`gate_approach`) stands in, and with no approach the held one. Off, it is followed. The
+    polyline test counts a crossing only within the segment."""
+    for through, approach in ((True, 0.0), (True, 0.6), (False, 0.6)):
+        cfg = NavigatorConfig(
+            gate_through=through, gate_approach=approach, gate_look=False, survey_pair=False
+        )
+        run_ = _GatedPairRun(cfg)
         env, nav, steps = run_.env, run_.nav, run_.steps
         found = nav.record.route
         assert found is not None and nav._gate is not None and nav._gate_cross is None
@@ -341,11 +345,19 @@ def test_a_route_to_the_gate_that_goes_round_the_pair_counts_as_none():
         steps(5)
         route = nav.record.route
         assert route is not None and nav._gate is not None
-        if through:
+        a, b, nrm = nav._gate
+        near = (a + b) / 2 - cfg.gate_beyond * nrm
+        if through and approach > 0:  # the robot stands farther than 0.6 m from the near side
+            assert not nav._gate_held and np.allclose(route.path[-1], near)
+            assert float(np.dot(near - (a + b) / 2, nrm)) < 0  # on the robot's side of the gap
+        elif through:
             assert nav._gate_held and np.array_equal(route.path, found.path)
         else:
             assert not nav._gate_held and np.allclose(route.path[1], (3.5, -0.6))
         env.close()
+    for bad in (-0.1, float("inf")):
+        with pytest.raises(ValueError, match="gate_approach"):
+            NavigatorConfig(gate_approach=bad)
     cross = _path_crosses
     a, b = np.array([3.5, 1.0]), np.array([3.5, 2.9])
     assert cross(np.array([[0.0, 2.0], [5.0, 2.0]]), a, b)
