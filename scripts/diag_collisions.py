@@ -223,9 +223,10 @@ def summarize(recs: list[dict], episodes: int) -> dict:
     }
 
 
-def figure(recs: list[dict], path: Path, hfov_deg: float, mount_x: float) -> None:
+def figure(recs: list[dict], path: Path, hfov_deg: float, mount_x: float, people: str = "tracker") -> None:
     """Scatter of the people's body-frame positions 1 s before each collision (robot at the
-    origin facing up), with their velocity, coloured by whether a track held them."""
+    origin facing up), with their velocity, coloured by whether a track held them (under
+    `people="true"`: whether the planner was handed them)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -251,8 +252,9 @@ def figure(recs: list[dict], path: Path, hfov_deg: float, mount_x: float) -> Non
     ax.set_xlabel("metres to the right")
     ax.set_ylabel("metres ahead")
     ins = sum(d["in_view"] for d in one)
+    who = "RECAST-MPC handed the true people" if people == "true" else "RECAST-MPC"
     ax.set_title(
-        f"People 1 s before each collision with RECAST-MPC ({len(one)}):\n"
+        f"People 1 s before each collision with {who} ({len(one)}):\n"
         f"{ins} within the camera's {hfov_deg:g} degrees (dashed), arrows: their velocity"
     )
     ax.legend(loc="lower right")
@@ -310,7 +312,7 @@ def main(argv: list[str] | None = None) -> dict:
     summary.update(suite=args.suite, seed_offset=args.seed_offset, people=args.people)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     cam = RecastMPCMethod().config.acmap.camera
-    figure(recs, out / "collisions.png", cam.hfov_deg, cam.mount_x)
+    figure(recs, out / "collisions.png", cam.hfov_deg, cam.mount_x, people=args.people)
     return summary
 
 

@@ -12,8 +12,9 @@ from their decision rate rather than from what they know (the map, every person'
 
 Measured on dynanav85 offset 0 (session 37, `docs/results/dynanav85_epyc/expert_cv_hold5.*`):
 `expert_cv` held for 5 steps gives SR / CR / compliance 95.3 / 37.6 / 98.4 against its own
-95.3 / 37.6 / 98.4 at every step (`expert_cv.*` at the same commit): the decision rate is not
-what separates it from RECAST-MPC.
+94.1 / 37.6 / 98.4 at every step (`expert_cv.*`, rerun at the same commit; 15 episodes change
+an outcome, CR 5 better and 5 worse), while RECAST-MPC's CR there is 74.1: the decision rate
+is not what separates the two.
 """
 
 from __future__ import annotations
