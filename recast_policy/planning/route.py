@@ -52,7 +52,7 @@ from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.acmap.config import BEVConfig
 from recast_policy.planning.kernel import grid_dijkstra
 
-__all__ = ["RouteConfig", "RouteGuide", "RouteMemory", "body_to_world"]
+__all__ = ["RouteConfig", "RouteGuide", "RouteMemory", "body_to_world", "world_to_body"]
 
 log = logging.getLogger(__name__)
 
@@ -124,6 +124,14 @@ def body_to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """World (x, y) of body-frame points (N, 2) of the frame at world `pose` (x, y, yaw)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
     return np.stack([pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], -1)
+
+
+def world_to_body(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Body-frame (x, y) in the frame at world `pose` (x, y, yaw) of world points (..., 2); the
+    inverse of `body_to_world`."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    d = np.asarray(pts, float) - np.asarray(pose[:2], float)
+    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -249,9 +257,7 @@ class RouteGuide:
 
     def to_body(self, points_world: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """World points (..., 2) in the body frame of the world pose (x, y, yaw)."""
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        d = np.asarray(points_world, float) - np.asarray(pose[:2], float)
-        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
+        return world_to_body(pose, points_world)
 
     def seen_from(self, xy: np.ndarray, view_distance: float) -> RouteGuide:
         """This route followed on from world point `xy` (the robot has moved since it was

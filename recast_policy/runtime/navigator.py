@@ -72,7 +72,7 @@ from recast_policy.planning import (
 )
 from recast_policy.planning.guard import GuardConfig, GuardResult, guard_command
 from recast_policy.planning.planner import people_ahead
-from recast_policy.planning.route import BLOCKED, body_to_world
+from recast_policy.planning.route import BLOCKED, body_to_world, world_to_body
 from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
 from recast_policy.runtime.scheduler import JudgeScheduler, Pivot, TickState
 
@@ -584,12 +584,17 @@ class NavigatorConfig:
     understood."""
     gate_approach: float = 0.6
     """With `gate_through`, a route round the pair is replaced by the route to the point
-    `gate_beyond` short of the gap's middle on the robot's side (the expert's first sub-goal),
-    while the robot is farther than this (m) from it; within it, or with no such route, the
-    held route (`gate_hold`, `gate_look`) stands in as before (a named addition; 0: no
-    approach). Traced on dynanav85 office 1 of offset 2 (session 37): with `gate_through`
-    alone, the route to the target went round a fence's end from 27 s on, counted as none,
-    and after `gate_hold` the goal's route took the robot away: it never passed between."""
+    `gate_beyond` short of the gap's middle on the robot's side (the expert's first sub-goal)
+    while the robot is farther than this (m) from it, and within it by a straight guide through
+    the gap's middle to the target (the straight-line distance as the MPC's field; the grid
+    and the veto still read the current map); with no route to that point the held route
+    (`gate_hold`, `gate_look`) stands in as before (a named addition; 0: neither). Traced on
+    dynanav85 (session 37), with `gate_through` alone: in office 1 of offset 2 the route to the
+    target went round a fence's end from 27 s on, counted as none, and after `gate_hold` the
+    goal's route took the robot away; in outdoor 1 of offset 8 the robot stood 0.6 m from the
+    gap, the grass between the stones blocked in the memory, the route went 10 m round, and
+    it faced the gap for 8 s and then took the goal's route. Both then never passed between;
+    both pass between with the approach."""
     gate_past: float = 0.3
     """Metres beyond the gate's line the robot's centre must get, after crossing the segment
     between the pair's estimated ground points, before the gate is done and the route turns
@@ -1564,6 +1569,9 @@ class RecastMPCNavigator:
             ):
                 log.debug("route: the way to the gate goes round the pair, not through it")
                 guide = self._gate_approach_route(pose, fences, discs)
+                if guide is None and self._at_gate_near_side(pose):
+                    self.record.route = None
+                    return self._straight_through(pose, target)
             if guide is not None:
                 self._gate_route = (guide, now)
             elif self._gate_route is not None and now - self._gate_route[1] <= cfg.gate_hold:
@@ -1601,13 +1609,38 @@ class RecastMPCNavigator:
             field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance, free=free
         )
 
+    def _at_gate_near_side(self, pose: np.ndarray) -> bool:
+        """Within `gate_approach` of the point `gate_beyond` short of the gap's middle on the
+        robot's side (False with `gate_approach` 0)."""
+        assert self._gate is not None
+        a, b, nrm = self._gate
+        near = (a + b) / 2 - self.cfg.gate_beyond * nrm
+        return self.cfg.gate_approach > 0 and float(np.linalg.norm(pose[:2] - near)) <= self.cfg.gate_approach
+
+    def _straight_through(self, pose: np.ndarray, target: np.ndarray) -> RouteTarget:
+        """The guide of a robot at the gap's near side whose route to the gate's target goes
+        round the pair (`gate_approach`): straight through the gap's middle to the target. The
+        field is the straight-line distance to the target, the aim the gap's middle; the MPC
+        grid and the veto still read the current map."""
+        assert self._gate is not None
+        a, b, _ = self._gate
+        mid = (a + b) / 2
+        body = world_to_body(pose, np.stack([mid, np.asarray(target, float)]))
+        cells = bev_cell_centres(self.cfg.acmap.bev)
+        field = torch.linalg.norm(cells - torch.as_tensor(body[1], dtype=cells.dtype), dim=-1).float()
+        distance = float(np.linalg.norm(pose[:2] - mid) + np.linalg.norm(mid - np.asarray(target, float)))
+        log.debug("route: round the pair from its near side; straight through the gap instead")
+        return RouteTarget(
+            field=field, aim=torch.as_tensor(body[0], dtype=torch.float32), distance=distance, free=None
+        )
+
     def _gate_approach_route(self, pose: np.ndarray, fences: tuple, discs: tuple) -> RouteGuide | None:
         """`gate_approach`: the route to the point `gate_beyond` short of the gap's middle on
         the robot's side, for a robot farther than `gate_approach` from it; else None."""
         assert self._gate is not None
         a, b, nrm = self._gate
         near = (a + b) / 2 - self.cfg.gate_beyond * nrm
-        if self.cfg.gate_approach <= 0 or float(np.linalg.norm(pose[:2] - near)) <= self.cfg.gate_approach:
+        if self._at_gate_near_side(pose) or self.cfg.gate_approach <= 0:
             return None
         guide = self.memory.route(pose, near, fences, discs)
         if guide is not None:

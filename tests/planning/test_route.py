@@ -20,7 +20,16 @@ from recast_policy.planning import (
     depth_ground,
 )
 from recast_policy.planning.kernel import grid_dijkstra
-from recast_policy.planning.route import _NEIGHBOURS, BLOCKED, FREE, UNKNOWN, _edge_lengths, grid_graph
+from recast_policy.planning.route import (
+    _NEIGHBOURS,
+    BLOCKED,
+    FREE,
+    UNKNOWN,
+    _edge_lengths,
+    body_to_world,
+    grid_graph,
+    world_to_body,
+)
 
 SHAPE = (BEV.nx, BEV.ny)
 
@@ -370,3 +379,16 @@ def test_the_unseen_ring_counts_what_a_wall_hid_by_bearing():
         mem.unseen_ring(member, 1.4, 3.0, bins=0)
     with pytest.raises(ValueError, match="finite"):
         mem.unseen_ring(np.array([np.nan, 0.0]), 1.4, 3.0)
+
+
+@given(
+    st.floats(-50, 50), st.floats(-50, 50), st.floats(-math.pi, math.pi),
+    st.lists(st.tuples(st.floats(-20, 20), st.floats(-20, 20)), min_size=1, max_size=6),
+)  # fmt: skip
+def test_world_to_body_inverts_body_to_world(x, y, yaw, pts):
+    pose = np.array([x, y, yaw])
+    body = np.array(pts, float)
+    assert world_to_body(pose, body_to_world(pose, body)) == pytest.approx(body, abs=1e-9)
+    # A point straight ahead of the robot, 2 m on along its heading, is (2, 0) in its frame.
+    ahead = np.array([[x + 2 * math.cos(yaw), y + 2 * math.sin(yaw)]])
+    assert world_to_body(pose, ahead) == pytest.approx(np.array([[2.0, 0.0]]), abs=1e-9)

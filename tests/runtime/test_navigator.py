@@ -366,6 +366,47 @@ def test_a_route_to_the_gate_that_goes_round_the_pair_counts_as_none():
     assert not cross(np.array([[0.0, 2.0]]), a, b)  # a single point: no leg
 
 
+def test_at_the_gaps_near_side_a_route_round_the_pair_gives_way_to_a_straight_guide_through_it():
+    """`gate_approach` with `gate_through`: a robot within `gate_approach` of the point
+    `gate_beyond` short of the gap's middle whose route to the target goes round the pair is
+    guided straight through the gap: the straight-line distance to the target as the MPC's
+    field, the gap's middle as the aim, and no held route."""
+    cfg = NavigatorConfig(gate_through=True, gate_look=False, survey_pair=False)
+    run_ = _GatedPairRun(cfg)
+    env, nav = run_.env, run_.nav
+    a, b, nrm = nav._gate
+    mid = (a + b) / 2
+    near = mid - cfg.gate_beyond * nrm
+    assert nav._at_gate_near_side(np.array([*near, 0.0]))
+    assert not nav._at_gate_near_side(np.array([*(near - 0.7 * nrm), 0.0]))
+    pose = np.array([near[0], near[1] + 0.2, 0.3])
+    target = mid + cfg.gate_beyond * nrm
+    guide = nav._straight_through(pose, target)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    d = mid - pose[:2]
+    assert guide.aim.numpy() == pytest.approx([c * d[0] + s * d[1], -s * d[0] + c * d[1]], abs=1e-5)
+    assert guide.distance == pytest.approx(np.linalg.norm(d) + cfg.gate_beyond)
+    cells = bev_cell_centres(nav.cfg.acmap.bev).numpy()
+    t_body = np.array([c * (target - pose[:2])[0] + s * (target - pose[:2])[1],
+                       -s * (target - pose[:2])[0] + c * (target - pose[:2])[1]])  # fmt: skip
+    expect = np.linalg.norm(cells - t_body, axis=-1)
+    assert guide.field.shape == expect.shape and guide.field.numpy() == pytest.approx(expect, abs=1e-4)
+    # In the loop: the route round the pair, the robot at the near side -> the straight guide.
+    real = nav.memory.route
+
+    def round_the_pair(pose, target, fences=(), discs=(), real=real):
+        guide = real(pose, target, fences, discs)
+        if not fences or guide is None:
+            return guide
+        return dataclasses.replace(guide, path=np.array([pose[:2], [3.5, -0.6], target], float))
+
+    nav.memory.route = round_the_pair
+    nav._at_gate_near_side = lambda pose: True
+    run_.steps(5)
+    assert nav._gate is not None and nav.record.route is None and not nav._gate_held
+    env.close()
+
+
 def test_with_gate_look_a_robot_with_no_route_to_the_gate_faces_the_gap_and_waits():
     """`gate_look`: while the route to the gate fails and `gate_hold` stands in, the robot turns
     on the spot until the gap's middle lies within `gate_look_cone` of its heading and then
