@@ -566,11 +566,11 @@ class NavigatorConfig:
     gate_fence: float = 6.0
     """Metres of the fences on the pair's outer sides that keep the route from going round
     (4.0 before: measured, the route left a fence's end and the robot went round the pair)."""
-    gate_through: bool = False
+    gate_through: bool = True
     """A route to the gate's target beyond the pair that does not cross the segment between
     the pair's estimated ground points goes round the fences' ends, not through the gap; True
-    counts it as no route to the gate (`gate_hold`, `gate_look`, then the goal's) (a named
-    addition, measured and not adopted; False: any route to the target). Not applied once the
+    counts it as no route to the gate: `gate_approach`, else `gate_hold`, `gate_look`, then the
+    goal's (a named addition; False: any route to the target). Not applied once the
     robot has crossed (`gate_past`). Traced on dynanav85 warehouse 14 of offset 2 (session 36):
     with the gap blocked in the memory after a collision there, the route to the target went
     10 m round, and each time the robot crossed the line through the pair on the way the
@@ -579,9 +579,11 @@ class NavigatorConfig:
     gate_through=true`, at the other defaults): SR 92 against 89 (warehouse 22 of offset 1,
     outdoor 6 of offset 5, office 6 of offset 6, office 22 of offset 7 won; outdoor 1 of offset
     6 lost), compliant 80 against 81 (warehouse 14 of offset 2 won; office 1 of offset 2 and
-    outdoor 6 of offset 4 lost, not traced), with a collision 72 against 71. Not adopted: it
-    trades compliance, the issue's target, for SR, and the two lost episodes are not yet
-    understood."""
+    outdoor 6 of offset 4 lost), with a collision 72 against 71; not adopted then. With
+    `gate_approach` (session 37, the same runs at 673cbae): SR 92 against 89 (office 1 and
+    warehouse 14 of offset 2, office 22 of offset 7 won; none lost), compliant 84 against 81
+    (warehouse 14 of offset 2, office 6 of offset 6, office 22 of offset 7 won; none lost),
+    with a collision 72 against 71 (office 6 of offset 6): the default since then."""
     gate_approach: float = 0.6
     """With `gate_through`, a route round the pair is replaced by the route to the point
     `gate_beyond` short of the gap's middle on the robot's side (the expert's first sub-goal)
@@ -595,6 +597,12 @@ class NavigatorConfig:
     gap, the grass between the stones blocked in the memory, the route went 10 m round, and
     it faced the gap for 8 s and then took the goal's route. Both then never passed between;
     both pass between with the approach."""
+    gate_min_width: float = 0.6
+    """Metres: a pass-between pair whose two ground points lie closer than this makes no gate
+    (a named addition; 0: any pair). The robot cannot pass between such a pair, and the judge's
+    "through" answer can name two detections of one object: traced in the survey scenario of
+    `tests/runtime/test_navigator.py` (session 37), two boxes on one plant 0.28 m apart made a
+    gate, and with `gate_through` the robot circled that plant until it stuck against it."""
     gate_past: float = 0.3
     """Metres beyond the gate's line the robot's centre must get, after crossing the segment
     between the pair's estimated ground points, before the gate is done and the route turns
@@ -865,6 +873,8 @@ class NavigatorConfig:
             raise ValueError(f"gap_unblock must be 'off', 'instructed' or 'all', got {self.gap_unblock!r}")
         if not (math.isfinite(self.gate_past) and self.gate_past >= 0.0):
             raise ValueError(f"gate_past must be a finite number of metres >= 0, got {self.gate_past}")
+        if not (math.isfinite(self.gate_min_width) and self.gate_min_width >= 0.0):
+            raise ValueError(f"gate_min_width must be finite metres >= 0, got {self.gate_min_width}")
         if not (math.isfinite(self.gate_approach) and self.gate_approach >= 0.0):
             raise ValueError(f"gate_approach must be finite metres >= 0, got {self.gate_approach}")
         if not (math.isfinite(self.gate_hold) and self.gate_hold >= 0.0):
@@ -1790,6 +1800,10 @@ class RecastMPCNavigator:
         return out
 
     def _set_gate(self, a: np.ndarray, b: np.ndarray, pose: np.ndarray) -> None:
+        width = float(np.linalg.norm(np.asarray(b, float) - np.asarray(a, float)))
+        if width < self.cfg.gate_min_width:  # one object seen twice, not a pair: no gate
+            log.debug("gate: members %.2f m apart are one object; ignored", width)
+            return
         if self._gate is not None:  # a gate seen again: its route stands; one moved: forgotten
             moved = float(np.linalg.norm((a + b) / 2 - (self._gate[0] + self._gate[1]) / 2))
             if moved > self.cfg.named_merge:

@@ -683,6 +683,24 @@ def test_a_pair_out_of_view_from_the_start_is_found_by_one_survey_turn():
     assert np.flatnonzero(np.abs(actions1[:, 0]) > 0.05)[0] < 25
 
 
+def test_a_pair_narrower_than_gate_min_width_is_one_object_and_makes_no_gate():
+    """`gate_min_width`: two ground points 0.28 m apart (two boxes on one plant) make no gate;
+    1.9 m apart they do, the normal pointing from the robot's side through the gap."""
+    nav = navigator()
+    nav.reset(0)
+    nav._set_gate(np.array([0.64, 2.71]), np.array([0.75, 2.97]), np.zeros(3))
+    assert nav._gate is None
+    nav._set_gate(np.array([2.0, 0.0]), np.array([2.0, 1.9]), np.zeros(3))
+    assert nav._gate is not None and nav._gate[2] == pytest.approx([1.0, 0.0])
+    off = navigator(config=NavigatorConfig(gate_min_width=0.0))
+    off.reset(0)
+    off._set_gate(np.array([0.64, 2.71]), np.array([0.75, 2.97]), np.zeros(3))
+    assert off._gate is not None
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(ValueError, match="gate_min_width"):
+            NavigatorConfig(gate_min_width=bad)
+
+
 def test_named_members_merge_by_distance_and_pair_only_as_two_objects():
     nav = navigator()
     nav.reset(0)
