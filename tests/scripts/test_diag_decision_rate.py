@@ -1,20 +1,10 @@
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-ROOT = Path(__file__).resolve().parents[2]
+from script_module import load_script
 
 
 def _module():
-    sys.path.insert(0, str(ROOT / "scripts"))
-    path = ROOT / "scripts" / "diag_decision_rate.py"
-    spec = importlib.util.spec_from_file_location("diag_decision_rate", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("diag_decision_rate")
 
 
 class _Counting:

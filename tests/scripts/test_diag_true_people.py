@@ -1,25 +1,16 @@
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from floors import open_floor
+from script_module import load_script
 
 from envs.layout import Pedestrian
 from envs.nav_env import RecastNavEnv
 
-ROOT = Path(__file__).resolve().parents[2]
-
 
 def _module():
-    sys.path.insert(0, str(ROOT / "scripts"))
-    path = ROOT / "scripts" / "diag_true_people.py"
-    spec = importlib.util.spec_from_file_location("diag_true_people", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("diag_true_people")
 
 
 def test_the_diagnostic_hands_the_planner_every_pedestrians_true_state_in_the_body_frame():
