@@ -580,10 +580,11 @@ class NavigatorConfig:
     outdoor 6 of offset 5, office 6 of offset 6, office 22 of offset 7 won; outdoor 1 of offset
     6 lost), compliant 80 against 81 (warehouse 14 of offset 2 won; office 1 of offset 2 and
     outdoor 6 of offset 4 lost), with a collision 72 against 71; not adopted then. With
-    `gate_approach` (session 37, the same runs at 673cbae): SR 92 against 89 (office 1 and
-    warehouse 14 of offset 2, office 22 of offset 7 won; none lost), compliant 84 against 81
-    (warehouse 14 of offset 2, office 6 of offset 6, office 22 of offset 7 won; none lost),
-    with a collision 72 against 71 (office 6 of offset 6): the default since then."""
+    `gate_approach` and `gate_min_width` (session 37, the same runs at 3edbf2e,
+    `docs/results/dynanav85_epyc*/mpc.*`): SR 92 against 89 (office 1 and warehouse 14 of
+    offset 2, office 22 of offset 7 won; none lost), compliant 83 against 81 (warehouse 14 of
+    offset 2, office 22 of offset 7 won; none lost), with a collision 72 against 71 (office 6
+    of offset 6): the default since then."""
     gate_approach: float = 0.6
     """With `gate_through`, a route round the pair is replaced by the route to the point
     `gate_beyond` short of the gap's middle on the robot's side (the expert's first sub-goal)
