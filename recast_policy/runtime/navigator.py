@@ -1620,13 +1620,16 @@ class RecastMPCNavigator:
             field=guide.body_field(pose, cfg.acmap.bev), aim=aim, distance=guide.distance, free=free
         )
 
-    def _at_gate_near_side(self, pose: np.ndarray) -> bool:
-        """Within `gate_approach` of the point `gate_beyond` short of the gap's middle on the
-        robot's side (False with `gate_approach` 0)."""
+    def _gate_near_point(self) -> np.ndarray:
+        """The point `gate_beyond` short of the set gap's middle on the robot's side."""
         assert self._gate is not None
         a, b, nrm = self._gate
-        near = (a + b) / 2 - self.cfg.gate_beyond * nrm
-        return self.cfg.gate_approach > 0 and float(np.linalg.norm(pose[:2] - near)) <= self.cfg.gate_approach
+        return (a + b) / 2 - self.cfg.gate_beyond * nrm
+
+    def _at_gate_near_side(self, pose: np.ndarray) -> bool:
+        """Within `gate_approach` of `_gate_near_point` (False with `gate_approach` 0)."""
+        reach = self.cfg.gate_approach
+        return reach > 0 and float(np.linalg.norm(pose[:2] - self._gate_near_point())) <= reach
 
     def _straight_through(self, pose: np.ndarray, target: np.ndarray) -> RouteTarget:
         """The guide of a robot at the gap's near side whose route to the gate's target goes
@@ -1646,13 +1649,11 @@ class RecastMPCNavigator:
         )
 
     def _gate_approach_route(self, pose: np.ndarray, fences: tuple, discs: tuple) -> RouteGuide | None:
-        """`gate_approach`: the route to the point `gate_beyond` short of the gap's middle on
-        the robot's side, for a robot farther than `gate_approach` from it; else None."""
-        assert self._gate is not None
-        a, b, nrm = self._gate
-        near = (a + b) / 2 - self.cfg.gate_beyond * nrm
-        if self._at_gate_near_side(pose) or self.cfg.gate_approach <= 0:
+        """`gate_approach`: the route to `_gate_near_point`, for a robot farther than
+        `gate_approach` from it; else None."""
+        if self.cfg.gate_approach <= 0 or self._at_gate_near_side(pose):
             return None
+        near = self._gate_near_point()
         guide = self.memory.route(pose, near, fences, discs)
         if guide is not None:
             log.debug("route: to the gap's near side first (%.2f, %.2f)", near[0], near[1])
