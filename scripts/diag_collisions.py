@@ -55,6 +55,7 @@ import eval as ev  # noqa: F401  (registers the mpc method)
 from envs.layout import SceneLayout
 from envs.nav_env import DT, RecastNavEnv
 from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from recast_policy.planning.route import body_to_world
 from recast_policy.runtime.method import RecastMPCMethod
 
 LAGS = (0.5, 1.0, 2.0)
@@ -90,9 +91,7 @@ def _planner_people(nav, st) -> np.ndarray:
     if nav.tracker is None:
         return np.zeros((0, 2))
     pose = np.array([st.x, st.y, st.yaw])
-    body = np.asarray(nav.tracker.state_body(pose), float).reshape(-1, 4)[:, :2]
-    c, s = math.cos(st.yaw), math.sin(st.yaw)
-    return body @ np.array([[c, s], [-s, c]]) + pose[:2]
+    return body_to_world(pose, np.asarray(nav.tracker.state_body(pose), float).reshape(-1, 4)[:, :2])
 
 
 def collisions_of(
