@@ -130,6 +130,36 @@ class MPCConfig:
     offsets 2-3, `docs/results/dynanav85_epyc_offset*/mpc_people_decay3.*`): SR / CR /
     compliance 58.8 / 75.3 / 96.9 and 69.4 / 71.8 / 92.2 against 69.4 / 77.6 / 93.8 and 68.2 /
     72.9 / 92.2."""
+    people_veto_margin: float = 0.0
+    """Metres (footprint edge to person edge): with it > 0, a hard people tier in the MPC's
+    selection (`MPPIPlanner.solve`, a named addition, after the privileged expert's rule):
+    a sample whose footprint comes within this margin of a predicted person within
+    `people_horizon` seconds (the intrusion J = sum_t e^(-t / people_decay) max(0, margin -
+    gap_t) dt > 0) counts only when no feasible sample keeps the margin; then the least
+    intrusive wins (`w_people_veto` J on top of the cost). 0 (the default) disables it (the
+    soft people term alone): at 0.3 it did not pay on dynanav85 offset 0 (session 38, scratch
+    runs), SR / CR / compliance 72.9 / 77.6 / 92.2 against the defaults' 82.4 / 74.1 / 92.2
+    (ten of the episodes lost ran out of time, the robot holding back from tracks it could
+    not pass), and with every person's true state (`scripts/diag_true_people.py`) 77.6 / 64.7
+    / 100 against 80.0 / 65.9 / 95.3. The privileged expert's local planner, whose rule this
+    is, reaches CR 38.8 there with people seen only by a forward camera
+    (`scripts/diag_expert_ladder.py`): the hard margin is not what it has and this lacks."""
+    w_people_veto: float = 100.0
+    """Weight of the intrusion J when no feasible sample keeps `people_veto_margin`."""
+    lattice_hold: int = 0
+    """Delta steps of the first command of the lattice samples (a named addition, after the
+    privileged expert's search): with it > 0 the first MPPI iteration also tries every
+    (speed, yaw rate) of `lattice_speeds` x `lattice_turns` held this long, then kept,
+    straightened, stopped or turned back the other way, so "step aside and wait" and a
+    sideways shift are in the sample set. 0 (the default) disables it: at 2 (1 s; 161
+    sequences) on dynanav85 offset 0 (session 38, a scratch run) SR / CR / compliance 81.2 /
+    71.8 / 85.9 against the defaults' 82.4 / 74.1 / 92.2: compliance 5 episodes lost (three
+    yields broken by moving toward a person, two pass-betweens never passed) and 1 won; the
+    CR within the 4-5 episodes by which any variant reshuffles an offset."""
+    lattice_speeds: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+    """m/s of the lattice's first commands (clipped to [v_min, v_max])."""
+    lattice_turns: int = 7
+    """Yaw rates of the lattice's first commands, evenly from -w_max to w_max."""
     w_yield: float = 20.0
     """A yield instruction inside the MPC (`MPPIPlanner.solve(yield_zone=)`, a named addition;
     used with `NavigatorConfig.yield_in_mpc`): w_yield * sum_t max(0, v_t cos(b_t) -
@@ -382,6 +412,11 @@ class MPCConfig:
     def __post_init__(self) -> None:
         checks = [
             (self.v_max > 0, "v_max must be > 0"),
+            (self.lattice_hold >= 0 and self.lattice_turns >= 1, "lattice_hold >= 0, lattice_turns >= 1"),
+            (
+                self.people_veto_margin >= 0 and self.w_people_veto >= 0,
+                "people_veto_margin and w_people_veto must be >= 0",
+            ),
             (self.v_min <= 0 <= self.v_max, "v_min <= 0 <= v_max required"),
             (self.w_max > 0, "w_max must be > 0"),
             (self.a_max > 0 and self.alpha_max > 0, "acceleration limits must be > 0"),

@@ -29,6 +29,12 @@ Delta) and always also tries a few fixed primitives (stop, constant arcs at two 
 The noise is AR(1)-correlated across the H steps (`noise_beta`), so samples are sustained
 turns rather than jitter. A seeded `torch.Generator` makes the planner deterministic.
 
+Two named additions, both off by default (measured in `MPCConfig`): a hard people tier
+(`MPCConfig.people_veto_margin`: samples that come within the margin of a predicted person
+count only when none keeps it, `MPPIPlanner._rank`) and a lattice of two-segment commands
+tried in the first iteration (`MPCConfig.lattice_hold`), both after the privileged expert's
+local planner (`envs.methods.expert`).
+
 The cost above is evaluated by a compiled loop (`recast_policy.planning.kernel.
 evaluate_rollouts`, one pass over samples and steps); `MPPIPlanner._evaluate_reference`
 writes the same cost as torch operations, the specification the kernel is tested against and
@@ -248,6 +254,7 @@ class MPPIPlanner:
         self._gen = torch.Generator().manual_seed(self.cfg.seed)
         self._mean: torch.Tensor | None = None
         self._primitives = self._make_primitives()
+        self._lattice = self._make_lattice()
         self._offsets = torch.tensor(self.cfg.footprint_offsets, dtype=torch.float32)
         self._noise_filter = self._make_noise_filter()
         c = self.cfg
@@ -295,6 +302,30 @@ class MPPIPlanner:
                 seqs.append(torch.tensor([frac_v * c.v_max, frac_w * c.w_max]).expand(h, 2))
         return torch.stack(seqs)
 
+    def _make_lattice(self) -> torch.Tensor:
+        """(L, H, 2) two-segment sequences (`MPCConfig.lattice_hold`): each first command held
+        `lattice_hold` Delta steps, then kept, straightened, stopped or turned back; (0, H, 2)
+        when the lattice is off."""
+        c, h = self.cfg, self.cfg.horizon
+        k = min(c.lattice_hold, h)
+        if k <= 0:
+            return torch.zeros(0, h, 2)
+        vs = torch.tensor([min(max(v, c.v_min), c.v_max) for v in c.lattice_speeds], dtype=torch.float32)
+        ws = torch.linspace(-c.w_max, c.w_max, c.lattice_turns)
+        v1, w1 = (a.reshape(-1) for a in torch.meshgrid(vs, ws, indexing="ij"))
+        seqs = []
+        for v2, w2 in (
+            (v1, w1),
+            (v1, torch.zeros_like(w1)),
+            (torch.zeros_like(v1), torch.zeros_like(w1)),
+            (v1, -w1),
+        ):
+            u = torch.empty(v1.shape[0], h, 2)
+            u[:, :k, 0], u[:, :k, 1] = v1[:, None], w1[:, None]
+            u[:, k:, 0], u[:, k:, 1] = v2[:, None], w2[:, None]
+            seqs.append(u)
+        return torch.unique(torch.cat(seqs), dim=0)
+
     def _make_noise_filter(self) -> torch.Tensor:
         """(H, H) lower-triangular AR(1) filter: e_k = beta e_{k-1} + sqrt(1 - beta^2) n_k, e_0 = n_0,
         so every step keeps unit variance."""
@@ -332,10 +363,12 @@ class MPPIPlanner:
         """Cost (N,), feasibility (N,), rollout and per-term costs of commands (N, H, 2)
         (`people` and `yield_zone` as in `solve`).
 
-        Public so tests and diagnostics can score arbitrary sequences on a grid.
+        Public so tests and diagnostics can score arbitrary sequences on a grid. The terms
+        include "intrusion", the people tier's J (`_intrusion`; not part of the cost).
         """
         people = _check_people(people)
-        return self._evaluate(
+        predicted = self._predict_people(people)
+        out = self._evaluate(
             clip_controls(controls, self.cfg),
             _lookup_table(
                 grid, self.cfg.unknown_cost, self.cfg.clearance if self.cfg.w_clearance > 0 else 0.0
@@ -345,9 +378,11 @@ class MPPIPlanner:
             v0,
             w0,
             _check_field(field, grid.bev),
-            self._predict_people(people),
+            predicted,
             yielding=_yield_inputs(people, yield_zone),
         )
+        out[3]["intrusion"] = self._intrusion(out[2], predicted)
+        return out
 
     def _evaluate(
         self,
@@ -582,6 +617,41 @@ class MPPIPlanner:
         per = (c.w_people * soft + c.w_people_hard * hard).sum(2)  # (N, T)
         return (per * wt[None]).sum(1) * c.dt
 
+    def _intrusion(
+        self, roll: Rollout, predicted: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None
+    ) -> torch.Tensor:
+        """(N,) time-weighted intrusion of each rollout's footprint into `people_veto_margin`
+        of the predicted people, J = sum_t e^(-t / people_decay) max(0, margin - gap_t) dt
+        (weights of `_predict_people`, so zero beyond `people_horizon`); zeros without people
+        or with the tier off."""
+        c = self.cfg
+        n = roll.xy.shape[0]
+        if predicted is None or c.people_veto_margin <= 0:
+            return torch.zeros(n)
+        px, py, wt = predicted
+        keep = wt > 0
+        th = roll.theta[:, keep]
+        off = self._offsets[:, None, None]
+        fx = roll.xy[None, :, keep, 0] + off * torch.cos(th)[None]  # (F, N, T')
+        fy = roll.xy[None, :, keep, 1] + off * torch.sin(th)[None]
+        dist = torch.hypot(fx[..., None] - px[keep][None, None], fy[..., None] - py[keep][None, None])
+        gap = dist.amin(0) - (c.footprint_radius + c.person_radius)  # (N, T', P)
+        per = (c.people_veto_margin - gap).clamp_min(0.0).sum(2)  # (N, T')
+        return (per * wt[keep][None]).sum(1) * c.dt
+
+    def _rank(self, cost: torch.Tensor, feas: torch.Tensor, intr: torch.Tensor) -> tuple[torch.Tensor, int]:
+        """Selection cost of one evaluation and its tier: infeasible samples inf; with the
+        people tier on (`MPCConfig.people_veto_margin`), tier 0 when some feasible sample keeps
+        the margin (the others inf), else tier 1 with `w_people_veto` J added."""
+        c = self.cfg
+        cost_f = torch.where(feas, cost, torch.full_like(cost, math.inf))
+        if c.people_veto_margin <= 0:
+            return cost_f, 0
+        clear = feas & (intr <= 0)
+        if bool(clear.any()):
+            return torch.where(clear, cost_f, torch.full_like(cost_f, math.inf)), 0
+        return cost_f + c.w_people_veto * intr, 1
+
     def solve(
         self,
         grid: CostGrid,
@@ -621,7 +691,9 @@ class MPPIPlanner:
         depth = _penetration(tab, grid, self._offsets, c.escape_slack)
 
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
-            return self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
+            out = self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
+            out[3]["intrusion"] = self._intrusion(out[2], predicted)
+            return out
 
         h = c.horizon
         if self._mean is None:
@@ -632,31 +704,37 @@ class MPPIPlanner:
         fixed = torch.cat([self._primitives, self._goal_primitives(g)], 0)
         n_rand = c.num_samples - fixed.shape[0] - 1
         sig = torch.tensor([c.sigma_v, c.sigma_w])
-        best_u, best_cost = None, math.inf
+        best_u = None
+        best_rank = (2, math.inf)  # (people tier, selection cost): lower is better
         best_eval: tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]] | None = None
         n_feasible = 0
         candidates = torch.zeros(0, h, 2)
         for it in range(c.iterations):
             white = torch.randn(n_rand, h, 2, generator=self._gen)
             noise = torch.einsum("hk,nkc->nhc", self._noise_filter, white) * sig * (c.sigma_decay**it)
-            u = clip_controls(torch.cat([mean[None], fixed, mean[None] + noise], 0), c)
+            extra = self._lattice if it == 0 else self._lattice[:0]
+            u = clip_controls(torch.cat([mean[None], fixed, extra, mean[None] + noise], 0), c)
             cost, feas, roll_it, terms_it = evaluate(u)
             n_feasible = int(feas.sum())
             if n_feasible == 0:
                 continue
-            cost_f = torch.where(feas, cost, torch.full_like(cost, math.inf))
-            top = torch.topk(-cost_f, min(c.num_candidates, n_feasible)).indices
+            cost_f, tier = self._rank(cost, feas, terms_it["intrusion"])
+            n_ranked = int(torch.isfinite(cost_f).sum())
+            top = torch.topk(-cost_f, min(c.num_candidates, n_ranked)).indices
             candidates = roll_it.waypoints(c.substeps)[top]
             k = int(torch.argmin(cost_f))
-            if float(cost_f[k]) < best_cost:
-                best_cost, best_u = float(cost_f[k]), u[k].clone()
+            if (tier, float(cost_f[k])) < best_rank:
+                best_rank, best_u = (tier, float(cost_f[k])), u[k].clone()
                 best_eval = _row(cost, feas, roll_it, terms_it, k)
             wts = torch.softmax(-(cost_f - cost_f[k]) / c.temperature, dim=0)
-            mean = (wts[:, None, None] * torch.where(feas[:, None, None], u, 0.0)).sum(0)
+            mean = (wts[:, None, None] * torch.where(torch.isfinite(cost_f)[:, None, None], u, 0.0)).sum(0)
         mean_u = clip_controls(mean, c)
         final = evaluate(mean_u[None])
-        if bool(final[1][0]) and float(final[0][0]) <= best_cost:
-            best_u, best_cost = mean_u, float(final[0][0])  # `final` is already its evaluation
+        f_intr = float(final[3]["intrusion"][0])
+        f_tier = 0 if c.people_veto_margin <= 0 or f_intr <= 0 else 1
+        f_rank = (f_tier, float(final[0][0]) + (c.w_people_veto * f_intr if f_tier else 0.0))
+        if bool(final[1][0]) and f_rank <= best_rank:
+            best_u = mean_u  # `final` is already its evaluation
             feasible = True
         else:
             feasible = best_u is not None

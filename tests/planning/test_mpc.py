@@ -236,3 +236,68 @@ def test_the_yield_term_charges_moving_toward_a_yielded_to_person_only():
         torch.atan2(-roll.xy[0, :n, 1], 1.2 - roll.xy[0, :n, 0]) - roll.theta[0, :n]
     )
     assert float(toward.max()) < 0.3
+
+
+def test_the_people_tier_measures_intrusion_into_its_margin():
+    """J = sum_t e^(-t / people_decay) max(0, margin - gap_t) dt over `people_horizon`, gap the
+    footprint edge to person edge: standing still with a person 0.1 m off the front disc's edge."""
+    cfg = dataclasses.replace(CFG, people_veto_margin=0.3)
+    grid = current_grid(free)
+    pl = MPPIPlanner(cfg)
+    front = max(cfg.footprint_offsets)
+    x = front + cfg.footprint_radius + cfg.person_radius + 0.1
+    still = torch.zeros(1, cfg.horizon, 2)
+    *_, terms = pl.evaluate(still, grid, (8.0, 0.0), 0.0, 0.0, people=torch.tensor([[x, 0.0, 0.0, 0.0]]))
+    t = (torch.arange(cfg.horizon * cfg.substeps, dtype=torch.float32) + 1.0) * cfg.dt
+    wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
+    expected = float((wt * (0.3 - 0.1)).sum() * cfg.dt)
+    assert float(terms["intrusion"][0]) == pytest.approx(expected, rel=1e-4)
+    # beyond the margin, and with the tier off, nothing
+    *_, far = pl.evaluate(still, grid, (8.0, 0.0), 0.0, 0.0, people=torch.tensor([[x + 0.25, 0.0, 0.0, 0.0]]))
+    assert float(far["intrusion"][0]) == 0.0
+    off = MPPIPlanner(dataclasses.replace(cfg, people_veto_margin=0.0))
+    *_, none = off.evaluate(still, grid, (8.0, 0.0), 0.0, 0.0, people=torch.tensor([[x, 0.0, 0.0, 0.0]]))
+    assert float(none["intrusion"][0]) == 0.0
+    with pytest.raises(ValueError, match="people_veto_margin"):
+        dataclasses.replace(cfg, people_veto_margin=-0.1)
+
+
+def test_the_people_tier_prefers_a_plan_that_keeps_the_margin():
+    """A head-on walker in a corridor: the soft people term alone accepts a plan that grazes the
+    margin; with the tier on the plan keeps it, and the tier changes nothing without people."""
+    grid = current_grid(lambda xy: (xy[..., 1].abs() < 1.0).float())
+    walker = torch.tensor([[4.0, 0.0, -1.0, 0.0]])
+    judge = MPPIPlanner(dataclasses.replace(CFG, people_veto_margin=0.3))
+
+    def intrusion(sol) -> float:
+        *_, terms = judge.evaluate(sol.controls[None], grid, (8.0, 0.0), 0.8, 0.0, people=walker)
+        return float(terms["intrusion"][0])
+
+    soft = MPPIPlanner(CFG).solve(grid, (8.0, 0.0), 0.8, 0.0, people=walker)
+    tiered_cfg = dataclasses.replace(CFG, people_veto_margin=0.3)
+    tier = MPPIPlanner(tiered_cfg).solve(grid, (8.0, 0.0), 0.8, 0.0, people=walker)
+    assert soft.feasible and tier.feasible
+    assert intrusion(soft) > 0.0 and intrusion(tier) == 0.0
+    assert tier.progress > 1.0  # it still makes way toward the goal
+    plain = MPPIPlanner(CFG).solve(grid, (8.0, 0.0), 0.8, 0.0)
+    tiered = MPPIPlanner(tiered_cfg).solve(grid, (8.0, 0.0), 0.8, 0.0)
+    assert torch.equal(plain.controls, tiered.controls)
+
+
+def test_the_lattice_holds_each_first_command_then_keeps_straightens_stops_or_turns_back():
+    assert MPPIPlanner(CFG)._lattice.shape[0] == 0  # off by default
+    cfg = dataclasses.replace(CFG, lattice_hold=2, lattice_speeds=(0.0, 0.5), lattice_turns=3)
+    lat = MPPIPlanner(cfg)._lattice
+    assert lat.shape[1:] == (cfg.horizon, 2)
+    rows = {tuple(map(tuple, r.tolist())) for r in lat}
+    h, w = cfg.horizon, cfg.w_max
+    step = lambda v1, w1, v2, w2: tuple([(v1, w1)] * 2 + [(v2, w2)] * (h - 2))  # noqa: E731
+    for first in ((0.5, w), (0.5, -w), (0.5, 0.0), (0.0, w)):
+        v1, w1 = first
+        for follow in ((v1, w1), (v1, 0.0), (0.0, 0.0), (v1, -w1)):
+            assert step(v1, w1, *follow) in rows
+    assert len(rows) == lat.shape[0]  # no duplicates
+    grid = current_grid(lambda xy: (xy[..., 1].abs() < 1.0).float())
+    sol = MPPIPlanner(cfg).solve(grid, (8.0, 0.0), 0.0, 0.0)
+    assert sol.feasible and sol.progress > 1.0
+    assert_never_blocked(grid, sol.controls)
