@@ -21,9 +21,11 @@ that much knowledge:
 
 Measured on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/expert_cv_*.md`),
 SR / CR / compliance: `expert_cv` 94.1 / 37.6 / 98.4, `_unknown` 95.3 / 32.9 / 100,
-`_unknown_fwd` 97.6 / 30.6 / 93.8, `_camera` 96.5 / 38.8 / 95.3 (offset 3: 98.8 / 37.6 /
-87.5, against `expert_cv`'s 92.9 / 31.8 / 95.3). RECAST-MPC there: 82.4 / 74.1 / 92.2. The
-hospital's CR stays at 68-72 on every rung.
+`_unknown_fwd` 97.6 / 30.6 / 93.8, `_camera` 96.5 / 38.8 / 93.8 (offset 3: 97.6 / 37.6 /
+87.5, against `expert_cv`'s 92.9 / 31.8 / 95.3). RECAST-MPC on offset 0: 82.4 / 74.1 / 92.2;
+on the 69 episodes both it and `_camera` completed (`scripts/compare_runs.py`), CR 69.6
+against 34.8, median time 26.2 s against 17.2 s on paths of 13.8 and 13.7 m. The hospital's
+CR stays at 68-72 on every rung.
 """
 
 from __future__ import annotations

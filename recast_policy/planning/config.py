@@ -137,11 +137,11 @@ class MPCConfig:
     `people_horizon` seconds (the intrusion J = sum_t e^(-t / people_decay) max(0, margin -
     gap_t) dt > 0) counts only when no feasible sample keeps the margin; then the least
     intrusive wins (`w_people_veto` J on top of the cost). 0 (the default) disables it (the
-    soft people term alone): at 0.3 it did not pay on dynanav85 offset 0 (session 38, scratch
-    runs), SR / CR / compliance 72.9 / 77.6 / 92.2 against the defaults' 82.4 / 74.1 / 92.2
-    (ten of the episodes lost ran out of time, the robot holding back from tracks it could
-    not pass), and with every person's true state (`scripts/diag_true_people.py`) 77.6 / 64.7
-    / 100 against 80.0 / 65.9 / 95.3. The privileged expert's local planner, whose rule this
+    soft people term alone): at 0.3 it did not pay on dynanav85 offset 0 (session 38,
+    `docs/results/dynanav85_epyc/mpc_people_veto03.*`, `mpc_true_people_veto03.*`), SR / CR
+    / compliance 72.9 / 77.6 / 92.2 against the defaults' 82.4 / 74.1 / 92.2 (SR 10
+    episodes lost, 2 won; CR 5 worse, 2 better), and with every person's true state
+    (`scripts/diag_true_people.py`) 77.6 / 64.7 / 100 against 80.0 / 65.9 / 95.3. The privileged expert's local planner, whose rule this
     is, reaches CR 38.8 there with people seen only by a forward camera
     (`scripts/diag_expert_ladder.py`): the hard margin is not what it has and this lacks."""
     w_people_veto: float = 100.0
@@ -152,7 +152,8 @@ class MPCConfig:
     (speed, yaw rate) of `lattice_speeds` x `lattice_turns` held this long, then kept,
     straightened, stopped or turned back the other way, so "step aside and wait" and a
     sideways shift are in the sample set. 0 (the default) disables it: at 2 (1 s; 161
-    sequences) on dynanav85 offset 0 (session 38, a scratch run) SR / CR / compliance 81.2 /
+    sequences) on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/
+    mpc_lattice2.*`) SR / CR / compliance 81.2 /
     71.8 / 85.9 against the defaults' 82.4 / 74.1 / 92.2: compliance 5 episodes lost (three
     yields broken by moving toward a person, two pass-betweens never passed) and 1 won; the
     CR within the 4-5 episodes by which any variant reshuffles an offset."""

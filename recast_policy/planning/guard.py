@@ -41,6 +41,13 @@ docs/results/dynanav85/mpc_guard_track.*): 65.9 / 67.1 / 82.8 against 69.4 / 71.
 collisions with people against 162 (paired: SR 4 episodes won, 7 lost; CR 8 better, 4 worse,
 McNemar p = 0.39; compliance 2 won, 7 lost).
 
+Measured with every person's true state in place of the tracks (session 38, the guard on
+every command: `python scripts/diag_true_people.py --method=mpc_true_people --suite=dynanav85
+--workers=2 --set guard.enabled=true --set guard.still_speed=1e9`,
+`docs/results/dynanav85_epyc/mpc_true_people_guard_all.*`): 74.1 / 58.8 / 90.6 against the
+true people's 80.0 / 65.9 / 95.3 without it, so even perfectly known people leave it far from
+the privileged expert's 37.6.
+
 It lowers the number of collisions with people by 10-15% but not the share of episodes with
 one, and its escapes cost compliance: onto forbidden terrain beside or behind the robot that
 no grid cell holds, toward people a yield instruction gives way to (capped since), and past

@@ -68,7 +68,12 @@ class TrackerConfig:
     """Metres: a detection continues a track whose prediction lies this close."""
     smoothing: float = 0.5
     """Weight of the newest displacement in the velocity estimate for updates 0.5 s apart (1:
-    no smoothing); updates dt apart weigh it 1 - (1 - smoothing)^(dt / 0.5)."""
+    no smoothing); updates dt apart weigh it 1 - (1 - smoothing)^(dt / 0.5). A new track's
+    estimate reaches about 80% of a steady walker's speed after three updates, so a person
+    walking at the robot is first predicted too slow (traced on office 0 of offset 0: 0.2 m/s
+    for someone walking at 1.0). At 1.0 on dynanav85 offset 0 (session 38,
+    `docs/results/dynanav85_epyc/mpc_tracker_smoothing1.*`) SR / CR / compliance 78.8 / 74.1 /
+    93.8 against 82.4 / 74.1 / 92.2: no change in the collision rate."""
     max_speed: float = 2.0
     """m/s: velocity estimates are clamped to this (a mismatch is not a sprint)."""
     max_unseen: float = 1.0
