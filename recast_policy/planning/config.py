@@ -132,31 +132,31 @@ class MPCConfig:
     72.9 / 92.2."""
     people_veto_margin: float = 0.0
     """Metres (footprint edge to person edge): with it > 0, a hard people tier in the MPC's
-    selection (`MPPIPlanner.solve`, a named addition, after the privileged expert's rule):
-    a sample whose footprint comes within this margin of a predicted person within
+    selection (`MPPIPlanner.solve`, a named addition, after the privileged expert's rule): a
+    sample whose footprint comes within this margin of a predicted person within
     `people_horizon` seconds (the intrusion J = sum_t e^(-t / people_decay) max(0, margin -
     gap_t) dt > 0) counts only when no feasible sample keeps the margin; then the least
-    intrusive wins (`w_people_veto` J on top of the cost). 0 (the default) disables it (the
-    soft people term alone): at 0.3 it did not pay on dynanav85 offset 0 (session 38,
-    `docs/results/dynanav85_epyc/mpc_people_veto03.*`, `mpc_true_people_veto03.*`), SR / CR
-    / compliance 72.9 / 77.6 / 92.2 against the defaults' 82.4 / 74.1 / 92.2 (SR 10
-    episodes lost, 2 won; CR 5 worse, 2 better), and with every person's true state
-    (`scripts/diag_true_people.py`) 77.6 / 64.7 / 100 against 80.0 / 65.9 / 95.3. The privileged expert's local planner, whose rule this
-    is, reaches CR 38.8 there with people seen only by a forward camera
-    (`scripts/diag_expert_ladder.py`): the hard margin is not what it has and this lacks."""
+    intrusive wins (`w_people_veto` J on top of the cost). 0 (the default) disables it (the soft
+    people term alone): at 0.3 it did not pay on dynanav85 offset 0 (session 38,
+    `docs/results/dynanav85_epyc/mpc_people_veto03.*`, `mpc_true_people_veto03.*`), SR / CR /
+    compliance 72.9 / 77.6 / 92.2 against the defaults' 82.4 / 74.1 / 92.2 (SR 10 episodes lost,
+    2 won; CR 5 worse, 2 better), and with every person's true state
+    (`scripts/diag_true_people.py`) 77.6 / 64.7 / 100 against 80.0 / 65.9 / 95.3. The privileged
+    expert's local planner, whose rule this is, reaches CR 38.8 there with people seen only by a
+    forward camera (`scripts/diag_expert_ladder.py`): the hard margin is not what it has and
+    this lacks."""
     w_people_veto: float = 100.0
     """Weight of the intrusion J when no feasible sample keeps `people_veto_margin`."""
     lattice_hold: int = 0
     """Delta steps of the first command of the lattice samples (a named addition, after the
-    privileged expert's search): with it > 0 the first MPPI iteration also tries every
-    (speed, yaw rate) of `lattice_speeds` x `lattice_turns` held this long, then kept,
-    straightened, stopped or turned back the other way, so "step aside and wait" and a
-    sideways shift are in the sample set. 0 (the default) disables it: at 2 (1 s; 161
-    sequences) on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/
-    mpc_lattice2.*`) SR / CR / compliance 81.2 /
-    71.8 / 85.9 against the defaults' 82.4 / 74.1 / 92.2: compliance 5 episodes lost (three
-    yields broken by moving toward a person, two pass-betweens never passed) and 1 won; the
-    CR within the 4-5 episodes by which any variant reshuffles an offset."""
+    privileged expert's search): with it > 0 the first MPPI iteration also tries every (speed,
+    yaw rate) of `lattice_speeds` x `lattice_turns` held this long, then kept, straightened,
+    stopped or turned back the other way, so "step aside and wait" and a sideways shift are in
+    the sample set. 0 (the default) disables it: at 2 (1 s; 161 sequences) on dynanav85 offset 0
+    (session 38, `docs/results/dynanav85_epyc/mpc_lattice2.*`) SR / CR / compliance 81.2 / 71.8
+    / 85.9 against the defaults' 82.4 / 74.1 / 92.2: compliance 5 episodes lost (three yields
+    broken by moving toward a person, two pass-betweens never passed) and 1 won; the CR within
+    the 4-5 episodes by which any variant reshuffles an offset."""
     lattice_speeds: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
     """m/s of the lattice's first commands (clipped to [v_min, v_max])."""
     lattice_turns: int = 7
