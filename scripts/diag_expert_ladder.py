@@ -25,7 +25,7 @@ SR / CR / compliance: `expert_cv` 94.1 / 37.6 / 98.4, `_unknown` 95.3 / 32.9 / 1
 87.5, against `expert_cv`'s 92.9 / 31.8 / 95.3). RECAST-MPC on offset 0: 82.4 / 74.1 / 92.2;
 on the 69 episodes both it and `_camera` completed (`scripts/compare_runs.py`), CR 69.6
 against 34.8, median time 26.2 s against 17.2 s on paths of 13.8 and 13.7 m. The hospital's
-CR stays at 68-72 on every rung.
+CR stays at 68-72 on the three rungs (84 for `expert_cv`).
 """
 
 from __future__ import annotations
