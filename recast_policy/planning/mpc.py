@@ -719,15 +719,15 @@ class MPPIPlanner:
             if n_feasible == 0:
                 continue
             cost_f, tier = self._rank(cost, feas, terms_it["intrusion"])
-            n_ranked = int(torch.isfinite(cost_f).sum())
-            top = torch.topk(-cost_f, min(c.num_candidates, n_ranked)).indices
+            ranked = torch.isfinite(cost_f)
+            top = torch.topk(-cost_f, min(c.num_candidates, int(ranked.sum()))).indices
             candidates = roll_it.waypoints(c.substeps)[top]
             k = int(torch.argmin(cost_f))
             if (tier, float(cost_f[k])) < best_rank:
                 best_rank, best_u = (tier, float(cost_f[k])), u[k].clone()
                 best_eval = _row(cost, feas, roll_it, terms_it, k)
             wts = torch.softmax(-(cost_f - cost_f[k]) / c.temperature, dim=0)
-            mean = (wts[:, None, None] * torch.where(torch.isfinite(cost_f)[:, None, None], u, 0.0)).sum(0)
+            mean = (wts[:, None, None] * torch.where(ranked[:, None, None], u, 0.0)).sum(0)
         mean_u = clip_controls(mean, c)
         final = evaluate(mean_u[None])
         f_intr = float(final[3]["intrusion"][0])
