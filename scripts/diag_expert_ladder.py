@@ -30,6 +30,7 @@ CR stays at 68-72 on the three rungs (84 for `expert_cv`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -42,7 +43,10 @@ import eval as ev
 
 from envs.methods import METHODS
 from envs.methods.expert import ExpertMethod, ExpertParams
+from envs.world import EgoCamera
 
+CAMERA_MOUNT = EgoCamera().mount_x
+"""Metres ahead of the robot's centre at which its camera sits."""
 HALF_FOV = math.radians(45.0)
 """Half the simulated camera's 90-degree horizontal field of view."""
 RANGE = 8.0
@@ -144,6 +148,114 @@ class CameraPeople(UnknownIntent):
         return PeopleView(crowd, started, pos, vel)
 
 
+MAP_RANGE = 8.0
+"""Metres within which the `_camera_map` rung's camera reveals a static body."""
+OCCLUDER_HEIGHT = 0.55
+"""Bodies at least this tall (the camera's mount height) hide what lies behind them."""
+SEE_EVERY = 5
+"""Env steps between two looks of the `_camera_map` rung (RECAST-MPC's Delta)."""
+
+
+def outline(body: Any, spacing: float = 0.1) -> np.ndarray:
+    """(K, 2) world points every `spacing` m round a body's footprint (box or cylinder)."""
+    if body.shape == "cylinder":
+        r = float(body.size[0])
+        a = np.linspace(0.0, 2 * math.pi, max(8, math.ceil(2 * math.pi * r / spacing)), endpoint=False)
+        return np.stack([body.x + r * np.cos(a), body.y + r * np.sin(a)], 1)
+    hx, hy = body.size[0] / 2, body.size[1] / 2
+    corners = ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))
+    pts = []
+    for (ax, ay), (bx, by) in zip(corners, corners[1:] + corners[:1], strict=True):
+        k = max(1, math.ceil(math.hypot(bx - ax, by - ay) / spacing))
+        t = np.arange(k) / k
+        pts.append(np.stack([ax + t * (bx - ax), ay + t * (by - ay)], 1))
+    local = np.concatenate(pts)
+    c, s = math.cos(body.yaw), math.sin(body.yaw)
+    x = body.x + c * local[:, 0] - s * local[:, 1]
+    return np.stack([x, body.y + s * local[:, 0] + c * local[:, 1]], 1)
+
+
+def seen_points(
+    points: np.ndarray, eye: np.ndarray, yaw: float, occluders: Any, own: np.ndarray, step: float = 0.05
+) -> np.ndarray:
+    """(K,) whether each world point is in the forward view from `eye` (within `HALF_FOV`
+    and `MAP_RANGE`) with no occluder footprint on the segment to it. `own` (K,) is each
+    point's body index into `occluders.sdf_each`'s columns (-1: none): a point's own body
+    never hides it, and every other body's interior does."""
+    ok = in_view(points, (float(eye[0]), float(eye[1]), yaw)) & (
+        np.linalg.norm(points - eye, axis=1) < MAP_RANGE
+    )
+    idx = np.flatnonzero(ok)
+    if not len(idx) or occluders.sdf_each(eye[None]).shape[1] == 0:
+        return ok
+    rel = points[idx] - eye
+    n = max(2, math.ceil(float(np.linalg.norm(rel, axis=1).max()) / step))
+    t = (np.arange(1, n) / n)[None, :, None]
+    ray = (eye[None, None] + t * rel[:, None]).reshape(-1, 2)
+    each = occluders.sdf_each(ray).reshape(len(idx), n - 1, -1)  # (K', S, B)
+    mine = own[idx]
+    cols = np.arange(each.shape[2])[None, None, :]
+    each = np.where((cols == mine[:, None, None]) & (mine[:, None, None] >= 0), np.inf, each)
+    ok[idx] = (each > 0.0).all(axis=(1, 2))
+    return ok
+
+
+class CameraMap(CameraPeople):
+    """`expert_cv_camera` whose static map holds only the bodies a forward camera has seen.
+
+    A body is revealed, whole and for good, once a point of its footprint's outline has been
+    within `HALF_FOV` and `MAP_RANGE` of the camera (at the robot's camera mount) with no
+    footprint of a body at least `OCCLUDER_HEIGHT` tall in between, looked at every
+    `SEE_EVERY` steps; the grid, the clearance distances and the cost-to-go are rebuilt from
+    the revealed bodies when one is added. Bodies not yet seen are free ground to the planner.
+    Still generous: a wall glimpsed at one end is known along its whole length, the scene's
+    bounds are known, and the instruction stays the truth (its terrain, and the bodies it names,
+    which are known from the start)."""
+
+    name = "expert_cv_camera_map"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        lay = self.layout
+        named = set(self.instruction.objects) if self.instruction is not None else set()
+        self._known = np.array([bool(b.name) and b.name in named for b in lay.bodies], bool)
+        tall = [i for i, b in enumerate(lay.bodies) if b.height >= OCCLUDER_HEIGHT]
+        self._occluders = dataclasses.replace(lay, bodies=tuple(lay.bodies[i] for i in tall)).footprints()
+        # `Footprints.sdf_each` puts boxes before discs: each tall body's column there.
+        boxes = [i for i in tall if lay.bodies[i].shape == "box"]
+        order = boxes + [i for i in tall if lay.bodies[i].shape != "box"]
+        column = {b: k for k, b in enumerate(order)}
+        outlines = [outline(b) for b in lay.bodies]
+        self._points = np.concatenate(outlines)
+        self._owner = np.concatenate([np.full(len(o), i) for i, o in enumerate(outlines)])
+        self._own_col = np.array([column.get(int(i), -1) for i in self._owner])
+        self._look_in = 0
+        self._look()
+
+    def _look(self) -> None:
+        """Reveal the bodies the camera sees now; rebuild the maps when any is new."""
+        s = self._raw.state
+        eye = np.array([s.x + CAMERA_MOUNT * math.cos(s.yaw), s.y + CAMERA_MOUNT * math.sin(s.yaw)])
+        todo = ~self._known[self._owner]
+        if not todo.any():
+            return
+        sel = np.flatnonzero(todo)
+        seen = seen_points(self._points[sel], eye, s.yaw, self._occluders, self._own_col[sel])
+        new = np.unique(self._owner[sel[seen]])
+        if not len(new):
+            return
+        self._known[new] = True
+        bodies = tuple(b for b, k in zip(self.layout.bodies, self._known, strict=True) if k)
+        self.build_maps(dataclasses.replace(self.layout, bodies=bodies))
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        self._look_in -= 1
+        if self._look_in <= 0:
+            self._look()
+            self._look_in = SEE_EVERY
+        return super().act(obs, info)
+
+
 def in_view(points: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
     """(P,) whether world points (P, 2) lie within `HALF_FOV` of the heading of `pose` (x, y,
     yaw) and `RANGE` metres of it."""
@@ -157,6 +269,7 @@ RUNGS = {
     "expert_cv_unknown": UnknownIntent,
     "expert_cv_unknown_fwd": lambda: UnknownIntent(forward_only=True, name="expert_cv_unknown_fwd"),
     "expert_cv_camera": CameraPeople,
+    "expert_cv_camera_map": CameraMap,
 }
 
 

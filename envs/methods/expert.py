@@ -112,10 +112,6 @@ class ExpertMethod:
         self.limits: RobotLimits = env.limits
         ins = lay.instruction if self.use_instruction else None
         self.instruction = ins
-        self.grid = build_cost_grid(lay, ins)
-        self.fp = lay.footprints()
-        g = self.grid
-        self.dist = self.fp.distance_grid(g.x0, g.y0, g.res / 2, (2 * g.shape[0], 2 * g.shape[1]))
         self.stages: list[tuple[float, float]] = [lay.goal]
         self.gap: tuple[np.ndarray, np.ndarray] | None = None
         if ins is not None and ins.kind == "pass_between":
@@ -129,19 +125,7 @@ class ExpertMethod:
                 n = -n  # n points from the start's side through the gap
             self.stages = [tuple(mid - 1.0 * n), tuple(mid + 1.2 * n), lay.goal]
             self.gap = (pa, pb)
-        self.fields = [_fill_inf(cost_to_go(self.grid, s), g.res) for s in self.stages]
-        if self.gap is not None:
-            # Through the gap only: fence the pair's outer sides so the second leg cannot go round.
-            pa, pb = self.gap
-            e = (pb - pa) / max(np.linalg.norm(pb - pa), 1e-9)
-            fence = [
-                Body("virtual", *(pa - e * k), 0.0, "cylinder", (0.3, 1.0)) for k in np.arange(0.3, 4.0, 0.3)
-            ]
-            fence += [
-                Body("virtual", *(pb + e * k), 0.0, "cylinder", (0.3, 1.0)) for k in np.arange(0.3, 4.0, 0.3)
-            ]
-            funnel = build_cost_grid(dataclasses.replace(lay, bodies=(*lay.bodies, *fence)), ins)
-            self.fields[1] = _fill_inf(cost_to_go(funnel, self.stages[1]), g.res)
+        self.build_maps(lay)
         # Regions the instruction forbids, checked on every rollout (the grid alone only steers).
         self.forbidden_terrain = None
         self.keep_fp = None
@@ -174,6 +158,29 @@ class ExpertMethod:
         self._steps = 0
         self._long: np.ndarray | None = None  # (T, N, 2) crowd prediction from `_long_at`
         self._long_at = 0
+
+    def build_maps(self, lay: SceneLayout) -> None:
+        """The static obstacles' cost grid, clearance distances and cost-to-go fields of the
+        stages, from the bodies of `lay` (the true layout; a diagnostic may pass fewer bodies)
+        and the instruction read at `reset`."""
+        ins = self.instruction
+        self.grid = build_cost_grid(lay, ins)
+        self.fp = lay.footprints()
+        g = self.grid
+        self.dist = self.fp.distance_grid(g.x0, g.y0, g.res / 2, (2 * g.shape[0], 2 * g.shape[1]))
+        self.fields = [_fill_inf(cost_to_go(self.grid, s), g.res) for s in self.stages]
+        if self.gap is not None:
+            # Through the gap only: fence the pair's outer sides so the second leg cannot go round.
+            pa, pb = self.gap
+            e = (pb - pa) / max(np.linalg.norm(pb - pa), 1e-9)
+            fence = [
+                Body("virtual", *(pa - e * k), 0.0, "cylinder", (0.3, 1.0)) for k in np.arange(0.3, 4.0, 0.3)
+            ]
+            fence += [
+                Body("virtual", *(pb + e * k), 0.0, "cylinder", (0.3, 1.0)) for k in np.arange(0.3, 4.0, 0.3)
+            ]
+            funnel = build_cost_grid(dataclasses.replace(lay, bodies=(*lay.bodies, *fence)), ins)
+            self.fields[1] = _fill_inf(cost_to_go(funnel, self.stages[1]), g.res)
 
     # -- helpers --------------------------------------------------------------------------
     def _yield_seconds(

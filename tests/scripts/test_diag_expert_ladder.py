@@ -56,3 +56,65 @@ def test_the_camera_rung_keeps_a_person_out_of_sight_at_constant_velocity_for_th
         assert view.started[0]
         np.testing.assert_allclose(view.pos[0], [3.0, k * m.p.dt], atol=1e-9)
     assert not m.people_view().started[0]  # forgotten after MEMORY seconds
+
+
+def test_an_outline_runs_round_the_footprint():
+    from envs.layout import Body, SceneLayout
+
+    mod = _module()
+    for body in (
+        Body("crate", 1.0, 2.0, 0.6, "box", (1.2, 0.4, 1.0)),
+        Body("pillar", -1.0, 0.5, 0.0, "cylinder", (0.3, 2.0)),
+    ):
+        pts = mod.outline(body, spacing=0.05)
+        lay = SceneLayout("office", (-5, 5, -5, 5), "carpet", (0, 0, 0, 1), (body,), (), (), (0, 0, 0), (1, 0))
+        np.testing.assert_allclose(lay.footprints().sdf(pts), 0.0, atol=1e-9)
+        gaps = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
+        assert gaps.max() <= 0.05 + 1e-9  # closed, no stretch left out
+
+
+def test_a_wall_hides_what_lies_behind_it_but_not_itself():
+    from envs.layout import Body, SceneLayout
+
+    mod = _module()
+    wall = Body("wall", 3.0, 0.0, 0.0, "box", (0.2, 4.0, 2.0))
+    lay = SceneLayout("office", (-5, 9, -5, 5), "carpet", (0, 0, 0, 1), (wall,), (), (), (0, 0, 0), (1, 0))
+    pts = np.array([[2.9, 0.0], [5.0, 0.0], [5.0, 3.5], [-2.0, 0.0], [mod.MAP_RANGE + 1.0, 0.0]])
+    own = np.array([0, -1, -1, -1, -1])
+    seen = mod.seen_points(pts, np.zeros(2), 0.0, lay.footprints(), own)
+    # the wall's own face; behind it; beside it (the line of sight passes the wall's end);
+    # behind the robot; beyond the range
+    assert seen.tolist() == [True, False, True, False, False]
+    # the wall's far face is hidden by the wall itself (its interior lies in between)
+    assert not mod.seen_points(np.array([[3.1, 0.0]]), np.zeros(2), 0.0, lay.footprints(), np.array([-1]))[0]
+
+
+def test_the_camera_map_rung_knows_only_what_it_has_seen_and_finds_its_way():
+    from floors import open_floor
+
+    from envs.layout import Body
+    from envs.nav_env import RecastNavEnv
+
+    mod = _module()
+    walls = (
+        Body("wall", 4.0, -2.75, 0.0, "box", (0.2, 4.5, 2.0), name="wall_1"),
+        Body("wall", 4.0, 3.25, 0.0, "box", (0.2, 3.5, 2.0), name="wall_2"),
+        Body("crate", 6.5, -1.5, 0.0, "box", (0.6, 0.6, 1.0), name="crate_1"),  # behind wall_1
+        Body("crate", -1.5, 0.0, 0.0, "box", (0.6, 0.6, 1.0), name="crate_2"),  # behind the robot
+    )  # a 1.0 m gap at y = 0..1
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), bodies=walls)})
+    m = mod.CameraMap()
+    m.reset(obs, info, env)
+    assert m._known.tolist() == [True, True, False, False]
+    assert len(m.fp.boxes) == 2  # the planner's map holds the two walls only
+    metrics, known = None, m._known.copy()
+    for _ in range(400):
+        obs, _, term, trunc, info = env.step(m.act(obs, info))
+        known |= m._known
+        if term or trunc:
+            metrics = info["episode_metrics"]
+            break
+    env.close()
+    assert metrics is not None and metrics["success"] and not metrics["collision"]
+    assert known[2] and not known[3]  # the crate came into view through the gap; the other never
