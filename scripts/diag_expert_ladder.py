@@ -18,6 +18,9 @@ that much knowledge:
   person counts once seen within `HALF_FOV` of the heading and `RANGE` metres, and is kept
   at constant velocity from the last sighting for `MEMORY` seconds. The view has no occlusion
   test and the velocity is the true one, so this rung is still generous; the map stays true.
+* `expert_cv_camera_map`: also the static map as a forward camera builds it: a body is known
+  once the camera has seen part of it (`CameraMap`); until then its ground is free to the
+  planner.
 
 Measured on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/expert_cv_*.md`),
 SR / CR / compliance: `expert_cv` 94.1 / 37.6 / 98.4, `_unknown` 95.3 / 32.9 / 100,
@@ -25,7 +28,14 @@ SR / CR / compliance: `expert_cv` 94.1 / 37.6 / 98.4, `_unknown` 95.3 / 32.9 / 1
 87.5, against `expert_cv`'s 92.9 / 31.8 / 95.3). RECAST-MPC on offset 0: 82.4 / 74.1 / 92.2;
 on the 69 episodes both it and `_camera` completed (`scripts/compare_runs.py`), CR 69.6
 against 34.8, median time 26.2 s against 17.2 s on paths of 13.8 and 13.7 m. The hospital's
-CR stays at 68-72 on the three rungs (84 for `expert_cv`).
+CR stays at 68-72 on the three rungs (84 for `expert_cv`). Session 39, offset 0:
+`_camera_map` 97.6 / 35.3 / 93.8 (hospital CR 60, office 28, warehouse 28, outdoor 10; mean
+episode 21.8 s), against `_camera`'s 96.5 / 38.8 / 93.8 (CR 4 episodes better, 7 worse): the
+expert's planner loses nothing with a camera's knowledge of the static scene either. From the
+other side, RECAST-MPC handed every person's true state and the true static map in its route
+memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
+memory_in_grid=all`) still gets CR 56.5 (mean episode 33.1 s): what separates the two is the
+planner and its rules, not what they know.
 """
 
 from __future__ import annotations
