@@ -22,6 +22,11 @@ that much knowledge:
   once the camera has seen part of it (`CameraMap`); until then its ground is free to the
   planner.
 
+Two rungs sit between `expert` and `expert_cv` and split the crowd foresight `expert_cv` drops
+(`foresight`): `expert_model_horizon` predicts people with the crowd model over its 3 s
+rollouts but has no charge for the 8 s after; `expert_cv_future` predicts them at constant
+velocity but keeps that charge.
+
 Measured on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/expert_cv_*.md`),
 SR / CR / compliance: `expert_cv` 94.1 / 37.6 / 98.4, `_unknown` 95.3 / 32.9 / 100,
 `_unknown_fwd` 97.6 / 30.6 / 93.8, `_camera` 96.5 / 38.8 / 93.8 (offset 3: 97.6 / 37.6 /
@@ -275,7 +280,19 @@ def in_view(points: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
     return (dist < RANGE) & (bearing <= HALF_FOV)
 
 
+def foresight(simulate_people: bool, future: bool, name: str) -> ExpertMethod:
+    """The full `expert` with one of its two kinds of crowd foresight: the crowd model's own
+    prediction over the rollout's horizon (`simulate_people`; else constant velocity), and the
+    charge for ending where people who ignore the robot walk over the next 8 s (`future`,
+    `ExpertParams.w_future`). Both read the crowd model (its routes and reactions)."""
+    m = ExpertMethod(ExpertParams(simulate_people=simulate_people, w_future=3.0 if future else 0.0))
+    m.name = name
+    return m
+
+
 RUNGS = {
+    "expert_model_horizon": lambda: foresight(True, False, "expert_model_horizon"),
+    "expert_cv_future": lambda: foresight(False, True, "expert_cv_future"),
     "expert_cv_unknown": UnknownIntent,
     "expert_cv_unknown_fwd": lambda: UnknownIntent(forward_only=True, name="expert_cv_unknown_fwd"),
     "expert_cv_camera": CameraPeople,

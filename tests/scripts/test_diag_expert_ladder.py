@@ -118,3 +118,11 @@ def test_the_camera_map_rung_knows_only_what_it_has_seen_and_finds_its_way():
     env.close()
     assert metrics is not None and metrics["success"] and not metrics["collision"]
     assert known[2] and not known[3]  # the crate came into view through the gap; the other never
+
+
+def test_the_foresight_rungs_each_keep_one_kind_of_crowd_foresight():
+    mod = _module()
+    horizon, future = mod.RUNGS["expert_model_horizon"](), mod.RUNGS["expert_cv_future"]()
+    assert horizon.name == "expert_model_horizon" and future.name == "expert_cv_future"
+    assert horizon.p.simulate_people and horizon.p.w_future == 0.0
+    assert not future.p.simulate_people and future.p.w_future > 0.0
