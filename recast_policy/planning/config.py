@@ -147,6 +147,14 @@ class MPCConfig:
     this lacks."""
     w_people_veto: float = 100.0
     """Weight of the intrusion J when no feasible sample keeps `people_veto_margin`."""
+    w_traffic: float = 0.0
+    """People traffic (`MPPIPlanner.solve(traffic=)`, a named addition): w_traffic times the
+    mean of the traffic field (`recast_policy.runtime.people.TrafficMemory`: the ground tracked
+    people walked over lately, in [0, 1)) at the rollout's centre over its last
+    `traffic_tail` seconds, so the robot does not end its plans, where it would stand, in the
+    lanes people walk. 0 (the default) disables it."""
+    traffic_tail: float = 1.0
+    """Seconds at the end of each rollout the traffic term reads."""
     lattice_hold: int = 0
     """Delta steps of the first command of the lattice samples (a named addition, after the
     privileged expert's search): with it > 0 the first MPPI iteration also tries every (speed,
@@ -430,6 +438,11 @@ class MPCConfig:
             (0 <= self.noise_beta < 1, "noise_beta must be in [0, 1)"),
             (self.temperature > 0, "temperature must be > 0"),
             (0 <= self.unknown_cost <= 1, "unknown_cost must be in [0, 1]"),
+            (0 <= self.w_traffic < float("inf"), "w_traffic must be a finite weight >= 0"),
+            (
+                0 < self.traffic_tail <= self.horizon * self.delta,
+                "traffic_tail must be in (0, horizon * delta] seconds",
+            ),
             (self.unknown_max_range >= 0, "unknown_max_range must be >= 0"),
             (self.semantic_margin >= 0, "semantic_margin must be >= 0"),
             (self.semantic_margin_free >= 0, "semantic_margin_free must be >= 0"),

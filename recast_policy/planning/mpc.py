@@ -183,13 +183,13 @@ def _sample(
     return tuple(out[0, k, :, 0].view(x.shape) for k in range(table.shape[1]))
 
 
-def _check_field(field: torch.Tensor | None, bev: BEVConfig) -> torch.Tensor | None:
+def _check_field(field: torch.Tensor | None, bev: BEVConfig, name: str = "field") -> torch.Tensor | None:
     if field is None:
         return None
     f = torch.as_tensor(field, dtype=torch.float32)
     if tuple(f.shape) != (bev.nx, bev.ny):
-        raise ValueError(f"field must have shape {(bev.nx, bev.ny)}, got {tuple(f.shape)}")
-    check_finite(f, "field")
+        raise ValueError(f"{name} must have shape {(bev.nx, bev.ny)}, got {tuple(f.shape)}")
+    check_finite(f, name)
     return f
 
 
@@ -216,6 +216,19 @@ def _field_at(field: torch.Tensor, bev: BEVConfig, x: torch.Tensor, y: torch.Ten
 def _field_at_robot(field: torch.Tensor, bev: BEVConfig) -> torch.Tensor:
     """The field (nx, ny) at the body frame's origin, where the robot stands (a 0-d tensor)."""
     return _field_at(field, bev, torch.zeros(()), torch.zeros(()))
+
+
+def _traffic_term(
+    roll: Rollout, traffic: torch.Tensor | None, bev: BEVConfig, cfg: MPCConfig
+) -> torch.Tensor:
+    """(N,) `MPCConfig.w_traffic` times the mean traffic field (nx, ny) at each rollout's
+    centre over its last `traffic_tail` seconds; zeros without a field or a weight."""
+    n = roll.xy.shape[0]
+    if traffic is None or cfg.w_traffic <= 0.0:
+        return torch.zeros(n)
+    k = max(1, min(roll.xy.shape[1], round(cfg.traffic_tail / cfg.dt)))
+    tail = roll.xy[:, -k:]
+    return cfg.w_traffic * _field_at(traffic, bev, tail[..., 0], tail[..., 1]).mean(dim=1)
 
 
 def _yield_inputs(
@@ -359,9 +372,10 @@ class MPPIPlanner:
         field: torch.Tensor | None = None,
         people: object | None = None,
         yield_zone: tuple[float, float, float] | None = None,
+        traffic: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
         """Cost (N,), feasibility (N,), rollout and per-term costs of commands (N, H, 2)
-        (`people` and `yield_zone` as in `solve`).
+        (`people`, `yield_zone` and `traffic` as in `solve`).
 
         Public so tests and diagnostics can score arbitrary sequences on a grid. The terms
         include "intrusion", the people tier's J (`_intrusion`; not part of the cost).
@@ -382,7 +396,9 @@ class MPPIPlanner:
             yielding=_yield_inputs(people, yield_zone),
         )
         out[3]["intrusion"] = self._intrusion(out[2], predicted)
-        return out
+        tr = _traffic_term(out[2], _check_field(traffic, grid.bev, "traffic"), grid.bev, self.cfg)
+        out[3]["traffic"] = tr
+        return (out[0] + tr, *out[1:])
 
     def _evaluate(
         self,
@@ -661,6 +677,7 @@ class MPPIPlanner:
         field: torch.Tensor | None = None,
         people: object | None = None,
         yield_zone: tuple[float, float, float] | None = None,
+        traffic: torch.Tensor | None = None,
     ) -> MPCSolution:
         """Optimise the command sequence for one planning step.
 
@@ -677,10 +694,14 @@ class MPPIPlanner:
             yield_zone: optional (radius m, cone degrees, away m/s) of a yield instruction:
                 rollouts are charged for moving toward the predicted people in it
                 (`MPCConfig.w_yield`).
+            traffic: optional (nx, ny) people traffic in [0, 1) on the BEV grid
+                (`recast_policy.runtime.people.TrafficMemory`); rollouts are charged for
+                ending on it (`MPCConfig.w_traffic`).
         """
         c = self.cfg
         g = as_goal(goal)
         field = _check_field(field, grid.bev)
+        traffic = _check_field(traffic, grid.bev, "traffic") if c.w_traffic > 0 else None
         people = _check_people(people)
         if not (math.isfinite(v0) and math.isfinite(w0)):
             raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
@@ -693,7 +714,9 @@ class MPPIPlanner:
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
             out = self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
             out[3]["intrusion"] = self._intrusion(out[2], predicted)
-            return out
+            tr = _traffic_term(out[2], traffic, grid.bev, c)
+            out[3]["traffic"] = tr
+            return (out[0] + tr, *out[1:])
 
         h = c.horizon
         if self._mean is None:

@@ -288,6 +288,7 @@ class TrainingFreePlanner:
         self._giving = 0  # Delta steps of the ongoing give-way back-off
         self._people: object | None = None
         self._yield_zone: tuple[float, float, float] | None = None
+        self._traffic: torch.Tensor | None = None
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: forget the warm start and reseed."""
@@ -451,6 +452,7 @@ class TrainingFreePlanner:
         people: object | None = None,
         stalled: int = 0,
         yield_zone: tuple[float, float, float] | None = None,
+        traffic: torch.Tensor | None = None,
     ) -> Plan:
         """One planning step (call every Delta).
 
@@ -467,6 +469,8 @@ class TrainingFreePlanner:
             yield_zone: optional (radius m, cone degrees, away m/s) of a yield instruction
                 (`MPPIPlanner.solve`); while people stand in it, a plan that gains no ground
                 waits facing them instead of turning to search.
+            traffic: optional (nx, ny) people traffic on the BEV grid for the MPC
+                (`MPPIPlanner.solve(traffic=)`).
         """
         g = as_goal(goal)
         aim = g if route is None else as_goal(route.aim)
@@ -493,6 +497,7 @@ class TrainingFreePlanner:
             return plan
         self._people = people
         self._yield_zone = yield_zone
+        self._traffic = traffic
         plan = self._give_way(grid, v0)
         if plan is not None:
             self._last_status = plan.status
@@ -552,6 +557,7 @@ class TrainingFreePlanner:
             field=None if route is None else route.field,
             people=self._people,
             yield_zone=self._yield_zone,
+            traffic=self._traffic,
         )
         if not sol.feasible:
             self.mpc.reset_warm_start()

@@ -73,7 +73,13 @@ from recast_policy.planning import (
 from recast_policy.planning.guard import GuardConfig, GuardResult, guard_command
 from recast_policy.planning.planner import people_ahead
 from recast_policy.planning.route import BLOCKED, body_to_world, world_to_body
-from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
+from recast_policy.runtime.people import (
+    PersonTracker,
+    TrackerConfig,
+    TrafficConfig,
+    TrafficMemory,
+    person_centres,
+)
 from recast_policy.runtime.scheduler import JudgeScheduler, Pivot, TickState
 
 __all__ = ["NavigatorConfig", "PivotMaps", "RecastMPCNavigator", "StepRecord", "pool_surface_verdicts"]
@@ -775,6 +781,10 @@ class NavigatorConfig:
     """Track detected people across Δ and let the MPC avoid their constant-velocity
     predictions (`recast_policy.runtime.people`, a named addition). None: people are only
     the current frame's static M^C holes."""
+    traffic: TrafficConfig = field(default_factory=TrafficConfig)
+    """The people-traffic memory's parameters (`recast_policy.runtime.people.TrafficMemory`, a
+    named addition). The memory runs, and the MPC reads it, only with `mpc.w_traffic` > 0 and
+    the tracker on."""
     track_every_step: bool = False
     """Update the person tracker on every control tick's frame (person detections only), not
     only at the Δ decisions (a named addition): a velocity from displacements 0.5 s apart,
@@ -971,6 +981,8 @@ class StepRecord:
     plan: Plan | None = None
     route: RouteGuide | None = None
     grid: CostGrid | None = None
+    traffic: np.ndarray | None = None
+    """(nx, ny) people traffic on the BEV grid the MPC read (`NavigatorConfig.traffic`)."""
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
@@ -994,6 +1006,8 @@ class RecastMPCNavigator:
         route = self.cfg.route
         self.memory = RouteMemory(route, self.cfg.acmap.bev) if route is not None and route.enabled else None
         self.tracker = PersonTracker(self.cfg.people) if self.cfg.people is not None else None
+        on = self.tracker is not None and self.cfg.mpc.w_traffic > 0
+        self.traffic = TrafficMemory(self.cfg.traffic) if on else None
         gm = self.cfg.ground_memory_s
         self.ground_memory = (
             GroundMemory(self.cfg.acmap.bev, max_age=gm, hold_radius=self.cfg.ground_memory_hold)
@@ -1010,6 +1024,8 @@ class RecastMPCNavigator:
             self.memory.reset()
         if self.tracker is not None:
             self.tracker.reset()
+        if self.traffic is not None:
+            self.traffic.reset()
         if self.ground_memory is not None:
             self.ground_memory.reset()
         self._people: np.ndarray = np.zeros((0, 2))
@@ -1403,6 +1419,7 @@ class RecastMPCNavigator:
                 self.record.grid = grid
             times["route"] = _ms(t)
         people = None
+        traffic = None
         self._yield_hold = False
         yield_zone = None
         t = time.perf_counter()
@@ -1411,6 +1428,13 @@ class RecastMPCNavigator:
             world = body_to_world(pose, self._people)
             self.tracker.update(world, frame.step * cfg.env_dt, view=self._camera_view(frame))
             people = torch.as_tensor(self.tracker.state_body(pose), dtype=torch.float32)
+            if self.traffic is not None:
+                t_now = frame.step * cfg.env_dt
+                walked = [np.concatenate([tr.pos, tr.vel]) for tr in self.tracker.tracks if tr.unseen == 0.0]
+                self.traffic.update(np.array(walked).reshape(-1, 4), t_now, anchor=pose[:2])
+                cells = body_to_world(pose, _bev_cells(cfg.acmap.bev))
+                traffic = self.traffic.traffic_at(cells).reshape(cfg.acmap.bev.nx, cfg.acmap.bev.ny)
+                self.record.traffic = traffic
             if self._yield_radius > 0 and cfg.yield_in_mpc:
                 yield_zone = (self._yield_radius + cfg.yield_margin, cfg.yield_cone_deg, cfg.yield_away_speed)
                 # the command-time cap (`_yield_cap`) while someone is in the zone
@@ -1456,6 +1480,7 @@ class RecastMPCNavigator:
             people=people,
             stalled=self._stall,
             yield_zone=yield_zone,
+            traffic=None if traffic is None else torch.from_numpy(traffic),
         )
         times["plan"] = _ms(t)
         self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
@@ -2298,6 +2323,14 @@ def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:
     0.2 m cells may claim the ground under them beside a wall; any farther remembered block
     stands (the camera cannot see a corner the robot is turning around)."""
     return _footprint_zone_cached(cfg.acmap.bev, tuple(cfg.mpc.footprint_offsets), 0.12)
+
+
+@functools.lru_cache(maxsize=4)
+def _bev_cells(bev: BEVConfig) -> np.ndarray:
+    """(nx * ny, 2) float64 body-frame BEV cell centres, row-major as the grid (read-only)."""
+    out = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
+    out.setflags(write=False)
+    return out
 
 
 def _segments_cross(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PersonTracker", "TrackerConfig", "person_centres"]
+__all__ = ["PersonTracker", "TrackerConfig", "TrafficConfig", "TrafficMemory", "person_centres"]
 
 
 def person_centres(ground_xy: np.ndarray, camera_x: float, depth: float) -> np.ndarray:
@@ -221,3 +221,93 @@ class PersonTracker:
         pos = (world - np.asarray(pose[:2], float)) @ rot.T
         vel = np.stack([tr.vel for tr in self.tracks]) @ rot.T
         return np.concatenate([pos, vel], 1)
+
+
+@dataclass(frozen=True)
+class TrafficConfig:
+    """The people-traffic memory (`TrafficMemory`, a named addition to the method).
+
+    People in the benchmark walk routes back and forth, and those who ignore the robot walk into
+    it where it stands. Constant velocity foresees them 3 s ahead; what the privileged expert has
+    beyond that (`ExpertParams.w_future`: it is charged for ending a rollout where they will walk
+    in the next seconds) is measured by `scripts/diag_expert_ladder.py`. This memory is the
+    camera's stand-in: the ground the tracked people have walked over lately, so the MPC can be
+    charged for ending its rollouts in their lanes (`MPCConfig.w_traffic`)."""
+
+    resolution: float = 0.2
+    """Metres per cell of the world grid."""
+    size: float = 60.0
+    """Metres: the grid's side, centred where the robot stands at its first update."""
+    radius: float = 0.45
+    """Metres round a track's position that it marks: a person's and the robot's half-width."""
+    min_speed: float = 0.2
+    """m/s: slower tracks (standing people, fresh tracks) leave no trail."""
+    decay: float = 60.0
+    """Seconds: the e-folding time of a trail."""
+    saturation: float = 0.5
+    """Seconds of marking after which a cell's traffic reaches 1 - 1/e."""
+
+    def __post_init__(self) -> None:
+        for name in ("resolution", "size", "radius", "decay", "saturation"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"TrafficConfig: {name} must be a finite value > 0, got {v}")
+        if not (math.isfinite(self.min_speed) and self.min_speed >= 0.0):
+            raise ValueError(f"TrafficConfig: min_speed must be a finite speed >= 0, got {self.min_speed}")
+
+
+class TrafficMemory:
+    """World grid of how long walking people were tracked on each cell, decaying with time."""
+
+    def __init__(self, cfg: TrafficConfig | None = None) -> None:
+        self.cfg = cfg or TrafficConfig()
+        self.n = max(1, round(self.cfg.size / self.cfg.resolution))
+        r = math.ceil(self.cfg.radius / self.cfg.resolution)
+        di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
+        keep = np.hypot(di, dj) * self.cfg.resolution <= self.cfg.radius + 1e-9
+        self._disc = np.stack([di[keep], dj[keep]], 1)
+        self.reset()
+
+    def reset(self) -> None:
+        self.heat = np.zeros((self.n, self.n), np.float32)
+        self.origin: np.ndarray | None = None
+        self._time: float | None = None
+
+    def index(self, xy: np.ndarray) -> np.ndarray:
+        """(K, 2) integer cells (row: world x, column: world y) of world points (K, 2)."""
+        assert self.origin is not None
+        return np.floor((np.asarray(xy, float).reshape(-1, 2) - self.origin) / self.cfg.resolution).astype(
+            int
+        )
+
+    def update(self, people_world: np.ndarray, t: float, anchor: np.ndarray) -> None:
+        """Decay the trails to time `t` (s) and mark the cells within `radius` of every track
+        (P, 4) world (x, y, vx, vy) walking at `min_speed` or more, for the seconds since the
+        last update. `anchor`: a world (x, y) the grid is centred on at the first update."""
+        p = np.asarray(people_world, float).reshape(-1, 4)
+        if self.origin is None:
+            self.origin = np.asarray(anchor, float).reshape(2)[:2] - 0.5 * self.n * self.cfg.resolution
+        dt = 0.0 if self._time is None else max(float(t) - self._time, 0.0)
+        self._time = float(t)
+        if dt <= 0.0:
+            return
+        self.heat *= math.exp(-dt / self.cfg.decay)
+        p = p[np.isfinite(p).all(1)]
+        walking = p[np.hypot(p[:, 2], p[:, 3]) >= self.cfg.min_speed]
+        if not len(walking):
+            return
+        cells = (self.index(walking[:, :2])[:, None, :] + self._disc[None]).reshape(-1, 2)
+        cells = np.unique(cells[((cells >= 0) & (cells < self.n)).all(1)], axis=0)
+        self.heat[cells[:, 0], cells[:, 1]] += dt
+
+    def traffic_at(self, xy: np.ndarray) -> np.ndarray:
+        """(K,) traffic in [0, 1) at world points (K, 2): 1 - exp(-seconds / saturation);
+        0 off the grid and before the first update."""
+        pts = np.asarray(xy, float).reshape(-1, 2)
+        out = np.zeros(len(pts), np.float32)
+        if self.origin is None:
+            return out
+        ij = self.index(pts)
+        ok = ((ij >= 0) & (ij < self.n)).all(1)
+        out[ok] = 1.0 - np.exp(-self.heat[ij[ok, 0], ij[ok, 1]] / self.cfg.saturation)
+        return out

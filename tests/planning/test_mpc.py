@@ -301,3 +301,44 @@ def test_the_lattice_holds_each_first_command_then_keeps_straightens_stops_or_tu
     sol = MPPIPlanner(cfg).solve(grid, (8.0, 0.0), 0.0, 0.0)
     assert sol.feasible and sol.progress > 1.0
     assert_never_blocked(grid, sol.controls)
+
+
+def _lane_field(y_lo: float, y_hi: float) -> torch.Tensor:
+    """(nx, ny) traffic 0.9 on the body-frame band y_lo <= y <= y_hi, 0 elsewhere."""
+    y = CELLS[..., 1]
+    return torch.where((y >= y_lo) & (y <= y_hi), 0.9, 0.0)
+
+
+def test_the_traffic_term_is_the_weighted_mean_over_the_rollout_tail():
+    cfg = dataclasses.replace(CFG, w_traffic=0.5, traffic_tail=1.0)
+    mpc = MPPIPlanner(cfg)
+    grid = current_grid(free)
+    u = torch.zeros(2, cfg.horizon, 2)
+    u[1, :, 0] = 1.0  # one stands still, one drives straight ahead at 1 m/s
+    lane = _lane_field(-0.5, 0.5)
+    cost, _, _, terms = mpc.evaluate(u, grid, (9.0, 0.0), 0.0, 0.0, traffic=lane)
+    base, *_ = MPPIPlanner(CFG).evaluate(u, grid, (9.0, 0.0), 0.0, 0.0)
+    torch.testing.assert_close(terms["traffic"], torch.tensor([0.45, 0.45]), atol=1e-5, rtol=0)
+    torch.testing.assert_close(cost - base, terms["traffic"], atol=1e-5, rtol=0)
+    off, *_ = MPPIPlanner(CFG).evaluate(u, grid, (9.0, 0.0), 0.0, 0.0, traffic=lane)
+    torch.testing.assert_close(off, base)  # no weight: the field changes nothing
+
+
+def test_a_robot_standing_in_a_lane_steps_out_of_it_and_bad_traffic_is_refused():
+    cfg = dataclasses.replace(CFG, w_traffic=2.0)
+    grid = current_grid(free)
+    # The goal lies 0.5 m ahead: the plan ends near where the robot stands, in the lane.
+    goal = (0.5, 0.0)
+    stay = MPPIPlanner(CFG)
+    stay.reset(0)
+    here = stay.solve(grid, goal)
+    step = MPPIPlanner(cfg)
+    step.reset(0)
+    out = step.solve(grid, goal, traffic=_lane_field(-0.6, 0.6))
+    assert abs(float(here.path[-1, 1])) < 0.6 <= abs(float(out.path[-1, 1]))
+    with pytest.raises(ValueError, match="traffic must have shape"):
+        step.solve(grid, goal, traffic=torch.zeros(3, 3))
+    with pytest.raises(ValueError, match="w_traffic"):
+        dataclasses.replace(CFG, w_traffic=-1.0)
+    with pytest.raises(ValueError, match="traffic_tail"):
+        dataclasses.replace(CFG, traffic_tail=0.0)

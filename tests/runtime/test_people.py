@@ -184,3 +184,34 @@ def test_person_centres_input_is_checked():
     for bad in (-0.1, math.nan, math.inf):
         with pytest.raises(ValueError, match="depth"):
             person_centres(np.zeros((1, 2)), 0.3, bad)
+
+
+def test_traffic_marks_where_people_walk_and_fades():
+    from recast_policy.runtime.people import TrafficConfig, TrafficMemory
+
+    cfg = TrafficConfig(resolution=0.2, size=20.0, radius=0.45, min_speed=0.2, decay=10.0, saturation=0.5)
+    mem = TrafficMemory(cfg)
+    assert mem.traffic_at(np.zeros((1, 2)))[0] == 0.0  # before any update
+    walker = lambda x: np.array([[x, 2.1, 1.0, 0.0]])  # noqa: E731  (y = 2.1: a cell centre)
+    stander = np.array([[0.1, -1.9, 0.05, 0.0]])
+    for k in range(11):  # 5 s at 0.5 s: the walker goes from x = 0 to 5
+        mem.update(np.vstack([walker(0.5 * k), stander]), 0.5 * k, anchor=np.zeros(2))
+    # on the walked line, 0.4 m beside it (within the radius), 0.6 m beside it, where one
+    # stood, behind the walker's start, off the grid
+    pts = [[2.1, 2.1], [2.1, 2.5], [2.1, 2.7], [0.1, -1.9], [-1.5, 2.1], [50.0, 0.0]]
+    lane = mem.traffic_at(np.array(pts))
+    assert lane[0] > 0.6 and lane[1] > 0.3
+    assert lane[2] == lane[3] == lane[4] == lane[5] == 0.0
+    before = mem.heat.copy()
+    mem.update(np.zeros((0, 4)), 5.0 + cfg.decay, anchor=np.zeros(2))
+    np.testing.assert_allclose(mem.heat, before * np.exp(-1.0), rtol=1e-5)  # one decay time later
+    mem.reset()
+    assert mem.origin is None and float(mem.heat.sum()) == 0.0
+
+
+def test_traffic_config_refuses_bad_values():
+    from recast_policy.runtime.people import TrafficConfig
+
+    for bad in ({"resolution": 0.0}, {"decay": float("nan")}, {"min_speed": -1.0}, {"radius": float("inf")}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            TrafficConfig(**bad)

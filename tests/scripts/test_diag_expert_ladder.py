@@ -67,7 +67,9 @@ def test_an_outline_runs_round_the_footprint():
         Body("pillar", -1.0, 0.5, 0.0, "cylinder", (0.3, 2.0)),
     ):
         pts = mod.outline(body, spacing=0.05)
-        lay = SceneLayout("office", (-5, 5, -5, 5), "carpet", (0, 0, 0, 1), (body,), (), (), (0, 0, 0), (1, 0))
+        lay = SceneLayout(
+            "office", (-5, 5, -5, 5), "carpet", (0, 0, 0, 1), (body,), (), (), (0, 0, 0), (1, 0)
+        )
         np.testing.assert_allclose(lay.footprints().sdf(pts), 0.0, atol=1e-9)
         gaps = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
         assert gaps.max() <= 0.05 + 1e-9  # closed, no stretch left out
