@@ -45,6 +45,7 @@ planner and its rules, not what they know.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import sys
@@ -290,7 +291,63 @@ def foresight(simulate_people: bool, future: bool, name: str) -> ExpertMethod:
     return m
 
 
+def predict_route_blind(crowd: Any, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0):
+    """(steps, N, 2) `Crowd.predict` with every person's route replaced by a straight walk
+    along their present velocity at their preferred speed: the social forces (people, walls,
+    the robot held still) stay, the waypoints (turns, doors, the turn back at a route's end)
+    go. A person slower than 0.1 m/s is taken to stand."""
+    twin = copy.copy(crowd)
+    for name in ("pos", "vel", "target", "direction", "done", "started"):
+        setattr(twin, name, getattr(crowd, name).copy())
+    speed = np.linalg.norm(crowd.vel, axis=1)
+    unit = np.where(speed[:, None] > 0.1, crowd.vel / np.maximum(speed, 1e-9)[:, None], 0.0)
+    far = crowd.pos + 100.0 * unit
+    twin.specs = tuple(
+        dataclasses.replace(sp, route=(tuple(crowd.pos[i]), tuple(far[i])), loop=False)
+        for i, sp in enumerate(crowd.specs)
+    )
+    twin.target = np.ones(len(crowd), np.int64)
+    twin.direction = np.ones(len(crowd), np.int64)
+    twin.done = crowd.done | (speed <= 0.1)
+    out = np.empty((steps, len(crowd), 2))
+    for k in range(steps):
+        twin.step(dt, robot_xy, np.zeros(2), robot_yaw)
+        out[k] = twin.pos
+    return out
+
+
+class RouteBlindCrowd:
+    """A crowd whose `predict` is `predict_route_blind`; every other attribute is the crowd's."""
+
+    def __init__(self, crowd: Any) -> None:
+        self._crowd = crowd
+
+    def predict(self, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0) -> np.ndarray:
+        return predict_route_blind(self._crowd, steps, dt, robot_xy, robot_yaw)
+
+    def __len__(self) -> int:
+        return len(self._crowd)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._crowd, name)
+
+
+class RouteBlind(ExpertMethod):
+    """`expert_model_horizon` whose crowd prediction does not know the people's routes."""
+
+    name = "expert_model_route_blind"
+
+    def __init__(self) -> None:
+        super().__init__(ExpertParams(simulate_people=True, w_future=0.0))
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self.env = EnvView(env)
+        self.env.crowd = RouteBlindCrowd(env.crowd)
+
+
 RUNGS = {
+    "expert_model_route_blind": RouteBlind,
     "expert_model_horizon": lambda: foresight(True, False, "expert_model_horizon"),
     "expert_cv_future": lambda: foresight(False, True, "expert_cv_future"),
     "expert_cv_unknown": UnknownIntent,

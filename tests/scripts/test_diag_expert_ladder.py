@@ -128,3 +128,28 @@ def test_the_foresight_rungs_each_keep_one_kind_of_crowd_foresight():
     assert horizon.name == "expert_model_horizon" and future.name == "expert_cv_future"
     assert horizon.p.simulate_people and horizon.p.w_future == 0.0
     assert not future.p.simulate_people and future.p.w_future > 0.0
+
+
+def test_the_route_blind_prediction_walks_straight_where_the_route_turns():
+    from envs.geometry import Footprints
+    from envs.layout import Pedestrian
+    from envs.pedestrians import Crowd
+
+    mod = _module()
+    # A person walking +x who turns to +y at (2, 0), and one who stands.
+    crowd = Crowd(
+        (
+            Pedestrian(((0.0, 0.0), (2.0, 0.0), (2.0, 5.0)), speed=1.0, ignores_robot=True),
+            Pedestrian(((5.0, 5.0),)),
+        ),
+        Footprints.empty(),
+    )
+    for _ in range(10):  # 1 s: walking at about 1 m/s along +x
+        crowd.step(0.1, np.array([-5.0, -5.0]), np.zeros(2))
+    true = crowd.predict(30, 0.1, np.array([-5.0, -5.0]))
+    blind = mod.predict_route_blind(crowd, 30, 0.1, np.array([-5.0, -5.0]))
+    assert true[-1, 0, 1] > 1.0  # the route turned
+    assert abs(blind[-1, 0, 1]) < 0.1 and blind[-1, 0, 0] > 3.0  # straight on along +x
+    np.testing.assert_allclose(blind[:, 1], np.broadcast_to(crowd.pos[1], (30, 2)))  # standing stays
+    assert crowd.target[0] == 1 or crowd.target[0] == 2  # the crowd itself is untouched
+    assert mod.RUNGS["expert_model_route_blind"]().name == "expert_model_route_blind"
