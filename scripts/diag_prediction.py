@@ -1,0 +1,135 @@
+"""Diagnostic: how far people walk from their predictions, by predictor and horizon.
+
+    python scripts/diag_prediction.py --suite=dynanav85 [--seed-offset=S] [--every=3] \\
+        [--out=outputs/eval/diag_prediction.json]
+
+For every `--every`-th episode of the suite, the episode's crowd walks alone (the robot parked
+far outside the scene, so nobody reacts to it) for `--seconds`; every `SAMPLE` seconds each
+walking person (started, not done, faster than 0.3 m/s) is predicted 1, 2 and 3 s ahead by
+
+* `cv`: constant velocity, the prediction RECAST-MPC's planner and `expert_cv` use;
+* `route_blind`: the crowd's own social-force model with each person's route replaced by a
+  straight walk along their present velocity (`diag_expert_ladder.predict_route_blind`):
+  walls and other people still act, the waypoints do not;
+
+and compared with where the crowd model takes them (with the robot parked, the model's own
+prediction is exact). The printout and the JSON give the mean error and the share of
+predictions more than 0.5 m off (two body radii) per horizon and scene.
+
+Measured on dynanav85 offset 0, every third episode (session 39): mean error at 1 / 2 / 3 s
+0.23 / 0.73 / 1.41 m for `cv` and 0.22 / 0.71 / 1.34 m for `route_blind`; 73 % and 68 % of
+the 3 s predictions more than 0.5 m off. What constant velocity misses is the routes (turns,
+doors, the turn back at a route's end), not the social forces. The privileged expert's planner
+gets CR 4.7 with the crowd model's prediction over its 3 s rollouts
+(`diag_expert_ladder.py --method=expert_model_horizon`) and 37.6 at constant velocity
+(`expert_cv`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from diag_expert_ladder import predict_route_blind
+
+from envs.layout import SceneLayout
+from envs.pedestrians import Crowd
+from envs.protocol import episode_layout, suite_episodes
+
+DT = 0.1
+"""Seconds per crowd step (the environment's)."""
+SAMPLE = 2.0
+"""Seconds between two predictions of the same crowd."""
+HORIZONS = (1.0, 2.0, 3.0)
+"""Seconds ahead each prediction is checked."""
+PARKED = np.array([-1000.0, -1000.0])
+"""Where the robot stands while the crowd walks: out of everyone's reach."""
+
+
+def prediction_errors(layout: SceneLayout, seconds: float) -> dict[str, np.ndarray]:
+    """Per predictor, (len(HORIZONS), K) distances (m) between K predicted and true positions
+    of walking people in `layout`'s crowd over `seconds` of walking."""
+    crowd = Crowd(layout.pedestrians, layout.footprints())
+    n = round(max(HORIZONS) / DT)
+    at = [round(h / DT) - 1 for h in HORIZONS]
+    out: dict[str, list[np.ndarray]] = {"cv": [], "route_blind": []}
+    every = round(SAMPLE / DT)
+    for step in range(1, round(seconds / DT) + 1):
+        crowd.step(DT, PARKED, np.zeros(2))
+        if step % every:
+            continue
+        walking = crowd.started & ~crowd.done & (np.linalg.norm(crowd.vel, axis=1) > 0.3)
+        if not walking.any():
+            continue
+        true = crowd.predict(n, DT, PARKED)[:, walking]
+        t = (np.arange(1, n + 1) * DT)[:, None, None]
+        preds = {
+            "cv": crowd.pos[walking][None] + crowd.vel[walking][None] * t,
+            "route_blind": predict_route_blind(crowd, n, DT, PARKED)[:, walking],
+        }
+        for name, p in preds.items():
+            out[name].append(np.linalg.norm(p - true, axis=-1)[at])
+    return {k: np.concatenate(v, axis=1) if v else np.zeros((len(HORIZONS), 0)) for k, v in out.items()}
+
+
+def summarise(errors: dict[str, np.ndarray]) -> dict[str, dict[str, list[float] | int]]:
+    """Mean error and share beyond 0.5 m per horizon, and the number of predictions."""
+    return {
+        k: {
+            "mean_m": [round(float(x), 4) for x in e.mean(axis=1)] if e.size else [],
+            "share_over_0.5m": [round(float(x), 4) for x in (e > 0.5).mean(axis=1)] if e.size else [],
+            "n": int(e.shape[1]),
+        }
+        for k, e in errors.items()
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--suite", default="dynanav85")
+    ap.add_argument("--seed-offset", type=int, default=0)
+    ap.add_argument("--every", type=int, default=3, help="use every N-th episode of the suite")
+    ap.add_argument("--seconds", type=float, default=30.0, help="seconds each crowd walks")
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args(argv)
+    if args.every < 1 or not args.seconds > max(HORIZONS):
+        ap.error(f"--every must be >= 1 and --seconds > {max(HORIZONS)}")
+    per_scene: dict[str, dict[str, list[np.ndarray]]] = {}
+    for spec in list(suite_episodes(args.suite, args.seed_offset))[:: args.every]:
+        errs = prediction_errors(episode_layout(spec), args.seconds)
+        for k, e in errs.items():
+            per_scene.setdefault(spec.family, {}).setdefault(k, []).append(e)
+    scenes = {
+        f: summarise({k: np.concatenate(v, axis=1) for k, v in d.items()}) for f, d in per_scene.items()
+    }
+    names = ("cv", "route_blind")
+    overall = summarise(
+        {k: np.concatenate([e for d in per_scene.values() for e in d[k]], axis=1) for k in names}
+    )
+    result = {
+        "suite": args.suite,
+        "seed_offset": args.seed_offset,
+        "every": args.every,
+        "seconds": args.seconds,
+        "horizons_s": list(HORIZONS),
+        "overall": overall,
+        "per_scene": scenes,
+    }
+    for name, s in overall.items():
+        print(
+            f"{name}: mean error {s['mean_m']} m at {list(HORIZONS)} s, beyond 0.5 m {s['share_over_0.5m']}"
+        )
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(result, indent=2) + "\n")
+        print(f"wrote {args.out}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,30 @@
+import numpy as np
+from floors import open_floor
+from script_module import load_script
+
+from envs.layout import Pedestrian
+
+
+def test_constant_velocity_is_exact_on_a_straight_walk_and_misses_a_turn():
+    mod = load_script("diag_prediction")
+    straight = open_floor(pedestrians=(Pedestrian(((0.0, 0.0), (12.0, 0.0)), speed=1.0, loop=False),))
+    turning = open_floor(
+        pedestrians=(Pedestrian(((0.0, 0.0), (3.0, 0.0), (3.0, 4.0), (-1.0, 4.0)), speed=1.0, loop=False),)
+    )
+    e_straight = mod.prediction_errors(straight, 6.0)
+    e_turn = mod.prediction_errors(turning, 6.0)
+    assert e_straight["cv"].shape[0] == len(mod.HORIZONS) and e_straight["cv"].shape[1] >= 2
+    assert e_straight["cv"].max() < 0.1  # at cruising speed a straight walk is constant velocity
+    assert e_turn["cv"].max() > 1.0 and e_turn["route_blind"].max() > 1.0  # the turn is missed
+    s = mod.summarise(e_turn)
+    assert s["cv"]["n"] == e_turn["cv"].shape[1] and len(s["cv"]["mean_m"]) == len(mod.HORIZONS)
+
+
+def test_the_script_refuses_a_walk_shorter_than_its_horizon(capsys):
+    mod = load_script("diag_prediction")
+    try:
+        mod.main(["--seconds=2"])
+    except SystemExit as e:
+        assert e.code == 2
+    assert "--seconds" in capsys.readouterr().err
+    assert np.isfinite(max(mod.HORIZONS))
