@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
@@ -55,7 +56,44 @@ class TruePeopleMPC(RecastMPCMethod):
         tracker.state_body = state_body  # the navigator asks the tracker for people here
 
 
+class ModelPeopleMPC(TruePeopleMPC):
+    """`mpc_true_people` whose MPC also predicts the people by the crowd model itself
+    (`Crowd.predict`, the robot held still) in place of constant velocity: the foresight the
+    privileged expert has (`diag_expert_ladder.py --method=expert_model_horizon`). Every other
+    rule still reads the people at constant velocity."""
+
+    name = "mpc_model_people"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        mpc = self.nav.planner.mpc
+        constant_velocity = mpc._predict_people
+
+        def predict(people: Any) -> Any:
+            crowd, st = env.crowd, env.state
+            if people is None or people.shape[0] == 0 or crowd is None or not len(crowd.pos):
+                return constant_velocity(people)
+            pose = np.array([st.x, st.y, st.yaw])
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            rot = np.array([[c, s], [-s, c]])  # world -> body
+            keep = crowd.started & (np.linalg.norm((crowd.pos - pose[:2]) @ rot.T, axis=1) < RANGE)
+            if int(keep.sum()) != people.shape[0]:  # not the people handed over: no model
+                return constant_velocity(people)
+            cfg = mpc.cfg
+            steps = cfg.horizon * cfg.substeps
+            world = crowd.predict(steps, cfg.dt, pose[:2], float(pose[2]))[:, keep]  # (T, P, 2)
+            body = (world - pose[:2]) @ rot.T
+            t = (torch.arange(steps, dtype=torch.float32) + 1.0) * cfg.dt
+            wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
+            px = torch.as_tensor(body[..., 0], dtype=torch.float32).contiguous()
+            py = torch.as_tensor(body[..., 1], dtype=torch.float32).contiguous()
+            return px, py, wt
+
+        mpc._predict_people = predict
+
+
 if __name__ == "__main__":
     ev.METHODS["mpc_true_people"] = TruePeopleMPC
-    ev.RECAST_METHODS = (*ev.RECAST_METHODS, "mpc_true_people")
+    ev.METHODS["mpc_model_people"] = ModelPeopleMPC
+    ev.RECAST_METHODS = (*ev.RECAST_METHODS, "mpc_true_people", "mpc_model_people")
     ev.main(ev.cli(description=__doc__))
