@@ -152,7 +152,11 @@ class MPCConfig:
     mean of the traffic field (`recast_policy.runtime.people.TrafficMemory`: the ground tracked
     people walked over lately, in [0, 1)) at the rollout's centre over its last
     `traffic_tail` seconds, so the robot does not end its plans, where it would stand, in the
-    lanes people walk. 0 (the default) disables it."""
+    lanes people walk. 0 (the default) disables it: at 0.5 on dynanav85 offset 0 (session 39,
+    `docs/results/dynanav85_epyc/mpc_traffic05.*`) SR / CR / compliance 78.8 / 77.6 / 95.3
+    against the defaults' 82.4 / 74.1 / 92.2 (CR 4 episodes better, 7 worse). What the
+    privileged expert's foresight has and constant velocity lacks is the people's routes
+    over the next 3 s (`scripts/diag_prediction.py`), not where they walked before."""
     traffic_tail: float = 1.0
     """Seconds at the end of each rollout the traffic term reads."""
     lattice_hold: int = 0
