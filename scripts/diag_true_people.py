@@ -9,6 +9,12 @@ started pedestrian's true position and velocity (360 degrees, no occlusion, no l
 camera detected. Everything else (judge, maps, route, MPC) is RECAST-MPC at its defaults. It
 measures how much of the collision rate comes from perceiving people (a 90-degree camera, a
 ground point per detection) rather than from what the planner does with them.
+
+    python scripts/diag_true_people.py --method=mpc_model_people ...
+
+`mpc_model_people` (`ModelPeopleMPC`) also hands the MPC the crowd model's own prediction of
+those people over its horizon in place of constant velocity: the foresight that takes the
+privileged expert's collision rate from 37.6 to 4.7 (`diag_expert_ladder.py`).
 """
 
 from __future__ import annotations
