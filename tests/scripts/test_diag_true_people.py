@@ -33,3 +33,32 @@ def test_the_diagnostic_hands_the_planner_every_pedestrians_true_state_in_the_bo
     np.testing.assert_allclose(got[0, :2], [dy, -dx], atol=1e-9)  # body x = world y here
     np.testing.assert_allclose(got[0, 2:], [crowd.vel[0, 1], -crowd.vel[0, 0]], atol=1e-9)
     env.close()
+
+
+def test_the_model_diagnostic_hands_the_mpc_the_crowd_models_prediction_in_the_body_frame():
+    import torch
+
+    mod = _module()
+    # A walker whose route turns at (3, 0): constant velocity would carry it on along +x.
+    walker = Pedestrian(((0.0, 3.0), (3.0, 3.0), (3.0, 8.0)), speed=1.0, ignores_robot=True)
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=(walker,))})
+    method = mod.ModelPeopleMPC()
+    method.reset(obs, info, env)
+    for _ in range(20):
+        obs, *_, info = env.step(np.zeros(2, np.float32))
+    st = env.state
+    pose = np.array([st.x, st.y, st.yaw])
+    people = torch.as_tensor(method.nav.tracker.state_body(pose), dtype=torch.float32)
+    mpc = method.nav.planner.mpc
+    px, py, wt = mpc._predict_people(people)
+    steps = mpc.cfg.horizon * mpc.cfg.substeps
+    truth = env.crowd.predict(steps, mpc.cfg.dt, pose[:2], float(pose[2]))[:, 0]  # (T, 2) world
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    body = (truth - pose[:2]) @ np.array([[c, s], [-s, c]]).T
+    np.testing.assert_allclose(px[:, 0].numpy(), body[:, 0], atol=1e-4)
+    np.testing.assert_allclose(py[:, 0].numpy(), body[:, 1], atol=1e-4)
+    assert float(py[-1, 0] - people[0, 1]) > 1.0  # the turn is in the prediction
+    assert wt.shape == (steps,) and float(wt[-1]) == 0.0  # beyond people_horizon
+    assert mpc._predict_people(None) is None
+    env.close()
