@@ -21,6 +21,9 @@ layout's footprints:
 A forgotten phantom gets the route's cost of unseen ground (`RouteConfig.unknown_cost`): its
 terrain is not judged. Only the route memory is corrected.
 
+`mpc_true_map_model_people` also predicts those people by the crowd model
+(`diag_true_people.ModelPeopleMPC`).
+
 `mpc_no_phantoms` applies the second rule only: the memory still explores and learns the walls
 from the camera, but forgets what depth recorded where nothing static stands.
 
@@ -41,7 +44,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
-from diag_true_people import TruePeopleMPC
+from diag_true_people import ModelPeopleMPC, TruePeopleMPC
 
 from recast_policy.planning.route import BLOCKED, FREE, RouteMemory
 from recast_policy.runtime.method import RecastMPCMethod
@@ -133,9 +136,20 @@ class TrueMapPeopleMPC(TruePeopleMPC):
         install_true_map(self, env)
 
 
+class TrueMapModelPeopleMPC(ModelPeopleMPC):
+    """`mpc_true_map_people` whose MPC predicts the people by the crowd model
+    (`diag_true_people.ModelPeopleMPC`)."""
+
+    name = "mpc_true_map_model_people"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        install_true_map(self, env)
+
+
 if __name__ == "__main__":
-    ev.METHODS["mpc_true_map"] = TrueMapMPC
-    ev.METHODS["mpc_true_map_people"] = TrueMapPeopleMPC
-    ev.METHODS["mpc_no_phantoms"] = NoPhantomsMPC
-    ev.RECAST_METHODS = (*ev.RECAST_METHODS, "mpc_true_map", "mpc_true_map_people", "mpc_no_phantoms")
+    names = ("mpc_true_map", "mpc_true_map_people", "mpc_no_phantoms", "mpc_true_map_model_people")
+    classes = (TrueMapMPC, TrueMapPeopleMPC, NoPhantomsMPC, TrueMapModelPeopleMPC)
+    ev.METHODS.update(dict(zip(names, classes, strict=True)))
+    ev.RECAST_METHODS = (*ev.RECAST_METHODS, *names)
     ev.main(ev.cli(description=__doc__))
