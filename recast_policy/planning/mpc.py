@@ -396,9 +396,20 @@ class MPPIPlanner:
             yielding=_yield_inputs(people, yield_zone),
         )
         out[3]["intrusion"] = self._intrusion(out[2], predicted)
-        tr = _traffic_term(out[2], _check_field(traffic, grid.bev, "traffic"), grid.bev, self.cfg)
-        out[3]["traffic"] = tr
-        return (out[0] + tr, *out[1:])
+        return self._with_traffic(out, _check_field(traffic, grid.bev, "traffic"), grid.bev)
+
+    def _with_traffic(
+        self,
+        out: tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]],
+        traffic: torch.Tensor | None,
+        bev: BEVConfig,
+    ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
+        """An evaluation with the traffic term (`_traffic_term`) in its terms and its cost."""
+        cost, feas, roll, terms = out
+        terms["traffic"] = _traffic_term(roll, traffic, bev, self.cfg)
+        if traffic is not None and self.cfg.w_traffic > 0:
+            cost = cost + terms["traffic"]
+        return cost, feas, roll, terms
 
     def _evaluate(
         self,
@@ -714,9 +725,7 @@ class MPPIPlanner:
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
             out = self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
             out[3]["intrusion"] = self._intrusion(out[2], predicted)
-            tr = _traffic_term(out[2], traffic, grid.bev, c)
-            out[3]["traffic"] = tr
-            return (out[0] + tr, *out[1:])
+            return self._with_traffic(out, traffic, grid.bev)
 
         h = c.horizon
         if self._mean is None:
