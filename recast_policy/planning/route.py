@@ -52,7 +52,7 @@ from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.acmap.config import BEVConfig
 from recast_policy.planning.kernel import grid_dijkstra
 
-__all__ = ["RouteConfig", "RouteGuide", "RouteMemory", "body_to_world", "world_to_body"]
+__all__ = ["RouteConfig", "RouteGuide", "RouteMemory", "bev_cells", "body_to_world", "world_to_body"]
 
 log = logging.getLogger(__name__)
 
@@ -289,7 +289,7 @@ class RouteGuide:
 
 
 @functools.lru_cache(maxsize=4)
-def _cells(bev: BEVConfig) -> np.ndarray:
+def bev_cells(bev: BEVConfig) -> np.ndarray:
     """(nx * ny, 2) float64 body-frame BEV cell centres (read-only)."""
     out = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
     out.setflags(write=False)
@@ -298,8 +298,8 @@ def _cells(bev: BEVConfig) -> np.ndarray:
 
 @functools.lru_cache(maxsize=4)
 def _cell_columns(bev: BEVConfig) -> tuple[np.ndarray, np.ndarray]:
-    """`_cells`' x and y columns, each contiguous (nx * ny,) float64 (read-only)."""
-    cells = _cells(bev)
+    """`bev_cells`' x and y columns, each contiguous (nx * ny,) float64 (read-only)."""
+    cells = bev_cells(bev)
     out = np.ascontiguousarray(cells[:, 0]), np.ascontiguousarray(cells[:, 1])
     for a in out:
         a.setflags(write=False)
@@ -313,7 +313,7 @@ class RouteMemory:
     def __init__(self, cfg: RouteConfig | None = None, bev: BEVConfig | None = None) -> None:
         self.cfg = cfg or RouteConfig()
         self.bev = bev or BEVConfig()
-        self._cells = _cells(self.bev)
+        self._cells = bev_cells(self.bev)
         self.n = math.ceil(self.cfg.extent / self.cfg.resolution)
         self.reset()
 

@@ -72,7 +72,7 @@ from recast_policy.planning import (
 )
 from recast_policy.planning.guard import GuardConfig, GuardResult, guard_command
 from recast_policy.planning.planner import people_ahead
-from recast_policy.planning.route import BLOCKED, body_to_world, world_to_body
+from recast_policy.planning.route import BLOCKED, bev_cells, body_to_world, world_to_body
 from recast_policy.runtime.people import (
     PersonTracker,
     TrackerConfig,
@@ -1432,7 +1432,7 @@ class RecastMPCNavigator:
                 t_now = frame.step * cfg.env_dt
                 walked = [np.concatenate([tr.pos, tr.vel]) for tr in self.tracker.tracks if tr.unseen == 0.0]
                 self.traffic.update(np.array(walked).reshape(-1, 4), t_now, anchor=pose[:2])
-                cells = body_to_world(pose, _bev_cells(cfg.acmap.bev))
+                cells = body_to_world(pose, bev_cells(cfg.acmap.bev))
                 traffic = self.traffic.traffic_at(cells).reshape(cfg.acmap.bev.nx, cfg.acmap.bev.ny)
                 self.record.traffic = traffic
             if self._yield_radius > 0 and cfg.yield_in_mpc:
@@ -2323,14 +2323,6 @@ def _footprint_zone(cfg: NavigatorConfig) -> torch.Tensor:
     0.2 m cells may claim the ground under them beside a wall; any farther remembered block
     stands (the camera cannot see a corner the robot is turning around)."""
     return _footprint_zone_cached(cfg.acmap.bev, tuple(cfg.mpc.footprint_offsets), 0.12)
-
-
-@functools.lru_cache(maxsize=4)
-def _bev_cells(bev: BEVConfig) -> np.ndarray:
-    """(nx * ny, 2) float64 body-frame BEV cell centres, row-major as the grid (read-only)."""
-    out = bev_cell_centres(bev, torch.float64).reshape(-1, 2).numpy()
-    out.setflags(write=False)
-    return out
 
 
 def _segments_cross(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
