@@ -32,7 +32,8 @@ Session 39, offset 0, SR / CR / compliance: `expert_model_horizon` 92.9 / 4.7 / 
 full `expert`'s CR, 4.7, without the 8 s charge), `expert_model_route_blind` 96.5 / 30.6 /
 95.3, `expert_cv` 94.1 / 37.6 / 98.4: predicting people by the crowd model over the 3 s
 rollouts is worth 33 CR points, about 26 of them from knowing the routes, the rest from the
-social forces. (`expert_cv_future` was not measured.)
+social forces. `expert_cv_future` 97.6 / 31.8 / 95.3: the 8 s charge on top of constant velocity
+gives a little of it.
 
 Measured on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/expert_cv_*.md`),
 SR / CR / compliance: `expert_cv` 94.1 / 37.6 / 98.4, `_unknown` 95.3 / 32.9 / 100,
