@@ -101,13 +101,22 @@ class Crowd:
         Exact for people who ignore the robot and never meet those who see it; approximate
         otherwise. Only a privileged planner may call this.
         """
+        return self.twin().walk(steps, dt, robot_xy, robot_yaw)
+
+    def twin(self) -> Crowd:
+        """A copy whose steps leave this crowd's state as it is."""
         twin = copy.copy(self)
         for name in ("pos", "vel", "target", "direction", "done", "started"):
             setattr(twin, name, getattr(self, name).copy())
+        return twin
+
+    def walk(self, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0) -> np.ndarray:
+        """(steps, N, 2) positions after each of `steps` steps of this crowd, the robot held still
+        at `robot_xy` (on a `twin`, a prediction)."""
         out = np.empty((steps, len(self), 2))
         for k in range(steps):
-            twin.step(dt, robot_xy, np.zeros(2), robot_yaw)
-            out[k] = twin.pos
+            self.step(dt, robot_xy, np.zeros(2), robot_yaw)
+            out[k] = self.pos
         return out
 
     def step(self, dt: float, robot_xy: np.ndarray, robot_vel: np.ndarray, robot_yaw: float = 0.0) -> None:

@@ -53,7 +53,6 @@ planner and its rules, not what they know.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 import sys
@@ -304,9 +303,7 @@ def predict_route_blind(crowd: Any, steps: int, dt: float, robot_xy: np.ndarray,
     along their present velocity at their preferred speed: the social forces (people, walls,
     the robot held still) stay, the waypoints (turns, doors, the turn back at a route's end)
     go. A person slower than 0.1 m/s is taken to stand."""
-    twin = copy.copy(crowd)
-    for name in ("pos", "vel", "target", "direction", "done", "started"):
-        setattr(twin, name, getattr(crowd, name).copy())
+    twin = crowd.twin()
     speed = np.linalg.norm(crowd.vel, axis=1)
     unit = np.where(speed[:, None] > 0.1, crowd.vel / np.maximum(speed, 1e-9)[:, None], 0.0)
     far = crowd.pos + 100.0 * unit
@@ -317,11 +314,7 @@ def predict_route_blind(crowd: Any, steps: int, dt: float, robot_xy: np.ndarray,
     twin.target = np.ones(len(crowd), np.int64)
     twin.direction = np.ones(len(crowd), np.int64)
     twin.done = crowd.done | (speed <= 0.1)
-    out = np.empty((steps, len(crowd), 2))
-    for k in range(steps):
-        twin.step(dt, robot_xy, np.zeros(2), robot_yaw)
-        out[k] = twin.pos
-    return out
+    return twin.walk(steps, dt, robot_xy, robot_yaw)
 
 
 class RouteBlindCrowd:
