@@ -169,6 +169,24 @@ class MPCConfig:
     / 85.9 against the defaults' 82.4 / 74.1 / 92.2: compliance 5 episodes lost (three yields
     broken by moving toward a person, two pass-betweens never passed) and 1 won; the CR within
     the 4-5 episodes by which any variant reshuffles an offset."""
+    search: str = "mppi"
+    """How the planning step chooses its trajectory. "mppi" (the default): MPPI
+    (`MPPIPlanner.solve`) inside the planner's rules (turn to face the route, turn to search
+    when nothing gains ground, stop on a trajectory the camera cannot vet, wait for people
+    ahead). "lattice" (a named addition, after the privileged expert's local planner, which
+    reaches CR 35 on dynanav85 knowing what a forward camera has seen; `scripts/
+    diag_expert_ladder.py`): every sequence of the lattice (`lattice_hold`, at least 2 Delta
+    steps) plus stop, the goal primitives and the warm start is scored once
+    (`MPPIPlanner.search`), with the people tier (`people_veto_margin`) and a heading term
+    (`w_heading`), and the cheapest feasible one is the plan, whatever it gains: turning on
+    the spot, standing (`PlanStatus.WAIT`) and stepping aside are sequences of the lattice,
+    not rules. Feasibility keeps the safety veto (every current-map cell below the hard
+    threshold, tau by default, is forbidden) and the known-ground rule
+    (`unknown_max_range`); nothing feasible stops the robot (`PlanStatus.STOP_INFEASIBLE`,
+    then the stuck rotation)."""
+    w_heading: float = 1.0
+    """Lattice search only: metres of cost per radian between a rollout's final heading and
+    the way downhill on the route's cost-to-go there (toward the goal without a route)."""
     lattice_speeds: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
     """m/s of the lattice's first commands (clipped to [v_min, v_max])."""
     lattice_turns: int = 7
@@ -425,6 +443,8 @@ class MPCConfig:
     def __post_init__(self) -> None:
         checks = [
             (self.v_max > 0, "v_max must be > 0"),
+            (self.search in ("mppi", "lattice"), f"search: mppi or lattice, got {self.search!r}"),
+            (0 <= self.w_heading < float("inf"), "w_heading must be a finite weight >= 0"),
             (self.lattice_hold >= 0 and self.lattice_turns >= 1, "lattice_hold >= 0, lattice_turns >= 1"),
             (
                 self.people_veto_margin >= 0 and self.w_people_veto >= 0,

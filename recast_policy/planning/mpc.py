@@ -267,7 +267,12 @@ class MPPIPlanner:
         self._gen = torch.Generator().manual_seed(self.cfg.seed)
         self._mean: torch.Tensor | None = None
         self._primitives = self._make_primitives()
-        self._lattice = self._make_lattice()
+        self._lattice = self._make_lattice(self.cfg.lattice_hold)
+        self._search_set = (
+            torch.cat([self._primitives, self._make_lattice(max(self.cfg.lattice_hold, 2))])
+            if self.cfg.search == "lattice"
+            else None
+        )
         self._offsets = torch.tensor(self.cfg.footprint_offsets, dtype=torch.float32)
         self._noise_filter = self._make_noise_filter()
         c = self.cfg
@@ -315,12 +320,12 @@ class MPPIPlanner:
                 seqs.append(torch.tensor([frac_v * c.v_max, frac_w * c.w_max]).expand(h, 2))
         return torch.stack(seqs)
 
-    def _make_lattice(self) -> torch.Tensor:
-        """(L, H, 2) two-segment sequences (`MPCConfig.lattice_hold`): each first command held
-        `lattice_hold` Delta steps, then kept, straightened, stopped or turned back; (0, H, 2)
-        when the lattice is off."""
+    def _make_lattice(self, hold: int) -> torch.Tensor:
+        """(L, H, 2) two-segment sequences: each first command held `hold` Delta steps
+        (`MPCConfig.lattice_hold`), then kept, straightened, stopped or turned back; (0, H, 2)
+        when `hold` is 0."""
         c, h = self.cfg, self.cfg.horizon
-        k = min(c.lattice_hold, h)
+        k = min(hold, h)
         if k <= 0:
             return torch.zeros(0, h, 2)
         vs = torch.tensor([min(max(v, c.v_min), c.v_max) for v in c.lattice_speeds], dtype=torch.float32)
@@ -678,6 +683,91 @@ class MPPIPlanner:
         if bool(clear.any()):
             return torch.where(clear, cost_f, torch.full_like(cost_f, math.inf)), 0
         return cost_f + c.w_people_veto * intr, 1
+
+    def _heading_term(
+        self, roll: Rollout, field: torch.Tensor | None, goal: torch.Tensor, bev: BEVConfig
+    ) -> torch.Tensor:
+        """(N,) mean over the Delta steps of the radians between each rollout's heading and
+        the way downhill on `field` where it is (central differences one cell apart), or
+        toward `goal` without one. The mean, not the final heading: a sequence that turns away
+        first and back later (the lattice's turn-back follow-up) would otherwise score as
+        facing the route while the robot only ever executes its first Delta."""
+        k = self.cfg.substeps
+        xy, th = roll.xy[:, k - 1 :: k], roll.theta[:, k - 1 :: k]  # (N, H, 2), (N, H)
+        x, y = xy[..., 0], xy[..., 1]
+        if field is None:
+            want = torch.atan2(goal[1] - y, goal[0] - x)
+        else:
+            h = bev.resolution
+            gx = _field_at(field, bev, x + h, y) - _field_at(field, bev, x - h, y)
+            gy = _field_at(field, bev, x, y + h) - _field_at(field, bev, x, y - h)
+            want = torch.atan2(-gy, -gx)
+        return torch.remainder(th - want + math.pi, 2.0 * math.pi).sub(math.pi).abs().mean(-1)
+
+    def search(
+        self,
+        grid: CostGrid,
+        goal: object,
+        v0: float = 0.0,
+        w0: float = 0.0,
+        field: torch.Tensor | None = None,
+        people: object | None = None,
+        yield_zone: tuple[float, float, float] | None = None,
+        traffic: torch.Tensor | None = None,
+    ) -> MPCSolution:
+        """The lattice search (`MPCConfig.search` "lattice"): every sequence of the lattice, the
+        fixed primitives, the goal primitives and the warm start scored once; the cheapest
+        feasible one wins, within the people tier (`people_veto_margin`), with
+        `w_heading` times `_heading_term` on top of `solve`'s cost. Arguments as in `solve`.
+        """
+        c = self.cfg
+        if self._search_set is None:
+            raise RuntimeError('MPPIPlanner.search needs MPCConfig(search="lattice")')
+        g = as_goal(goal)
+        if not (math.isfinite(v0) and math.isfinite(w0)):
+            raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")
+        field = _check_field(field, grid.bev)
+        seqs = [self._search_set, self._goal_primitives(g)]
+        if self._mean is not None:  # the previous plan, shifted by one Delta
+            seqs.append(torch.cat([self._mean[1:], self._mean[-1:]], 0)[None])
+        u = clip_controls(torch.cat(seqs, 0), c)
+        cost, feas, roll, terms = self.evaluate(
+            u,
+            grid,
+            g,
+            v0,
+            w0,
+            field=field,
+            people=people,
+            yield_zone=yield_zone,
+            traffic=traffic if c.w_traffic > 0 else None,
+        )
+        terms["heading"] = self._heading_term(roll, field, g, grid.bev)
+        cost = cost + c.w_heading * terms["heading"]
+        n_feasible = int(feas.sum())
+        cost_f, _ = self._rank(cost, feas, terms["intrusion"])
+        if n_feasible == 0:
+            k, feasible = 0, False  # the stop sequence: the caller stops
+        else:
+            k, feasible = int(torch.argmin(cost_f)), True
+        self._mean = u[k].clone() if feasible else None
+        ranked = torch.isfinite(cost_f)
+        n_top = min(c.num_candidates, max(int(ranked.sum()), 1))
+        top = torch.topk(-torch.where(ranked, cost_f, torch.full_like(cost_f, 1e30)), n_top).indices
+        return MPCSolution(
+            controls=u[k].clone(),
+            waypoints=roll.waypoints(c.substeps)[k],
+            path=roll.xy[k],
+            cost=float(cost[k]) if feasible else math.inf,
+            feasible=feasible,
+            n_feasible=n_feasible,
+            n_samples=u.shape[0],
+            progress=float(terms["progress"][k]),
+            terms={name: float(v[k]) for name, v in terms.items()},
+            candidates=roll.waypoints(c.substeps)[top] if feasible else torch.zeros(0, c.horizon, 2),
+            heading=roll.theta[k],
+            velocity=torch.stack([roll.v[k], roll.w[k]], -1),
+        )
 
     def solve(
         self,

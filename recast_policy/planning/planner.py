@@ -502,7 +502,10 @@ class TrainingFreePlanner:
         if plan is not None:
             self._last_status = plan.status
             return plan
-        plan = self._decide(grid, g, v0, w0, route)
+        if self.cfg.search == "lattice":
+            plan = self._lattice_plan(grid, g, v0, w0, route)
+        else:
+            plan = self._decide(grid, g, v0, w0, route)
         if plan.status in (PlanStatus.STOP_INFEASIBLE, PlanStatus.STOP_VETOED):
             self._stopped += 1
             if self._stopped > self.cfg.stuck_rotate_after and "rotation" not in plan.message:
@@ -520,6 +523,36 @@ class TrainingFreePlanner:
             logger.debug("plan: %s (%s)", plan.status.name, plan.message)
         self._last_status = plan.status
         return plan
+
+    def _lattice_plan(
+        self, grid: CostGrid, g: torch.Tensor, v0: float, w0: float, route: RouteTarget | None = None
+    ) -> Plan:
+        """The lattice search's decision (`MPCConfig.search` "lattice"): the cheapest feasible
+        sequence is the plan, none of `_decide`'s view, progress or wait rules; a plan that
+        stands still for its first Delta is a WAIT, so the stall rule does not take it for
+        a refused motion."""
+        c, h = self.cfg, self.cfg.horizon
+        d0 = float(torch.linalg.norm(g))
+        if d0 <= c.goal_tolerance:
+            self.mpc.reset_warm_start()
+            return Plan.stopped(PlanStatus.GOAL_REACHED, h, f"goal {d0:.2f} m away")
+        aim = g if route is None else as_goal(route.aim)
+        sol = self.mpc.search(
+            grid,
+            aim,
+            v0,
+            w0,
+            field=None if route is None else route.field,
+            people=self._people,
+            yield_zone=self._yield_zone,
+            traffic=self._traffic,
+        )
+        if not sol.feasible:
+            return Plan.stopped(PlanStatus.STOP_INFEASIBLE, h, "no feasible rollout", solution=sol)
+        first = sol.controls[0]
+        if abs(float(first[0])) < 0.05 and abs(float(first[1])) < 0.05:
+            return Plan.stopped(PlanStatus.WAIT, h, "standing is the cheapest plan", solution=sol)
+        return Plan(PlanStatus.GO, sol.waypoints.clone(), sol.controls.clone(), solution=sol, message="go")
 
     def _decide(
         self, grid: CostGrid, g: torch.Tensor, v0: float, w0: float, route: RouteTarget | None = None
