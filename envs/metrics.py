@@ -6,7 +6,8 @@ straight-line start-goal distance; collision: sustained contact (>= 1 s of block
 a person's body within 0.2 m of the robot's footprint, whoever moved; a collision does not end
 the episode. Beyond DynaNav: compliance with the instruction's constraint (with where and
 when it was first violated), clean success (successful, compliant, collision-free), path
-length, time and the minimum distance to people.
+length, time, the minimum distance to people and the exposure (seconds with a person's body
+within `EXPOSURE_GAP`, 0.5 m, of the footprint).
 """
 
 from __future__ import annotations
@@ -21,7 +22,14 @@ from envs.layout import Instruction, SceneLayout
 from envs.pedestrians import PEDESTRIAN_RADIUS
 from envs.robot import FOOTPRINT_RADIUS, RobotState, footprint_centres
 
-__all__ = ["EpisodeMonitor", "MetricParams", "crosses"]
+__all__ = ["EXPOSURE_GAP", "EpisodeMonitor", "MetricParams", "crosses"]
+
+
+EXPOSURE_GAP = 0.5
+"""Exposure: seconds some person's body is within this distance (m) of the robot's footprint,
+collisions included (a collision is a gap below `MetricParams.person_margin`). A reported
+quantity only, outside `MetricParams` (whose fields the frozen suites' hashes cover): it
+changes no outcome of any episode."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,7 @@ class EpisodeMonitor:
         self.collisions: list[dict] = []
         self._in_collision = False
         self.min_person_dist = math.inf
+        self.exposure = 0.0
         self.prev = np.array([sx, sy])
         self.violation: dict | None = None
         self.off_preferred = 0.0
@@ -111,6 +120,8 @@ class EpisodeMonitor:
             person_dist = float(gaps.min())
             self.min_person_dist = min(self.min_person_dist, person_dist)
             person_hit = person_dist < self.params.person_margin
+            if person_dist < EXPOSURE_GAP:
+                self.exposure += dt
         contact_hit = self.contact_time >= self.params.contact_seconds - 1e-9
         hit = person_hit or contact_hit
         if hit and not self._in_collision:
@@ -206,5 +217,6 @@ class EpisodeMonitor:
             "path_length": self.path_length,
             "time": self.time,
             "min_person_dist": None if math.isinf(self.min_person_dist) else self.min_person_dist,
+            "exposure": self.exposure,
             "d0": self.d0,
         }

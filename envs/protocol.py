@@ -298,6 +298,8 @@ def _block(recs: list[dict]) -> dict:
         "path_length": _mean([r["path_length"] for r in recs]),
         "time": _mean([r["time"] for r in recs]),
         "min_person_dist": _mean([r["min_person_dist"] for r in recs]),
+        # records written before the exposure metric have none: their mean is None
+        "exposure": _mean([r.get("exposure") for r in recs]),
         "env_steps_per_s_median": float(np.median(rates)),
         "env_steps_per_s_p5": float(np.percentile(rates, 5)),
         # 95 % Wilson intervals, in percent (`envs.stats`): one episode of 85 is 1.2 points.
@@ -338,6 +340,7 @@ def summary_markdown(summary: dict) -> str:
         "path_length",
         "time",
         "min_person_dist",
+        "exposure",
     ]
     fmt = lambda v: "-" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))  # noqa: E731
     lines = [

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from envs.layout import Body, Instruction, SceneLayout, TerrainPatch
 from envs.metrics import EpisodeMonitor, crosses
@@ -38,6 +39,20 @@ def test_a_person_walking_into_a_stopped_robot_is_a_collision():
     rec = mon.summary(RobotState(0, 0, 0), success=False)
     assert rec["collision"] and rec["collisions"][0]["kind"] == "person"
     assert rec["min_person_dist"] < 0.2
+
+
+def test_exposure_counts_the_seconds_a_person_is_within_the_gap_of_the_footprint():
+    # a person standing still 1.2 m ahead of the centre: gap 1.2 - 0.2 - 0.25 - 0.25 = 0.5,
+    # at the edge; 1.1 m ahead: gap 0.4 (inside), for 10 steps of 0.1 s
+    far, near = EpisodeMonitor(layout()), EpisodeMonitor(layout())
+    drive(far, np.zeros(10), people=lambda k: np.array([[1.21, 0.0]]), v=0.0)
+    drive(near, np.zeros(10), people=lambda k: np.array([[1.1, 0.0]]), v=0.0)
+    assert far.summary(RobotState(0, 0, 0), success=False)["exposure"] == 0.0
+    rec = near.summary(RobotState(0, 0, 0), success=False)
+    assert rec["exposure"] == pytest.approx(1.0) and not rec["collision"]
+    alone = EpisodeMonitor(layout())
+    drive(alone, np.zeros(5))
+    assert alone.summary(RobotState(0, 0, 0), success=False)["exposure"] == 0.0
 
 
 def test_short_contact_is_not_a_collision_but_a_sustained_one_is():
