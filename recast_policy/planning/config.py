@@ -183,10 +183,15 @@ class MPCConfig:
     not rules. Feasibility keeps the safety veto (every current-map cell below the hard
     threshold, tau by default, is forbidden) and the known-ground rule
     (`unknown_max_range`); nothing feasible stops the robot (`PlanStatus.STOP_INFEASIBLE`,
-    then the stuck rotation)."""
+    then the stuck rotation). "people": the lattice search while a tracked person is within
+    `search_people_distance`, MPPI with its rules otherwise."""
+    search_people_distance: float = 3.0
+    """`search` "people" only: metres from the robot's centre within which a tracked person
+    makes the planning step the lattice search's; otherwise it is MPPI's with its rules."""
     w_heading: float = 1.0
-    """Lattice search only: metres of cost per radian between a rollout's final heading and
-    the way downhill on the route's cost-to-go there (toward the goal without a route)."""
+    """Lattice search only: metres of cost per radian of the mean, over a rollout's Delta
+    steps, of the angle between its heading and the way downhill on the route's cost-to-go
+    where it is (toward the goal without a route; `MPPIPlanner._heading_term`)."""
     lattice_speeds: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
     """m/s of the lattice's first commands (clipped to [v_min, v_max])."""
     lattice_turns: int = 7
@@ -443,7 +448,11 @@ class MPCConfig:
     def __post_init__(self) -> None:
         checks = [
             (self.v_max > 0, "v_max must be > 0"),
-            (self.search in ("mppi", "lattice"), f"search: mppi or lattice, got {self.search!r}"),
+            (
+                self.search in ("mppi", "lattice", "people"),
+                f"search: mppi, lattice or people, got {self.search!r}",
+            ),
+            (self.search_people_distance >= 0, "search_people_distance must be >= 0"),
             (0 <= self.w_heading < float("inf"), "w_heading must be a finite weight >= 0"),
             (self.lattice_hold >= 0 and self.lattice_turns >= 1, "lattice_hold >= 0, lattice_turns >= 1"),
             (

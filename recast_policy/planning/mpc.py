@@ -270,7 +270,7 @@ class MPPIPlanner:
         self._lattice = self._make_lattice(self.cfg.lattice_hold)
         self._search_set = (
             torch.cat([self._primitives, self._make_lattice(max(self.cfg.lattice_hold, 2))])
-            if self.cfg.search == "lattice"
+            if self.cfg.search in ("lattice", "people")
             else None
         )
         self._offsets = torch.tensor(self.cfg.footprint_offsets, dtype=torch.float32)
@@ -722,7 +722,7 @@ class MPPIPlanner:
         """
         c = self.cfg
         if self._search_set is None:
-            raise RuntimeError('MPPIPlanner.search needs MPCConfig(search="lattice")')
+            raise RuntimeError('MPPIPlanner.search needs MPCConfig(search="lattice" or "people")')
         g = as_goal(goal)
         if not (math.isfinite(v0) and math.isfinite(w0)):
             raise ValueError(f"v0 and w0 must be finite, got {v0}, {w0}")

@@ -502,7 +502,7 @@ class TrainingFreePlanner:
         if plan is not None:
             self._last_status = plan.status
             return plan
-        if self.cfg.search == "lattice":
+        if self._lattice_now():
             plan = self._lattice_plan(grid, g, v0, w0, route)
         else:
             plan = self._decide(grid, g, v0, w0, route)
@@ -523,6 +523,16 @@ class TrainingFreePlanner:
             logger.debug("plan: %s (%s)", plan.status.name, plan.message)
         self._last_status = plan.status
         return plan
+
+    def _lattice_now(self) -> bool:
+        """Whether this planning step is the lattice search's (`MPCConfig.search`)."""
+        c = self.cfg
+        if c.search == "lattice":
+            return True
+        if c.search != "people" or self._people is None or len(self._people) == 0:
+            return False
+        p = torch.as_tensor(self._people, dtype=torch.float32).reshape(-1, 4)
+        return bool((torch.linalg.norm(p[:, :2], dim=-1) < c.search_people_distance).any())
 
     def _lattice_plan(
         self, grid: CostGrid, g: torch.Tensor, v0: float, w0: float, route: RouteTarget | None = None

@@ -21,7 +21,7 @@ def corridor(xy: torch.Tensor) -> torch.Tensor:
 def test_search_needs_the_lattice_mode_and_names_a_bad_mode():
     with pytest.raises(RuntimeError, match="search"):
         MPPIPlanner(CFG).search(current_grid(corridor), (9.0, 0.0))
-    with pytest.raises(ValueError, match="search: mppi or lattice"):
+    with pytest.raises(ValueError, match="search: mppi, lattice or people"):
         dataclasses.replace(CFG, search="cem")
     with pytest.raises(ValueError, match="w_heading"):
         dataclasses.replace(LAT, w_heading=-1.0)
@@ -97,3 +97,14 @@ def test_closed_loop_past_an_obstacle_off_the_line_to_the_goal():
     assert not res.contact and min_clearance(res.poses, discs) > 0.25
     x, y, _ = res.poses[-1]
     assert math.hypot(x - 8.0, y) < 0.5 and PlanStatus.GOAL_REACHED in res.statuses
+
+
+def test_the_people_mode_searches_the_lattice_only_with_someone_near():
+    cfg = dataclasses.replace(LAT, search="people", search_people_distance=3.0)
+    grid = current_grid(corridor)
+    near = torch.tensor([[2.5, 1.0, 0.0, 0.0]])
+    far = torch.tensor([[6.0, 1.0, 0.0, 0.0]])
+    assert "heading" in TrainingFreePlanner(cfg, ACM).plan(grid, (9.0, 0.0), people=near).solution.terms
+    for people in (far, None):
+        plan = TrainingFreePlanner(cfg, ACM).plan(grid, (9.0, 0.0), people=people)
+        assert plan.status == PlanStatus.GO and "heading" not in plan.solution.terms  # MPPI's
