@@ -184,7 +184,17 @@ class MPCConfig:
     threshold, tau by default, is forbidden) and the known-ground rule
     (`unknown_max_range`); nothing feasible stops the robot (`PlanStatus.STOP_INFEASIBLE`,
     then the stuck rotation). "people": the lattice search while a tracked person is within
-    `search_people_distance`, MPPI with its rules otherwise."""
+    `search_people_distance`, MPPI with its rules otherwise. Off by default: measured on
+    dynanav85 offset 0 with `people_veto_margin` 0.3 (session 40,
+    `docs/results/dynanav85_epyc/mpc_search_*`), SR / CR / compliance / mean exposure (seconds
+    with a person within 0.5 m of the footprint, `envs.metrics.EXPOSURE_GAP`): "lattice" 77.6
+    / 71.8 / 93.8 (exposure not recorded), with `people_horizon` 5 75.3 / 71.8 / 95.3 / 8.9 s,
+    with `w_heading` 0.25 74.1 / 68.2 / 93.8 / 7.9 s; "people" 77.6 / 72.9 / 95.3 / 9.1 s;
+    against MPPI's 82.4 / 74.1 / 92.2 / 7.9 s (CR McNemar p 0.48-1.0). Handed every person's
+    true state (`scripts/diag_true_people.py`), "lattice" 68.2 / 64.7 / 98.4 / 7.0 s against
+    MPPI's 80.0 / 65.9 / 95.3. The privileged `expert_cv`, whose local planner this follows:
+    94.1 / 37.6 / 98.4 / 2.7 s. Without the rules around MPPI the robot stays as long near
+    people and collides as often: the rules are not what keeps it there."""
     search_people_distance: float = 3.0
     """`search` "people" only: metres from the robot's centre within which a tracked person
     makes the planning step the lattice search's; otherwise it is MPPI's with its rules."""
