@@ -524,6 +524,29 @@ class TrainingFreePlanner:
         self._last_status = plan.status
         return plan
 
+    def _optimise(
+        self,
+        method: Callable[..., MPCSolution],
+        grid: CostGrid,
+        aim: torch.Tensor,
+        v0: float,
+        w0: float,
+        route: RouteTarget | None,
+    ) -> MPCSolution:
+        """`MPPIPlanner.solve` or `.search` toward `aim` with this step's route field, people,
+        yield zone and traffic."""
+        field = None if route is None else route.field
+        return method(
+            grid,
+            aim,
+            v0,
+            w0,
+            field=field,
+            people=self._people,
+            yield_zone=self._yield_zone,
+            traffic=self._traffic,
+        )
+
     def _lattice_now(self) -> bool:
         """Whether this planning step is the lattice search's (`MPCConfig.search`)."""
         c = self.cfg
@@ -547,16 +570,7 @@ class TrainingFreePlanner:
             self.mpc.reset_warm_start()
             return Plan.stopped(PlanStatus.GOAL_REACHED, h, f"goal {d0:.2f} m away")
         aim = g if route is None else as_goal(route.aim)
-        sol = self.mpc.search(
-            grid,
-            aim,
-            v0,
-            w0,
-            field=None if route is None else route.field,
-            people=self._people,
-            yield_zone=self._yield_zone,
-            traffic=self._traffic,
-        )
+        sol = self._optimise(self.mpc.search, grid, aim, v0, w0, route)
         if not sol.feasible:
             return Plan.stopped(PlanStatus.STOP_INFEASIBLE, h, "no feasible rollout", solution=sol)
         first = sol.controls[0]
@@ -592,16 +606,7 @@ class TrainingFreePlanner:
                 grid, aim, StopReason.EMPTY_WINDOW, f"{what} bearing outside the field of view"
             )
 
-        sol = self.mpc.solve(
-            grid,
-            aim,
-            v0,
-            w0,
-            field=None if route is None else route.field,
-            people=self._people,
-            yield_zone=self._yield_zone,
-            traffic=self._traffic,
-        )
+        sol = self._optimise(self.mpc.solve, grid, aim, v0, w0, route)
         if not sol.feasible:
             self.mpc.reset_warm_start()
             return Plan.stopped(PlanStatus.STOP_INFEASIBLE, h, "no feasible rollout", solution=sol)
