@@ -194,7 +194,10 @@ class MPCConfig:
     true state (`scripts/diag_true_people.py`), "lattice" 68.2 / 64.7 / 98.4 / 7.0 s against
     MPPI's 80.0 / 65.9 / 95.3. The privileged `expert_cv`, whose local planner this follows:
     94.1 / 37.6 / 98.4 / 2.7 s. Without the rules around MPPI the robot stays as long near
-    people and collides as often: the rules are not what keeps it there."""
+    people and collides as often: the rules are not what keeps it there. With the navigator's
+    slow-down near people off as well (`person_slow_factor` 1.0), "lattice" 84.7 / 71.8 / 89.1
+    / 6.3 s, and handed the true people 77.6 / 60.0 / 98.4 / 5.4 s: less exposure, the same
+    collision rate with the tracker's people."""
     search_people_distance: float = 3.0
     """`search` "people" only: metres from the robot's centre within which a tracked person
     makes the planning step the lattice search's; otherwise it is MPPI's with its rules."""
