@@ -44,11 +44,20 @@ against 34.8, median time 26.2 s against 17.2 s on paths of 13.8 and 13.7 m. The
 CR stays at 68-72 on the three rungs (84 for `expert_cv`). Session 39, offset 0:
 `_camera_map` 97.6 / 35.3 / 93.8 (hospital CR 60, office 28, warehouse 28, outdoor 10; mean
 episode 21.8 s), against `_camera`'s 96.5 / 38.8 / 93.8 (CR 4 episodes better, 7 worse): the
-expert's planner loses nothing with a camera's knowledge of the static scene either. From the
-other side, RECAST-MPC handed every person's true state and the true static map in its route
-memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
+expert's planner loses nothing with a camera's knowledge of the static scene either.
+
+Session 41, offset 0: `expert_cv_camera_map_slow` (the same planner, its speeds scaled to a
+0.6 m/s top, `SLOW_SPEEDS`) 95.3 / 67.1 / 87.5, mean episode 30.3 s and exposure 5.8 s, against
+`_camera_map`'s 97.6 / 35.3 / 93.8 at 21.8 s (CR 3 episodes better, 30 worse, McNemar p < 0.001;
+on the 80 both completed, median time 27.5 s against 18.8 s). RECAST-MPC's 74.1, at 33.7 s, is
+about what that pace gives the expert's own planner: time among people, not the way the planner
+avoids them, is most of the gap.
+
+From the other side, RECAST-MPC handed every person's true state and the true static map in its
+route memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
 memory_in_grid=all`) still gets CR 56.5 (mean episode 33.1 s): what separates the two is the
-planner and its rules, not what they know.
+planner and its rules, not what they know, and the `_slow` rung says it is mostly the pace
+those rules leave the robot.
 """
 
 from __future__ import annotations
@@ -347,6 +356,22 @@ class RouteBlind(ExpertMethod):
         self.env.crowd = RouteBlindCrowd(env.crowd)
 
 
+SLOW_SPEEDS = (0.0, 0.12, 0.24, 0.36, 0.48, 0.6)
+"""`FORWARD` scaled to a 0.6 m/s top speed (the `_slow` rung)."""
+
+
+class SlowCameraMap(CameraMap):
+    """`expert_cv_camera_map` that drives no faster than 0.6 m/s (`SLOW_SPEEDS`): its episodes
+    take about as long as RECAST-MPC's, so its collision rate says how much of the gap between
+    the two is the time spent among people rather than the way the planner avoids them."""
+
+    name = "expert_cv_camera_map_slow"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.p = dataclasses.replace(self.p, speeds=SLOW_SPEEDS)
+
+
 RUNGS = {
     "expert_model_route_blind": RouteBlind,
     "expert_model_horizon": lambda: foresight(True, False, "expert_model_horizon"),
@@ -355,6 +380,7 @@ RUNGS = {
     "expert_cv_unknown_fwd": lambda: UnknownIntent(forward_only=True, name="expert_cv_unknown_fwd"),
     "expert_cv_camera": CameraPeople,
     "expert_cv_camera_map": CameraMap,
+    "expert_cv_camera_map_slow": SlowCameraMap,
 }
 
 
