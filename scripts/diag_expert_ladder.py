@@ -257,10 +257,10 @@ class CameraMap(CameraPeople):
         boxes = [i for i in tall if lay.bodies[i].shape == "box"]
         order = boxes + [i for i in tall if lay.bodies[i].shape != "box"]
         column = {b: k for k, b in enumerate(order)}
-        outlines = [outline(b) for b in lay.bodies]
+        outlines = [outline(b) for b in lay.bodies] or [np.zeros((0, 2))]  # a bare floor: none
         self._points = np.concatenate(outlines)
-        self._owner = np.concatenate([np.full(len(o), i) for i, o in enumerate(outlines)])
-        self._own_col = np.array([column.get(int(i), -1) for i in self._owner])
+        self._owner = np.concatenate([np.full(len(o), i) for i, o in enumerate(outlines)]).astype(int)
+        self._own_col = np.array([column.get(int(i), -1) for i in self._owner], int)
         self._look_in = 0
         self._look()
 

@@ -153,3 +153,25 @@ def test_the_route_blind_prediction_walks_straight_where_the_route_turns():
     np.testing.assert_allclose(blind[:, 1], np.broadcast_to(crowd.pos[1], (30, 2)))  # standing stays
     assert crowd.target[0] == 1 or crowd.target[0] == 2  # the crowd itself is untouched
     assert mod.RUNGS["expert_model_route_blind"]().name == "expert_model_route_blind"
+
+
+def test_the_slow_rung_drives_the_camera_map_planner_no_faster_than_its_top_speed():
+    from floors import open_floor
+
+    from envs.nav_env import RecastNavEnv
+
+    mod = _module()
+    m = mod.RUNGS["expert_cv_camera_map_slow"]()
+    assert m.name == "expert_cv_camera_map_slow" and isinstance(m, mod.CameraMap)
+    assert max(m.p.speeds) == 0.6 and min(m.p.speeds) == 0.0
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(6.0, 0.0))})
+    m.reset(obs, info, env)
+    top = 0.0
+    for _ in range(300):
+        obs, _, term, trunc, info = env.step(m.act(obs, info))
+        top = max(top, env.state.v)
+        if term or trunc:
+            break
+    env.close()
+    assert info["episode_metrics"]["success"] and 0.5 < top <= 0.6 + 1e-6
