@@ -11,6 +11,7 @@ the r_cur window, the BEV grid, the camera) are *not* repeated here: they come f
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = ["MPCConfig"]
@@ -235,6 +236,16 @@ class MPCConfig:
     infeasible: the robot never plans far into space no map has seen. Equal to the r_cur
     window's near edge (1 m), so every trajectory reaching the window is on known ground there;
     the blind strip ahead of the robot (the camera sees the ground from ~0.56 m) is nearer."""
+    known_horizon: float = math.inf
+    """Seconds from a rollout's start over which the known-ground rule (`unknown_max_range`)
+    holds (a named addition; inf, the default: the whole 5 s rollout). Beyond it a rollout may
+    run over unknown ground at `unknown_cost` per cell, as it may within `unknown_max_range`.
+    The robot replans every Delta and brakes from v_max in v_max / a_max = 0.67 s, so a plan
+    that stays on known ground for its first ~1.2 s can always stop there; the rest of the
+    rollout is a guess about ground the camera will have seen by the time the robot gets there.
+    With the whole rollout held to known ground, a 5 s rollout at 1 m/s needs 5 m of mapped
+    ground along its way: around a corner, past an occluding person or box, only slower
+    rollouts are feasible, and the robot's pace falls."""
     hard_threshold: float | None = None
     """A footprint sample on a *current-map* cell with M_score,cur below this is infeasible.
     None: the selection's tau (0.35 sim), so every feasible rollout also clears the veto."""
@@ -490,6 +501,7 @@ class MPCConfig:
                 "traffic_tail must be in (0, horizon * delta] seconds",
             ),
             (self.unknown_max_range >= 0, "unknown_max_range must be >= 0"),
+            (self.known_horizon > 0, "known_horizon must be > 0 s (inf: the whole rollout)"),
             (self.semantic_margin >= 0, "semantic_margin must be >= 0"),
             (self.semantic_margin_free >= 0, "semantic_margin_free must be >= 0"),
             (self.escape_slack is None or self.escape_slack >= 0, "escape_slack must be None or >= 0"),

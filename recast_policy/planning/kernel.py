@@ -93,6 +93,7 @@ def evaluate_rollouts(
     sy: float,
     unknown_cost: float,
     unknown_max_range: float,
+    unknown_steps: int,
     margin_free: float,
     depth,
     escape_bound: float,
@@ -116,8 +117,10 @@ def evaluate_rollouts(
 
     Inputs beyond the dynamics: `table` (C, nx, ny) from `mpc._lookup_table` (C = 4 when the
     grid has a margin channel); `sx`, `sy` the normalisation factors 2 / (n res) of
-    `mpc._sample`; `depth` (nx, ny) float32 the blocked cells' penetration (m, inf where
-    no escape is allowed; `mpc._penetration`) for the escape rule (`MPCConfig.escape_slack`),
+    `mpc._sample`; `unknown_steps` the internal steps from the start over which the
+    known-ground rule (`unknown_max_range`) holds (`MPCConfig.known_horizon`); `depth` (nx, ny)
+    float32 the blocked cells' penetration (m, inf where no escape is allowed;
+    `mpc._penetration`) for the escape rule (`MPCConfig.escape_slack`),
     or a (0, 0) array (off), and `escape_bound` the growth of penetration it allows
     (`mpc._escape_bound`); `field` (nx, ny) the route's cost-to-go or a (0, 0) array for the
     crow's-flight goal distance (d0 its value at the robot, or |goal|); `weights` float64
@@ -220,7 +223,11 @@ def evaluate_rollouts(
                         in_run[f] = False
                     if f == centre:
                         map_sum += cell_cost
-                        if (flag < 0.5 or (flag > 1.5 and flag < 2.5)) and reach > unknown_max_range:
+                        if (
+                            t < unknown_steps
+                            and (flag < 0.5 or (flag > 1.5 and flag < 2.5))
+                            and reach > unknown_max_range
+                        ):
                             ok = False
                         if marg > 0.5 and reach > free_r:
                             ok = False

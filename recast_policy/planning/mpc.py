@@ -18,7 +18,8 @@ cost-to-go instead) and
 c = 1 - clamp(M_score / gamma, 0, 1) the cell cost (`CostGrid.cell_cost`). A rollout is
 infeasible, whatever its cost, when any footprint disc centre at any internal step (0.1 m
 apart at full speed, i.e. already densified) touches a blocked cell, or when its centre
-enters unknown ground farther than `unknown_max_range` from the robot. Infeasible samples get
+enters unknown ground farther than `unknown_max_range` from the robot within the first
+`known_horizon` seconds (the whole rollout by default). Infeasible samples get
 zero weight. The returned trajectory is the lowest-cost feasible one among every sample drawn
 and the final weighted mean (an average of feasible rollouts around an obstacle on both sides
 can itself be infeasible, so the mean is used only when it is feasible and better).
@@ -276,6 +277,11 @@ class MPPIPlanner:
         self._offsets = torch.tensor(self.cfg.footprint_offsets, dtype=torch.float32)
         self._noise_filter = self._make_noise_filter()
         c = self.cfg
+        steps = c.horizon * c.substeps
+        self._known_steps = (
+            steps if math.isinf(c.known_horizon) else min(steps, math.ceil(c.known_horizon / c.dt - 1e-6))
+        )
+        """Internal steps from the start that the known-ground rule covers (`known_horizon`)."""
         self._kernel_weights = np.array(
             [
                 c.w_goal,
@@ -476,6 +482,7 @@ class MPPIPlanner:
             2.0 / (bev.ny * bev.resolution),
             c.unknown_cost,
             c.unknown_max_range,
+            self._known_steps,
             c.semantic_margin_free,
             _NO_FIELD if depth is None else np.ascontiguousarray(depth.numpy()),
             _escape_bound(c.escape_slack),
@@ -545,7 +552,7 @@ class MPPIPlanner:
             pen = _sample(depth[None, None], grid.bev, fx, fy)[0].double()
             run = torch.cumprod(hit.to(torch.int32), dim=-1).bool() & start[:, None, None]
             hit = hit & ~(run & (pen <= pen0[:, None, None] + _escape_bound(c.escape_slack)))
-        feasible = ~(hit.any(0).any(1) | (unknown_c & far).any(1))
+        feasible = ~(hit.any(0).any(1) | (unknown_c & far)[:, : self._known_steps].any(1))
         if margin:  # the centre in a margin cell (`MPCConfig.semantic_margin`); free near a start in it
             zero = torch.zeros(1)
             free = c.semantic_margin_free if float(_sample(tab, grid.bev, zero, zero)[3][0]) > 0.5 else -1.0

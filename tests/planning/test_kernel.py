@@ -5,6 +5,7 @@ float rounding, on random worlds, commands, route fields, margins and people."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -217,3 +218,28 @@ def test_a_blob_near_a_person_may_be_left_and_one_far_from_every_person_may_not(
     far = escapable_near(grid, torch.tensor([[0.45, 3.0]]), 1.0)
     assert MPPIPlanner(cfg).solve(near, (6.0, 0.0)).feasible
     assert not MPPIPlanner(cfg).solve(far, (6.0, 0.0)).feasible
+
+
+def test_the_known_ground_rule_holds_over_the_known_horizon_only():
+    """`MPCConfig.known_horizon`: with the ground known only up to 1.8 m ahead, a full-speed
+    straight rollout (there at 1.8 s) is infeasible when the whole rollout, or its first 2.5 s,
+    must stay on known ground, and feasible when only its first 1.5 s must; the kernel agrees
+    with the reference in each case."""
+    from planning_helpers import ACM, CELLS, COV
+
+    from recast_policy.planning import build_cost_grid
+
+    cov = COV & (CELLS[..., 0] < 1.8)
+    grid = build_cost_grid(cov.float()[None], cov, ACM, CFG)
+    u = clip_controls(torch.tensor([[1.0, 0.0]]).expand(1, CFG.horizon, 2).clone(), CFG)
+    feasible = {}
+    for horizon in (math.inf, 2.5, 1.5):
+        cfg = dataclasses.replace(CFG, known_horizon=horizon)
+        fast, ref = _compare(cfg, grid, (8.0, 0.0), 1.0, 0.0, u)
+        assert bool(fast[1][0]) == bool(ref[1][0])
+        feasible[horizon] = bool(fast[1][0])
+    assert feasible == {math.inf: False, 2.5: False, 1.5: True}
+    assert MPPIPlanner(dataclasses.replace(CFG, known_horizon=1.5))._known_steps == 15
+    assert MPPIPlanner(CFG)._known_steps == CFG.horizon * CFG.substeps
+    with pytest.raises(ValueError, match="known_horizon"):
+        dataclasses.replace(CFG, known_horizon=0.0)
