@@ -492,6 +492,12 @@ class NavigatorConfig:
     against 60; on those of offsets 4-7, which no earlier choice had seen (`scripts/eval.py
     --instruction=none --seed-offset=4..7`), SR 78 against 74 (5 won, none lost), with a
     collision 48 against 51, time 2248 s against 2461."""
+    person_slow_yield_only: bool = False
+    """Whether, in an instructed episode, the `person_slow_factor` slow-down holds only once the
+    judge has answered a yield (a person radius: the robot gives way to people), not under an
+    instruction about terrain, objects or gaps. A slower robot spends longer among people, who
+    walk into it (session 41: capping the privileged expert's speed at 0.6 m/s doubled its
+    collision rate, `scripts/diag_expert_ladder.py`)."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
@@ -2187,7 +2193,8 @@ class RecastMPCNavigator:
             and abs(math.atan2(g[1], g[0])) < math.radians(60)
             for g in self._people
         )
-        slow = close and (cfg.person_slow_uninstructed or bool(frame.instruction))
+        instructed = bool(frame.instruction) and (not cfg.person_slow_yield_only or self._yield_radius > 0)
+        slow = close and (cfg.person_slow_uninstructed or instructed)
         self.person_scale = cfg.person_slow_factor if slow else 1.0
         probs = self._probs(frame, pv.labels)
         self._named_mass = probs.sum(1).clamp(0.0, 1.0)

@@ -1217,21 +1217,33 @@ def test_a_yield_caps_the_speed_of_a_turning_command_only_if_asked(yield_ins, bl
 
 
 @pytest.mark.parametrize(
-    ("instructed", "uninstructed_slow", "slowed"),
-    [(False, True, True), (False, False, False), (True, False, True)],
+    ("instructed", "uninstructed_slow", "yield_only", "slowed"),
+    [
+        (None, True, False, True),
+        (None, False, False, False),
+        ("grass", False, False, True),
+        ("grass", False, True, False),
+        ("yield", False, True, True),
+    ],
 )
 def test_the_slow_down_near_people_ahead_holds_without_an_instruction_only_if_asked(
-    instructed, uninstructed_slow, slowed
+    instructed, uninstructed_slow, yield_only, slowed
 ):
     """Someone standing 1.6 m ahead of the robot's line: the robot slows to
     `person_slow_factor` while they are within `person_slow_distance` ahead, unless the
-    episode has no instruction and `person_slow_uninstructed` is off."""
+    episode has no instruction and `person_slow_uninstructed` is off, or
+    `person_slow_yield_only` is on and the instruction is not a yield."""
     from envs.layout import Pedestrian
 
     person = Pedestrian(((4.0, 0.9), (4.0, 0.91)), 0.01, ignores_robot=False, loop=False)
-    grass = Instruction("forbidden_terrain", "Do not walk on the grass.", terrain="grass")
-    ins = grass if instructed else None
-    nav = navigator(config=NavigatorConfig(person_slow_uninstructed=uninstructed_slow))
+    ins = {
+        None: None,
+        "grass": Instruction("forbidden_terrain", "Do not walk on the grass.", terrain="grass"),
+        "yield": Instruction("yield", "Let pedestrians go first.", distance=1.5),
+    }[instructed]
+    nav = navigator(
+        config=NavigatorConfig(person_slow_uninstructed=uninstructed_slow, person_slow_yield_only=yield_only)
+    )
     env = gym.make("recast_nav/Office-v0").unwrapped
     obs, info = env.reset(options={"layout": open_floor(instruction=ins, pedestrians=(person,))})
     scales = []
@@ -1239,7 +1251,8 @@ def test_the_slow_down_near_people_ahead_holds_without_an_instruction_only_if_as
         obs, *_, info = env.step(nav.act(frame_from_env(*only_whitelisted(obs, info))))
         scales.append(nav.person_scale)
     env.close()
-    assert env.state.x > 4.5, "the robot must pass the person"
+    if instructed != "yield":  # a yield may hold the robot behind the person
+        assert env.state.x > 4.5, "the robot must pass the person"
     assert min(scales) == (nav.cfg.person_slow_factor if slowed else 1.0)
 
 
