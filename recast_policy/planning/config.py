@@ -245,7 +245,11 @@ class MPCConfig:
     rollout is a guess about ground the camera will have seen by the time the robot gets there.
     With the whole rollout held to known ground, a 5 s rollout at 1 m/s needs 5 m of mapped
     ground along its way: around a corner, past an occluding person or box, only slower
-    rollouts are feasible, and the robot's pace falls."""
+    rollouts are feasible, and the robot's pace might fall. It does not: at 1.5 on dynanav85
+    offset 0 (session 41, `docs/results/dynanav85_epyc/mpc_known_horizon15.*`) SR / CR /
+    compliance 81.2 / 74.1 / 92.2, mean episode 33.8 s, exposure 8.0 s, against the defaults'
+    82.4 / 74.1 / 92.2, 33.7 s, 7.9 s: holding the whole rollout to known ground is not what
+    sets the pace."""
     hard_threshold: float | None = None
     """A footprint sample on a *current-map* cell with M_score,cur below this is infeasible.
     None: the selection's tau (0.35 sim), so every feasible rollout also clears the veto."""
