@@ -139,7 +139,8 @@ def summarize(recs: list[dict]) -> dict:
             "time": round(sum(r["time"] for r in rs) / n, 2),
             "still": round(sum(r["still"] for r in rows.values()), 2),
             "near": round(sum(r["near"] for r in rows.values()), 2),
-            "CR": round(100.0 * sum(r["collision"] for r in rs) / n, 1),
+            # people only: the benchmark's CR also counts contacts with static bodies
+            "CR_people": round(100.0 * sum(r["collision"] for r in rs) / n, 1),
             "SR": round(100.0 * sum(r["success"] for r in rs) / n, 1),
             "activities": rows,
         }
@@ -157,7 +158,7 @@ def table(summary: dict, top: int = 14) -> str:
     head = ["activity", "still", "moving", "near a person", *(f"{f} still" for f in fams)]
     lines = [
         f"Episodes {o['episodes']}, mean time {o['time']} s, still {o['still']} s, near a person "
-        f"{o['near']} s; SR {o['SR']}, CR {o['CR']}.",
+        f"{o['near']} s; SR {o['SR']}, episodes with a collision with a person {o['CR_people']} %.",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),

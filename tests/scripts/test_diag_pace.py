@@ -42,7 +42,7 @@ def test_an_episode_files_every_step_and_the_summary_adds_up():
     assert set(s) == {"overall", rec["family"], "office"} and s["overall"]["episodes"] == 2
     acts = s["overall"]["activities"]
     assert sum(r["still"] + r["moving"] for r in acts.values()) == pytest.approx(4.0, abs=0.05)
-    assert s["overall"]["CR"] == 50.0 and s["office"]["CR"] == 100.0
+    assert s["overall"]["CR_people"] == 50.0 and s["office"]["CR_people"] == 100.0
     assert "| activity | still | moving |" in mod.table(s)
 
 
