@@ -1,7 +1,7 @@
 """Diagnostic: where RECAST-MPC's time goes, rule by rule, and how much of it is spent still.
 
-    python scripts/diag_pace.py --suite=dynanav85 [--seed-offset=S] [--limit=N] [--workers=W] \\
-        [--set FIELD=VALUE ...] --out=outputs/diag/pace
+    python scripts/diag_pace.py --suite=dynanav85 [--seed-offset=S] [--family=F] [--limit=N] \\
+        [--workers=W] [--set FIELD=VALUE ...] --out=outputs/diag/pace
 
 Why: the collision rate follows the time spent among people. Capping the privileged expert's
 speed at 0.6 m/s (`scripts/diag_expert_ladder.py --method=expert_cv_camera_map_slow`) takes
@@ -29,21 +29,21 @@ and moving seconds per activity).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
-import multiprocessing as mp
 import re
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev
+from diag_standoff import add_episode_arguments, run_resumable, selected_episodes
 
 from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from envs.protocol import EpisodeSpec, episode_layout
 from recast_policy.runtime.method import RecastMPCMethod
 
 STILL = 0.1
@@ -195,47 +195,22 @@ def figure(summary: dict, path: Path, top: int = 12) -> None:
     plt.close(fig)
 
 
-def _job(job: tuple[EpisodeSpec, tuple[str, ...]]) -> dict:
-    return pace_of(*job)
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--suite", default="dynanav85", choices=sorted(SUITES))
-    ap.add_argument("--seed-offset", type=int, default=0)
-    ap.add_argument("--limit", type=int, default=None)
-    ap.add_argument("--workers", type=int, default=1)
+    add_episode_arguments(ap)
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="as scripts/eval.py")
-    ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    if args.workers < 1 or (args.limit is not None and args.limit < 1):
-        ap.error("--workers and --limit must be >= 1")
+    specs = selected_episodes(ap, args)
     overrides = tuple(args.set)
     ev.navigator_config(overrides)  # a bad override fails here, before any episode runs
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    done_file, run_file = out / "episodes.jsonl", out / "run.json"
+    run_file = out / "run.json"
     run = {"suite": args.suite, "seed_offset": args.seed_offset, "set": list(overrides)}
-    recs: list[dict] = []
-    if done_file.exists():
-        if run_file.exists() and json.loads(run_file.read_text()) != run:
-            ap.error(f"{out} holds a run of {run_file.read_text().strip()}, not {run}: use another --out")
-        recs = [json.loads(line) for line in done_file.read_text().splitlines()]
+    if (out / "episodes.jsonl").exists() and run_file.exists() and json.loads(run_file.read_text()) != run:
+        ap.error(f"{out} holds a run of {run_file.read_text().strip()}, not {run}: use another --out")
     run_file.write_text(json.dumps(run) + "\n")
-    specs = suite_episodes(args.suite, args.seed_offset, args.limit)
-    done = {(r["family"], r["index"]) for r in recs}
-    todo = [(s, overrides) for s in specs if (s.family, s.index) not in done]
-    pool = mp.get_context("fork").Pool(args.workers) if args.workers > 1 and len(todo) > 1 else None
-    try:
-        jobs = pool.imap_unordered(_job, todo) if pool is not None else map(_job, todo)
-        for rec in tqdm(jobs, total=len(todo), desc="pace"):
-            with done_file.open("a") as f:  # kept at once: an interruption loses only what runs
-                f.write(json.dumps(rec) + "\n")
-            recs.append(rec)
-    finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
+    recs = run_resumable(specs, functools.partial(pace_of, overrides=overrides), out, args.workers, "pace")
     summary = summarize(recs)
     summary["run"] = run
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -49,12 +49,13 @@ def test_an_episode_files_every_step_and_the_summary_adds_up():
 def test_main_keeps_finished_episodes_and_refuses_a_folder_of_another_run(tmp_path, monkeypatch):
     mod = _module()
     calls = []
+    pace_of = mod.pace_of
 
-    def short(job):
-        calls.append(job[0].index)
-        return mod.pace_of(*job, max_seconds=1.0)
+    def short(spec, overrides=()):
+        calls.append(spec.index)
+        return pace_of(spec, overrides, max_seconds=1.0)
 
-    monkeypatch.setattr(mod, "_job", short)
+    monkeypatch.setattr(mod, "pace_of", short)
     out = tmp_path / "pace"
     s = mod.main(["--limit=1", f"--out={out}"])
     assert s["overall"]["episodes"] == 1 and (out / "pace.png").stat().st_size > 0
