@@ -14,6 +14,17 @@ env step, files the step under what the navigator's plan was and what the base w
   `go_reverse` (below -`STILL`: the people guard's escapes, when it is on) or `go_fast`;
 * every other plan by its status (`rotate`, `back_off`, `wait`, `stop_infeasible`, ...);
 
+It also files every step under its **rule** (`rule`): the plan's status and, for anything but
+GO, the reason its message gives (numbers and brackets dropped, up to its first colon: "ROTATE:
+route bearing outside the field of view", "STOP_INFEASIBLE: no feasible rollout", ...); a GO by
+whether the runtime scaled its speed down ("GO: person slow-down", `NavigatorConfig.
+person_slow_factor`; "GO: old pivot", the scheduler's staleness scaling; "GO: as planned"). Each
+rule's seconds are split by whether the robot then stood still (its speed, from the
+simulator's state, below `STANDSTILL` m/s) and whether a person was near; `summary.json`'s
+`rules` gives them per episode, overall and per scene, DIR/rules.md as a table and
+DIR/rules.png as bars (session 41: the collision rate follows the time spent among people, and
+this names the rules that spend it).
+
 It also counts **turn reversals**: a commanded yaw rate beyond `TURN` rad/s whose sign is the
 opposite of the last such command's, while the commanded speed is below `CREEP` m/s, filed
 under the two plans' statuses ("GO>GO", "GO>ROTATE", ...). And, reading the simulator's truth
@@ -36,6 +47,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
+import re
 import sys
 from collections import Counter
 from pathlib import Path
@@ -58,6 +70,8 @@ SLOW = 0.3
 """m/s: a GO command slower than this (and not still) creeps."""
 NEAR = 1.5
 """Metres from the robot's centre within which a person counts as near."""
+STANDSTILL = 0.1
+"""m/s: below this speed (the base's, not the command's) the robot stands still (`rules`)."""
 TURN = 0.1
 """rad/s: a commanded yaw rate beyond this turns (`turn_reversals`)."""
 CREEP = 0.1
@@ -98,6 +112,23 @@ def bucket(status: str | None, v_cmd: float, *, answered: bool = True, held: boo
     return name if name in BUCKETS else "other"
 
 
+def rule(status: str | None, message: str, person_scale: float = 1.0, speed_scale: float = 1.0) -> str:
+    """The rule a step is filed under (module docstring): the plan's status name (None: no plan),
+    its message, and the runtime's speed scalings then (`person_scale`, `speed_scale`)."""
+    if status is None:
+        return "no plan"
+    if status == "GO":
+        if person_scale < 1.0:
+            return "GO: person slow-down"
+        if speed_scale < 1.0:
+            return "GO: old pivot"
+        return "GO: as planned"
+    reason = re.sub(r"\([^)]*\)", "", message)
+    reason = re.sub(r"[-+]?\d+(\.\d+)?", "", reason).split(":")[0]
+    reason = " ".join(reason.replace("Δ", "").split())
+    return f"{status}: {reason}" if reason else status
+
+
 def turn_reversals(commands: np.ndarray, statuses: list[str | None]) -> Counter:
     """Turn reversals (module docstring) in a sequence of commands (T, 2) (v m/s, w rad/s) and
     the plan statuses they came from (T,), counted by "PREVIOUS>THIS" status pair."""
@@ -132,7 +163,7 @@ def plan_time_of(
     method = RecastMPCMethod(config=ev.navigator_config(sets))
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)
-    steps, near = Counter(), Counter()
+    steps, near, rules = Counter(), Counter(), Counter()
     commands, statuses = [], []
     t, done = 0.0, False
     while not done:
@@ -145,6 +176,12 @@ def plan_time_of(
             answered=nav.pivot is not None,
             held=nav.speed_scale <= 0.0 or nav.person_scale <= 0.0,
         )
+        r = rule(
+            plan.status.name if plan is not None else None,
+            (plan.message or "") if plan is not None else "",
+            float(nav.person_scale),
+            float(nav.speed_scale),
+        )
         commands.append((float(action[0]), float(action[1])))
         statuses.append(plan.status.name if plan is not None else None)
         obs, _, term, trunc, info = env.step(action)
@@ -152,8 +189,13 @@ def plan_time_of(
         steps[b] += 1
         st, crowd = env.state, env.crowd
         live = crowd.started if len(crowd) else np.zeros(0, bool)
-        if live.any() and np.linalg.norm(crowd.pos[live] - np.array([st.x, st.y]), axis=1).min() < NEAR:
+        close = bool(
+            live.any() and np.linalg.norm(crowd.pos[live] - np.array([st.x, st.y]), axis=1).min() < NEAR
+        )
+        if close:
             near[b] += 1
+        still = "still" if abs(float(st.v)) < STANDSTILL else "moving"
+        rules[f"{r}|{still}|{'near' if close else 'clear'}"] += 1
         done = term or trunc or (max_seconds is not None and t >= max_seconds - 1e-9)
     env.close()
     return {
@@ -167,6 +209,7 @@ def plan_time_of(
         "seconds": {k: round(v * DT, 1) for k, v in sorted(steps.items())},
         "seconds_person_near": {k: round(v * DT, 1) for k, v in sorted(near.items())},
         "turn_reversals": dict(sorted(turn_reversals(np.array(commands), statuses).items())),
+        "rules": {k: round(v * DT, 1) for k, v in sorted(rules.items())},
     }
 
 
@@ -211,6 +254,81 @@ def summarize(recs: list[dict]) -> dict:
             for fam in sorted({r["family"] for r in group})
         }
     return out
+
+
+def rules_summary(recs: list[dict]) -> dict:
+    """Seconds per episode in each rule (`rule`), still and moving and with a person near, over
+    all episodes and per scene; each block's rules sorted by their still seconds."""
+
+    def block(rs: list[dict]) -> dict:
+        n = max(len(rs), 1)
+        acc: dict[str, Counter] = {}
+        for r in rs:
+            for key, sec in r.get("rules", {}).items():
+                name, still, near = key.split("|")
+                c = acc.setdefault(name, Counter())
+                c[still] += sec / n
+                c["near"] += sec / n if near == "near" else 0.0
+        rows = {
+            name: {k: round(c[k], 2) for k in ("still", "moving", "near")}
+            for name, c in sorted(acc.items(), key=lambda kv: -kv[1]["still"])
+        }
+        return {
+            "episodes": len(rs),
+            "time": round(sum(r["time"] for r in rs) / n, 2),
+            "still": round(sum(v["still"] for v in rows.values()), 2),
+            "near": round(sum(v["near"] for v in rows.values()), 2),
+            "rules": rows,
+        }
+
+    out = {"all": block(recs)}
+    for fam in sorted({r["family"] for r in recs}):
+        out[fam] = block([r for r in recs if r["family"] == fam])
+    return out
+
+
+def rules_table(rules: dict, top: int = 14) -> str:
+    """Markdown: the top rules over all episodes (seconds per episode), with each scene's still
+    seconds beside them."""
+    scenes = [k for k in rules if k != "all"]
+    a = rules["all"]
+    head = ["rule", "still", "moving", f"person within {NEAR:g} m", *(f"{s} still" for s in scenes)]
+    lines = [
+        f"{a['episodes']} episodes, mean {a['time']} s, of which still {a['still']} s and with a person "
+        f"within {NEAR:g} m {a['near']} s.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for name, v in list(a["rules"].items())[:top]:
+        per = [f"{rules[s]['rules'].get(name, {}).get('still', 0.0):.2f}" for s in scenes]
+        row = [name, f"{v['still']:.2f}", f"{v['moving']:.2f}", f"{v['near']:.2f}", *per]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def draw_rules(rules: dict, path: Path, title: str, top: int = 12) -> Path:
+    """Horizontal bars: still and moving seconds per episode of the top rules (all episodes)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(rules["all"]["rules"].items())[:top][::-1]
+    y = np.arange(len(rows))
+    still = np.array([v["still"] for _, v in rows])
+    fig, ax = plt.subplots(figsize=(9, 0.4 * len(rows) + 1.5))
+    ax.barh(y, still, color="#c0392b", label=f"still (|v| < {STANDSTILL:g} m/s)")
+    ax.barh(y, [v["moving"] for _, v in rows], left=still, color="#7f8c8d", label="moving")
+    ax.set_yticks(y, [name for name, _ in rows], fontsize=8)
+    ax.set_xlabel("seconds per episode")
+    ax.set_title(title)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def draw(summary: dict, path: Path, title: str) -> Path:
@@ -306,7 +424,15 @@ def main(argv: list[str] | None = None) -> dict:
     recs = [r for r in recs if (r["family"], r["index"]) in keys]
     summary = summarize(recs)
     summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets))
+    summary["rules"] = rules_summary(recs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "rules.md").write_text(rules_table(summary["rules"]))
+    a = summary["rules"]["all"]
+    draw_rules(
+        summary["rules"],
+        out / "rules.png",
+        f"{args.suite} offset {args.seed_offset}: mean {a['time']} s, still {a['still']} s, by rule",
+    )
     draw(
         summary,
         out / "plan_time.png",

@@ -85,6 +85,29 @@ def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
     json.dumps(rec)  # plain data
     path = mod.draw(mod.summarize([rec]), tmp_path / "p.png", "test")
     assert path.stat().st_size > 1000
+    # every step is filed under its rule too, still or moving, nobody near
+    assert sum(rec["rules"].values()) == pytest.approx(rec["time"], abs=0.05)
+    assert rec["rules"].get("STOP_UNVERIFIED: waiting for the first answer|still|clear", 0.0) > 0.0
+    assert rec["rules"].get("GO: as planned|moving|clear", 0.0) > 0.0
+    assert all(k.endswith("|clear") for k in rec["rules"])
+    rules = mod.rules_summary([rec, {**rec, "family": "hospital"}])
+    assert set(rules) == {"all", "office", "hospital"} and rules["all"]["episodes"] == 2
+    per_episode = sum(v["still"] + v["moving"] for v in rules["all"]["rules"].values())
+    assert per_episode == pytest.approx(5.0, abs=0.05)
+    assert rules["all"]["near"] == 0.0 and rules["office"]["time"] == pytest.approx(5.0)
+    assert "| rule | still | moving |" in mod.rules_table(rules)
+    assert mod.draw_rules(rules, tmp_path / "r.png", "test").stat().st_size > 1000
+
+
+def test_a_step_is_filed_under_its_rule_without_the_messages_numbers():
+    assert mod.rule("GO", "go", 0.5, 1.0) == "GO: person slow-down"
+    assert mod.rule("GO", "go", 1.0, 0.4) == "GO: old pivot"
+    assert mod.rule("GO", "go (short, over remembered free ground)") == "GO: as planned"
+    searching = mod.rule("ROTATE", "no progress (-0.06 m): turning to search")
+    assert searching == "ROTATE: no progress"
+    stale = mod.rule("STOP_UNVERIFIED", "pivot is 11 Δ old (max 10): slowing to a stop")
+    assert stale == "STOP_UNVERIFIED: pivot is old"
+    assert mod.rule("STOP_INFEASIBLE", "") == "STOP_INFEASIBLE" and mod.rule(None, "") == "no plan"
 
 
 def test_time_with_someone_near_is_counted_within_its_bucket():
