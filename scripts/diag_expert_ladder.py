@@ -50,14 +50,15 @@ Session 41, offset 0: `expert_cv_camera_map_slow` (the same planner, its speeds 
 0.6 m/s top, `SLOW_SPEEDS`) 95.3 / 67.1 / 87.5, mean episode 30.3 s and exposure 5.8 s, against
 `_camera_map`'s 97.6 / 35.3 / 93.8 at 21.8 s (CR 3 episodes better, 30 worse, McNemar p < 0.001;
 on the 80 both completed, median time 27.5 s against 18.8 s). RECAST-MPC's 74.1, at 33.7 s, is
-about what that pace gives the expert's own planner: time among people, not the way the planner
-avoids them, is most of the gap.
+about what that pace gives the expert's own planner. The converse does not follow: RECAST-MPC
+made 2-4 s faster per episode by relaxing its look-before-you-go rules (`mpc_optimistic_unknown`,
+session 41) changed its CR by -9.4, -1.1 and +9.4 points on offsets 0-2, so a shorter episode
+alone is not enough.
 
 From the other side, RECAST-MPC handed every person's true state and the true static map in its
 route memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
 memory_in_grid=all`) still gets CR 56.5 (mean episode 33.1 s): what separates the two is the
-planner and its rules, not what they know, and the `_slow` rung says it is mostly the pace
-those rules leave the robot.
+planner and its rules, not what they know.
 """
 
 from __future__ import annotations
