@@ -235,7 +235,13 @@ class MPCConfig:
     """A rollout whose centre enters unknown ground farther than this from the robot (m) is
     infeasible: the robot never plans far into space no map has seen. Equal to the r_cur
     window's near edge (1 m), so every trajectory reaching the window is on known ground there;
-    the blind strip ahead of the robot (the camera sees the ground from ~0.56 m) is nearer."""
+    the blind strip ahead of the robot (the camera sees the ground from ~0.56 m) is nearer.
+    At 100 (unknown ground feasible anywhere, at `unknown_cost`) with
+    `NavigatorConfig.person_slow_yield_only` (session 41, `docs/results/dynanav85_epyc*/
+    mpc_unknown_feasible_slow_yield_only.*`), SR / CR / compliance on dynanav85 offset 0 80.0 /
+    67.1 / 93.8 (32.1 s per episode) and offset 1 81.2 / 67.1 / 89.1 (32.6 s), against the
+    defaults' 82.4 / 74.1 / 92.2 (33.7 s) and 83.5 / 68.2 / 93.8 (34.2 s): a faster robot, no
+    steady CR gain, compliance below 90 at offset 1."""
     known_horizon: float = math.inf
     """Seconds from a rollout's start over which the known-ground rule (`unknown_max_range`)
     holds (a named addition; inf, the default: the whole 5 s rollout). Beyond it a rollout may
