@@ -373,6 +373,35 @@ class SlowCameraMap(CameraMap):
         self.p = dataclasses.replace(self.p, speeds=SLOW_SPEEDS)
 
 
+NEAR_PERSON = 1.5
+"""Metres (robot centre to a person's centre) within which the `_slow_near` rung slows."""
+
+
+class SlowNearCameraMap(CameraMap):
+    """`expert_cv_camera_map` that drives no faster than 0.6 m/s (`SLOW_SPEEDS`) while a person
+    stands within `NEAR_PERSON` m of it, and at its full speeds otherwise: whether the slow
+    rung's collisions come from its speed among people or from the length of its episodes. The
+    trigger reads every person's true position (a diagnostic's choice: the rung varies the
+    expert's speed, not what it knows)."""
+
+    name = "expert_cv_camera_map_slow_near"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self._full = (self._v_cmd, self._w_cmd, self._v2, self._w2)
+        self._slow = self.lattice(SLOW_SPEEDS)
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        crowd, s = self._raw.crowd, self._raw.state
+        near = bool(
+            len(crowd)
+            and crowd.started.any()
+            and np.linalg.norm(crowd.pos[crowd.started] - np.array([s.x, s.y]), axis=1).min() < NEAR_PERSON
+        )
+        self._v_cmd, self._w_cmd, self._v2, self._w2 = self._slow if near else self._full
+        return super().act(obs, info)
+
+
 RUNGS = {
     "expert_model_route_blind": RouteBlind,
     "expert_model_horizon": lambda: foresight(True, False, "expert_model_horizon"),
@@ -382,6 +411,7 @@ RUNGS = {
     "expert_cv_camera": CameraPeople,
     "expert_cv_camera_map": CameraMap,
     "expert_cv_camera_map_slow": SlowCameraMap,
+    "expert_cv_camera_map_slow_near": SlowNearCameraMap,
 }
 
 

@@ -143,21 +143,23 @@ class ExpertMethod:
         self._prev = np.array(lay.start[:2])
         steps = round(self.p.horizon / self.p.dt)
         self._t = (np.arange(1, steps + 1) * self.p.dt)[None, :]
-        n1 = round(self.p.first / self.p.dt)
-        lim = self.limits
-        v1, w1 = np.meshgrid(np.array(self.p.speeds), np.linspace(-lim.w_max, lim.w_max, self.p.turn_rates))
-        v1, w1 = v1.ravel(), w1.ravel()
-        k = len(v1)
-        # Follow-ups after the first command: keep it, straighten, stop, counter-turn.
-        self._v_cmd = np.tile(v1, 4)
-        self._w_cmd = np.tile(w1, 4)
-        v2 = np.concatenate([v1, v1, np.zeros(k), v1])
-        w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
-        self._n1 = n1
-        self._v2, self._w2 = v2, w2
+        self._n1 = round(self.p.first / self.p.dt)
+        self._v_cmd, self._w_cmd, self._v2, self._w2 = self.lattice(self.p.speeds)
         self._steps = 0
         self._long: np.ndarray | None = None  # (T, N, 2) crowd prediction from `_long_at`
         self._long_at = 0
+
+    def lattice(self, speeds: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+        """The first commands (v, w), every one of `speeds` by `turn_rates` yaw rates, each with
+        its four follow-ups (keep it, straighten, stop, counter-turn): (v_cmd, w_cmd, v2, w2),
+        each (4 * len(speeds) * turn_rates,)."""
+        lim = self.limits
+        v1, w1 = np.meshgrid(np.array(speeds), np.linspace(-lim.w_max, lim.w_max, self.p.turn_rates))
+        v1, w1 = v1.ravel(), w1.ravel()
+        k = len(v1)
+        v2 = np.concatenate([v1, v1, np.zeros(k), v1])
+        w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
+        return np.tile(v1, 4), np.tile(w1, 4), v2, w2
 
     def build_maps(self, lay: SceneLayout) -> None:
         """The static obstacles' cost grid, clearance distances and cost-to-go fields of the

@@ -175,3 +175,31 @@ def test_the_slow_rung_drives_the_camera_map_planner_no_faster_than_its_top_spee
             break
     env.close()
     assert info["episode_metrics"]["success"] and 0.5 < top <= 0.6 + 1e-6
+
+
+def test_the_slow_near_rung_slows_only_while_a_person_is_near():
+    from floors import open_floor
+
+    from envs.layout import Pedestrian
+    from envs.nav_env import RecastNavEnv
+
+    mod = _module()
+    m = mod.RUNGS["expert_cv_camera_map_slow_near"]()
+    assert m.name == "expert_cv_camera_map_slow_near" and max(m.p.speeds) == 1.0
+    person = Pedestrian(((5.0, 0.8), (5.0, 0.81)), 0.01, ignores_robot=False, loop=False)
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=(person,))})
+    m.reset(obs, info, env)
+    trace = []  # (a person within NEAR_PERSON when the command was chosen, the speed after it)
+    for _ in range(300):
+        gap = float(np.hypot(env.state.x - env.crowd.pos[0, 0], env.state.y - env.crowd.pos[0, 1]))
+        obs, _, term, trunc, info = env.step(m.act(obs, info))
+        trace.append((gap < mod.NEAR_PERSON, env.state.v))
+        if term or trunc:
+            break
+    env.close()
+    assert info["episode_metrics"]["success"]
+    # once near for 4 steps (braking from 1 m/s to 0.6 takes about 3), no faster than 0.6
+    settled = [v for k, (near, v) in enumerate(trace) if k >= 4 and all(n for n, _ in trace[k - 4 : k + 1])]
+    assert settled and max(settled) <= 0.6 + 1e-6
+    assert max(v for near, v in trace if not near) > 0.9
