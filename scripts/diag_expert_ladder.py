@@ -53,7 +53,11 @@ on the 80 both completed, median time 27.5 s against 18.8 s). RECAST-MPC's 74.1,
 about what that pace gives the expert's own planner. The converse does not follow: RECAST-MPC
 made 2-4 s faster per episode by relaxing its look-before-you-go rules (`mpc_optimistic_unknown`,
 session 41) changed its CR by -9.4, -1.1 and +9.4 points on offsets 0-2, so a shorter episode
-alone is not enough.
+alone is not enough. `expert_cv_camera_map_slow_near`, slowed to 0.6 m/s only while a person is
+within `NEAR_PERSON` (1.5 m), 96.5 / 50.6 / 89.1 at 23.7 s (exposure 4.2 s; CR 3 episodes better,
+16 worse than `_camera_map`, McNemar p 0.004; on the 82 both completed, median time 20.0 s
+against 19.0 s): half the slow rung's collisions come from its speed among people, at a
+second's difference in episode length.
 
 From the other side, RECAST-MPC handed every person's true state and the true static map in its
 route memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
