@@ -497,10 +497,13 @@ class NavigatorConfig:
     judge has answered a yield (a person radius: the robot gives way to people), not under an
     instruction about terrain, objects or gaps. A slower robot spends longer among people, who
     walk into it (session 41: capping the privileged expert's speed at 0.6 m/s doubled its
-    collision rate, `scripts/diag_expert_ladder.py`). Off by default. On at dynanav85 offset 0
-    (session 41, `docs/results/dynanav85_epyc/mpc_slow_yield_only.*`): SR / CR / compliance
-    83.5 / 72.9 / 93.8, mean episode 32.7 s, exposure 7.4 s, against 82.4 / 74.1 / 92.2,
-    33.7 s, 7.9 s (every change within the offset's churn: CR 3 episodes better, 2 worse)."""
+    collision rate, and capping it only within 1.5 m of a person raised it from 35.3 to 50.6,
+    `scripts/diag_expert_ladder.py`). Off by default. On (session 41,
+    `docs/results/dynanav85_epyc*/mpc_slow_yield_only.*`), SR / CR / compliance at dynanav85
+    offset 0 83.5 / 72.9 / 93.8 (32.7 s per episode, exposure 7.4 s) against the defaults' 82.4
+    / 74.1 / 92.2 (33.7 s, 7.9 s), CR 3 episodes better and 2 worse; at offset 1 83.5 / 62.4 /
+    95.3 (32.7 s) against 83.5 / 68.2 / 93.8 (34.2 s), CR 5 better and none worse. Not yet the
+    default: a default is measured on all ten offsets."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
