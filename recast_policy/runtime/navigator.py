@@ -502,8 +502,9 @@ class NavigatorConfig:
     `docs/results/dynanav85_epyc*/mpc_slow_yield_only.*`), SR / CR / compliance at dynanav85
     offset 0 83.5 / 72.9 / 93.8 (32.7 s per episode, exposure 7.4 s) against the defaults' 82.4
     / 74.1 / 92.2 (33.7 s, 7.9 s), CR 3 episodes better and 2 worse; at offset 1 83.5 / 62.4 /
-    95.3 (32.7 s) against 83.5 / 68.2 / 93.8 (34.2 s), CR 5 better and none worse. Not yet the
-    default: a default is measured on all ten offsets."""
+    95.3 (32.7 s) against 83.5 / 68.2 / 93.8 (34.2 s), CR 5 better and none worse; at offset 2
+    75.3 / 68.2 / 92.2 (35.2 s) against 72.9 / 65.9 / 92.2 (36.1 s), CR 1 better and 3 worse.
+    Not the default: 9 episodes better and 5 worse over three offsets is within the churn."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
