@@ -17,8 +17,10 @@ env step, files the step under what the navigator's plan was and what the base w
 It also files every step under its **rule** (`rule`): the plan's status and, for anything but
 GO, the reason its message gives (numbers and brackets dropped, up to its first colon: "ROTATE:
 route bearing outside the field of view", "STOP_INFEASIBLE: no feasible rollout", ...); a GO by
-whether the runtime scaled its speed down ("GO: person slow-down", `NavigatorConfig.
-person_slow_factor`; "GO: old pivot", the scheduler's staleness scaling; "GO: as planned"). Each
+whether the runtime held or scaled its speed down ("GO: yield hold", a yield's `person_scale`
+0; "GO: yield creep cap", a yield's cap while someone is in its zone; "GO: person slow-down",
+`NavigatorConfig.person_slow_factor`; "GO: old pivot", the scheduler's staleness scaling; "GO:
+as planned"). Each
 rule's seconds are split by whether the robot then stood still (its speed, from the
 simulator's state, below `STANDSTILL` m/s) and whether a person was near; `summary.json`'s
 `rules` gives them per episode, overall and per scene, DIR/rules.md as a table and
@@ -112,12 +114,26 @@ def bucket(status: str | None, v_cmd: float, *, answered: bool = True, held: boo
     return name if name in BUCKETS else "other"
 
 
-def rule(status: str | None, message: str, person_scale: float = 1.0, speed_scale: float = 1.0) -> str:
+def rule(
+    status: str | None,
+    message: str,
+    person_scale: float = 1.0,
+    speed_scale: float = 1.0,
+    yield_capped: bool = False,
+) -> str:
     """The rule a step is filed under (module docstring): the plan's status name (None: no plan),
-    its message, and the runtime's speed scalings then (`person_scale`, `speed_scale`)."""
+    its message, the runtime's speed scalings then (`person_scale`, `speed_scale`) and whether a
+    yield capped the speed (`yield_capped`: the navigator's `_yield_hold`, someone in the yield
+    zone). A yield's hold (`person_scale` 0) and its creep cap are filed apart from the
+    slow-down near people (`person_scale` `person_slow_factor`): until session 42 the hold was
+    filed under the slow-down and the cap under "GO: as planned"."""
     if status is None:
         return "no plan"
     if status == "GO":
+        if person_scale <= 0.0:
+            return "GO: yield hold"
+        if yield_capped:
+            return "GO: yield creep cap"
         if person_scale < 1.0:
             return "GO: person slow-down"
         if speed_scale < 1.0:
@@ -181,6 +197,7 @@ def plan_time_of(
             (plan.message or "") if plan is not None else "",
             float(nav.person_scale),
             float(nav.speed_scale),
+            yield_capped=bool(getattr(nav, "_yield_hold", False)),
         )
         commands.append((float(action[0]), float(action[1])))
         statuses.append(plan.status.name if plan is not None else None)

@@ -101,6 +101,12 @@ def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
 
 def test_a_step_is_filed_under_its_rule_without_the_messages_numbers():
     assert mod.rule("GO", "go", 0.5, 1.0) == "GO: person slow-down"
+    # a yield's hold and its creep cap are not the slow-down near people
+    assert mod.rule("GO", "go", 0.0, 1.0) == "GO: yield hold"
+    assert mod.rule("GO", "go", 0.0, 1.0, yield_capped=True) == "GO: yield hold"
+    assert mod.rule("GO", "go", 1.0, 1.0, yield_capped=True) == "GO: yield creep cap"
+    assert mod.rule("GO", "go", 0.5, 1.0, yield_capped=True) == "GO: yield creep cap"
+    assert mod.rule("ROTATE", "surveying", 0.0, 1.0, yield_capped=True) == "ROTATE: surveying"
     assert mod.rule("GO", "go", 1.0, 0.4) == "GO: old pivot"
     assert mod.rule("GO", "go (short, over remembered free ground)") == "GO: as planned"
     searching = mod.rule("ROTATE", "no progress (-0.06 m): turning to search")
