@@ -25,7 +25,10 @@ rule's seconds are split by whether the robot then stood still (its speed, from 
 simulator's state, below `STANDSTILL` m/s) and whether a person was near; `summary.json`'s
 `rules` gives them per episode, overall and per scene, DIR/rules.md as a table and
 DIR/rules.png as bars (session 41: the collision rate follows the time spent among people, and
-this names the rules that spend it).
+this names the rules that spend it). Each rule also gets its **exposure** (the env's own
+measure, `envs.metrics.EXPOSURE_GAP`: seconds with a person's body within 0.5 m of the
+footprint) and its **collision onsets** (collisions with people that begin in a step of that
+rule; the step they begin in, not the decision that led there).
 
 It also counts **turn reversals**: a commanded yaw rate beyond `TURN` rad/s whose sign is the
 opposite of the last such command's, while the commanded speed is below `CREEP` m/s, filed
@@ -62,6 +65,7 @@ import eval as ev
 from diag_standoff import add_episode_arguments, selected_episodes
 
 from envs.layout import SceneLayout
+from envs.metrics import EXPOSURE_GAP
 from envs.nav_env import DT, RecastNavEnv
 from envs.protocol import EpisodeSpec, episode_layout
 from recast_policy.runtime.method import RecastMPCMethod
@@ -179,7 +183,7 @@ def plan_time_of(
     method = RecastMPCMethod(config=ev.navigator_config(sets))
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)
-    steps, near, rules = Counter(), Counter(), Counter()
+    steps, near, rules, exposed, onsets = Counter(), Counter(), Counter(), Counter(), Counter()
     commands, statuses = [], []
     t, done = 0.0, False
     while not done:
@@ -201,8 +205,12 @@ def plan_time_of(
         )
         commands.append((float(action[0]), float(action[1])))
         statuses.append(plan.status.name if plan is not None else None)
+        exposure0, hits0 = env.monitor.exposure, len(env.monitor.collisions)
         obs, _, term, trunc, info = env.step(action)
         t += DT
+        if env.monitor.exposure > exposure0:
+            exposed[r] += 1
+        onsets[r] += sum(c["kind"] == "person" for c in env.monitor.collisions[hits0:])
         steps[b] += 1
         st, crowd = env.state, env.crowd
         live = crowd.started if len(crowd) else np.zeros(0, bool)
@@ -227,6 +235,8 @@ def plan_time_of(
         "seconds_person_near": {k: round(v * DT, 1) for k, v in sorted(near.items())},
         "turn_reversals": dict(sorted(turn_reversals(np.array(commands), statuses).items())),
         "rules": {k: round(v * DT, 1) for k, v in sorted(rules.items())},
+        "rules_exposure": {k: round(v * DT, 1) for k, v in sorted(exposed.items())},
+        "rules_person_collisions": dict(sorted((k, v) for k, v in onsets.items() if v)),
     }
 
 
@@ -286,8 +296,13 @@ def rules_summary(recs: list[dict]) -> dict:
                 c = acc.setdefault(name, Counter())
                 c[still] += sec / n
                 c["near"] += sec / n if near == "near" else 0.0
+            for name, sec in r.get("rules_exposure", {}).items():
+                acc.setdefault(name, Counter())["exposure"] += sec / n
+            for name, k in r.get("rules_person_collisions", {}).items():
+                acc.setdefault(name, Counter())["collisions"] += k
+        keys = ("still", "moving", "near", "exposure")
         rows = {
-            name: {k: round(c[k], 2) for k in ("still", "moving", "near")}
+            name: {**{k: round(c[k], 2) for k in keys}, "collisions": int(c["collisions"])}
             for name, c in sorted(acc.items(), key=lambda kv: -kv[1]["still"])
         }
         return {
@@ -295,6 +310,8 @@ def rules_summary(recs: list[dict]) -> dict:
             "time": round(sum(r["time"] for r in rs) / n, 2),
             "still": round(sum(v["still"] for v in rows.values()), 2),
             "near": round(sum(v["near"] for v in rows.values()), 2),
+            "exposure": round(sum(v["exposure"] for v in rows.values()), 2),
+            "collisions": sum(v["collisions"] for v in rows.values()),
             "rules": rows,
         }
 
@@ -309,17 +326,35 @@ def rules_table(rules: dict, top: int = 14) -> str:
     seconds beside them."""
     scenes = [k for k in rules if k != "all"]
     a = rules["all"]
-    head = ["rule", "still", "moving", f"person within {NEAR:g} m", *(f"{s} still" for s in scenes)]
+    head = [
+        "rule",
+        "still",
+        "moving",
+        f"person within {NEAR:g} m",
+        f"exposure (within {EXPOSURE_GAP:g} m)",
+        "collision onsets",
+        *(f"{s} still" for s in scenes),
+    ]
     lines = [
-        f"{a['episodes']} episodes, mean {a['time']} s, of which still {a['still']} s and with a person "
-        f"within {NEAR:g} m {a['near']} s.",
+        f"{a['episodes']} episodes, mean {a['time']} s, of which still {a['still']} s, with a person "
+        f"within {NEAR:g} m {a['near']} s and exposed (a person's body within {EXPOSURE_GAP:g} m of the "
+        f"footprint) {a.get('exposure', 0.0)} s; {a.get('collisions', 0)} collisions with people "
+        "begin, each filed under the rule of the step it began in.",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
     ]
     for name, v in list(a["rules"].items())[:top]:
         per = [f"{rules[s]['rules'].get(name, {}).get('still', 0.0):.2f}" for s in scenes]
-        row = [name, f"{v['still']:.2f}", f"{v['moving']:.2f}", f"{v['near']:.2f}", *per]
+        row = [
+            name,
+            f"{v['still']:.2f}",
+            f"{v['moving']:.2f}",
+            f"{v['near']:.2f}",
+            f"{v.get('exposure', 0.0):.2f}",
+            str(v.get("collisions", 0)),
+            *per,
+        ]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 

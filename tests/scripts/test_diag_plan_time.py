@@ -1,5 +1,6 @@
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -125,6 +126,26 @@ def test_time_with_someone_near_is_counted_within_its_bucket():
     near = rec["seconds_person_near"]
     assert sum(near.values()) > 0.0 and all(v > 0.0 for v in near.values())
     assert all(near[b] <= rec["seconds"][b] for b in near)
+
+
+def test_exposure_and_collision_onsets_are_filed_under_the_rule_of_their_step():
+    from envs.layout import Pedestrian
+
+    # someone who ignores the robot walks straight through where it waits for its first answer
+    person = Pedestrian(((3.0, 0.0), (-3.0, 0.0)), 1.0, ignores_robot=True, loop=False)
+    layout = open_floor(goal=(6.0, 0.0), pedestrians=(person,))
+    rec = mod.plan_time_of(EpisodeSpec("test", 0, "office", 0, 0, None), layout=layout, max_seconds=5.0)
+    exposed, onsets = rec["rules_exposure"], rec["rules_person_collisions"]
+    assert sum(onsets.values()) >= 1 and set(onsets) <= set(exposed)
+    per_rule = Counter()
+    for key, sec in rec["rules"].items():
+        per_rule[key.split("|")[0]] += sec
+    assert 0.0 < sum(exposed.values()) < rec["time"]
+    assert all(sec <= per_rule[name] + 1e-6 for name, sec in exposed.items())
+    a = mod.rules_summary([rec])["all"]
+    assert a["collisions"] == sum(onsets.values())
+    assert a["exposure"] == pytest.approx(sum(exposed.values()), abs=0.05)
+    assert "collision onsets" in mod.rules_table(mod.rules_summary([rec]))
 
 
 def test_a_run_resumes_only_its_own_records(tmp_path):
