@@ -230,6 +230,9 @@ def plan_time_of(
         "offset": spec.offset,
         "overrides": list(sets),
         "success": bool(info.get("success", False)),
+        "collision": bool(env.monitor.collisions),
+        "compliant": info.get("episode_metrics", {}).get("compliant"),
+        "exposure": round(float(env.monitor.exposure), 1),
         "time": round(t, 1),
         "seconds": {k: round(v * DT, 1) for k, v in sorted(steps.items())},
         "seconds_person_near": {k: round(v * DT, 1) for k, v in sorted(near.items())},
@@ -281,6 +284,22 @@ def summarize(recs: list[dict]) -> dict:
             for fam in sorted({r["family"] for r in group})
         }
     return out
+
+
+def outcomes(recs: list[dict]) -> dict:
+    """SR, CR and compliance (%, as `scripts/eval.py` counts them) and the mean exposure (s) of
+    the episodes that carry them (records of session 42 on)."""
+    rs = [r for r in recs if "collision" in r]
+    if not rs:
+        return {}
+    told = [r["compliant"] for r in rs if r.get("compliant") is not None]
+    return {
+        "episodes": len(rs),
+        "SR": round(100.0 * sum(r["success"] for r in rs) / len(rs), 1),
+        "CR": round(100.0 * sum(r["collision"] for r in rs) / len(rs), 1),
+        "compliance": round(100.0 * sum(told) / len(told), 1) if told else None,
+        "exposure": round(sum(r["exposure"] for r in rs) / len(rs), 2),
+    }
 
 
 def rules_summary(recs: list[dict]) -> dict:
@@ -477,6 +496,7 @@ def main(argv: list[str] | None = None) -> dict:
     summary = summarize(recs)
     summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets))
     summary["rules"] = rules_summary(recs)
+    summary["outcomes"] = outcomes(recs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "rules.md").write_text(rules_table(summary["rules"]))
     a = summary["rules"]["all"]

@@ -142,6 +142,10 @@ def test_exposure_and_collision_onsets_are_filed_under_the_rule_of_their_step():
         per_rule[key.split("|")[0]] += sec
     assert 0.0 < sum(exposed.values()) < rec["time"]
     assert all(sec <= per_rule[name] + 1e-6 for name, sec in exposed.items())
+    assert rec["collision"] and rec["exposure"] == pytest.approx(sum(exposed.values()), abs=0.05)
+    got = mod.outcomes([rec, {**rec, "collision": False, "success": True}])
+    assert got["CR"] == 50.0 and got["SR"] == 50.0 and got["compliance"] is None
+    assert mod.outcomes([{"success": True}]) == {}  # records from before session 42
     a = mod.rules_summary([rec])["all"]
     assert a["collisions"] == sum(onsets.values())
     assert a["exposure"] == pytest.approx(sum(exposed.values()), abs=0.05)
