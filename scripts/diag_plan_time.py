@@ -340,6 +340,14 @@ def rules_summary(recs: list[dict]) -> dict:
     return out
 
 
+def _shown(rows: dict, top: int, exposed: int = 8) -> list[str]:
+    """The rules a table or figure shows: the `top` with the most still seconds (`rows` is
+    sorted so), then any of the `exposed` most exposed ones not among them."""
+    names = list(rows)[:top]
+    by_exposure = sorted(rows, key=lambda n: -rows[n].get("exposure", 0.0))[:exposed]
+    return names + [n for n in by_exposure if n not in names]
+
+
 def rules_table(rules: dict, top: int = 14) -> str:
     """Markdown: the top rules over all episodes (seconds per episode), with each scene's still
     seconds beside them."""
@@ -363,7 +371,8 @@ def rules_table(rules: dict, top: int = 14) -> str:
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
     ]
-    for name, v in list(a["rules"].items())[:top]:
+    for name in _shown(a["rules"], top):
+        v = a["rules"][name]
         per = [f"{rules[s]['rules'].get(name, {}).get('still', 0.0):.2f}" for s in scenes]
         row = [
             name,
@@ -379,22 +388,36 @@ def rules_table(rules: dict, top: int = 14) -> str:
 
 
 def draw_rules(rules: dict, path: Path, title: str, top: int = 12) -> Path:
-    """Horizontal bars: still and moving seconds per episode of the top rules (all episodes)."""
+    """Horizontal bars of the top rules (all episodes; `_shown`): still and moving seconds per
+    episode on the left; on the right the exposed seconds per episode and, beside each bar, the
+    collisions with people that began under the rule."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = list(rules["all"]["rules"].items())[:top][::-1]
+    every = rules["all"]["rules"]
+    rows = [(n, every[n]) for n in _shown(every, top)][::-1]
     y = np.arange(len(rows))
     still = np.array([v["still"] for _, v in rows])
-    fig, ax = plt.subplots(figsize=(9, 0.4 * len(rows) + 1.5))
+    fig, (ax, bx) = plt.subplots(
+        1, 2, figsize=(12, 0.4 * len(rows) + 1.5), sharey=True, gridspec_kw={"width_ratios": [2, 1]}
+    )
     ax.barh(y, still, color="#c0392b", label=f"still (|v| < {STANDSTILL:g} m/s)")
     ax.barh(y, [v["moving"] for _, v in rows], left=still, color="#7f8c8d", label="moving")
     ax.set_yticks(y, [name for name, _ in rows], fontsize=8)
     ax.set_xlabel("seconds per episode")
     ax.set_title(title)
     ax.legend(loc="lower right")
+    exposure = np.array([v.get("exposure", 0.0) for _, v in rows])
+    bx.barh(y, exposure, color="#8e44ad")
+    for yi, e, (_, v) in zip(y, exposure, rows, strict=True):
+        bx.text(e, yi, f" {v.get('collisions', 0)}", va="center", fontsize=8)
+    bx.set_xlim(0, max(float(exposure.max(initial=0.0)) * 1.3, 0.1))
+    bx.set_xlabel(f"exposed seconds per episode (within {EXPOSURE_GAP:g} m)")
+    a = rules["all"]
+    head = f"exposure {a.get('exposure', 0.0)} s; collision onsets: {a.get('collisions', 0)}"
+    bx.set_title(head, fontsize=9)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
