@@ -15,6 +15,9 @@ often can score a lower CR partly because a robot stuck against a wall meets few
 (session 35, `dwa` on dynanav85 offsets 1, 3, 8 and 9: CR 39.6 % over its 212 failures,
 50.0 % over its 128 successes); on episodes both completed, both crossed the same scene
 from start to goal.
+
+Per instruction kind it gives both runs' CR, mean exposure and mean time, and over all
+episodes the paired exposure difference (`_by_instruction`).
 """
 
 from __future__ import annotations
@@ -61,6 +64,7 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
             f"{pc.p_value:.3f} | {_interval(ka, n)} | {_interval(kb, n)} |"
         )
     lines += _both_completed(a, b, keys)
+    lines += _by_instruction(a, b, keys)
     lines += ["", "Changed episodes (A -> B):", ""]
     for k in keys:
         diffs = [
@@ -100,6 +104,51 @@ def _both_completed(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple
             f"| {name} | {100 * k / n:.1f} | {_interval(k, n)} | {_median(times)} | {_median(paths)} |"
         )
     lines += ["", f"CR: A only {pc.a_only}, B only {pc.b_only}, McNemar p {pc.p_value:.3f}."]
+    return lines
+
+
+def _mean(values: list[float]) -> str:
+    return f"{statistics.fmean(values):.1f}" if values else "-"
+
+
+def _by_instruction(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple]) -> list[str]:
+    """Report lines: CR, mean exposure (s with a person within `envs.metrics.EXPOSURE_GAP` of
+    the footprint; "-" for records made before it) and mean time per instruction kind, and
+    the paired exposure difference over all episodes. Both planners collide at about the same
+    rate per exposed second (session 42: RECAST-MPC and `expert_cv` 0.24, the camera-map
+    expert 0.19), so the exposure says where a run's collisions come from."""
+    kinds = sorted({a[k].get("instruction") or "none" for k in keys})
+    lines = [
+        "",
+        "By instruction (CR %, mean exposure s, mean time s):",
+        "",
+        "| instruction | episodes | A CR | B CR | A exposure | B exposure | A time | B time |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for kind in [*kinds, "all"]:
+        ks = [k for k in keys if kind == "all" or (a[k].get("instruction") or "none") == kind]
+        row = [kind, str(len(ks))]
+        for field, fmt in (("collision", None), ("exposure", _mean), ("time", _mean)):
+            for run in (a, b):
+                if fmt is None:
+                    row.append(f"{100 * sum(bool(run[k].get(field)) for k in ks) / len(ks):.1f}")
+                else:
+                    vals = [float(run[k][field]) for k in ks if run[k].get(field) is not None]
+                    row.append(fmt(vals) if len(vals) == len(ks) else "-")
+        lines.append("| " + " | ".join(row) + " |")
+    pair = [
+        float(b[k]["exposure"]) - float(a[k]["exposure"])
+        for k in keys
+        if a[k].get("exposure") is not None and b[k].get("exposure") is not None
+    ]
+    if pair:
+        lower = sum(d < 0 for d in pair)
+        higher = sum(d > 0 for d in pair)
+        lines += [
+            "",
+            f"Exposure, B - A, over {len(pair)} episodes: mean {statistics.fmean(pair):+.2f} s, "
+            f"median {statistics.median(pair):+.2f} s; lower in B on {lower}, higher on {higher}.",
+        ]
     return lines
 
 

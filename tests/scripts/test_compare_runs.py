@@ -89,3 +89,34 @@ def test_bad_inputs_get_errors_that_name_the_problem(tmp_path):
         capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip
     assert r.returncode != 0 and "share no episode" in r.stderr
+
+
+def test_the_report_splits_cr_exposure_and_time_by_instruction(tmp_path):
+    _write(tmp_path / "a", [(True, True, True), (True, False, None), (True, True, False)])
+    _write(tmp_path / "b", [(True, False, True), (True, False, None), (True, True, True)])
+    for path, exposure in ((tmp_path / "a", (4.0, 1.0, 3.0)), (tmp_path / "b", (1.0, 1.0, 2.0))):
+        lines = (path / "episodes.jsonl").read_text().splitlines()
+        recs = [
+            {**json.loads(line), "exposure": e, "time": 10.0} for line, e in zip(lines, exposure, strict=True)
+        ]
+        (path / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in recs) + "\n")
+    report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
+    rows = {
+        line.split("|")[1].strip(): line.split("|")[2:-1]
+        for line in report.splitlines()
+        if line.startswith("| ")
+    }
+    # yield: office 0 and 2; CR A 100 (both collide), B 50; exposure A 3.5, B 1.5
+    assert [c.strip() for c in rows["yield"]] == ["2", "100.0", "50.0", "3.5", "1.5", "10.0", "10.0"]
+    assert [c.strip() for c in rows["none"]][:3] == ["1", "0.0", "0.0"]
+    assert [c.strip() for c in rows["all"]][:5] == ["3", "66.7", "33.3", "2.7", "1.3"]
+    assert "mean -1.33 s, median -1.00 s; lower in B on 2, higher on 0." in report
+
+
+def test_records_without_exposure_show_a_dash(tmp_path):
+    _write(tmp_path / "a", [(True, True, None)])
+    _write(tmp_path / "b", [(True, False, None)])
+    report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
+    row = next(line for line in report.splitlines() if line.startswith("| all |"))
+    assert [c.strip() for c in row.split("|")[2:-1]] == ["1", "100.0", "0.0", "-", "-", "-", "-"]
+    assert "Exposure, B - A" not in report
