@@ -1,0 +1,82 @@
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import fig_exposure as mod  # noqa: E402
+
+
+def _write(path: Path, episodes: list[dict]) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = [
+        json.dumps({"suite": "dynanav85", "offset": 0, "family": "office", "index": i, **e})
+        for i, e in enumerate(episodes)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_run_point_counts_cr_exposure_and_collisions_per_exposed_second(tmp_path):
+    hit = {"kind": "person", "t": 1.0}
+    p = _write(
+        tmp_path / "mpc.episodes.jsonl",
+        [
+            {"collision": True, "collisions": [hit, hit, {"kind": "contact"}], "exposure": 6.0},
+            {"collision": False, "collisions": [], "exposure": 2.0},
+        ],
+    )
+    got = mod.run_point(p)
+    assert got["run"] == "mpc" and got["episodes"] == 2 and got["offsets"] == [0]
+    assert got["CR"] == 50.0 and got["exposure"] == 4.0
+    assert got["person_collisions"] == 2 and got["per_exposed_second"] == 0.25  # 2 in 8 s
+    # diag_plan_time's records count the onsets per rule instead
+    onsets = {"GO: as planned": 3}
+    q = _write(
+        tmp_path / "d" / "episodes.jsonl",
+        [{"collision": True, "exposure": 1.0, "rules_person_collisions": onsets}],
+    )
+    assert mod.run_point(q)["person_collisions"] == 3 and mod.run_point(q)["run"] == "d"
+
+
+def test_a_run_without_exposure_is_refused_by_name(tmp_path):
+    p = _write(tmp_path / "old.episodes.jsonl", [{"collision": True, "collisions": []}])
+    with pytest.raises(ValueError, match=r"old\.episodes\.jsonl: 1 of 1 episodes carry no exposure"):
+        mod.run_point(p)
+    with pytest.raises(SystemExit):
+        mod.main(["--help"])
+
+
+def test_the_figure_the_table_and_the_numbers_are_written(tmp_path):
+    a = _write(
+        tmp_path / "expert_cv.episodes.jsonl", [{"collision": False, "collisions": [], "exposure": 1.0}]
+    )
+    b = _write(tmp_path / "mpc.episodes.jsonl", [{"collision": True, "collisions": [{"kind": "person"}],
+                                                 "exposure": 5.0}])  # fmt: skip
+    out = tmp_path / "fig" / "exposure.png"
+    points = mod.main([str(a), str(b), "--out", str(out)])
+    assert [p["run"] for p in points] == ["expert_cv", "mpc"]
+    assert out.stat().st_size > 1000
+    md = out.with_suffix(".md").read_text()
+    assert md.index("| expert_cv |") < md.index("| mpc |")  # by exposure
+    assert json.loads(out.with_suffix(".json").read_text())[1]["CR"] == 100.0
+    assert mod.family("expert_cv_camera_map")[0].startswith("privileged") and mod.family("dwa")[0] == "dwa"
+    assert mod.family("mpc_slow_yield_only")[0].startswith("RECAST")
+
+
+def test_the_expert_line_is_fitted_over_the_expert_runs_only():
+    pts = [
+        {"run": "expert_cv", "exposure": 1.0, "CR": 20.0},
+        {"run": "expert_cv_slow", "exposure": 3.0, "CR": 40.0},
+        {"run": "mpc", "exposure": 8.0, "CR": 0.0},
+    ]
+    a, b = mod.expert_line(pts)
+    assert a == pytest.approx(10.0) and b == pytest.approx(10.0)
+    assert mod.expert_line(pts[:1] + pts[2:]) is None
+    pts = [
+        {**p, "offsets": [0], "episodes": 1, "person_collisions": 0, "per_exposed_second": 0.0} for p in pts
+    ]
+    assert "on that line CR 25 % sits at 1.50 s" in mod.table(pts)
