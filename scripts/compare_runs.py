@@ -149,6 +149,34 @@ def _by_instruction(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple
             f"Exposure, B - A, over {len(pair)} episodes: mean {statistics.fmean(pair):+.2f} s, "
             f"median {statistics.median(pair):+.2f} s; lower in B on {lower}, higher on {higher}.",
         ]
+        lines += _largest_exposure_gaps(a, b, keys)
+    return lines
+
+
+def _largest_exposure_gaps(
+    a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple], top: int = 10
+) -> list[str]:
+    """Report lines: the `top` episodes whose exposure differs most (A - B, the larger first)
+    and their share of the whole difference."""
+    ks = [k for k in keys if a[k].get("exposure") is not None and b[k].get("exposure") is not None]
+    gap = {k: float(a[k]["exposure"]) - float(b[k]["exposure"]) for k in ks}
+    total = sum(gap.values())
+    ranked = sorted(ks, key=lambda k: -abs(gap[k]))[:top]
+    if not ranked or total == 0:
+        return []
+    share = sum(gap[k] for k in ranked) / total
+    lines = [
+        "",
+        f"The {len(ranked)} largest exposure differences (A - B) hold {100 * share:.0f} % of the total:",
+        "",
+    ]
+    for k in ranked:
+        ins = a[k].get("instruction") or "none"
+        ta, tb = (float(run[k].get("time") or 0.0) for run in (a, b))
+        lines.append(
+            f"- {k[2]} {k[3]} (offset {k[1]}, {ins}): {float(a[k]['exposure']):.1f} s against "
+            f"{float(b[k]['exposure']):.1f} s, time {ta:.1f} s against {tb:.1f} s"
+        )
     return lines
 
 

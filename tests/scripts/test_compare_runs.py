@@ -111,6 +111,10 @@ def test_the_report_splits_cr_exposure_and_time_by_instruction(tmp_path):
     assert [c.strip() for c in rows["none"]][:3] == ["1", "0.0", "0.0"]
     assert [c.strip() for c in rows["all"]][:5] == ["3", "66.7", "33.3", "2.7", "1.3"]
     assert "mean -1.33 s, median -1.00 s; lower in B on 2, higher on 0." in report
+    # office 0 holds 3 of the 4 s of difference, office 2 the other 1
+    assert "The 3 largest exposure differences (A - B) hold 100 % of the total:" in report
+    gaps = report.split("largest exposure differences")[1].splitlines()[2:]
+    assert gaps[0].startswith("- office 0 (offset 0, yield): 4.0 s against 1.0 s")
 
 
 def test_records_without_exposure_show_a_dash(tmp_path):
