@@ -73,9 +73,18 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
             if a[k].get(field) != b[k].get(field)
         ]
         if diffs:
-            ins = a[k].get("instruction") or "none"
+            ins = _kind(a, b, k)
             lines.append(f"- {k[2]} {k[3]} (offset {k[1]}, {ins}): " + "; ".join(diffs))
     return "\n".join(lines) + "\n"
+
+
+def _kind(a: dict[tuple, dict], b: dict[tuple, dict], k: tuple) -> str:
+    """The instruction kind of episode k ("none" without one), from whichever record carries
+    the field (`scripts/diag_plan_time.py` records before session 42 do not)."""
+    for run in (a, b):
+        if "instruction" in run[k]:
+            return run[k]["instruction"] or "none"
+    return "none"
 
 
 def _median(values: list[float]) -> str:
@@ -117,7 +126,7 @@ def _by_instruction(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple
     the paired exposure difference over all episodes. Both planners collide at about the same
     rate per exposed second (session 42: RECAST-MPC and `expert_cv` 0.24, the camera-map
     expert 0.19), so the exposure says where a run's collisions come from."""
-    kinds = sorted({a[k].get("instruction") or "none" for k in keys})
+    kinds = sorted({_kind(a, b, k) for k in keys})
     lines = [
         "",
         "By instruction (CR %, mean exposure s, mean time s):",
@@ -126,7 +135,7 @@ def _by_instruction(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple
         "|---|---|---|---|---|---|---|---|",
     ]
     for kind in [*kinds, "all"]:
-        ks = [k for k in keys if kind == "all" or (a[k].get("instruction") or "none") == kind]
+        ks = [k for k in keys if kind == "all" or _kind(a, b, k) == kind]
         row = [kind, str(len(ks))]
         for field, fmt in (("collision", None), ("exposure", _mean), ("time", _mean)):
             for run in (a, b):
@@ -171,7 +180,7 @@ def _largest_exposure_gaps(
         "",
     ]
     for k in ranked:
-        ins = a[k].get("instruction") or "none"
+        ins = _kind(a, b, k)
         ta, tb = (float(run[k].get("time") or 0.0) for run in (a, b))
         lines.append(
             f"- {k[2]} {k[3]} (offset {k[1]}, {ins}): {float(a[k]['exposure']):.1f} s against "

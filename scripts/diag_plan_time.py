@@ -229,6 +229,7 @@ def plan_time_of(
         "index": spec.index,
         "offset": spec.offset,
         "overrides": list(sets),
+        "instruction": None if layout.instruction is None else layout.instruction.kind,
         "success": bool(info.get("success", False)),
         "collision": bool(env.monitor.collisions),
         "compliant": info.get("episode_metrics", {}).get("compliant"),

@@ -124,3 +124,13 @@ def test_records_without_exposure_show_a_dash(tmp_path):
     row = next(line for line in report.splitlines() if line.startswith("| all |"))
     assert [c.strip() for c in row.split("|")[2:-1]] == ["1", "100.0", "0.0", "-", "-", "-", "-"]
     assert "Exposure, B - A" not in report
+
+
+def test_the_instruction_kind_comes_from_whichever_record_carries_it(tmp_path):
+    _write(tmp_path / "b", [(True, True, True), (True, False, None)])
+    lines = [json.loads(line) for line in (tmp_path / "b" / "episodes.jsonl").read_text().splitlines()]
+    (tmp_path / "a").mkdir()
+    bare = [{k: v for k, v in r.items() if k != "instruction"} for r in lines]  # an old diag record
+    (tmp_path / "a" / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in bare) + "\n")
+    report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
+    assert "| yield | 1 |" in report and "| none | 1 |" in report

@@ -77,6 +77,7 @@ def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
     layout = open_floor(goal=(6.0, 0.0))
     rec = mod.plan_time_of(EpisodeSpec("test", 0, "office", 0, 0, None), layout=layout, max_seconds=5.0)
     assert rec["time"] == pytest.approx(5.0) and not rec["success"]
+    assert rec["instruction"] is None  # the open floor has none
     assert sum(rec["seconds"].values()) == pytest.approx(rec["time"], abs=0.05)
     assert set(rec["seconds"]) <= set(mod.BUCKETS)
     assert rec["seconds"].get("first_answer", 0.0) > 0.0  # it waits for the judge's first answer
