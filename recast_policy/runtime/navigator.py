@@ -481,7 +481,15 @@ class NavigatorConfig:
     person_slow_factor: float = 0.5
     """Measured on dynanav85 (offset 0, session 12): 1.0 (no slowing) gives SR / CR /
     compliance 69.4 / 68.2 / 81.2 against 69.4 / 71.8 / 90.6 at 0.5 (compliance 8 episodes
-    lost, 2 won; `docs/results/dynanav85/mpc_person_slow_off.md`)."""
+    lost, 2 won; `docs/results/dynanav85/mpc_person_slow_off.md`). Measured again at session
+    37's defaults with the exposure metric (session 42, `scripts/diag_plan_time.py --set
+    person_slow_factor=1.0`, `docs/results/dynanav85_epyc*/diag_plan_time_person_slow_off.*`):
+    offset 0 80.0 / 72.9 / 90.6 and exposure 6.9 s against 82.4 / 74.1 / 92.2 and 7.9 s; offset
+    1 84.7 / 63.5 / 95.3 and 6.4 s against 83.5 / 68.2 / 93.8 and 7.3 s (CR 8 episodes better,
+    3 worse over both). The steps this slow-down scales hold 1.4-1.5 s of exposure and 27-40
+    collision onsets per 85 episodes at offsets 0-2; without it about a second of that goes.
+    Kept: the CR gain is within an offset's churn, and session 30 found compliance below 90
+    without it at offset 2."""
     person_slow_uninstructed: bool = False
     """Whether the `person_slow_factor` slow-down also holds in an episode without an
     instruction (session 30: off). Its measured use is the instruction's: at 1.0 everywhere
