@@ -59,6 +59,13 @@ within `NEAR_PERSON` (1.5 m), 96.5 / 50.6 / 89.1 at 23.7 s (exposure 4.2 s; CR 3
 against 19.0 s): half the slow rung's collisions come from its speed among people, at a
 second's difference in episode length.
 
+Session 42 (`scripts/fig_exposure.py`, `docs/results/exposure.*`): `_camera_map` at offsets
+0-2 gives CR 35.3 / 36.5 / 43.5 with a mean exposure (seconds with a person within 0.5 m of
+the footprint) of 2.9 / 2.7 / 3.0 s, against RECAST-MPC's 74.1 / 68.2 / 65.9 at 7.9 / 7.3 /
+7.1 s. Per exposed second the two planners collide with people at about the same rate (0.19-
+0.29 across the rungs and RECAST-MPC's variants), and the rungs lie on CR = 11.2 + 9.6 x
+exposure: the rungs differ in how long they stay near people, not in how they fare there.
+
 From the other side, RECAST-MPC handed every person's true state and the true static map in its
 route memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
 memory_in_grid=all`) still gets CR 56.5 (mean episode 33.1 s): what separates the two is the
