@@ -29,7 +29,9 @@ EXPOSURE_GAP = 0.5
 """Exposure: seconds some person's body is within this distance (m) of the robot's footprint,
 collisions included (a collision is a gap below `MetricParams.person_margin`). A reported
 quantity only, outside `MetricParams` (whose fields the frozen suites' hashes cover): it
-changes no outcome of any episode."""
+changes no outcome of any episode. `exposure_ignoring` (session 42) counts the seconds in
+which one of those people ignores the robot (walks their route through it): nearly every
+collision with a person is with one of them."""
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,7 @@ class EpisodeMonitor:
         self._in_collision = False
         self.min_person_dist = math.inf
         self.exposure = 0.0
+        self.exposure_ignoring = 0.0
         self.prev = np.array([sx, sy])
         self.violation: dict | None = None
         self.off_preferred = 0.0
@@ -98,10 +101,16 @@ class EpisodeMonitor:
             }
 
     def update(
-        self, state: RobotState, people_xy: np.ndarray, dt: float, people_vel: np.ndarray | None = None
+        self,
+        state: RobotState,
+        people_xy: np.ndarray,
+        dt: float,
+        people_vel: np.ndarray | None = None,
+        people_ignoring: np.ndarray | None = None,
     ) -> None:
         """Record one env step: the robot's new state, the people's positions (P, 2) and
-        velocities (P, 2; zeros when omitted)."""
+        velocities (P, 2; zeros when omitted), and which of them ignore the robot (P,; for
+        `exposure_ignoring`, nobody when omitted)."""
         self._people_vel = np.zeros_like(people_xy) if people_vel is None else people_vel
         self.time += dt
         pos = np.array([state.x, state.y])
@@ -122,6 +131,10 @@ class EpisodeMonitor:
             person_hit = person_dist < self.params.person_margin
             if person_dist < EXPOSURE_GAP:
                 self.exposure += dt
+                if people_ignoring is not None and bool(
+                    (np.asarray(people_ignoring, bool) & (gaps.min(axis=1) < EXPOSURE_GAP)).any()
+                ):
+                    self.exposure_ignoring += dt
         contact_hit = self.contact_time >= self.params.contact_seconds - 1e-9
         hit = person_hit or contact_hit
         if hit and not self._in_collision:
@@ -218,5 +231,6 @@ class EpisodeMonitor:
             "time": self.time,
             "min_person_dist": None if math.isinf(self.min_person_dist) else self.min_person_dist,
             "exposure": self.exposure,
+            "exposure_ignoring": self.exposure_ignoring,
             "d0": self.d0,
         }

@@ -167,7 +167,11 @@ class RecastNavEnv(gym.Env):
         self.crowd.step(DT, np.array([self.state.x, self.state.y]), vel, self.state.yaw)
         active = self.crowd.started.copy() if len(self.crowd) else np.zeros(0, bool)
         self.monitor.update(
-            self.state, self._people_xy(), DT, self.crowd.vel[active] if len(self.crowd) else None
+            self.state,
+            self._people_xy(),
+            DT,
+            self.crowd.vel[active] if len(self.crowd) else None,
+            self.crowd.ignores[active] if len(self.crowd) else None,
         )
         self.steps += 1
         self.path.append((self.state.x, self.state.y))

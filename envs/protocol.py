@@ -300,6 +300,7 @@ def _block(recs: list[dict]) -> dict:
         "min_person_dist": _mean([r["min_person_dist"] for r in recs]),
         # records written before the exposure metric have none: their mean is None
         "exposure": _mean([r.get("exposure") for r in recs]),
+        "exposure_ignoring": _mean([r.get("exposure_ignoring") for r in recs]),
         "env_steps_per_s_median": float(np.median(rates)),
         "env_steps_per_s_p5": float(np.percentile(rates, 5)),
         # 95 % Wilson intervals, in percent (`envs.stats`): one episode of 85 is 1.2 points.
@@ -341,6 +342,7 @@ def summary_markdown(summary: dict) -> str:
         "time",
         "min_person_dist",
         "exposure",
+        "exposure_ignoring",
     ]
     fmt = lambda v: "-" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))  # noqa: E731
     lines = [

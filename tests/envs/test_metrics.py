@@ -53,6 +53,19 @@ def test_exposure_counts_the_seconds_a_person_is_within_the_gap_of_the_footprint
     alone = EpisodeMonitor(layout())
     drive(alone, np.zeros(5))
     assert alone.summary(RobotState(0, 0, 0), success=False)["exposure"] == 0.0
+    assert rec["exposure_ignoring"] == 0.0  # nobody was said to ignore the robot
+
+
+def test_exposure_to_people_who_ignore_the_robot_counts_only_while_one_of_them_is_within_the_gap():
+    mon = EpisodeMonitor(layout())
+    # two people: one who sees the robot inside the gap throughout, one who ignores it inside
+    # the gap for the last 4 of 10 steps only
+    for k in range(10):
+        ignorer_x = 1.1 if k >= 6 else 3.0
+        people = np.array([[1.1, 0.3], [ignorer_x, -0.3]])
+        mon.update(RobotState(0.0, 0.0, 0.0, v=0.0), people, 0.1, None, np.array([False, True]))
+    rec = mon.summary(RobotState(0, 0, 0), success=False)
+    assert rec["exposure"] == pytest.approx(1.0) and rec["exposure_ignoring"] == pytest.approx(0.4)
 
 
 def test_short_contact_is_not_a_collision_but_a_sustained_one_is():
