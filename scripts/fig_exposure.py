@@ -70,6 +70,11 @@ def run_point(path: Path, name: str | None = None) -> dict:
         "offsets": offsets,
         "episodes": len(recs),
         "exposure": round(float(exposure.mean()), 2),
+        "exposure_ignoring": (
+            round(float(np.mean([float(r["exposure_ignoring"]) for r in recs])), 2)
+            if all(r.get("exposure_ignoring") is not None for r in recs)
+            else None
+        ),
         "CR": round(100.0 * float(np.mean([bool(r.get("collision")) for r in recs])), 1),
         "person_collisions": int(hits.sum()),
         "per_exposed_second": round(float(hits.sum() / exposure.sum()), 3) if exposure.sum() > 0 else None,
@@ -103,8 +108,9 @@ def table(points: list[dict]) -> str:
     lines = [
         f"Exposure: seconds per episode with a person's body within {EXPOSURE_GAP:g} m of the footprint.",
         "",
-        "| run | offsets | episodes | mean exposure (s) | CR | collisions with people | per exposed second |",
-        "|---|---|---|---|---|---|---|",
+        "| run | offsets | episodes | mean exposure (s) | of it to people who ignore the robot (s) | CR "
+        "| collisions with people | per exposed second |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     line = expert_line(points)
     if line is not None:
@@ -118,8 +124,9 @@ def table(points: list[dict]) -> str:
         ]
     for p in sorted(points, key=lambda p: p["exposure"]):
         offs = ",".join(str(o) for o in p["offsets"])
+        ign = "-" if p.get("exposure_ignoring") is None else f"{p['exposure_ignoring']:.2f}"
         lines.append(
-            f"| {p['run']} | {offs} | {p['episodes']} | {p['exposure']:.2f} | {p['CR']:.1f} | "
+            f"| {p['run']} | {offs} | {p['episodes']} | {p['exposure']:.2f} | {ign} | {p['CR']:.1f} | "
             f"{p['person_collisions']} | {p['per_exposed_second']} |"
         )
     return "\n".join(lines) + "\n"

@@ -33,6 +33,12 @@ def test_a_run_point_counts_cr_exposure_and_collisions_per_exposed_second(tmp_pa
     assert got["run"] == "mpc" and got["episodes"] == 2 and got["offsets"] == [0]
     assert got["CR"] == 50.0 and got["exposure"] == 4.0
     assert got["person_collisions"] == 2 and got["per_exposed_second"] == 0.25  # 2 in 8 s
+    assert got["exposure_ignoring"] is None  # records from before session 42
+    r = _write(
+        tmp_path / "new.episodes.jsonl", [{"collision": False, "exposure": 3.0, "exposure_ignoring": 1.0}]
+    )
+    assert mod.run_point(r)["exposure_ignoring"] == 1.0
+    assert "| new | 0 | 1 | 3.00 | 1.00 | 0.0 |" in mod.table([mod.run_point(r)])
     # diag_plan_time's records count the onsets per rule instead
     onsets = {"GO: as planned": 3}
     q = _write(
