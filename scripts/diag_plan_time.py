@@ -20,9 +20,8 @@ route bearing outside the field of view", "STOP_INFEASIBLE: no feasible rollout"
 whether the runtime held or scaled its speed down ("GO: yield hold", a yield's `person_scale`
 0; "GO: yield creep cap", a yield's cap while someone is in its zone; "GO: person slow-down",
 `NavigatorConfig.person_slow_factor`; "GO: old pivot", the scheduler's staleness scaling; "GO:
-as planned"). Each
-rule's seconds are split by whether the robot then stood still (its speed, from the
-simulator's state, below `STANDSTILL` m/s) and whether a person was near; `summary.json`'s
+as planned"). Each rule's seconds are split by whether the robot then stood still (its speed,
+from the simulator's state, below `STANDSTILL` m/s) and whether a person was near; `summary.json`'s
 `rules` gives them per episode, overall and per scene, DIR/rules.md as a table and
 DIR/rules.png as bars (session 41: the collision rate follows the time spent among people, and
 this names the rules that spend it). Each rule also gets its **exposure** (the env's own
