@@ -123,9 +123,10 @@ def _mean(values: list[float]) -> str:
 def _by_instruction(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple]) -> list[str]:
     """Report lines: CR, mean exposure (s with a person within `envs.metrics.EXPOSURE_GAP` of
     the footprint; "-" for records made before it) and mean time per instruction kind, and
-    the paired exposure difference over all episodes. Both planners collide at about the same
-    rate per exposed second (session 42: RECAST-MPC and `expert_cv` 0.24, the camera-map
-    expert 0.19), so the exposure says where a run's collisions come from."""
+    the paired exposure difference over all episodes. The privileged expert's planner and
+    RECAST-MPC collide with people at about the same rate per exposed second (session 42,
+    `scripts/fig_exposure.py`: 0.19-0.29 over 32 runs), so the exposure says where a run's
+    collisions come from."""
     kinds = sorted({_kind(a, b, k) for k in keys})
     lines = [
         "",
