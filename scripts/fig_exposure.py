@@ -3,7 +3,8 @@
     python scripts/fig_exposure.py [RUN ...] [--out docs/results/exposure.png]
 
 A RUN is an `scripts/eval.py` (or diagnostic) output folder or its episodes.jsonl; with none,
-every record under `docs/results/dynanav85_epyc*/` whose episodes all carry `exposure` (the
+every record of a whole offset (85 episodes) under `docs/results/dynanav85_epyc*/` whose
+episodes all carry `exposure` (the
 seconds with a person's body within `envs.metrics.EXPOSURE_GAP`, 0.5 m, of the robot's
 footprint; records from session 40 on) is read. For each run it gives the episodes, the mean
 exposure, CR (episodes with any collision, as `eval.py` counts it), the collisions with people
@@ -81,16 +82,18 @@ def run_point(path: Path, name: str | None = None) -> dict:
     }
 
 
-def default_runs(root: Path = ROOT) -> list[Path]:
-    """Every record under `DEFAULT_GLOB` whose episodes all carry their exposure (files of
-    another shape, such as `diag_collisions`' per-collision lines, are passed over)."""
+def default_runs(root: Path = ROOT, episodes: int = 85) -> list[Path]:
+    """Every record under `DEFAULT_GLOB` of a whole offset (`episodes` of them: a run kept to
+    one instruction kind, `eval.py --instruction`, would not be comparable) whose episodes all
+    carry their exposure; files of another shape, such as `diag_collisions`' per-collision
+    lines, are passed over."""
     out = []
     for p in sorted(root.glob(DEFAULT_GLOB)):
         try:
             recs = load_records(p).values()
         except ValueError:
             continue
-        if recs and all(r.get("exposure") is not None for r in recs):
+        if len(recs) == episodes and all(r.get("exposure") is not None for r in recs):
             out.append(p)
     return out
 

@@ -86,3 +86,13 @@ def test_the_expert_line_is_fitted_over_the_expert_runs_only():
         {**p, "offsets": [0], "episodes": 1, "person_collisions": 0, "per_exposed_second": 0.0} for p in pts
     ]
     assert "on that line CR 25 % sits at 1.50 s" in mod.table(pts)
+
+
+def test_the_default_runs_are_whole_offsets_with_exposure(tmp_path):
+    ep = {"collision": False, "collisions": [], "exposure": 1.0}
+    d = tmp_path / "docs" / "results" / "dynanav85_epyc"
+    _write(d / "whole.episodes.jsonl", [ep] * 3)
+    _write(d / "one_kind.episodes.jsonl", [ep] * 2)  # a run kept to one instruction kind
+    _write(d / "old.episodes.jsonl", [{"collision": False, "collisions": []}] * 3)
+    (d / "other.episodes.jsonl").write_text('{"t": 1.0}\n')  # not an episode record
+    assert [p.name for p in mod.default_runs(tmp_path, episodes=3)] == ["whole.episodes.jsonl"]
