@@ -485,11 +485,12 @@ class NavigatorConfig:
     37's defaults with the exposure metric (session 42, `scripts/diag_plan_time.py --set
     person_slow_factor=1.0`, `docs/results/dynanav85_epyc*/diag_plan_time_person_slow_off.*`):
     offset 0 80.0 / 72.9 / 90.6 and exposure 6.9 s against 82.4 / 74.1 / 92.2 and 7.9 s; offset
-    1 84.7 / 63.5 / 95.3 and 6.4 s against 83.5 / 68.2 / 93.8 and 7.3 s (CR 8 episodes better,
-    3 worse over both). The steps this slow-down scales hold 1.4-1.5 s of exposure and 27-40
+    1 84.7 / 63.5 / 95.3 and 6.4 s against 83.5 / 68.2 / 93.8 and 7.3 s; offset 2 77.6 / 67.1 /
+    92.2 and 6.3 s against 72.9 / 65.9 / 92.2 and 7.1 s (CR 10 episodes better, 6 worse; SR 12
+    won, 9 lost). The steps this slow-down scales hold 1.4-1.5 s of exposure and 27-40
     collision onsets per 85 episodes at offsets 0-2; without it about a second of that goes.
-    Kept: the CR gain is within an offset's churn, and session 30 found compliance below 90
-    without it at offset 2."""
+    Kept: the CR gain is within an offset's churn, compliance falls to 90.6 at offset 0, and
+    session 30 found it below 90 without the slow-down at offset 2 (older defaults)."""
     person_slow_uninstructed: bool = False
     """Whether the `person_slow_factor` slow-down also holds in an episode without an
     instruction (session 30: off). Its measured use is the instruction's: at 1.0 everywhere
