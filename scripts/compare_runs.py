@@ -125,8 +125,8 @@ def _by_instruction(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple
     the footprint; "-" for records made before it) and mean time per instruction kind, and
     the paired exposure difference over all episodes. The privileged expert's planner and
     RECAST-MPC collide with people at about the same rate per exposed second (session 42,
-    `scripts/fig_exposure.py`: 0.19-0.29 over 32 runs), so the exposure says where a run's
-    collisions come from."""
+    `scripts/fig_exposure.py`, `docs/results/exposure.md`: 0.19-0.29 for every planner but
+    `dwa`), so the exposure says where a run's collisions come from."""
     kinds = sorted({_kind(a, b, k) for k in keys})
     lines = [
         "",
