@@ -87,6 +87,7 @@ import eval as ev
 
 from envs.methods import METHODS
 from envs.methods.expert import ExpertMethod, ExpertParams
+from envs.planning import extract_path
 from envs.world import EgoCamera
 
 CAMERA_MOUNT = EgoCamera().mount_x
@@ -413,6 +414,65 @@ class SlowNearCameraMap(CameraMap):
         return super().act(obs, info)
 
 
+FIRST_ANSWER = 2.0
+"""Seconds RECAST-MPC stands still at the start of an episode waiting for its judge's first
+answer (its `STOP_UNVERIFIED`: 2.08 s per episode at offset 0, `diag_plan_time_rules.md`; the
+judge's lag of 2-6 Delta of 0.5 s has a mean of 2 s)."""
+VIEW_LIMIT = math.radians(75.0)
+"""RECAST-MPC's view rule: beyond this bearing of its route point it turns on the spot (the
+camera's 90-degree view less `MPCConfig.fov_margin_deg`, -30)."""
+VIEW_DISTANCE = 1.5
+"""Metres along the route of the point the view rule aims at (`RouteMemoryConfig.view_distance`)."""
+ROTATE_SPEED = 0.8
+"""rad/s of RECAST-MPC's turn on the spot (`MPCConfig.rotate_speed`)."""
+
+
+class RulesCameraMap(CameraMap):
+    """`expert_cv_camera_map` under two of RECAST-MPC's rules that hold the robot in place: it
+    stands still for the first `FIRST_ANSWER` seconds (`first_wait`), and it turns on the spot at
+    `ROTATE_SPEED`, towards its route, whenever the route point `VIEW_DISTANCE` m ahead lies more
+    than `VIEW_LIMIT` off its heading (`rotate`). The route is the steepest descent on the
+    planner's own cost-to-go. Everything else is the rung's planner: how much of the gap between
+    it and RECAST-MPC those two rules make. The command is chosen by the planner first (so its
+    camera and its memory of people go on as they would), then overridden by the rule."""
+
+    name = "expert_cv_camera_map_rules"
+
+    def __init__(self, rotate: bool = True, first_wait: bool = True, name: str | None = None) -> None:
+        super().__init__()
+        self.rotate, self.first_wait = rotate, first_wait
+        if name is not None:
+            self.name = name
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self._elapsed = 0.0
+
+    def route_bearing(self) -> float | None:
+        """Radians from the heading to the route point `VIEW_DISTANCE` m ahead (None at the
+        goal or off every route)."""
+        s = self._raw.state
+        steps = math.ceil(VIEW_DISTANCE / self.grid.res) + 2
+        path = extract_path(self.grid, self.fields[self.stage], (s.x, s.y), max_steps=steps)
+        if path is None or len(path) < 2:
+            return None
+        seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        k = int(np.searchsorted(np.cumsum(seg), VIEW_DISTANCE))
+        aim = path[min(k + 1, len(path) - 1)]
+        return float(np.angle(np.exp(1j * (math.atan2(aim[1] - s.y, aim[0] - s.x) - s.yaw))))
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        cmd = super().act(obs, info)
+        self._elapsed += self.p.dt
+        if self.first_wait and self._elapsed <= FIRST_ANSWER + 1e-9:
+            return np.zeros(2, np.float32)
+        if self.rotate:
+            bearing = self.route_bearing()
+            if bearing is not None and abs(bearing) > VIEW_LIMIT:
+                return np.array([0.0, math.copysign(ROTATE_SPEED, bearing)], np.float32)
+        return cmd
+
+
 RUNGS = {
     "expert_model_route_blind": RouteBlind,
     "expert_model_horizon": lambda: foresight(True, False, "expert_model_horizon"),
@@ -423,6 +483,13 @@ RUNGS = {
     "expert_cv_camera_map": CameraMap,
     "expert_cv_camera_map_slow": SlowCameraMap,
     "expert_cv_camera_map_slow_near": SlowNearCameraMap,
+    "expert_cv_camera_map_rules": RulesCameraMap,
+    "expert_cv_camera_map_rotate": lambda: RulesCameraMap(
+        first_wait=False, name="expert_cv_camera_map_rotate"
+    ),
+    "expert_cv_camera_map_first_wait": lambda: RulesCameraMap(
+        rotate=False, name="expert_cv_camera_map_first_wait"
+    ),
 }
 
 

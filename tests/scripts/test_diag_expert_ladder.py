@@ -203,3 +203,43 @@ def test_the_slow_near_rung_slows_only_while_a_person_is_near():
     settled = [v for k, (near, v) in enumerate(trace) if k >= 4 and all(n for n, _ in trace[k - 4 : k + 1])]
     assert settled and max(settled) <= 0.6 + 1e-6
     assert max(v for near, v in trace if not near) > 0.9
+
+
+def test_the_rules_rung_waits_for_the_first_answer_then_turns_on_the_spot_towards_a_route_behind():
+    from floors import open_floor
+
+    from envs.nav_env import RecastNavEnv
+
+    mod = _module()
+    m = mod.RUNGS["expert_cv_camera_map_rules"]()
+    assert m.name == "expert_cv_camera_map_rules" and m.rotate and m.first_wait
+    assert not mod.RUNGS["expert_cv_camera_map_rotate"]().first_wait
+    assert not mod.RUNGS["expert_cv_camera_map_first_wait"]().rotate
+    env = RecastNavEnv("office")
+    # the goal 5 m behind the robot, which faces +x
+    obs, info = env.reset(options={"layout": open_floor(goal=(-1.5, 0.0), start=(3.5, 0.0, 0.0))})
+    m.reset(obs, info, env)
+    trace = []  # (command, bearing of the route point before it)
+    for _ in range(300):
+        bearing = m.route_bearing()
+        cmd = m.act(obs, info)
+        trace.append((float(cmd[0]), float(cmd[1]), bearing))
+        obs, _, term, trunc, info = env.step(cmd)
+        if term or trunc:
+            break
+    env.close()
+    assert info["episode_metrics"]["success"]
+    wait = round(mod.FIRST_ANSWER / m.p.dt)
+    assert all(v == 0.0 and w == 0.0 for v, w, _ in trace[:wait])
+    assert abs(abs(trace[wait][2]) - math.pi) < 0.3  # the route starts straight behind
+    turning = [k for k, (_, _, b) in enumerate(trace) if k >= wait and abs(b) > mod.VIEW_LIMIT]
+    assert turning and turning == list(range(wait, wait + len(turning)))  # one turn, then on
+    assert all(v == 0.0 and abs(abs(w) - mod.ROTATE_SPEED) < 1e-6 for v, w, _ in (trace[k] for k in turning))
+    # the rung without the rules would have driven while turning
+    plain = mod.RUNGS["expert_cv_camera_map"]()
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(-1.5, 0.0), start=(3.5, 0.0, 0.0))})
+    plain.reset(obs, info, env)
+    first = plain.act(obs, info)
+    env.close()
+    assert first[0] != 0.0 or first[1] != 0.0
