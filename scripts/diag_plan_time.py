@@ -27,7 +27,10 @@ DIR/rules.png as bars (session 41: the collision rate follows the time spent amo
 this names the rules that spend it). Each rule also gets its **exposure** (the env's own
 measure, `envs.metrics.EXPOSURE_GAP`: seconds with a person's body within 0.5 m of the
 footprint) and its **collision onsets** (collisions with people that begin in a step of that
-rule; the step they begin in, not the decision that led there).
+rule; the step they begin in, not the decision that led there). The exposure is also split
+by whether a person within that gap ignores the robot (`envs.metrics`' `exposure_ignoring`):
+those walk on whatever the robot does, so the rule that holds the robot in their way is the
+one to blame, while the others make way for it.
 
 It also counts **turn reversals**: a commanded yaw rate beyond `TURN` rad/s whose sign is the
 opposite of the last such command's, while the commanded speed is below `CREEP` m/s, filed
@@ -183,6 +186,7 @@ def plan_time_of(
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)
     steps, near, rules, exposed, onsets = Counter(), Counter(), Counter(), Counter(), Counter()
+    exposed_ignoring: Counter = Counter()
     commands, statuses = [], []
     t, done = 0.0, False
     while not done:
@@ -205,10 +209,13 @@ def plan_time_of(
         commands.append((float(action[0]), float(action[1])))
         statuses.append(plan.status.name if plan is not None else None)
         exposure0, hits0 = env.monitor.exposure, len(env.monitor.collisions)
+        ignoring0 = env.monitor.exposure_ignoring
         obs, _, term, trunc, info = env.step(action)
         t += DT
         if env.monitor.exposure > exposure0:
             exposed[r] += 1
+        if env.monitor.exposure_ignoring > ignoring0:
+            exposed_ignoring[r] += 1
         onsets[r] += sum(c["kind"] == "person" for c in env.monitor.collisions[hits0:])
         steps[b] += 1
         st, crowd = env.state, env.crowd
@@ -239,6 +246,7 @@ def plan_time_of(
         "turn_reversals": dict(sorted(turn_reversals(np.array(commands), statuses).items())),
         "rules": {k: round(v * DT, 1) for k, v in sorted(rules.items())},
         "rules_exposure": {k: round(v * DT, 1) for k, v in sorted(exposed.items())},
+        "rules_exposure_ignoring": {k: round(v * DT, 1) for k, v in sorted(exposed_ignoring.items())},
         "rules_person_collisions": dict(sorted((k, v) for k, v in onsets.items() if v)),
     }
 
@@ -317,9 +325,11 @@ def rules_summary(recs: list[dict]) -> dict:
                 c["near"] += sec / n if near == "near" else 0.0
             for name, sec in r.get("rules_exposure", {}).items():
                 acc.setdefault(name, Counter())["exposure"] += sec / n
+            for name, sec in r.get("rules_exposure_ignoring", {}).items():
+                acc.setdefault(name, Counter())["exposure_ignoring"] += sec / n
             for name, k in r.get("rules_person_collisions", {}).items():
                 acc.setdefault(name, Counter())["collisions"] += k
-        keys = ("still", "moving", "near", "exposure")
+        keys = ("still", "moving", "near", "exposure", "exposure_ignoring")
         rows = {
             name: {**{k: round(c[k], 2) for k in keys}, "collisions": int(c["collisions"])}
             for name, c in sorted(acc.items(), key=lambda kv: -kv[1]["still"])
@@ -330,6 +340,7 @@ def rules_summary(recs: list[dict]) -> dict:
             "still": round(sum(v["still"] for v in rows.values()), 2),
             "near": round(sum(v["near"] for v in rows.values()), 2),
             "exposure": round(sum(v["exposure"] for v in rows.values()), 2),
+            "exposure_ignoring": round(sum(v["exposure_ignoring"] for v in rows.values()), 2),
             "collisions": sum(v["collisions"] for v in rows.values()),
             "rules": rows,
         }
@@ -359,14 +370,16 @@ def rules_table(rules: dict, top: int = 14) -> str:
         "moving",
         f"person within {NEAR:g} m",
         f"exposure (within {EXPOSURE_GAP:g} m)",
+        "of it with someone who ignores the robot",
         "collision onsets",
         *(f"{s} still" for s in scenes),
     ]
     lines = [
         f"{a['episodes']} episodes, mean {a['time']} s, of which still {a['still']} s, with a person "
         f"within {NEAR:g} m {a['near']} s and exposed (a person's body within {EXPOSURE_GAP:g} m of the "
-        f"footprint) {a.get('exposure', 0.0)} s; {a.get('collisions', 0)} collisions with people "
-        "begin, each filed under the rule of the step it began in.",
+        f"footprint) {a.get('exposure', 0.0)} s ({a.get('exposure_ignoring', 0.0)} s of it with someone "
+        f"who ignores the robot); {a.get('collisions', 0)} collisions with people begin, each filed "
+        "under the rule of the step it began in.",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
@@ -380,6 +393,7 @@ def rules_table(rules: dict, top: int = 14) -> str:
             f"{v['moving']:.2f}",
             f"{v['near']:.2f}",
             f"{v.get('exposure', 0.0):.2f}",
+            f"{v.get('exposure_ignoring', 0.0):.2f}",
             str(v.get("collisions", 0)),
             *per,
         ]
@@ -410,7 +424,10 @@ def draw_rules(rules: dict, path: Path, title: str, top: int = 12) -> Path:
     ax.set_title(title)
     ax.legend(loc="lower right")
     exposure = np.array([v.get("exposure", 0.0) for _, v in rows])
-    bx.barh(y, exposure, color="#8e44ad")
+    bx.barh(y, exposure, color="#8e44ad", label="exposed")
+    ignoring = np.array([v.get("exposure_ignoring", 0.0) for _, v in rows])
+    bx.barh(y, ignoring, color="#d2b4de", hatch="//", label="of it, someone who ignores the robot")
+    bx.legend(loc="lower right", fontsize=7)
     for yi, e, (_, v) in zip(y, exposure, rows, strict=True):
         bx.text(e, yi, f" {v.get('collisions', 0)}", va="center", fontsize=8)
     bx.set_xlim(0, max(float(exposure.max(initial=0.0)) * 1.3, 0.1))

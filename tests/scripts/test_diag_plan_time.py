@@ -144,12 +144,17 @@ def test_exposure_and_collision_onsets_are_filed_under_the_rule_of_their_step():
     assert 0.0 < sum(exposed.values()) < rec["time"]
     assert all(sec <= per_rule[name] + 1e-6 for name, sec in exposed.items())
     assert rec["collision"] and rec["exposure"] == pytest.approx(sum(exposed.values()), abs=0.05)
+    # the one who walks through ignores the robot: every exposed step of it is with such a person
+    assert rec["rules_exposure_ignoring"] == exposed
     got = mod.outcomes([rec, {**rec, "collision": False, "success": True}])
     assert got["CR"] == 50.0 and got["SR"] == 50.0 and got["compliance"] is None
     assert mod.outcomes([{"success": True}]) == {}  # records from before session 42
     a = mod.rules_summary([rec])["all"]
     assert a["collisions"] == sum(onsets.values())
     assert a["exposure"] == pytest.approx(sum(exposed.values()), abs=0.05)
+    assert a["exposure_ignoring"] == a["exposure"]
+    polite = {**rec, "rules_exposure_ignoring": {}}
+    assert mod.rules_summary([polite])["all"]["exposure_ignoring"] == 0.0
     assert "collision onsets" in mod.rules_table(mod.rules_summary([rec]))
 
 
