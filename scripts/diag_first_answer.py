@@ -1,0 +1,62 @@
+"""Diagnostic: RECAST-MPC whose judge answers its first query of an episode after one Delta.
+
+    python scripts/diag_first_answer.py --method=mpc_first_answer_fast --suite=dynanav85 \\
+        --workers=2 --out=outputs/eval/mpc_first_answer_fast [every other scripts/eval.py flag]
+
+**Not a method**: a real judge takes its 1-3 s on the first frame as on any other. Before the
+first answer the robot holds still (DESIGN.md "Time and lag"; `STOP_UNVERIFIED`, 2.08 s per
+episode at offset 0, `diag_plan_time_rules.md`). Here the first query's latency is
+`FIRST_LATENCY` Delta (0.5 s, the least the scheduler allows: the lag N is at least 1); every
+later query keeps the oracle's own draw. The run measures what that wait costs: an upper
+bound on what driving before the first answer could gain.
+
+Session 43 put the same wait (2 s) on the privileged expert's camera-map rung
+(`diag_expert_ladder.py --method=expert_cv_camera_map_first_wait`), where it changed CR a
+great deal; the people who cross the robot's path are timed to meet a robot at 0.7 m/s from
+t = 0 (`envs.scenes.common._crosser`), so a start held back moves every meeting.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import eval as ev  # registers mpc
+
+from envs.methods import METHODS
+from recast_policy.judge.base import Judge
+from recast_policy.runtime.method import RecastMPCMethod
+from recast_policy.runtime.scheduler import SimulatedClock
+
+FIRST_LATENCY = 1
+"""Delta steps the first query of an episode takes."""
+
+
+class FastFirstClock(SimulatedClock):
+    """`SimulatedClock` whose query 0 takes `FIRST_LATENCY` Delta; the others their own draw."""
+
+    def latency(self, judge: Judge, query_id: int) -> int:
+        return FIRST_LATENCY if int(query_id) == 0 else super().latency(judge, query_id)
+
+
+class FastFirstAnswerMPC(RecastMPCMethod):
+    """RECAST-MPC at its defaults on a `FastFirstClock`."""
+
+    name = "mpc_first_answer_fast"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        sched = self.nav.scheduler
+        old = sched.clock
+        sched.clock = FastFirstClock(old.seed, old.latency_delta)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    METHODS.setdefault(FastFirstAnswerMPC.name, FastFirstAnswerMPC)
+    return ev.main(ev.cli(argv, description=__doc__))
+
+
+if __name__ == "__main__":
+    main()
