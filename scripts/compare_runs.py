@@ -17,7 +17,10 @@ often can score a lower CR partly because a robot stuck against a wall meets few
 from start to goal.
 
 Per instruction kind it gives both runs' CR, mean exposure and mean time, and over all
-episodes the paired exposure difference (`_by_instruction`).
+episodes the paired exposure difference (`_by_instruction`). A changed collision outcome names
+the time of that episode's first collision with a person, and the report ends with those times
+for the episodes only one run collides in: whether a change acts at once (a collision while the
+robot waits at the start) or through the meetings it moves later on.
 """
 
 from __future__ import annotations
@@ -67,15 +70,43 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
     lines += _by_instruction(a, b, keys)
     lines += ["", "Changed episodes (A -> B):", ""]
     for k in keys:
-        diffs = [
-            f"{name} {a[k].get(field)} -> {b[k].get(field)}"
-            for field, name in OUTCOMES
-            if a[k].get(field) != b[k].get(field)
-        ]
+        diffs = []
+        for field, name in OUTCOMES:
+            if a[k].get(field) == b[k].get(field):
+                continue
+            diff = f"{name} {a[k].get(field)} -> {b[k].get(field)}"
+            hit = first_person_hit(b[k] if b[k].get(field) else a[k]) if field == "collision" else None
+            diffs.append(diff if hit is None else f"{diff} (first with a person at {hit:.1f} s)")
         if diffs:
             ins = _kind(a, b, k)
             lines.append(f"- {k[2]} {k[3]} (offset {k[1]}, {ins}): " + "; ".join(diffs))
+    lines += _new_hit_times(a, b, keys)
     return "\n".join(lines) + "\n"
+
+
+def first_person_hit(rec: dict) -> float | None:
+    """Seconds into the episode of the record's first collision with a person (None: none, or
+    a record without the collision list, as `scripts/diag_plan_time.py` writes)."""
+    times = [float(c["t"]) for c in rec.get("collisions") or () if c.get("kind") == "person" and "t" in c]
+    return min(times) if times else None
+
+
+def _new_hit_times(a: dict[tuple, dict], b: dict[tuple, dict], keys: list[tuple]) -> list[str]:
+    """Report lines: when each run's own collisions with people begin, in the episodes only
+    that run collides in (whether a change acts at once or through later meetings)."""
+    lines = []
+    for name, run, other in (("A", a, b), ("B", b, a)):
+        only = [k for k in keys if run[k].get("collision") and other[k].get("collision") is False]
+        times = sorted(t for t in (first_person_hit(run[k]) for k in only) if t is not None)
+        if times:
+            lines += [
+                "",
+                f"First collision with a person in the {len(only)} episodes only {name} collides in "
+                f"({len(times)} with a person; median {statistics.median(times):.1f} s): "
+                + ", ".join(f"{t:.1f}" for t in times)
+                + " s.",
+            ]
+    return lines
 
 
 def _kind(a: dict[tuple, dict], b: dict[tuple, dict], k: tuple) -> str:

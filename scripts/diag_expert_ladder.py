@@ -70,6 +70,17 @@ From the other side, RECAST-MPC handed every person's true state and the true st
 route memory and its MPC grid (`scripts/diag_true_map.py --method=mpc_true_map_people --set
 memory_in_grid=all`) still gets CR 56.5 (mean episode 33.1 s): what separates the two is the
 planner and its rules, not what they know.
+
+Session 43, offset 0: which of RECAST-MPC's rules that hold the robot in place cost the expert's
+planner its collisions (`RulesCameraMap`). `expert_cv_camera_map_rotate` (turning on the spot
+whenever the route point 1.5 m ahead is more than 75 degrees off the heading) 97.6 / 38.8 / 89.1
+at 21.1 s (CR 5 episodes better, 8 worse than `_camera_map`, p 0.58);
+`expert_cv_camera_map_first_wait` (standing still for the first 2 s, RECAST-MPC's wait for its
+judge's first answer) 95.3 / 47.1 / 90.6 at 24.1 s (9 better, 19 worse, p 0.087); both
+(`expert_cv_camera_map_rules`) 96.5 / 52.9 / 93.8 at 23.4 s, exposure 4.0 s (8 better, 23
+worse, p 0.011). Of the first collisions the wait adds, 3 of 19 begin within 4 s; the rest at
+8-16 s, when the people timed to cross the robot's path meet it (`envs.scenes.common._crosser`
+times them for a robot at 0.7 m/s from t = 0).
 """
 
 from __future__ import annotations

@@ -134,3 +134,29 @@ def test_the_instruction_kind_comes_from_whichever_record_carries_it(tmp_path):
     (tmp_path / "a" / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in bare) + "\n")
     report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
     assert "| yield | 1 |" in report and "| none | 1 |" in report
+
+
+def test_a_changed_collision_names_when_the_first_collision_with_a_person_began():
+    def rec(i, hits):
+        return {"suite": "s", "offset": 0, "family": "office", "index": i, "success": True,
+                "collision": bool(hits), "compliant": None, "collisions": hits}  # fmt: skip
+
+    person = {"t": 9.5, "kind": "person", "where": [0.0, 0.0]}
+    contact = {"t": 2.0, "kind": "contact", "where": [0.0, 0.0]}
+    a = {("s", 0, "office", i): rec(i, []) for i in range(3)}
+    a[("s", 0, "office", 3)] = rec(3, [{**person, "t": 4.0}])
+    b = {
+        ("s", 0, "office", 0): rec(0, [{**person, "t": 12.0}, {**person, "t": 1.5}]),
+        ("s", 0, "office", 1): rec(1, [contact]),
+        ("s", 0, "office", 2): rec(2, [person]),
+        ("s", 0, "office", 3): rec(3, []),
+    }
+    assert compare_runs.first_person_hit(b[("s", 0, "office", 0)]) == 1.5
+    assert compare_runs.first_person_hit(b[("s", 0, "office", 1)]) is None  # a contact, no person
+    assert compare_runs.first_person_hit({"collision": True}) is None  # diag_plan_time's records
+    report = compare_runs.compare(a, b)
+    assert "- office 0 (offset 0, none): CR False -> True (first with a person at 1.5 s)" in report
+    assert "- office 1 (offset 0, none): CR False -> True\n" in report
+    assert "- office 3 (offset 0, none): CR True -> False (first with a person at 4.0 s)" in report
+    assert "in the 3 episodes only B collides in (2 with a person; median 5.5 s): 1.5, 9.5 s." in report
+    assert "in the 1 episodes only A collides in (1 with a person; median 4.0 s): 4.0 s." in report
