@@ -80,7 +80,10 @@ judge's first answer) 95.3 / 47.1 / 90.6 at 24.1 s (9 better, 19 worse, p 0.087)
 (`expert_cv_camera_map_rules`) 96.5 / 52.9 / 93.8 at 23.4 s, exposure 4.0 s (8 better, 23
 worse, p 0.011). Of the first collisions the wait adds, 3 of 19 begin within 4 s; the rest at
 8-16 s, when the people timed to cross the robot's path meet it (`envs.scenes.common._crosser`
-times them for a robot at 0.7 m/s from t = 0).
+times them for a robot at 0.7 m/s from t = 0). `_first_wait` at offsets 1 and 2: CR 42.4 against
+36.5 (9 better, 14 worse) and 48.2 against 43.5 (7 better, 11 worse); over offsets 0-2, 25
+better and 44 worse (exact binomial p 0.029). `diag_first_answer.py` measures the same wait on
+RECAST-MPC.
 """
 
 from __future__ import annotations
