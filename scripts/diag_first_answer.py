@@ -11,9 +11,11 @@ later query keeps the oracle's own draw. The run measures what that wait costs: 
 bound on what driving before the first answer could gain.
 
 Session 43 put the same wait (2 s) on the privileged expert's camera-map rung
-(`diag_expert_ladder.py --method=expert_cv_camera_map_first_wait`), where it changed CR a
-great deal; the people who cross the robot's path are timed to meet a robot at 0.7 m/s from
-t = 0 (`envs.scenes.common._crosser`), so a start held back moves every meeting.
+(`diag_expert_ladder.py --method=expert_cv_camera_map_first_wait`): its CR rose by 5-12 points
+at offsets 0-2, mostly through collisions that begin long after the wait. The likely reason
+(not traced person by person): the people who cross the robot's path are timed to meet a
+robot at 0.7 m/s from t = 0 (`envs.scenes.common._crosser`), so a start held back moves the
+meetings.
 """
 
 from __future__ import annotations

@@ -29,8 +29,7 @@ measure, `envs.metrics.EXPOSURE_GAP`: seconds with a person's body within 0.5 m 
 footprint) and its **collision onsets** (collisions with people that begin in a step of that
 rule; the step they begin in, not the decision that led there). The exposure is also split
 by whether a person within that gap ignores the robot (`envs.metrics`' `exposure_ignoring`):
-those walk on whatever the robot does, so the rule that holds the robot in their way is the
-one to blame, while the others make way for it.
+those walk on whatever the robot does, while the others make way for it.
 
 It also counts **turn reversals**: a commanded yaw rate beyond `TURN` rad/s whose sign is the
 opposite of the last such command's, while the commanded speed is below `CREEP` m/s, filed

@@ -235,7 +235,7 @@ def test_the_rules_rung_waits_for_the_first_answer_then_turns_on_the_spot_toward
     turning = [k for k, (_, _, b) in enumerate(trace) if k >= wait and abs(b) > mod.VIEW_LIMIT]
     assert turning and turning == list(range(wait, wait + len(turning)))  # one turn, then on
     assert all(v == 0.0 and abs(abs(w) - mod.ROTATE_SPEED) < 1e-6 for v, w, _ in (trace[k] for k in turning))
-    # the rung without the rules would have driven while turning
+    # without the rules the same rung moves from its first step
     plain = mod.RUNGS["expert_cv_camera_map"]()
     env = RecastNavEnv("office")
     obs, info = env.reset(options={"layout": open_floor(goal=(-1.5, 0.0), start=(3.5, 0.0, 0.0))})
