@@ -16,6 +16,13 @@ at offsets 0-2, mostly through collisions that begin long after the wait. The li
 (not traced person by person): the people who cross the robot's path are timed to meet a
 robot at 0.7 m/s from t = 0 (`envs.scenes.common._crosser`), so a start held back moves the
 meetings.
+
+Measured (session 43, `docs/results/dynanav85_epyc*/mpc_first_answer_fast.*`), SR / CR /
+compliance against the defaults' `mpc.*`: offset 0 81.2 / 67.1 / 92.2 against 82.4 / 74.1 /
+92.2 (CR 12 episodes better, 6 worse); offset 1 84.7 / 68.2 / 95.3 against 83.5 / 68.2 / 93.8
+(8 and 8); offset 2 71.8 / 57.6 / 95.3 against 72.9 / 65.9 / 92.2 (17 and 10). Over the three,
+CR 37 better and 24 worse (exact binomial p 0.12): the wait costs RECAST-MPC 0-8 CR points,
+far from the gap to CR 25.
 """
 
 from __future__ import annotations
