@@ -107,10 +107,12 @@ class EpisodeMonitor:
         dt: float,
         people_vel: np.ndarray | None = None,
         people_ignoring: np.ndarray | None = None,
+        people_index: np.ndarray | None = None,
     ) -> None:
         """Record one env step: the robot's new state, the people's positions (P, 2) and
-        velocities (P, 2; zeros when omitted), and which of them ignore the robot (P,; for
-        `exposure_ignoring`, nobody when omitted)."""
+        velocities (P, 2; zeros when omitted), which of them ignore the robot (P,; for
+        `exposure_ignoring`, nobody when omitted) and their indices in the layout's
+        `pedestrians` (P,; a person collision's `person`, the row itself when omitted)."""
         self._people_vel = np.zeros_like(people_xy) if people_vel is None else people_vel
         self.time += dt
         pos = np.array([state.x, state.y])
@@ -120,6 +122,7 @@ class EpisodeMonitor:
         centres = footprint_centres(state.x, state.y, state.yaw)
         person_hit = False
         person_dist = math.inf
+        nearest = -1
         if len(people_xy):
             gaps = (
                 np.linalg.norm(people_xy[:, None, :] - centres[None], axis=2)
@@ -127,6 +130,8 @@ class EpisodeMonitor:
                 - PEDESTRIAN_RADIUS
             )
             person_dist = float(gaps.min())
+            row = int(gaps.min(axis=1).argmin())
+            nearest = int(people_index[row]) if people_index is not None else row
             self.min_person_dist = min(self.min_person_dist, person_dist)
             person_hit = person_dist < self.params.person_margin
             if person_dist < EXPOSURE_GAP:
@@ -138,13 +143,14 @@ class EpisodeMonitor:
         contact_hit = self.contact_time >= self.params.contact_seconds - 1e-9
         hit = person_hit or contact_hit
         if hit and not self._in_collision:
-            self.collisions.append(
-                {
-                    "t": round(self.time, 2),
-                    "where": [round(state.x, 2), round(state.y, 2)],
-                    "kind": "person" if person_hit else "contact",
-                }
-            )
+            event: dict = {
+                "t": round(self.time, 2),
+                "where": [round(state.x, 2), round(state.y, 2)],
+                "kind": "person" if person_hit else "contact",
+            }
+            if person_hit:
+                event["person"] = nearest
+            self.collisions.append(event)
         self._in_collision = hit
         self._check_instruction(state, pos, people_xy, step, dt)
         self.prev = pos

@@ -172,6 +172,7 @@ class RecastNavEnv(gym.Env):
             DT,
             self.crowd.vel[active] if len(self.crowd) else None,
             self.crowd.ignores[active] if len(self.crowd) else None,
+            np.flatnonzero(active) if len(self.crowd) else None,
         )
         self.steps += 1
         self.path.append((self.state.x, self.state.y))

@@ -463,7 +463,12 @@ def _people(
     goal,
     extra_crossers: int,
     extra_oncoming: int = 0,
+    roles: list[str] | None = None,
 ) -> list[Pedestrian]:
+    """The episode's pedestrians; `roles`, when given, is filled with each one's kind, in the
+    same order: "crosser" (timed to cross the robot's shortest path when a 0.7 m/s robot
+    would get there), "oncoming" (walking that path the other way) or "wanderer"."""
+    roles = [] if roles is None else roles
     n = int(b.rng.integers(spec.people[0], spec.people[1] + 1))
     if n + extra_crossers + extra_oncoming == 0:
         return []
@@ -474,6 +479,7 @@ def _people(
             ped = _oncoming(pp, path0)
             if ped is not None:
                 out.append(ped)
+                roles.append("oncoming")
                 break
     n += len(out)
     fracs = [0.3 + 0.4 * k / max(1, extra_crossers - 1) for k in range(extra_crossers)]
@@ -482,12 +488,17 @@ def _people(
         ped = _crosser(pp, path0, f)
         if ped is not None:
             out.append(ped)
+            roles.append("crosser")
     tries = 0
     while len(out) < n + extra_crossers and tries < 3 * n:
         tries += 1
-        ped = _oncoming(pp, path0) if b.rng.random() < 0.35 else _wanderer(pp, start)
+        if b.rng.random() < 0.35:
+            ped, role = _oncoming(pp, path0), "oncoming"
+        else:
+            ped, role = _wanderer(pp, start), "wanderer"
         if ped is not None:
             out.append(ped)
+            roles.append(role)
     # At least 30% ignore the robot entirely; the rest treat it as one more pedestrian.
     ignores = b.rng.random(len(out)) < 0.35
     need = math.ceil(0.3 * len(out))
@@ -531,9 +542,15 @@ def finish(b: SceneBuilder, spec: FamilySpec, start, goal, instruction_kind: str
     # A yield instruction comes with people to yield to: two crossers timed to meet the robot
     # and one walking its route the other way.
     y = instruction_kind == "yield"
-    people = _people(b, spec, path0, start, goal, extra_crossers=2 if y else 0, extra_oncoming=1 if y else 0)
+    roles: list[str] = []
+    people = _people(
+        b, spec, path0, start, goal, extra_crossers=2 if y else 0, extra_oncoming=1 if y else 0, roles=roles
+    )
     layout = b.layout(start, goal, people, ins)
-    return dataclasses.replace(layout, meta={"shortest_path_m": path_length(path0)})
+    # `meta` stays out of the layout's digest: the roles name the pedestrians, they change none.
+    return dataclasses.replace(
+        layout, meta={"shortest_path_m": path_length(path0), "pedestrian_roles": roles}
+    )
 
 
 def pick_start_goal(b: SceneBuilder, spec: FamilySpec, spots, instruction: str | None) -> SceneLayout:

@@ -117,3 +117,16 @@ def test_keep_away_and_yield():
     mon = EpisodeMonitor(layout(y))
     drive(mon, np.linspace(0, 3, 30), people=lambda k: np.array([[4.0, 0.0]]), v=0.1)
     assert mon.summary(RobotState(3, 0, 0), success=False)["compliant"] is True
+
+
+def test_a_collision_with_a_person_names_the_nearest_person_by_their_index_in_the_layout():
+    mon = EpisodeMonitor(layout())
+    # rows are the started people only: layout indices 4 (far) and 7 (walking into the robot)
+    for k in range(10):
+        people = np.array([[0.0, 3.0], [2.0 - 0.15 * k, 0.0]])
+        mon.update(RobotState(0.0, 0.0, 0.0, v=0.0), people, 0.1, None, None, np.array([4, 7]))
+    rec = mon.summary(RobotState(0, 0, 0), success=False)
+    assert [(c["kind"], c["person"]) for c in rec["collisions"]] == [("person", 7)]
+    bare = EpisodeMonitor(layout())  # no indices given: the row
+    drive(bare, np.zeros(10), people=lambda k: np.array([[0.0, 3.0], [2.0 - 0.15 * k, 0.0]]), v=0.0)
+    assert bare.summary(RobotState(0, 0, 0), success=False)["collisions"][0]["person"] == 1
