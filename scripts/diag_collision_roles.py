@@ -70,6 +70,7 @@ def label(roles: list[str], ignores: list[bool], i: int) -> tuple[str, bool]:
 def tally(recs: dict[tuple, dict], cache: dict) -> dict:
     """Counts per role: people in the episodes, collisions, first collisions; and by ignoring."""
     people: Counter = Counter()
+    people_ignoring: Counter = Counter()
     hits: Counter = Counter()
     first: Counter = Counter()
     first_ignoring: Counter = Counter()
@@ -77,6 +78,7 @@ def tally(recs: dict[tuple, dict], cache: dict) -> dict:
     for key, rec in recs.items():
         roles, ignores = layout_people(key, rec, cache)
         people.update(roles)
+        people_ignoring.update(r for r, ign in zip(roles, ignores, strict=True) if ign)
         hs = person_hits(rec, key)
         for c in hs:
             hits[label(roles, ignores, int(c["person"]))[0]] += 1
@@ -89,6 +91,7 @@ def tally(recs: dict[tuple, dict], cache: dict) -> dict:
         "episodes": len(recs),
         "episodes_with_a_person_collision": sum(first.values()),
         "people": {r: people[r] for r in ROLES},
+        "people_ignoring": {r: people_ignoring[r] for r in ROLES},
         "collisions": {r: hits[r] for r in ROLES},
         "first_collisions": {r: first[r] for r in ROLES},
         "first_collisions_ignoring": {r: first_ignoring[r] for r in ROLES},
@@ -124,13 +127,15 @@ def changed(a: dict[tuple, dict], b: dict[tuple, dict], cache: dict) -> dict:
 def report(name: str, t: dict) -> list[str]:
     lines = [
         f"{name}: {t['episodes_with_a_person_collision']} of {t['episodes']} episodes collide with a person",
-        "| role | people | collisions | first collisions | of them ignoring the robot | median onset (s) |",
+        "| role | people (ignoring the robot) | collisions | first collisions | of them with someone "
+        "ignoring the robot | median onset (s) |",
         "|---|---|---|---|---|---|",
     ]
     for r in ROLES:
         med = t["first_collision_median_t"][r]
         lines.append(
-            f"| {r} | {t['people'][r]} | {t['collisions'][r]} | {t['first_collisions'][r]} | "
+            f"| {r} | {t['people'][r]} ({t['people_ignoring'][r]}) | {t['collisions'][r]} | "
+            f"{t['first_collisions'][r]} | "
             f"{t['first_collisions_ignoring'][r]} | {'-' if med is None else f'{med:.1f}'} |"
         )
     return lines

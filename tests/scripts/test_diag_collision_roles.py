@@ -55,6 +55,8 @@ def test_collisions_are_filed_by_role_and_a_change_by_its_first_collision(tmp_pa
     assert t["collisions"]["crosser"] == 1 and t["collisions"]["oncoming"] == 1
     assert t["first_collisions"] == {"crosser": 1, "oncoming": 0, "wanderer": 0}  # the earlier one
     assert t["people"]["crosser"] == roles.count("crosser")
+    ignoring = [r for r, p in zip(roles, episode_layout(spec).pedestrians, strict=True) if p.ignores_robot]
+    assert t["people_ignoring"]["crosser"] == ignoring.count("crosser")
     assert t["against_reference"]["only_run"]["by_role"]["crosser"] == 1
     assert out[str(ref)]["episodes_with_a_person_collision"] == 0  # a contact is no person
     assert (
