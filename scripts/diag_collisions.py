@@ -149,13 +149,19 @@ def collisions_of(
         for ev_ in events[seen:]:
             if ev_["kind"] != "person" or not len(crowd.pos):
                 continue
-            pose = np.array([env.state.x, env.state.y])
-            i = int(np.argmin(np.linalg.norm(crowd.pos - pose, axis=1)))
+            if "person" in ev_:  # the monitor names the person (session 44)
+                i = int(ev_["person"])
+            else:
+                pose = np.array([env.state.x, env.state.y])
+                i = int(np.argmin(np.linalg.norm(crowd.pos - pose, axis=1)))
+            roles = layout.meta.get("pedestrian_roles") or ()
             rec = {
                 "family": spec.family,
                 "index": spec.index,
                 "offset": spec.offset,
                 "t": round(t, 1),
+                "person": i,
+                "role": roles[i] if i < len(roles) else None,
                 "ignores_robot": bool(crowd.ignores[i]),
                 "robot_speed": round(history[-1][1], 3),
             }
@@ -204,7 +210,16 @@ def summarize(recs: list[dict], episodes: int) -> dict:
     # decision the robot was acting on), and whether it stood: CR counts episodes, so the
     # first collision is the one a planner must avoid for the episode to count as clean.
     status = Counter(r.get("before_0.5s", {}).get("status") or "none" for r in first.values())
+    # By the person's role in the scene (`envs.scenes.common._people`; records before session
+    # 44 have none): the first collisions, and for each role the plan 0.5 s before them.
+    by_role: dict[str, Counter] = {}
+    for r in first.values():
+        by_role.setdefault(r.get("role") or "unknown", Counter())[
+            r.get("before_0.5s", {}).get("status") or "none"
+        ] += 1
     return {
+        "first_collision_role": {k: sum(c.values()) for k, c in sorted(by_role.items())},
+        "first_collision_role_status_0.5s": {k: dict(c.most_common()) for k, c in sorted(by_role.items())},
         "episodes": episodes,
         "episodes_with_collision": len(hit),
         "first_collision_status_0.5s": dict(status.most_common()),

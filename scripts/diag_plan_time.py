@@ -187,6 +187,8 @@ def plan_time_of(
     steps, near, rules, exposed, onsets = Counter(), Counter(), Counter(), Counter(), Counter()
     exposed_ignoring: Counter = Counter()
     commands, statuses = [], []
+    roles = layout.meta.get("pedestrian_roles") or ()
+    first_hit: dict | None = None
     t, done = 0.0, False
     while not done:
         action = method.act(obs, info)
@@ -215,7 +217,17 @@ def plan_time_of(
             exposed[r] += 1
         if env.monitor.exposure_ignoring > ignoring0:
             exposed_ignoring[r] += 1
-        onsets[r] += sum(c["kind"] == "person" for c in env.monitor.collisions[hits0:])
+        new_hits = [c for c in env.monitor.collisions[hits0:] if c["kind"] == "person"]
+        onsets[r] += len(new_hits)
+        if new_hits and first_hit is None:
+            i = new_hits[0].get("person", -1)
+            role = roles[i] if 0 <= i < len(roles) else "unknown"
+            first_hit = {
+                "t": round(t, 1),
+                "rule": r,
+                "role": role,
+                "ignores_robot": bool(env.crowd.ignores[i]),
+            }
         steps[b] += 1
         st, crowd = env.state, env.crowd
         live = crowd.started if len(crowd) else np.zeros(0, bool)
@@ -247,7 +259,35 @@ def plan_time_of(
         "rules_exposure": {k: round(v * DT, 1) for k, v in sorted(exposed.items())},
         "rules_exposure_ignoring": {k: round(v * DT, 1) for k, v in sorted(exposed_ignoring.items())},
         "rules_person_collisions": dict(sorted((k, v) for k, v in onsets.items() if v)),
+        "first_person_collision": first_hit,
     }
+
+
+def first_collisions(recs: list[dict]) -> dict:
+    """The episodes' first collisions with a person (CR counts episodes, so these are the ones
+    to avoid) by the rule of the step they began in and the person's role in the scene
+    (`envs.scenes.common._people`: crosser, oncoming, wanderer; records before session 44
+    carry none)."""
+    by: dict[str, Counter] = {}
+    for r in recs:
+        hit = r.get("first_person_collision")
+        if hit:
+            by.setdefault(hit["rule"], Counter())[hit["role"]] += 1
+    rows = sorted(by.items(), key=lambda kv: -sum(kv[1].values()))
+    return {rule: dict(sorted(c.items())) for rule, c in rows}
+
+
+def first_collisions_table(table: dict) -> str:
+    roles = sorted({role for c in table.values() for role in c})
+    lines = [
+        "| rule of the step the first collision with a person began in | " + " | ".join(roles) + " | all |",
+        "|---|" + "---|" * (len(roles) + 1),
+    ]
+    for rule, c in table.items():
+        lines.append(f"| {rule} | " + " | ".join(str(c.get(k, 0)) for k in roles) + f" | {sum(c.values())} |")
+    total = [sum(c.get(k, 0) for c in table.values()) for k in roles]
+    lines.append("| all | " + " | ".join(map(str, total)) + f" | {sum(total)} |")
+    return "\n".join(lines) + "\n"
 
 
 def _shares(recs: list[dict]) -> dict:
@@ -537,7 +577,10 @@ def main(argv: list[str] | None = None) -> dict:
     summary["rules"] = rules_summary(recs)
     summary["outcomes"] = outcomes(recs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "rules.md").write_text(rules_table(summary["rules"]))
+    summary["first_collisions"] = first_collisions(recs)
+    (out / "rules.md").write_text(
+        rules_table(summary["rules"]) + "\n" + first_collisions_table(summary["first_collisions"])
+    )
     a = summary["rules"]["all"]
     draw_rules(
         summary["rules"],

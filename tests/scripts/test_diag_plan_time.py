@@ -156,6 +156,13 @@ def test_exposure_and_collision_onsets_are_filed_under_the_rule_of_their_step():
     polite = {**rec, "rules_exposure_ignoring": {}}
     assert mod.rules_summary([polite])["all"]["exposure_ignoring"] == 0.0
     assert "collision onsets" in mod.rules_table(mod.rules_summary([rec]))
+    # the first one is filed by its rule; the test layout names no roles
+    first = rec["first_person_collision"]
+    assert first["rule"] in onsets and first["role"] == "unknown" and first["ignores_robot"]
+    assert first["t"] == min(first["t"], rec["time"])
+    table = mod.first_collisions([rec, rec, {**rec, "first_person_collision": None}])
+    assert table == {first["rule"]: {"unknown": 2}}
+    assert f"| {first['rule']} | 2 | 2 |" in mod.first_collisions_table(table)
 
 
 def test_a_run_resumes_only_its_own_records(tmp_path):
