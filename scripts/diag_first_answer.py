@@ -2,6 +2,7 @@
 
     python scripts/diag_first_answer.py --method=mpc_first_answer_fast --suite=dynanav85 \\
         --workers=2 --out=outputs/eval/mpc_first_answer_fast [every other scripts/eval.py flag]
+    python scripts/diag_first_answer.py --method=mpc_true_map_model_people_first_answer_fast ...
 
 **Not a method**: a real judge takes its 1-3 s on the first frame as on any other. Before the
 first answer the robot holds still (DESIGN.md "Time and lag"; `STOP_UNVERIFIED`, 2.08 s per
@@ -33,6 +34,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
+from diag_true_map import TrueMapModelPeopleMPC
 
 from envs.methods import METHODS
 from recast_policy.judge.base import Judge
@@ -50,6 +52,13 @@ class FastFirstClock(SimulatedClock):
         return FIRST_LATENCY if int(query_id) == 0 else super().latency(judge, query_id)
 
 
+def install_fast_first(method: RecastMPCMethod) -> None:
+    """Put `method`'s scheduler on a `FastFirstClock` with its own clock's seed and latencies."""
+    sched = method.nav.scheduler
+    old = sched.clock
+    sched.clock = FastFirstClock(old.seed, old.latency_delta)
+
+
 class FastFirstAnswerMPC(RecastMPCMethod):
     """RECAST-MPC at its defaults on a `FastFirstClock`."""
 
@@ -57,13 +66,25 @@ class FastFirstAnswerMPC(RecastMPCMethod):
 
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
         super().reset(obs, info, env)
-        sched = self.nav.scheduler
-        old = sched.clock
-        sched.clock = FastFirstClock(old.seed, old.latency_delta)
+        install_fast_first(self)
+
+
+class TrueMapModelPeopleFastFirstMPC(TrueMapModelPeopleMPC):
+    """`diag_true_map.py`'s `mpc_true_map_model_people` (privileged: the true static map, every
+    person's true state predicted by the crowd model) on a `FastFirstClock`: with the judge's
+    realistic lag (`--lag`), how much of what the lag costs it is the wait for the first answer
+    (session 44)."""
+
+    name = "mpc_true_map_model_people_first_answer_fast"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        install_fast_first(self)
 
 
 def main(argv: list[str] | None = None) -> dict:
     METHODS.setdefault(FastFirstAnswerMPC.name, FastFirstAnswerMPC)
+    METHODS.setdefault(TrueMapModelPeopleFastFirstMPC.name, TrueMapModelPeopleFastFirstMPC)
     return ev.main(ev.cli(argv, description=__doc__))
 
 

@@ -31,3 +31,11 @@ def test_only_the_first_query_is_answered_after_one_delta():
     judge = fast.nav.scheduler.judge
     assert clock.latency(judge, 0) == mod.FIRST_LATENCY
     assert [clock.latency(judge, k) for k in range(1, 6)] == [plain.latency(judge, k) for k in range(1, 6)]
+
+
+def test_the_privileged_true_map_and_crowd_model_variant_also_gets_its_first_answer_after_one_delta():
+    mod = load_script("diag_first_answer")
+    fast = mod.TrueMapModelPeopleFastFirstMPC()
+    assert _first_answer_step(fast) == 5
+    assert isinstance(fast.nav.scheduler.clock, mod.FastFirstClock)
+    assert fast.name == "mpc_true_map_model_people_first_answer_fast" and fast.privileged
