@@ -13,10 +13,14 @@ bound on what driving before the first answer could gain.
 
 Session 43 put the same wait (2 s) on the privileged expert's camera-map rung
 (`diag_expert_ladder.py --method=expert_cv_camera_map_first_wait`): its CR rose by 5-12 points
-at offsets 0-2, mostly through collisions that begin long after the wait. The likely reason
-(not traced person by person): the people who cross the robot's path are timed to meet a
-robot at 0.7 m/s from t = 0 (`envs.scenes.common._crosser`), so a start held back moves the
-meetings.
+at offsets 0-2, mostly through collisions that begin long after the wait. Session 43 read it
+as the people who cross the robot's path being timed to meet a robot at 0.7 m/s from t = 0
+(`envs.scenes.common._crosser`). Traced person by person in session 44
+(`scripts/diag_collision_roles.py`, the records now naming each collision's person): over
+offsets 0-2 the episodes the wait adds a collision to begin it with a crosser in 18 of 44, with
+someone walking the route the other way in 14 and with a wanderer in 12, about as the camera-map
+rung's own first collisions fall (46, 28 and 24 of 98). The crossers' timing is not the reason:
+the wait moves every meeting, and the robot then spends longer near people of every kind.
 
 Measured (session 43, `docs/results/dynanav85_epyc*/mpc_first_answer_fast.*`), SR / CR /
 compliance against the defaults' `mpc.*`: offset 0 81.2 / 67.1 / 92.2 against 82.4 / 74.1 /
@@ -83,8 +87,13 @@ class TrueMapModelPeopleFastFirstMPC(TrueMapModelPeopleMPC):
 
 
 def main(argv: list[str] | None = None) -> dict:
+    names = (FastFirstAnswerMPC.name, TrueMapModelPeopleFastFirstMPC.name)
     METHODS.setdefault(FastFirstAnswerMPC.name, FastFirstAnswerMPC)
     METHODS.setdefault(TrueMapModelPeopleFastFirstMPC.name, TrueMapModelPeopleFastFirstMPC)
+    ev.RECAST_METHODS = (
+        *ev.RECAST_METHODS,
+        *(n for n in names if n not in ev.RECAST_METHODS),
+    )  # --set, --lag
     return ev.main(ev.cli(argv, description=__doc__))
 
 

@@ -198,7 +198,17 @@ class MPCConfig:
     people and collides as often: the rules are not what keeps it there. With the navigator's
     slow-down near people off as well (`person_slow_factor` 1.0), "lattice" 84.7 / 71.8 / 89.1
     / 6.3 s, and handed the true people 77.6 / 60.0 / 98.4 / 5.4 s: less exposure, the same
-    collision rate with the tracker's people."""
+    collision rate with the tracker's people. Session 44 (an AVX-512 machine; offset 0,
+    `docs/results/dynanav85_avx512/`), "lattice" with `people_veto_margin` 0.3 and
+    `person_slow_factor` 1.0 and a judge answering after 1 Delta without noise, down a ladder of
+    privileged diagnostics: the tracker's people 83.5 / 69.4 / 92.2; every person's true state
+    at constant velocity 82.4 / 57.6 / 100; the same predicted by the crowd model (which knows
+    their routes; `scripts/diag_true_people.py --method=mpc_model_people`) 72.9 / 29.4 / 98.4
+    (CR 25.9 with people only), and with the true static map as well 67.1 / 23.5 / 87.5 (22.4
+    and 25.9 at offsets 1 and 2, SR 61.2 and 58.8). There MPPI with its rules gives 75.3 / 43.5
+    / 96.9, the slow-down near people on 57.6 / 36.5 / 92.2 and the judge's lag of 2-6 Delta
+    74.1 / 34.1 / 95.3. The lattice can use a foresight of the crowd that MPPI inside its rules
+    cannot; the foresight is what a training-free RECAST lacks."""
     search_people_distance: float = 3.0
     """`search` "people" only: metres from the robot's centre within which a tracked person
     makes the planning step the lattice search's; otherwise it is MPPI's with its rules."""
