@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -17,16 +18,8 @@ def _yield_spec():
 
 
 def _record(spec, collisions):
-    return {
-        "suite": spec.suite,
-        "offset": spec.offset,
-        "family": spec.family,
-        "index": spec.index,
-        "seed": spec.seed,
-        "instruction": spec.instruction,
-        "collisions": collisions,
-        "collision": bool(collisions),
-    }
+    # the fields the script reads: the episode's key and what regenerates its layout
+    return {**dataclasses.asdict(spec), "collisions": collisions, "collision": bool(collisions)}
 
 
 def test_generated_layouts_name_a_role_for_every_pedestrian_and_keep_the_frozen_digest():
