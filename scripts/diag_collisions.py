@@ -149,11 +149,7 @@ def collisions_of(
         for ev_ in events[seen:]:
             if ev_["kind"] != "person" or not len(crowd.pos):
                 continue
-            if "person" in ev_:  # the monitor names the person (session 44)
-                i = int(ev_["person"])
-            else:
-                pose = np.array([env.state.x, env.state.y])
-                i = int(np.argmin(np.linalg.norm(crowd.pos - pose, axis=1)))
+            i = int(ev_["person"])  # the monitor names the person (its layout index)
             roles = layout.meta.get("pedestrian_roles") or ()
             rec = {
                 "family": spec.family,

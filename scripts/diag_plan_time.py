@@ -220,8 +220,8 @@ def plan_time_of(
         new_hits = [c for c in env.monitor.collisions[hits0:] if c["kind"] == "person"]
         onsets[r] += len(new_hits)
         if new_hits and first_hit is None:
-            i = new_hits[0].get("person", -1)
-            role = roles[i] if 0 <= i < len(roles) else "unknown"
+            i = int(new_hits[0]["person"])  # the monitor names the person (its layout index)
+            role = roles[i] if i < len(roles) else "unknown"
             first_hit = {
                 "t": round(t, 1),
                 "rule": r,
