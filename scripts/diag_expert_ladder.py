@@ -369,6 +369,59 @@ class RouteBlindCrowd:
         return getattr(self._crowd, name)
 
 
+def predict_no_turnback(crowd: Any, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0):
+    """(steps, N, 2) `Crowd.predict` that knows each person's route up to its end in the
+    direction they walk now, but not the turn back there: past the route's last waypoint the
+    person walks on along its last leg. The social forces stay. What this leaves out of the
+    crowd model is exactly the part of a looping route a single look cannot tell."""
+    twin = crowd.twin()
+    routes = []
+    for i, sp in enumerate(crowd.specs):
+        pts = [tuple(map(float, crowd.pos[i]))]
+        if len(sp.route) >= 2 and not crowd.done[i]:
+            t, d = int(crowd.target[i]), int(crowd.direction[i])
+            ahead = sp.route[t:] if d > 0 else sp.route[t::-1]
+            pts += [tuple(map(float, q)) for q in ahead]
+        if len(pts) >= 2:
+            a, b = np.asarray(pts[-2]), np.asarray(pts[-1])
+            leg = b - a
+            n = float(np.linalg.norm(leg))
+            if n > 1e-6:
+                pts.append(tuple(map(float, b + 100.0 * leg / n)))
+        if len(pts) < 2:
+            pts.append(pts[0])
+        routes.append(tuple(pts))
+    twin.specs = tuple(
+        dataclasses.replace(sp, route=routes[i], loop=False) for i, sp in enumerate(crowd.specs)
+    )
+    twin.target = np.ones(len(crowd), np.int64)
+    twin.direction = np.ones(len(crowd), np.int64)
+    twin.done = crowd.done.copy()
+    return twin.walk(steps, dt, robot_xy, robot_yaw)
+
+
+class NoTurnBackCrowd(RouteBlindCrowd):
+    """A crowd whose `predict` is `predict_no_turnback`."""
+
+    def predict(self, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0) -> np.ndarray:
+        return predict_no_turnback(self._crowd, steps, dt, robot_xy, robot_yaw)
+
+
+class NoTurnBack(ExpertMethod):
+    """`expert_model_horizon` whose crowd prediction knows the routes but not the turn back at
+    their ends (`predict_no_turnback`)."""
+
+    name = "expert_model_no_turnback"
+
+    def __init__(self) -> None:
+        super().__init__(ExpertParams(simulate_people=True, w_future=0.0))
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self.env = EnvView(env)
+        self.env.crowd = NoTurnBackCrowd(env.crowd)
+
+
 class RouteBlind(ExpertMethod):
     """`expert_model_horizon` whose crowd prediction does not know the people's routes."""
 
@@ -489,6 +542,7 @@ class RulesCameraMap(CameraMap):
 
 RUNGS = {
     "expert_model_route_blind": RouteBlind,
+    "expert_model_no_turnback": NoTurnBack,
     "expert_model_horizon": lambda: foresight(True, False, "expert_model_horizon"),
     "expert_cv_future": lambda: foresight(False, True, "expert_cv_future"),
     "expert_cv_unknown": UnknownIntent,

@@ -11,6 +11,12 @@ walking person (started, not done, faster than 0.3 m/s) is predicted 1, 2 and 3 
 * `route_blind`: the crowd's own social-force model with each person's route replaced by a
   straight walk along their present velocity (`diag_expert_ladder.predict_route_blind`):
   walls and other people still act, the waypoints do not;
+* `no_turnback`: the crowd model knowing each route up to its end but not the turn back there
+  (`diag_expert_ladder.predict_no_turnback`);
+* `geodesic`: a map-aware predictor that needs no route: each walker follows the shortest path
+  on the true static map (the people's own planning grid) toward the goal whose path sets off
+  most nearly along their velocity (`geodesic_prediction`): an upper bound for any
+  predictor that reads a person's present state and the map;
 
 and compared with where the crowd model takes them (with the robot parked, the model's own
 prediction is exact). The printout and the JSON give the mean error and the share of
@@ -35,10 +41,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from diag_expert_ladder import predict_route_blind
+from diag_expert_ladder import predict_no_turnback, predict_route_blind
+from scipy.sparse.csgraph import dijkstra
 
 from envs.layout import SceneLayout
 from envs.pedestrians import Crowd
+from envs.planning import CostGrid, build_cost_grid
 from envs.protocol import episode_layout, suite_episodes
 
 DT = 0.1
@@ -47,17 +55,71 @@ SAMPLE = 2.0
 """Seconds between two predictions of the same crowd."""
 HORIZONS = (1.0, 2.0, 3.0)
 """Seconds ahead each prediction is checked."""
+PREDICTORS = ("cv", "route_blind", "no_turnback", "geodesic")
+GEODESIC_RES = 0.2
+"""Metres per cell of the `geodesic` predictor's grid (the crowd plans on 0.1 m cells)."""
 PARKED = np.array([-1000.0, -1000.0])
 """Where the robot stands while the crowd walks: out of everyone's reach."""
+
+
+LOOK = 1.0
+"""Metres along a candidate path at which its heading is compared with the walker's."""
+
+
+def geodesic_prediction(
+    grid: CostGrid, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float, min_speed: float = 0.3
+) -> np.ndarray:
+    """(steps, P, 2) positions of people at `pos` (P, 2) walking `vel` (P, 2): each walker
+    (faster than `min_speed`, on a free cell of `grid`) walks at its speed along the cheapest
+    grid path toward the cell, beyond the horizon's walk, whose path has its point `LOOK` m out
+    most nearly along the velocity (ties: the straighter path); everyone else keeps constant
+    velocity."""
+    ny, nx = grid.shape
+    t = np.arange(1, steps + 1) * dt
+    out = pos[None] + vel[None] * t[:, None, None]
+    xs = grid.x0 + (np.arange(ny * nx) % nx + 0.5) * grid.res
+    ys = grid.y0 + (np.arange(ny * nx) // nx + 0.5) * grid.res
+    for k in range(len(pos)):
+        speed = float(np.linalg.norm(vel[k]))
+        i, j = (int(v[0]) for v in grid.index(pos[k : k + 1]))
+        if speed <= min_speed or not np.isfinite(grid.cost[i, j]):
+            continue
+        src, reach = i * nx + j, speed * steps * dt
+        dist, pred = dijkstra(
+            grid.graph(), directed=False, indices=src, return_predecessors=True, limit=3.0 * (reach + 1.0)
+        )
+        cand = np.flatnonzero(np.isfinite(dist) & (dist >= reach))
+        if len(cand) == 0:
+            continue
+        anc = cand.copy()  # walk each candidate's path back to its point LOOK m from the walker
+        while True:
+            far = np.hypot(xs[anc] - pos[k, 0], ys[anc] - pos[k, 1]) > LOOK
+            step = far & (pred[anc] >= 0)
+            if not step.any():
+                break
+            anc = np.where(step, pred[anc], anc)
+        d = np.stack([xs[anc] - pos[k, 0], ys[anc] - pos[k, 1]], 1)
+        align = (d @ (vel[k] / speed)) / np.maximum(np.linalg.norm(d, axis=1), 1e-6)
+        straight = dist[cand] / np.maximum(np.hypot(xs[cand] - pos[k, 0], ys[cand] - pos[k, 1]), 1e-6)
+        node, path = int(cand[int(np.argmax(align - 0.05 * straight))]), []
+        while node >= 0 and node != src:
+            path.append(node)
+            node = int(pred[node])
+        pts = np.concatenate([pos[k : k + 1], np.stack([xs[path[::-1]], ys[path[::-1]]], 1)])
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        out[:, k, 0] = np.interp(speed * t, arc, pts[:, 0])
+        out[:, k, 1] = np.interp(speed * t, arc, pts[:, 1])
+    return out
 
 
 def prediction_errors(layout: SceneLayout, seconds: float) -> dict[str, np.ndarray]:
     """Per predictor, (len(HORIZONS), K) distances (m) between K predicted and true positions
     of walking people in `layout`'s crowd over `seconds` of walking."""
     crowd = Crowd(layout.pedestrians, layout.footprints())
+    grid = build_cost_grid(layout, None, res=GEODESIC_RES, margin=0.05, clearance_cost=0.5)
     n = round(max(HORIZONS) / DT)
     at = [round(h / DT) - 1 for h in HORIZONS]
-    out: dict[str, list[np.ndarray]] = {"cv": [], "route_blind": []}
+    out: dict[str, list[np.ndarray]] = {name: [] for name in PREDICTORS}
     every = round(SAMPLE / DT)
     for step in range(1, round(seconds / DT) + 1):
         crowd.step(DT, PARKED, np.zeros(2))
@@ -71,6 +133,8 @@ def prediction_errors(layout: SceneLayout, seconds: float) -> dict[str, np.ndarr
         preds = {
             "cv": crowd.pos[walking][None] + crowd.vel[walking][None] * t,
             "route_blind": predict_route_blind(crowd, n, DT, PARKED)[:, walking],
+            "no_turnback": predict_no_turnback(crowd, n, DT, PARKED)[:, walking],
+            "geodesic": geodesic_prediction(grid, crowd.pos[walking], crowd.vel[walking], n, DT),
         }
         for name, p in preds.items():
             out[name].append(np.linalg.norm(p - true, axis=-1)[at])
@@ -107,7 +171,7 @@ def main(argv: list[str] | None = None) -> dict:
     scenes = {
         f: summarise({k: np.concatenate(v, axis=1) for k, v in d.items()}) for f, d in per_scene.items()
     }
-    names = ("cv", "route_blind")
+    names = PREDICTORS
     overall = summarise(
         {k: np.concatenate([e for d in per_scene.values() for e in d[k]], axis=1) for k in names}
     )

@@ -70,6 +70,10 @@ class ModelPeopleMPC(TruePeopleMPC):
 
     name = "mpc_model_people"
 
+    def crowd_prediction(self, crowd: Any, steps: int, dt: float, xy: np.ndarray, yaw: float) -> np.ndarray:
+        """(steps, N, 2) world positions of the crowd's people: the crowd model's own."""
+        return crowd.predict(steps, dt, xy, yaw)
+
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
         super().reset(obs, info, env)
         mpc = self.nav.planner.mpc
@@ -87,7 +91,7 @@ class ModelPeopleMPC(TruePeopleMPC):
                 return constant_velocity(people)
             cfg = mpc.cfg
             steps = cfg.horizon * cfg.substeps
-            world = crowd.predict(steps, cfg.dt, pose[:2], float(pose[2]))[:, keep]  # (T, P, 2)
+            world = self.crowd_prediction(crowd, steps, cfg.dt, pose[:2], float(pose[2]))[:, keep]
             body = (world - pose[:2]) @ rot.T
             t = (torch.arange(steps, dtype=torch.float32) + 1.0) * cfg.dt
             wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
@@ -98,8 +102,35 @@ class ModelPeopleMPC(TruePeopleMPC):
         mpc._predict_people = predict
 
 
+class NoTurnBackPeopleMPC(ModelPeopleMPC):
+    """`mpc_model_people` whose crowd prediction knows the routes but not the turn back at
+    their ends (`diag_expert_ladder.predict_no_turnback`)."""
+
+    name = "mpc_model_people_no_turnback"
+
+    def crowd_prediction(self, crowd: Any, steps: int, dt: float, xy: np.ndarray, yaw: float) -> np.ndarray:
+        from diag_expert_ladder import predict_no_turnback
+
+        return predict_no_turnback(crowd, steps, dt, xy, yaw)
+
+
+class RouteBlindPeopleMPC(ModelPeopleMPC):
+    """`mpc_model_people` whose crowd prediction does not know the routes
+    (`diag_expert_ladder.predict_route_blind`): walls and the social forces only."""
+
+    name = "mpc_model_people_route_blind"
+
+    def crowd_prediction(self, crowd: Any, steps: int, dt: float, xy: np.ndarray, yaw: float) -> np.ndarray:
+        from diag_expert_ladder import predict_route_blind
+
+        return predict_route_blind(crowd, steps, dt, xy, yaw)
+
+
+METHODS = {cls.name: cls for cls in (TruePeopleMPC, ModelPeopleMPC, NoTurnBackPeopleMPC, RouteBlindPeopleMPC)}
+"""Every diagnostic method of this script, by name."""
+
+
 if __name__ == "__main__":
-    ev.METHODS["mpc_true_people"] = TruePeopleMPC
-    ev.METHODS["mpc_model_people"] = ModelPeopleMPC
-    ev.RECAST_METHODS = (*ev.RECAST_METHODS, "mpc_true_people", "mpc_model_people")
+    ev.METHODS.update(METHODS)
+    ev.RECAST_METHODS = (*ev.RECAST_METHODS, *METHODS)
     ev.main(ev.cli(description=__doc__))

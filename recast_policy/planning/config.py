@@ -131,6 +131,15 @@ class MPCConfig:
     offsets 2-3, `docs/results/dynanav85_epyc_offset*/mpc_people_decay3.*`): SR / CR /
     compliance 58.8 / 75.3 / 96.9 and 69.4 / 71.8 / 92.2 against 69.4 / 77.6 / 93.8 and 68.2 /
     72.9 / 92.2."""
+    people_fan_deg: float = 0.0
+    """Degrees (a named addition; the paper predicts nobody): with it > 0, every person walking
+    faster than `people_fan_speed` is predicted three ways, at constant velocity and at the
+    same speed turned `people_fan_deg` to either side, and the people terms charge all three.
+    Constant velocity's error grows with the horizon and is mostly sideways, where a walker's
+    route bends (`scripts/diag_prediction.py`); the fan covers a turn either way. 0 (the
+    default) predicts constant velocity alone."""
+    people_fan_speed: float = 0.3
+    """m/s: people slower than this get no fan (`people_fan_deg`)."""
     people_veto_margin: float = 0.0
     """Metres (footprint edge to person edge): with it > 0, a hard people tier in the MPC's
     selection (`MPPIPlanner.solve`, a named addition, after the privileged expert's rule): a
@@ -497,6 +506,10 @@ class MPCConfig:
                 f"search: mppi, lattice or people, got {self.search!r}",
             ),
             (self.search_people_distance >= 0, "search_people_distance must be >= 0"),
+            (
+                0 <= self.people_fan_deg <= 90 and self.people_fan_speed >= 0,
+                "people_fan_deg must be in [0, 90] and people_fan_speed >= 0",
+            ),
             (0 <= self.w_heading < float("inf"), "w_heading must be a finite weight >= 0"),
             (self.lattice_hold >= 0 and self.lattice_turns >= 1, "lattice_hold >= 0, lattice_turns >= 1"),
             (

@@ -61,7 +61,7 @@ from recast_policy.planning.kernel import TERM_NAMES, evaluate_rollouts
 from recast_policy.planning.rollout import Rollout, clip_controls, unicycle_rollout
 from recast_policy.planning.route import proximity
 
-__all__ = ["MPCSolution", "MPPIPlanner", "as_goal"]
+__all__ = ["MPCSolution", "MPPIPlanner", "as_goal", "fan_people"]
 
 logger = logging.getLogger(__name__)
 
@@ -113,6 +113,23 @@ class MPCSolution:
 
 _NO_FIELD = np.zeros((0, 0), np.float32)
 """The kernel's stand-in for "no route field" (the crow's-flight goal distance)."""
+
+
+def fan_people(people: torch.Tensor, fan_deg: float, min_speed: float) -> torch.Tensor:
+    """(P + 2W, 4) people (x, y, vx, vy) followed by two copies of each of the W walkers
+    (speed > `min_speed`), their velocity turned by +`fan_deg` and -`fan_deg` degrees
+    (`MPCConfig.people_fan_deg`); batched over the people, P = 0 allowed."""
+    walk = torch.linalg.norm(people[:, 2:4], dim=1) > min_speed
+    w = people[walk]
+    a = math.radians(fan_deg)
+    out = [people]
+    for ang in (a, -a):
+        c, s = math.cos(ang), math.sin(ang)
+        turned = w.clone()
+        turned[:, 2] = c * w[:, 2] - s * w[:, 3]
+        turned[:, 3] = s * w[:, 2] + c * w[:, 3]
+        out.append(turned)
+    return torch.cat(out, 0)
 
 
 def _escape_bound(slack: float | None) -> float:
@@ -599,11 +616,15 @@ class MPPIPlanner:
     def _predict_people(
         self, people: torch.Tensor | None
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None:
-        """Constant-velocity predictions of people (P, 4) at the rollouts' T substeps: x (T, P),
-        y (T, P) and the time weight (T,); None without people. Once per `solve`."""
+        """Constant-velocity predictions of people (P, 4) at the rollouts' T substeps: x (T, P'),
+        y (T, P') and the time weight (T,); None without people. Once per `solve`. P' = P, or
+        with `MPCConfig.people_fan_deg` > 0 the P people first and then the two turned
+        predictions of each walker (`fan_people`)."""
         if people is None or people.shape[0] == 0:
             return None
         c = self.cfg
+        if c.people_fan_deg > 0:
+            people = fan_people(people, c.people_fan_deg, c.people_fan_speed)
         t = (torch.arange(c.horizon * c.substeps, dtype=torch.float32) + 1.0) * c.dt  # (T,)
         px = people[:, 0:1] + people[:, 2:3] * t[None]  # (P, T)
         py = people[:, 1:2] + people[:, 3:4] * t[None]
@@ -626,6 +647,7 @@ class MPPIPlanner:
         radius, cone_deg, away = zone
         n_t = max(1, min(roll.xy.shape[1], round(c.yield_horizon / c.dt)))
         px, py, _ = predicted
+        px, py = px[:, : vel.shape[0]], py[:, : vel.shape[0]]  # the people, not their fans
         rx = px[None, :n_t] - roll.xy[:, :n_t, 0, None]  # (N, n_t, P)
         ry = py[None, :n_t] - roll.xy[:, :n_t, 1, None]
         dist = torch.hypot(rx, ry).clamp_min(1e-6)

@@ -4,11 +4,13 @@ import math
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, disc_score, min_clearance, simulate
 
 from recast_policy.acmap import bev_lookup
 from recast_policy.planning import MPPIPlanner, PlanStatus, TrainingFreePlanner, build_cost_grid
-from recast_policy.planning.mpc import _lookup_table, as_goal
+from recast_policy.planning.mpc import _lookup_table, as_goal, fan_people
 from recast_policy.planning.rollout import footprint_points, unicycle_rollout
 
 
@@ -342,3 +344,50 @@ def test_a_robot_standing_in_a_lane_steps_out_of_it_and_bad_traffic_is_refused()
         dataclasses.replace(CFG, w_traffic=-1.0)
     with pytest.raises(ValueError, match="traffic_tail"):
         dataclasses.replace(CFG, traffic_tail=0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    people=st.lists(
+        st.tuples(*(st.floats(-5.0, 5.0, allow_nan=False) for _ in range(4))), min_size=0, max_size=6
+    ),
+    fan=st.floats(1.0, 90.0),
+)
+def test_a_fan_keeps_the_people_and_adds_each_walker_turned_both_ways_at_its_speed(people, fan):
+    p = torch.tensor(people, dtype=torch.float32).reshape(-1, 4)
+    out = fan_people(p, fan, 0.3)
+    walk = torch.linalg.norm(p[:, 2:], dim=1) > 0.3
+    w = int(walk.sum())
+    assert out.shape == (p.shape[0] + 2 * w, 4)
+    assert torch.equal(out[: p.shape[0]], p)  # the people first, untouched
+    for k, sign in ((0, 1.0), (1, -1.0)):
+        turned = out[p.shape[0] + k * w : p.shape[0] + (k + 1) * w]
+        assert torch.equal(turned[:, :2], p[walk, :2])  # from where they stand
+        torch.testing.assert_close(
+            torch.linalg.norm(turned[:, 2:], dim=1), torch.linalg.norm(p[walk, 2:], dim=1)
+        )
+        ang = torch.atan2(turned[:, 3], turned[:, 2]) - torch.atan2(p[walk, 3], p[walk, 2])
+        ang = torch.remainder(ang + math.pi, 2 * math.pi) - math.pi
+        torch.testing.assert_close(ang, torch.full_like(ang, sign * math.radians(fan)), atol=1e-4, rtol=0)
+
+
+def test_the_fan_charges_a_plan_where_a_walker_may_turn_and_leaves_the_yield_term_to_the_people():
+    """A walker crossing ahead from the right, leaving the corridor's centre line at 1 m/s:
+    at constant velocity a straight plan passes behind them; turned toward the robot's way,
+    the straight plan meets them, so only the fan charges it. The yield term reads the person
+    alone (its shapes stay the people's)."""
+    grid = current_grid(free)
+    ahead = torch.zeros(1, CFG.horizon, 2)
+    ahead[0, :, 0] = 0.8
+    walker = torch.tensor([[2.5, -0.9, 0.0, 1.0]])
+    plain = MPPIPlanner(CFG)
+    fanned = MPPIPlanner(dataclasses.replace(CFG, people_fan_deg=60.0))
+    *_, t0 = plain.evaluate(ahead, grid, (8.0, 0.0), 0.8, 0.0, people=walker)
+    *_, t1 = fanned.evaluate(ahead, grid, (8.0, 0.0), 0.8, 0.0, people=walker)
+    assert float(t1["people"][0]) > float(t0["people"][0]) + 0.1
+    zone = (1.8, 65.0, 0.3)
+    *_, y0 = plain.evaluate(ahead, grid, (8.0, 0.0), 0.8, 0.0, people=walker, yield_zone=zone)
+    *_, y1 = fanned.evaluate(ahead, grid, (8.0, 0.0), 0.8, 0.0, people=walker, yield_zone=zone)
+    torch.testing.assert_close(y0["yield"], y1["yield"])
+    with pytest.raises(ValueError, match="people_fan_deg"):
+        dataclasses.replace(CFG, people_fan_deg=120.0)

@@ -155,6 +155,29 @@ def test_the_route_blind_prediction_walks_straight_where_the_route_turns():
     assert mod.RUNGS["expert_model_route_blind"]().name == "expert_model_route_blind"
 
 
+def test_the_no_turnback_prediction_follows_the_route_but_walks_on_past_its_end():
+    from envs.geometry import Footprints
+    from envs.layout import Pedestrian
+    from envs.pedestrians import Crowd
+
+    mod = _module()
+    # A looping person walking +x, turning to +y at (2, 0); the route ends at (2, 2).
+    crowd = Crowd(
+        (Pedestrian(((0.0, 0.0), (2.0, 0.0), (2.0, 2.0)), speed=1.0, ignores_robot=True, loop=True),),
+        Footprints.empty(),
+    )
+    far = np.array([-5.0, -5.0])
+    for _ in range(10):
+        crowd.step(0.1, far, np.zeros(2))
+    true = crowd.predict(50, 0.1, far)
+    ahead = mod.predict_no_turnback(crowd, 50, 0.1, far)
+    np.testing.assert_allclose(ahead[:15], true[:15], atol=1e-9)  # the same up to the route's end
+    assert ahead[:, 0, 1].max() > 1.5 and true[:, 0, 1].max() > 1.5  # both take the turn
+    assert true[-1, 0, 1] < 1.5  # the crowd turns back at (2, 2)
+    assert ahead[-1, 0, 1] > 3.0 and abs(ahead[-1, 0, 0] - 2.0) < 0.2  # walks on along +y
+    assert mod.RUNGS["expert_model_no_turnback"]().name == "expert_model_no_turnback"
+
+
 def test_the_slow_rung_drives_the_camera_map_planner_no_faster_than_its_top_speed():
     from floors import open_floor
 

@@ -62,3 +62,38 @@ def test_the_model_diagnostic_hands_the_mpc_the_crowd_models_prediction_in_the_b
     assert wt.shape == (steps,) and float(wt[-1]) == 0.0  # beyond people_horizon
     assert mpc._predict_people(None) is None
     env.close()
+
+
+def test_the_partial_foresight_diagnostics_predict_by_their_own_crowd_predictors():
+    import torch
+
+    mod = _module()
+    ladder = load_script("diag_expert_ladder")
+    assert set(mod.METHODS) == {
+        "mpc_true_people",
+        "mpc_model_people",
+        "mpc_model_people_no_turnback",
+        "mpc_model_people_route_blind",
+    }
+    walker = Pedestrian(((0.0, 3.0), (3.0, 3.0), (3.0, 8.0)), speed=1.0, ignores_robot=True)
+    for name, predictor in (
+        ("mpc_model_people_no_turnback", ladder.predict_no_turnback),
+        ("mpc_model_people_route_blind", ladder.predict_route_blind),
+    ):
+        env = RecastNavEnv("office")
+        obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=(walker,))})
+        method = mod.METHODS[name]()
+        method.reset(obs, info, env)
+        for _ in range(20):
+            obs, *_, info = env.step(np.zeros(2, np.float32))
+        st = env.state
+        pose = np.array([st.x, st.y, st.yaw])
+        people = torch.as_tensor(method.nav.tracker.state_body(pose), dtype=torch.float32)
+        mpc = method.nav.planner.mpc
+        px, _, _ = mpc._predict_people(people)
+        steps = mpc.cfg.horizon * mpc.cfg.substeps
+        world = predictor(env.crowd, steps, mpc.cfg.dt, pose[:2], float(pose[2]))[:, 0]
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        body = (world - pose[:2]) @ np.array([[c, s], [-s, c]]).T
+        np.testing.assert_allclose(px[:, 0].numpy(), body[:, 0], atol=1e-4)
+        env.close()
