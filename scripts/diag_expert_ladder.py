@@ -26,13 +26,16 @@ Two rungs sit between `expert` and `expert_cv` and split the crowd foresight `ex
 (`foresight`): `expert_model_horizon` predicts people with the crowd model over its 3 s
 rollouts but has no charge for the 8 s after; `expert_cv_future` predicts them at constant
 velocity but keeps that charge. `expert_model_route_blind` is `expert_model_horizon` whose
-crowd prediction does not know the routes (`predict_route_blind`).
+crowd prediction does not know the routes (`predict_route_blind`); `expert_model_no_turnback`
+knows them up to their ends but not the turn back there (`predict_no_turnback`).
 
 Session 39, offset 0, SR / CR / compliance: `expert_model_horizon` 92.9 / 4.7 / 95.3 (the
 full `expert`'s CR, 4.7, without the 8 s charge), `expert_model_route_blind` 96.5 / 30.6 /
 95.3, `expert_cv` 94.1 / 37.6 / 98.4: predicting people by the crowd model over the 3 s
 rollouts is worth 33 CR points, about 26 of them from knowing the routes, the rest from the
-social forces. `expert_cv_future` 97.6 / 31.8 / 95.3: the 8 s charge on top of constant velocity
+social forces. Session 45 (`docs/results/dynanav85_avx512/`): `expert_model_no_turnback`
+92.9 / 7.1 / 93.8, so of those 26 points the turn back at a route's end is about 2.
+`expert_cv_future` 97.6 / 31.8 / 95.3: the 8 s charge on top of constant velocity
 gives a little of it.
 
 Measured on dynanav85 offset 0 (session 38, `docs/results/dynanav85_epyc/expert_cv_*.md`),

@@ -29,6 +29,13 @@ doors, the turn back at a route's end), not the social forces. The privileged ex
 gets CR 4.7 with the crowd model's prediction over its 3 s rollouts
 (`diag_expert_ladder.py --method=expert_model_horizon`) and 37.6 at constant velocity
 (`expert_cv`).
+
+Session 45, the same command with the two new predictors (`docs/results/dynanav85_avx512/
+diag_prediction.json`): at 1 / 2 / 3 s `no_turnback` 0.05 / 0.24 / 0.58 m and `geodesic`
+0.25 / 0.67 / 1.29 m (constant velocity 0.23 / 0.73 / 1.41). Reading the map does not recover
+the routes: where a route turns depends on its goal, which a person's present state does not
+show. Handed to RECAST-MPC (`diag_true_people.py`, the lattice regime), the crowd model's
+prediction gives CR 29.4, `no_turnback` 36.5, `route_blind` 51.8 and constant velocity 57.6.
 """
 
 from __future__ import annotations
