@@ -137,7 +137,14 @@ class MPCConfig:
     same speed turned `people_fan_deg` to either side, and the people terms charge all three.
     Constant velocity's error grows with the horizon and is mostly sideways, where a walker's
     route bends (`scripts/diag_prediction.py`); the fan covers a turn either way. 0 (the
-    default) predicts constant velocity alone."""
+    default) predicts constant velocity alone. At 30 on dynanav85 offset 0 (session 45, AVX-512,
+    `docs/results/dynanav85_avx512/mpc_fan30.*`): SR / CR / compliance 76.5 / 72.9 / 92.2,
+    exposure 9.1 s, against the defaults' 84.7 / 72.9 / 92.2 and 7.6 s (SR 3 won, 10 lost; CR 4
+    better, 4 worse); handed every person's true state in the lattice regime
+    (`mpc_true_people_lattice_fan30.*`) 56.5 / 55.3 / 92.2 and 3.0 s against 82.4 / 57.6 / 100
+    and 5.9 s (SR 22 lost, none won; CR 12 better, 10 worse): half the exposure and the same
+    collision rate, 40 of its 43 first collisions with people who ignore the robot. The fan
+    holds the robot back without taking it out of those people's way. Not adopted."""
     people_fan_speed: float = 0.3
     """m/s: people slower than this get no fan (`people_fan_deg`)."""
     people_veto_margin: float = 0.0
