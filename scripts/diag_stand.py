@@ -10,6 +10,13 @@ ignore the robot walk through it, and those who see it step round. The summary g
 time T, the share of episodes whose first collision with a person begins before T: what a
 robot that waited at its start for T seconds would collide in, with no planner to blame. A
 navigator's collision rate below it needs evasion, not caution.
+
+Measured on dynanav85 (session 45, `docs/results/dynanav85_avx512*/stand.*`,
+`stand_by_time.json`): offsets 0 / 1 / 2 give CR 45.9 / 43.5 / 38.8 (38.8 / 40.0 / 34.1
+before 20 s; none begins after 33 s), about `dwa`'s 44.7 / 50.6 / 47.1. At offset 0, 25 of
+the 39 first collisions are with people walking the robot's shortest path the other way, whose
+routes end within 2 m of its start (`envs.scenes.common._oncoming`), and 36 with people who
+ignore the robot.
 """
 
 from __future__ import annotations
