@@ -410,25 +410,12 @@ class NoTurnBackCrowd(RouteBlindCrowd):
         return predict_no_turnback(self._crowd, steps, dt, robot_xy, robot_yaw)
 
 
-class NoTurnBack(ExpertMethod):
-    """`expert_model_horizon` whose crowd prediction knows the routes but not the turn back at
-    their ends (`predict_no_turnback`)."""
-
-    name = "expert_model_no_turnback"
-
-    def __init__(self) -> None:
-        super().__init__(ExpertParams(simulate_people=True, w_future=0.0))
-
-    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
-        super().reset(obs, info, env)
-        self.env = EnvView(env)
-        self.env.crowd = NoTurnBackCrowd(env.crowd)
-
-
 class RouteBlind(ExpertMethod):
     """`expert_model_horizon` whose crowd prediction does not know the people's routes."""
 
     name = "expert_model_route_blind"
+    crowd_view: type[RouteBlindCrowd] = RouteBlindCrowd
+    """The crowd the planner predicts with, wrapping the environment's."""
 
     def __init__(self) -> None:
         super().__init__(ExpertParams(simulate_people=True, w_future=0.0))
@@ -436,7 +423,15 @@ class RouteBlind(ExpertMethod):
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
         super().reset(obs, info, env)
         self.env = EnvView(env)
-        self.env.crowd = RouteBlindCrowd(env.crowd)
+        self.env.crowd = self.crowd_view(env.crowd)
+
+
+class NoTurnBack(RouteBlind):
+    """`expert_model_horizon` whose crowd prediction knows the routes but not the turn back at
+    their ends (`predict_no_turnback`)."""
+
+    name = "expert_model_no_turnback"
+    crowd_view = NoTurnBackCrowd
 
 
 SLOW_SPEEDS = (0.0, 0.12, 0.24, 0.36, 0.48, 0.6)
