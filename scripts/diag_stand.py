@@ -12,8 +12,10 @@ robot that waited at its start for T seconds would collide in, with no planner t
 navigator's collision rate below it needs evasion, not caution.
 
 Measured on dynanav85 (session 45, `docs/results/dynanav85_avx512*/stand.*`,
-`stand_by_time.json`): offsets 0 / 1 / 2 give CR 45.9 / 43.5 / 38.8 (38.8 / 40.0 / 34.1
-before 20 s; none begins after 33 s), about `dwa`'s 44.7 / 50.6 / 47.1. At offset 0, 25 of
+`stand_by_time.json`), on the six offsets with a `dwa` record: offsets 0 / 1 / 2 / 3 / 8 / 9
+give CR 45.9 / 43.5 / 38.8 / 41.2 / 36.5 / 37.6 (before 20 s: 38.8 / 40.0 / 34.1 / 38.8 /
+29.4 / 34.1; one first collision in 510 episodes begins after 33 s), about `dwa`'s 44.7 /
+50.6 / 47.1 / 42.4 / 36.5 / 44.7 (paired, p 0.21-1.0). At offset 0, 25 of
 the 39 first collisions are with people walking the robot's shortest path the other way, whose
 routes end within 2 m of its start (`envs.scenes.common._oncoming`), and 36 with people who
 ignore the robot.
