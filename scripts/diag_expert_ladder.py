@@ -375,8 +375,8 @@ class RouteBlindCrowd:
 def predict_no_turnback(crowd: Any, steps: int, dt: float, robot_xy: np.ndarray, robot_yaw: float = 0.0):
     """(steps, N, 2) `Crowd.predict` that knows each person's route up to its end in the
     direction they walk now, but not the turn back there: past the route's last waypoint the
-    person walks on along its last leg. The social forces stay. What this leaves out of the
-    crowd model is exactly the part of a looping route a single look cannot tell."""
+    person walks on along its last leg. The social forces stay: of the crowd model, this
+    leaves out the turn back alone."""
     twin = crowd.twin()
     routes = []
     for i, sp in enumerate(crowd.specs):

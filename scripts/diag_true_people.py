@@ -15,6 +15,14 @@ ground point per detection) rather than from what the planner does with them.
 `mpc_model_people` (`ModelPeopleMPC`) also hands the MPC the crowd model's own prediction of
 those people over its horizon in place of constant velocity: the foresight that takes the
 privileged expert's collision rate from 37.6 to 4.7 (`diag_expert_ladder.py`).
+`mpc_model_people_no_turnback` and `mpc_model_people_route_blind` hand it parts of that
+foresight: the crowd model knowing the routes but not the turn back at their ends
+(`diag_expert_ladder.predict_no_turnback`), and the crowd model with straight walks in place of
+the routes (`predict_route_blind`). Session 45, offset 0, in session 44's lattice regime
+(`--set mpc.people_veto_margin=0.3 --set mpc.search=lattice --set person_slow_factor=1.0
+--lag=1 --judge-noise=0`; `docs/results/dynanav85_avx512/mpc_model_people_lattice*`), SR / CR /
+compliance: constant velocity 82.4 / 57.6 / 100, route-blind 81.2 / 51.8 / 96.9, no turn back
+74.1 / 36.5 / 98.4, the crowd model 72.9 / 29.4 / 98.4.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
+from diag_expert_ladder import predict_no_turnback, predict_route_blind
 
 from recast_policy.runtime.method import RecastMPCMethod
 
@@ -109,8 +118,6 @@ class NoTurnBackPeopleMPC(ModelPeopleMPC):
     name = "mpc_model_people_no_turnback"
 
     def crowd_prediction(self, crowd: Any, steps: int, dt: float, xy: np.ndarray, yaw: float) -> np.ndarray:
-        from diag_expert_ladder import predict_no_turnback
-
         return predict_no_turnback(crowd, steps, dt, xy, yaw)
 
 
@@ -121,8 +128,6 @@ class RouteBlindPeopleMPC(ModelPeopleMPC):
     name = "mpc_model_people_route_blind"
 
     def crowd_prediction(self, crowd: Any, steps: int, dt: float, xy: np.ndarray, yaw: float) -> np.ndarray:
-        from diag_expert_ladder import predict_route_blind
-
         return predict_route_blind(crowd, steps, dt, xy, yaw)
 
 
