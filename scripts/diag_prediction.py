@@ -15,8 +15,8 @@ walking person (started, not done, faster than 0.3 m/s) is predicted 1, 2 and 3 
   (`diag_expert_ladder.predict_no_turnback`);
 * `geodesic`: a map-aware predictor that needs no route: each walker follows the shortest path
   on the true static map (the people's own planning grid) toward the goal whose path sets off
-  most nearly along their velocity (`geodesic_prediction`): an upper bound for any
-  predictor that reads a person's present state and the map;
+  most nearly along their velocity (`geodesic_prediction`): one rule for what a predictor
+  can make of a person's present state and a perfect map (not a proof that none does better);
 
 and compared with where the crowd model takes them (with the robot parked, the model's own
 prediction is exact). The printout and the JSON give the mean error and the share of
