@@ -147,6 +147,12 @@ class MPCConfig:
     holds the robot back without taking it out of those people's way. Not adopted."""
     people_fan_speed: float = 0.3
     """m/s: people slower than this get no fan (`people_fan_deg`)."""
+    people_pass_side: float = 0.0
+    """Metres (a named addition, the pass-on-the-right convention of social navigation): with
+    it > 0, every person walking at the robot (`oncoming_people`: toward it faster than
+    `people_fan_speed`, within 45 degrees of head-on) gets a second prediction beside them,
+    this far to the robot's left of them, so the people terms push the robot to pass them on
+    its right. 0 (the default) adds nothing."""
     people_veto_margin: float = 0.0
     """Metres (footprint edge to person edge): with it > 0, a hard people tier in the MPC's
     selection (`MPPIPlanner.solve`, a named addition, after the privileged expert's rule): a
@@ -517,6 +523,7 @@ class MPCConfig:
                 0 <= self.people_fan_deg <= 90 and self.people_fan_speed >= 0,
                 "people_fan_deg must be in [0, 90] and people_fan_speed >= 0",
             ),
+            (0 <= self.people_pass_side < float("inf"), "people_pass_side must be a finite distance >= 0"),
             (0 <= self.w_heading < float("inf"), "w_heading must be a finite weight >= 0"),
             (self.lattice_hold >= 0 and self.lattice_turns >= 1, "lattice_hold >= 0, lattice_turns >= 1"),
             (

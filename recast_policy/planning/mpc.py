@@ -61,7 +61,7 @@ from recast_policy.planning.kernel import TERM_NAMES, evaluate_rollouts
 from recast_policy.planning.rollout import Rollout, clip_controls, unicycle_rollout
 from recast_policy.planning.route import proximity
 
-__all__ = ["MPCSolution", "MPPIPlanner", "as_goal", "fan_people"]
+__all__ = ["MPCSolution", "MPPIPlanner", "as_goal", "fan_people", "oncoming_people"]
 
 logger = logging.getLogger(__name__)
 
@@ -130,6 +130,17 @@ def fan_people(people: torch.Tensor, fan_deg: float, min_speed: float) -> torch.
         turned[:, 3] = s * w[:, 2] + c * w[:, 3]
         out.append(turned)
     return torch.cat(out, 0)
+
+
+def oncoming_people(people: torch.Tensor, side: float, min_speed: float) -> torch.Tensor:
+    """(P + K, 4) body-frame people (x, y, vx, vy) followed by a copy of each of the K walking
+    at the robot (ahead of it, walking toward it faster than `min_speed`, within 45 degrees of
+    head-on: -vx > max(min_speed, |vy|)) moved `side` m to +y, the robot's left of them
+    (`MPCConfig.people_pass_side`)."""
+    at = (people[:, 0] > 0) & (-people[:, 2] > torch.clamp(people[:, 3].abs(), min=min_speed))
+    beside = people[at].clone()
+    beside[:, 1] += side
+    return torch.cat([people, beside], 0)
 
 
 def _escape_bound(slack: float | None) -> float:
@@ -618,11 +629,14 @@ class MPPIPlanner:
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None:
         """Constant-velocity predictions of people (P, 4) at the rollouts' T substeps: x (T, P'),
         y (T, P') and the time weight (T,); None without people. Once per `solve`. P' = P, or
-        with `MPCConfig.people_fan_deg` > 0 the P people first and then the two turned
-        predictions of each walker (`fan_people`)."""
+        the P people first and then the copies beside those walking at the robot
+        (`MPCConfig.people_pass_side`, `oncoming_people`) and the turned predictions of each
+        walker (`MPCConfig.people_fan_deg`, `fan_people`)."""
         if people is None or people.shape[0] == 0:
             return None
         c = self.cfg
+        if c.people_pass_side > 0:
+            people = oncoming_people(people, c.people_pass_side, c.people_fan_speed)
         if c.people_fan_deg > 0:
             people = fan_people(people, c.people_fan_deg, c.people_fan_speed)
         t = (torch.arange(c.horizon * c.substeps, dtype=torch.float32) + 1.0) * c.dt  # (T,)

@@ -10,7 +10,7 @@ from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, disc_score
 
 from recast_policy.acmap import bev_lookup
 from recast_policy.planning import MPPIPlanner, PlanStatus, TrainingFreePlanner, build_cost_grid
-from recast_policy.planning.mpc import _lookup_table, as_goal, fan_people
+from recast_policy.planning.mpc import _lookup_table, as_goal, fan_people, oncoming_people
 from recast_policy.planning.rollout import footprint_points, unicycle_rollout
 
 
@@ -391,3 +391,41 @@ def test_the_fan_charges_a_plan_where_a_walker_may_turn_and_leaves_the_yield_ter
     torch.testing.assert_close(y0["yield"], y1["yield"])
     with pytest.raises(ValueError, match="people_fan_deg"):
         dataclasses.replace(CFG, people_fan_deg=120.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    people=st.lists(
+        st.tuples(*(st.floats(-5.0, 5.0, allow_nan=False) for _ in range(4))), min_size=0, max_size=6
+    ),
+    side=st.floats(0.1, 2.0),
+)
+def test_each_person_walking_at_the_robot_gets_a_copy_on_its_left_and_no_one_else(people, side):
+    p = torch.tensor(people, dtype=torch.float32).reshape(-1, 4)
+    out = oncoming_people(p, side, 0.3)
+    at = (p[:, 0] > 0) & (-p[:, 2] > torch.clamp(p[:, 3].abs(), min=0.3))
+    assert out.shape == (p.shape[0] + int(at.sum()), 4)
+    assert torch.equal(out[: p.shape[0]], p)
+    beside = out[p.shape[0] :]
+    torch.testing.assert_close(beside[:, 1] - p[at, 1], torch.full((int(at.sum()),), side))
+    assert torch.equal(beside[:, [0, 2, 3]], p[at][:, [0, 2, 3]])
+
+
+def test_the_pass_side_copy_makes_the_planner_pass_a_head_on_walker_on_its_right():
+    """A walker coming down the robot's line, 0.1 m to its right, in an open floor: without the
+    copy the plan passes them on its left (the nearer way round); with it, on its right."""
+    grid = current_grid(free)
+    walker = torch.tensor([[4.0, -0.1, -1.0, 0.0]])
+
+    def passing_y(side: float) -> float:
+        cfg = dataclasses.replace(CFG, people_pass_side=side)
+        sol = MPPIPlanner(cfg).solve(grid, (8.0, 0.0), 0.8, 0.0, people=walker)
+        roll = unicycle_rollout(sol.controls[None], 0.8, 0.0, cfg)
+        t = (torch.arange(roll.xy.shape[1], dtype=torch.float32) + 1.0) * cfg.dt
+        meet = int(torch.argmin((roll.xy[0, :, 0] - (4.0 - t)).abs()))  # beside the walker
+        return float(roll.xy[0, meet, 1])
+
+    assert passing_y(0.0) > 0.3
+    assert passing_y(0.6) < -0.5
+    with pytest.raises(ValueError, match="people_pass_side"):
+        dataclasses.replace(CFG, people_pass_side=-0.5)
