@@ -152,7 +152,14 @@ class MPCConfig:
     it > 0, every person walking at the robot (`oncoming_people`: toward it faster than
     `people_fan_speed`, within 45 degrees of head-on) gets a second prediction beside them,
     this far to the robot's left of them, so the people terms push the robot to pass them on
-    its right. 0 (the default) adds nothing."""
+    its right. 0 (the default) adds nothing. At 0.5 on dynanav85 offset 0 (session 45, AVX-512,
+    `docs/results/dynanav85_avx512/mpc_pass_side05.*`): SR / CR / compliance 81.2 / 72.9 / 93.8
+    against the defaults' 84.7 / 72.9 / 92.2 (SR 2 won, 5 lost; CR 2 better, 2 worse; first
+    collisions with people walking the robot's route the other way 30, as at the defaults);
+    handed every person's true state in the lattice regime
+    (`mpc_true_people_lattice_pass_side05.*`) 76.5 / 57.6 / 98.4 against 82.4 / 57.6 / 100 (CR 6
+    better, 6 worse). The side the robot passes on is not what brings those collisions about.
+    Not adopted."""
     people_veto_margin: float = 0.0
     """Metres (footprint edge to person edge): with it > 0, a hard people tier in the MPC's
     selection (`MPPIPlanner.solve`, a named addition, after the privileged expert's rule): a
