@@ -346,15 +346,23 @@ def test_a_robot_standing_in_a_lane_steps_out_of_it_and_bad_traffic_is_refused()
         dataclasses.replace(CFG, traffic_tail=0.0)
 
 
+BODY_PEOPLE = st.lists(
+    st.tuples(*(st.floats(-5.0, 5.0, allow_nan=False) for _ in range(4))), min_size=0, max_size=6
+)
+"""Up to six body-frame people (x, y, vx, vy)."""
+
+
+def as_people(people: list[tuple[float, ...]]) -> torch.Tensor:
+    return torch.tensor(people, dtype=torch.float32).reshape(-1, 4)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
-    people=st.lists(
-        st.tuples(*(st.floats(-5.0, 5.0, allow_nan=False) for _ in range(4))), min_size=0, max_size=6
-    ),
+    people=BODY_PEOPLE,
     fan=st.floats(1.0, 90.0),
 )
 def test_a_fan_keeps_the_people_and_adds_each_walker_turned_both_ways_at_its_speed(people, fan):
-    p = torch.tensor(people, dtype=torch.float32).reshape(-1, 4)
+    p = as_people(people)
     out = fan_people(p, fan, 0.3)
     walk = torch.linalg.norm(p[:, 2:], dim=1) > 0.3
     w = int(walk.sum())
@@ -395,13 +403,11 @@ def test_the_fan_charges_a_plan_where_a_walker_may_turn_and_leaves_the_yield_ter
 
 @settings(max_examples=40, deadline=None)
 @given(
-    people=st.lists(
-        st.tuples(*(st.floats(-5.0, 5.0, allow_nan=False) for _ in range(4))), min_size=0, max_size=6
-    ),
+    people=BODY_PEOPLE,
     side=st.floats(0.1, 2.0),
 )
 def test_each_person_walking_at_the_robot_gets_a_copy_on_its_left_and_no_one_else(people, side):
-    p = torch.tensor(people, dtype=torch.float32).reshape(-1, 4)
+    p = as_people(people)
     out = oncoming_people(p, side, 0.3)
     at = (p[:, 0] > 0) & (-p[:, 2] > torch.clamp(p[:, 3].abs(), min=0.3))
     assert out.shape == (p.shape[0] + int(at.sum()), 4)
