@@ -77,6 +77,9 @@ SLOW = 0.3
 """m/s: a GO command slower than this (and not still) creeps."""
 NEAR = 1.5
 """Metres from the robot's centre within which a person counts as near."""
+START_ZONE = 2.0
+"""Metres from the episode's start within which the robot is in the start zone (`start_zone`:
+session 46 found 28 of RECAST-MPC's 61 first collisions with people on offset 0 there)."""
 STANDSTILL = 0.1
 """m/s: below this speed (the base's, not the command's) the robot stands still (`rules`)."""
 TURN = 0.1
@@ -189,6 +192,9 @@ def plan_time_of(
     commands, statuses = [], []
     roles = layout.meta.get("pedestrian_roles") or ()
     first_hit: dict | None = None
+    start_xy = np.array(layout.start[:2], float)
+    in_start: Counter = Counter()
+    left_start: float | None = None
     t, done = 0.0, False
     while not done:
         action = method.act(obs, info)
@@ -227,9 +233,17 @@ def plan_time_of(
                 "rule": r,
                 "role": role,
                 "ignores_robot": bool(env.crowd.ignores[i]),
+                "from_start_m": round(
+                    float(np.linalg.norm(np.array([env.state.x, env.state.y]) - start_xy)), 2
+                ),
             }
         steps[b] += 1
         st, crowd = env.state, env.crowd
+        if left_start is None:
+            if np.linalg.norm(np.array([st.x, st.y]) - start_xy) > START_ZONE:
+                left_start = round(t, 1)
+            else:
+                in_start[r] += 1
         live = crowd.started if len(crowd) else np.zeros(0, bool)
         close = bool(
             live.any() and np.linalg.norm(crowd.pos[live] - np.array([st.x, st.y]), axis=1).min() < NEAR
@@ -260,6 +274,8 @@ def plan_time_of(
         "rules_exposure_ignoring": {k: round(v * DT, 1) for k, v in sorted(exposed_ignoring.items())},
         "rules_person_collisions": dict(sorted((k, v) for k, v in onsets.items() if v)),
         "first_person_collision": first_hit,
+        "left_start_s": left_start,
+        "start_rules": {k: round(v * DT, 1) for k, v in sorted(in_start.items())},
     }
 
 
@@ -275,6 +291,31 @@ def first_collisions(recs: list[dict]) -> dict:
             by.setdefault(hit["rule"], Counter())[hit["role"]] += 1
     rows = sorted(by.items(), key=lambda kv: -sum(kv[1].values()))
     return {rule: dict(sorted(c.items())) for rule, c in rows}
+
+
+def start_zone(recs: list[dict]) -> dict:
+    """How long the episodes keep the robot within `START_ZONE` of its start before it first
+    leaves (`left_start_s`; the episode's time when it never does), under which rules (mean
+    seconds per episode), and how many first collisions with a person begin there (records
+    before session 46 carry none of this and are left out)."""
+    recs = [r for r in recs if "start_rules" in r]
+    if not recs:
+        return {"episodes": 0}
+    stay = [r["left_start_s"] if r["left_start_s"] is not None else r["time"] for r in recs]
+    rules: Counter = Counter()
+    for r in recs:
+        rules.update(r["start_rules"])
+    hits = [r["first_person_collision"] for r in recs if r.get("first_person_collision")]
+    return {
+        "episodes": len(recs),
+        "zone_m": START_ZONE,
+        "mean_stay_s": round(float(np.mean(stay)), 2),
+        "median_stay_s": round(float(np.median(stay)), 2),
+        "never_left": sum(r["left_start_s"] is None for r in recs),
+        "first_person_collisions": len(hits),
+        "of_them_in_zone": sum(h["from_start_m"] <= START_ZONE for h in hits),
+        "rules_mean_s": {k: round(v / len(recs), 2) for k, v in rules.most_common()},
+    }
 
 
 def first_collisions_table(table: dict) -> str:
@@ -576,6 +617,7 @@ def main(argv: list[str] | None = None) -> dict:
     summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets))
     summary["rules"] = rules_summary(recs)
     summary["outcomes"] = outcomes(recs)
+    summary["start_zone"] = start_zone(recs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     summary["first_collisions"] = first_collisions(recs)
     (out / "rules.md").write_text(

@@ -120,6 +120,73 @@ def proximity(free: np.ndarray, resolution: float, clearance: float) -> np.ndarr
     return np.clip(1.0 - d / clearance, 0.0, 1.0)
 
 
+LANE_CONFINED = 1.5
+"""Metres: the keep-right lane (`RouteConfig.lane_offset`) acts only on cells closer than this
+to a blocked cell (corridors, aisles, doorways), not in open space, where nobody's path has a
+middle; the reference path is drawn to the middle of that confined space."""
+LANE_CENTRING = 2.0
+"""Extra per-metre weight at a blocked cell's edge, falling linearly to 0 at `LANE_CONFINED`,
+of the reference path's search (strong enough to pull it to a corridor's middle)."""
+LANE_SKIP = 1.0
+"""Metres of the reference path at each end that set no lane: at the robot's end it leads from
+wherever the robot stands to the middle, at the goal's end the robot must reach the goal."""
+LANE_REACH = 2.0
+"""Metres from the reference path beyond which a cell gets no lane cost (another corridor)."""
+
+
+def lane_penalty(free: np.ndarray, ref: np.ndarray, resolution: float, offset: float) -> np.ndarray:
+    """(h, w) in [0, 1], the keep-right lane cost of each cell of a 2-D grid (rows world x,
+    columns world y, as the route memory's) whose passable cells are `free`, against the
+    reference path `ref` (K, 2) of integer cells, travelled from its first to its last.
+
+    With s the signed distance (m) of a cell to the right of its nearest point of the path
+    (its direction there taken over +-0.6 m), the cost is clip((offset - s) / offset, 0, 1):
+    1 on the path and left of it, 0 from `offset` right of it on. It is 0 on cells farther than
+    `LANE_CONFINED` from a blocked cell, than `LANE_REACH` from the path, on blocked cells, and
+    where the nearest point lies within `LANE_SKIP` of either end of the path; all 0 for a
+    path shorter than 2 * `LANE_SKIP` or an `offset` of 0."""
+    free = np.asarray(free, bool)
+    ref = np.asarray(ref, np.int64).reshape(-1, 2)
+    out = np.zeros(free.shape)
+    if offset <= 0 or len(ref) < 2:
+        return out
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ref, axis=0).T) * resolution)])
+    keep = (arc >= LANE_SKIP) & (arc <= arc[-1] - LANE_SKIP)
+    if not keep.any() or free.all():
+        return out
+    m = max(1, round(0.6 / resolution))
+    idx = np.arange(len(ref))
+    tan = (ref[np.minimum(idx + m, len(ref) - 1)] - ref[np.maximum(idx - m, 0)]).astype(float)
+    tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-9)
+    on = np.ones(free.shape, bool)  # False on the kept path cells (the EDT's targets)
+    tx, ty = np.zeros(free.shape), np.zeros(free.shape)
+    k = idx[keep]
+    on[ref[k, 0], ref[k, 1]] = False
+    tx[ref[k, 0], ref[k, 1]], ty[ref[k, 0], ref[k, 1]] = tan[k, 0], tan[k, 1]
+    d_path, (ni, nj) = distance_transform_edt(on, return_indices=True)
+    rows, cols = np.indices(free.shape)
+    rx, ry = rows - ni, cols - nj
+    right = (rx * ty[ni, nj] - ry * tx[ni, nj]) * resolution  # (tx, ty) turned -90 degrees
+    out = np.clip((offset - right) / offset, 0.0, 1.0)
+    d_wall = distance_transform_edt(free) * resolution
+    out[(d_wall > LANE_CONFINED) | (d_path * resolution > LANE_REACH) | ~free] = 0.0
+    return out
+
+
+def _path_cells(pred: np.ndarray, start: int, src: int, w: int) -> np.ndarray | None:
+    """(K, 2) (row, col) cells of the path from flat cell `start` to `src` that the
+    predecessors `pred` of a single-source search from `src` (grid `w` cells wide) hold; None
+    when `start` was not reached."""
+    nodes = [start]
+    while nodes[-1] != src:
+        nxt = int(pred[nodes[-1]])
+        if nxt < 0 or len(nodes) > len(pred):
+            return None
+        nodes.append(nxt)
+    n = np.array(nodes)
+    return np.stack([n // w, n % w], -1)
+
+
 def body_to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """World (x, y) of body-frame points (N, 2) of the frame at world `pose` (x, y, yaw)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
@@ -203,6 +270,24 @@ class RouteConfig:
     episodes lost compliance. The retried routes change from one decision to the next (a
     door forgiven, then re-seen blocked), and the robot wanders between exits. Following the
     last route on instead (`NavigatorConfig.route_hold`) changed no success either."""
+    lane_offset: float = 0.0
+    """Metres right of the corridor's middle the route keeps to (a named addition, off by
+    default: 0). People in corridors walk the middle, where shortest paths run: in
+    `dynanav85` (offset 0, every other episode, 30 s of each crowd walking alone) people spend
+    34 % fewer seconds within 0.6 m of the robot's shortest path shifted 0.7 m right than of
+    the path itself. With it on, `route` first finds a reference path drawn to the middle of
+    confined space (`LANE_CONFINED`), then charges every cell left of the line `lane_offset`
+    right of it `lane_cost` per metre, in proportion (`lane_penalty`), and routes on that.
+    Measured and not adopted (session 46, `python scripts/eval.py --method=mpc
+    --suite=dynanav85 --workers=2 --set route.lane_offset=0.7`, offset 0,
+    `docs/results/dynanav85_avx512/mpc_lane07.*`): SR / CR / compliance 76.5 / 74.1 / 93.8,
+    exposure 8.5 s, against the defaults' 84.7 / 72.9 / 92.2, 7.6 s; the 8 episodes lost are
+    timeouts, and the collisions with people walking the route the other way stay (78 against
+    77). Of the defaults' 61 first collisions with people, 28 begin within 2 m of the robot's
+    start (`scripts/diag_plan_time.py`'s `start_zone`)."""
+    lane_cost: float = 1.0
+    """Extra per-metre weight of a cell on the reference path or left of it (see
+    `lane_offset`), falling linearly to 0 at `lane_offset` right of it."""
     blocked_slope: float = 3.0
     """Cost-to-go growth per metre into blocked cells in the MPC's field (they are infeasible
     anyway; a finite slope keeps the field smooth where inflated walls and the coarse grid
@@ -227,6 +312,8 @@ class RouteConfig:
             "clearance",
             "clearance_cost",
             "stale_after",
+            "lane_offset",
+            "lane_cost",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -595,22 +682,26 @@ class RouteMemory:
                 d2 = (xs[i0:i1, None] - c[0]) ** 2 + (ys[None, j0:j1] - c[1]) ** 2
                 passable[i0:i1, j0:j1] &= d2 > r * r
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
+        walls = passable.copy()  # before the robot's and the goal's cells are forced open
         passable = passable | near_robot | near_goal
         gi, gj = g_ij - lo
         ri, rj = r_ij - lo
         src, start = int(gi * w + gj), int(ri * w + rj)
+        if cfg.lane_offset > 0:  # keep right of the reference path (RouteConfig.lane_offset)
+            centring = LANE_CENTRING * proximity(walls, cfg.resolution, LANE_CONFINED)
+            _, pred_c = grid_dijkstra(passable, weight + centring, _edge_lengths(cfg.resolution), src)
+            ref = _path_cells(pred_c, start, src, w)
+            if ref is not None:
+                weight = weight + cfg.lane_cost * lane_penalty(walls, ref, cfg.resolution, cfg.lane_offset)
         # The search of scipy's dijkstra on grid_graph(passable, weight), compiled without
         # building the graph (`kernel.grid_dijkstra`; the tests compare the two).
         dist, pred = grid_dijkstra(passable, weight, _edge_lengths(cfg.resolution), src)
         if not np.isfinite(dist[start]):
             log.debug("route: goal unreachable through the memory")
             return None
-        # The path: predecessors of a single-source search from the goal point toward it.
-        nodes = [start]
-        while nodes[-1] != src and len(nodes) <= h * w:
-            nodes.append(int(pred[nodes[-1]]))
-        ij_path = np.stack([np.array(nodes) // w, np.array(nodes) % w], -1) + lo
-        path = self.centre(ij_path)
+        ij_path = _path_cells(pred, start, src, w)
+        assert ij_path is not None  # the start is reachable
+        path = self.centre(ij_path + lo)
         path[0], path[-1] = pose[:2], goal
         view = _point_along(path, cfg.view_distance)
         field = dist.reshape(h, w)

@@ -24,10 +24,14 @@ from recast_policy.planning.route import (
     _NEIGHBOURS,
     BLOCKED,
     FREE,
+    LANE_CONFINED,
+    LANE_REACH,
+    LANE_SKIP,
     UNKNOWN,
     _edge_lengths,
     body_to_world,
     grid_graph,
+    lane_penalty,
     world_to_body,
 )
 
@@ -392,3 +396,89 @@ def test_world_to_body_inverts_body_to_world(x, y, yaw, pts):
     # A point straight ahead of the robot, 2 m on along its heading, is (2, 0) in its frame.
     ahead = np.array([[x + 2 * math.cos(yaw), y + 2 * math.sin(yaw)]])
     assert world_to_body(pose, ahead) == pytest.approx(np.array([[2.0, 0.0]]), abs=1e-9)
+
+
+def corridor_obs(half_width: float, length: float = 12.0):
+    """Body-frame observation of a robot at the origin: a corridor along x, walls at
+    |y| = half_width (0.3 m thick), everything within 8 m seen."""
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 8.0
+    blocked = ((y.abs() >= half_width) & (y.abs() < half_width + 0.3)) | (x < -1.0) & (y.abs() < half_width)
+    return observed, blocked & (x < length), torch.zeros(SHAPE)
+
+
+def test_the_lane_keeps_the_route_right_of_a_corridors_middle():
+    """Eq.-free named addition (`RouteConfig.lane_offset`): in a 2.8 m corridor the route from
+    the middle to a goal 7 m ahead on the middle runs `lane_offset` to the right (y < 0 when
+    heading +x) between its ends; without it, down the middle. Heading -x, it keeps to +y."""
+    observed, blocked, cost = corridor_obs(1.4)
+
+    def side(cfg: RouteConfig, goal: tuple[float, float], start: tuple[float, float, float]) -> float:
+        mem = RouteMemory(cfg, BEV)
+        mem.update(np.zeros(3), observed, blocked, cost)
+        guide = mem.route(np.array(start), np.array(goal))
+        assert guide is not None and np.allclose(guide.path[-1], goal)
+        mid = guide.path[np.abs(guide.path[:, 0] - (start[0] + goal[0]) / 2) < 1.5]
+        return float(mid[:, 1].mean())
+
+    assert abs(side(RouteConfig(), (7.0, 0.0), (0.0, 0.0, 0.0))) < 0.15
+    right = side(RouteConfig(lane_offset=0.7), (7.0, 0.0), (0.0, 0.0, 0.0))
+    assert -0.95 < right < -0.45, right  # one 0.2 m cell either way: the middle is no cell centre
+    back = side(RouteConfig(lane_offset=0.7), (0.0, 0.0), (7.0, 0.0, math.pi))
+    assert 0.45 < back < 0.95, back
+    with pytest.raises(ValueError, match="lane_offset"):
+        RouteConfig(lane_offset=-0.5)
+    with pytest.raises(ValueError, match="lane_cost"):
+        RouteConfig(lane_cost=float("nan"))
+
+
+def test_the_lane_sets_nothing_in_open_space():
+    """No walls within `LANE_CONFINED`: the lane route is the plain route."""
+    x, y = CELLS[..., 0], CELLS[..., 1]
+    observed = torch.hypot(x, y) < 8.0
+    blocked = torch.zeros(SHAPE, dtype=torch.bool)
+    paths = []
+    for off in (0.0, 0.7):
+        mem = RouteMemory(RouteConfig(lane_offset=off), BEV)
+        mem.update(np.zeros(3), observed, blocked, torch.zeros(SHAPE))
+        guide = mem.route(np.zeros(3), np.array([6.0, 1.0]))
+        assert guide is not None
+        paths.append(guide.path)
+    assert paths[0].shape == paths[1].shape and np.allclose(paths[0], paths[1])
+
+
+@given(
+    st.integers(8, 30),
+    st.integers(4, 14),
+    st.floats(0.05, 1.5),
+    st.sampled_from([0.1, 0.2]),
+    st.booleans(),
+)
+def test_lane_penalty_is_a_bounded_ramp_right_of_the_path(length, half, offset, res, reverse):
+    """`lane_penalty` on a corridor of rows (walls at columns 0 and 2 * half), the path down
+    its middle column: in [0, 1]; 0 on walls, beyond `LANE_CONFINED` of a wall, and where the
+    nearest path point is within `LANE_SKIP` of an end; elsewhere clip((offset - s) / offset)
+    with s the distance right of the path (travelled +rows: lower columns are to the right)."""
+    w = 2 * half + 1
+    free = np.ones((length * 4, w), bool)
+    free[:, 0] = free[:, -1] = False
+    rows = np.arange(free.shape[0])[::-1] if reverse else np.arange(free.shape[0])
+    ref = np.stack([rows, np.full(len(rows), half)], 1)
+    p = lane_penalty(free, ref, res, offset)
+    assert p.shape == free.shape and (p >= 0).all() and (p <= 1).all()
+    assert (p[~free] == 0).all()
+    cols = np.arange(w)
+    s = (half - cols) * res * (-1.0 if reverse else 1.0)  # metres right of the path
+    d_wall = np.minimum(cols, w - 1 - cols) * res
+    arc = np.arange(free.shape[0]) * res
+    arc = arc[::-1] if reverse else arc
+    total = (free.shape[0] - 1) * res
+    for i in range(free.shape[0]):
+        want = np.clip((offset - s) / offset, 0.0, 1.0)
+        want[(d_wall > LANE_CONFINED) | ~free[i] | (np.abs(half - cols) * res > LANE_REACH)] = 0.0
+        if LANE_SKIP + 1e-6 < arc[i] < total - LANE_SKIP - 1e-6:  # its own path point sets its lane
+            assert np.allclose(p[i], want), (i, p[i], want)
+        else:  # the nearest kept point's lane (the same ramp across), or none beyond the reach
+            assert (np.isclose(p[i], want) | (p[i] == 0)).all(), (i, p[i], want)
+    assert (lane_penalty(free, ref, res, 0.0) == 0).all()
+    assert (lane_penalty(free, ref[:1], res, offset) == 0).all()

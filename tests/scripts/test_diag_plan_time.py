@@ -99,6 +99,36 @@ def test_an_episode_record_accounts_for_every_step_and_draws(tmp_path):
     assert rules["all"]["near"] == 0.0 and rules["office"]["time"] == pytest.approx(5.0)
     assert "| rule | still | moving |" in mod.rules_table(rules)
     assert mod.draw_rules(rules, tmp_path / "r.png", "test").stat().st_size > 1000
+    # 3 s waiting for the first answer, then 2 s of driving: still within the start zone (2 m)
+    assert rec["left_start_s"] is None
+    assert sum(rec["start_rules"].values()) == pytest.approx(rec["time"], abs=0.05)
+    assert rec["start_rules"]["STOP_UNVERIFIED: waiting for the first answer"] > 0.0
+
+
+def test_the_start_zone_summary_counts_stays_rules_and_first_collisions_there():
+    recs = [
+        {
+            "time": 30.0,
+            "left_start_s": 4.0,
+            "start_rules": {"a": 3.0, "b": 1.0},
+            "first_person_collision": {"from_start_m": 1.2},
+        },
+        {
+            "time": 20.0,
+            "left_start_s": None,
+            "start_rules": {"a": 20.0},
+            "first_person_collision": {"from_start_m": 0.0},
+        },
+        {"time": 25.0, "left_start_s": 2.0, "start_rules": {"b": 2.0}, "first_person_collision": None},
+        {"time": 25.0, "left_start_s": 2.0, "first_person_collision": {"from_start_m": 9.0}},  # older
+    ]
+    z = mod.start_zone(recs)
+    assert z["episodes"] == 3 and z["never_left"] == 1
+    assert z["mean_stay_s"] == pytest.approx((4.0 + 20.0 + 2.0) / 3, abs=0.01) and z["median_stay_s"] == 4.0
+    assert z["first_person_collisions"] == 2 and z["of_them_in_zone"] == 2
+    assert z["rules_mean_s"] == {"a": pytest.approx(23.0 / 3, abs=0.01), "b": 1.0}
+    assert list(z["rules_mean_s"]) == ["a", "b"]
+    assert mod.start_zone(recs[3:]) == {"episodes": 0}
 
 
 def test_a_step_is_filed_under_its_rule_without_the_messages_numbers():
