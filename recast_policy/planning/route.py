@@ -281,8 +281,8 @@ class RouteConfig:
     Measured and not adopted (session 46, `python scripts/eval.py --method=mpc
     --suite=dynanav85 --workers=2 --set route.lane_offset=0.7`, offset 0,
     `docs/results/dynanav85_avx512/mpc_lane07.*`): SR / CR / compliance 76.5 / 74.1 / 93.8,
-    exposure 8.5 s, against the defaults' 84.7 / 72.9 / 92.2, 7.6 s; the 8 episodes lost are
-    timeouts, and the collisions with people walking the route the other way stay (78 against
+    exposure 8.5 s, against the defaults' 84.7 / 72.9 / 92.2, 7.6 s: 10 successes lost, all
+    to the timeout, and 3 won; the collisions with people walking the route the other way stay (78 against
     77). Of the defaults' 61 first collisions with people, 28 begin within 2 m of the robot's
     start (`scripts/diag_plan_time.py`'s `start_zone`)."""
     lane_cost: float = 1.0
@@ -682,8 +682,8 @@ class RouteMemory:
                 d2 = (xs[i0:i1, None] - c[0]) ** 2 + (ys[None, j0:j1] - c[1]) ** 2
                 passable[i0:i1, j0:j1] &= d2 > r * r
         weight = np.where(passable, weight, 1.0 + cfg.cost_weight)
-        walls = passable.copy()  # before the robot's and the goal's cells are forced open
-        passable = passable | near_robot | near_goal
+        walls = passable  # as blocked before the robot's and the goal's cells are forced open
+        passable = passable | near_robot | near_goal  # a new array: `walls` keeps its blocks
         gi, gj = g_ij - lo
         ri, rj = r_ij - lo
         src, start = int(gi * w + gj), int(ri * w + rj)
