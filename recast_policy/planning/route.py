@@ -214,7 +214,10 @@ class RouteConfig:
     margin: float = 4.0
     """Metres of never-seen space around the observed cells, robot and goal that routes may use."""
     unknown_cost: float = 0.5
-    """Cost in [0, 1] of ground never seen (per-metre weight 1 + cost_weight * unknown_cost)."""
+    """Cost in [0, 1] of ground never seen (per-metre weight 1 + cost_weight * unknown_cost).
+    At 1.0 (session 46, `docs/results/dynanav85_avx512*/..._unknown1.*`), SR / CR / compliance
+    on dynanav85 offsets 0-2: 80.0 / 65.9 / 95.3, 81.2 / 67.1 / 92.2, 70.6 / 74.1 / 93.8,
+    against 84.7 / 72.9 / 92.2, 84.7 / 68.2 / 92.2, 76.5 / 69.4 / 95.3: SR lower at each."""
     cost_weight: float = 1.0
     """Per-metre weight of a cell's cost 1 - M_score,cur in the route length."""
     clearance: float = 0.4
