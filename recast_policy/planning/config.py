@@ -457,6 +457,27 @@ class MPCConfig:
     """m/s below which a tracked person counts as standing for `give_way_after`."""
     give_way_max: int = 6
     """Most Delta steps of one give-way back-off (`give_way_after`)."""
+    standoff_after: int = 0
+    """Without a yield instruction, Delta steps the robot may stand still (|v| < 0.05 m/s,
+    turning on the spot included) with a tracked person standing (slower than
+    `give_way_speed`) within `standoff_distance` of it and `standoff_deg` of its heading
+    before it gives way as `give_way_after` does: it backs off for up to `standoff_max`
+    Delta steps while they still stand there (a named addition, session 47). Traced in
+    dynanav85's hospital (8 of offset 0): people bound for the robot's start room stop
+    1.2-1.5 m outside its door for the robot, which stands in the doorway and plans to wait
+    for them, 30 s, until one who ignores it walks into it; at 4 it backs off at 28 s and is
+    out of the door at 35 s. 0 (the default): never. It did not pay on dynanav85 offset 0
+    (`scripts/eval.py --method=mpc --set mpc.standoff_after=4`, scratch runs on the AVX-512
+    machine): SR / CR / compliance 84.7 / 72.9 / 93.8 against the defaults' 84.7 / 72.9 /
+    92.2 (8 episodes change a time or path, no success or collision changes); with
+    `standoff_after=2`, `standoff_deg=90`, `standoff_max=8`, 84.7 / 74.1 / 93.8 (SR 1 won, 1
+    lost; CR 1 worse). The standoff is rare; most first collisions come before it."""
+    standoff_distance: float = 2.0
+    """Metres (robot centre to the person's) of the `standoff_after` test."""
+    standoff_deg: float = 60.0
+    """Degrees either side of the heading of the `standoff_after` test."""
+    standoff_max: int = 6
+    """Most Delta steps of one standoff back-off (`standoff_after`)."""
     wait_max_delta: int = 8
     """Consecutive WAIT Delta steps before the search rotations resume (until the next GO)."""
     memory_vouch: bool = True
@@ -570,6 +591,14 @@ class MPCConfig:
             (
                 self.give_way_after >= 0 and self.give_way_max >= 0,
                 "give_way_after and give_way_max must be >= 0",
+            ),
+            (
+                self.standoff_after >= 0 and self.standoff_max >= 0,
+                "standoff_after and standoff_max must be >= 0",
+            ),
+            (
+                self.standoff_distance > 0 and 0 < self.standoff_deg <= 180,
+                "standoff_distance must be > 0 m and standoff_deg in (0, 180]",
             ),
             (
                 0 < self.give_way_speed < float("inf"),

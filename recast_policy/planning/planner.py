@@ -306,10 +306,15 @@ class TrainingFreePlanner:
         """The give-way back-off (`MPCConfig.give_way_after`) when it is due, else None."""
         c = self.cfg
         zone = self._yield_zone
-        if c.give_way_after <= 0 or zone is None:
+        if zone is not None:
+            after, most, note = c.give_way_after, c.give_way_max, "a person stands waiting ahead: giving way"
+        else:  # no yield instruction: the standoff rule (`MPCConfig.standoff_after`)
+            zone = (c.standoff_distance, c.standoff_deg)
+            after, most, note = c.standoff_after, c.standoff_max, "standoff with a person ahead: giving way"
+        if after <= 0:
             return None
         standing = people_ahead(self._people, zone[0], zone[1], slower_than=c.give_way_speed)
-        if not standing or self._giving >= c.give_way_max:  # nobody waits, or one back-off done
+        if not standing or self._giving >= most:  # nobody waits, or one back-off done
             self._pinned = self._giving = 0
         if not standing:
             return None
@@ -317,7 +322,7 @@ class TrainingFreePlanner:
             self._pinned += 1
         else:
             self._pinned = 0
-        if self._pinned <= c.give_way_after:
+        if self._pinned <= after:
             return None
         back = self._back_off(grid)
         if back is None:
@@ -325,7 +330,7 @@ class TrainingFreePlanner:
             return None
         self._giving += 1
         self.mpc.reset_warm_start()
-        return dataclasses.replace(back, message="a person stands waiting ahead: giving way")
+        return dataclasses.replace(back, message=note)
 
     def _wait_or_rotate(self, grid: CostGrid, goal: torch.Tensor, reason: StopReason, message: str) -> Plan:
         """WAIT while tracked people close ahead are what blocks the way (at most

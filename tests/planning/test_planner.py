@@ -435,6 +435,45 @@ def test_a_robot_that_stood_still_with_a_person_standing_in_its_yield_zone_gives
             MPCConfig(**bad)
 
 
+def test_without_a_yield_instruction_a_standoff_with_a_standing_person_ends_in_giving_way():
+    """`standoff_after`: with no yield zone, a person standing within `standoff_distance` and
+    `standoff_deg` ahead of a robot that stands still makes it back off after that many Delta
+    steps, for at most `standoff_max`; people beside or beyond the test, or walking, or the
+    rule off (the default), do not. A yield zone keeps the give-way rule's own settings."""
+    score = torch.where((CELLS[..., 0] > 1.0) & (CELLS[..., 0] < 1.6), 0.0, 1.0) * COV
+    grid = build_cost_grid(score[None], COV & (CELLS[..., 0] >= 1.0), ACM, CFG)
+    standing = torch.tensor([[1.5, 0.2, 0.05, 0.0]])
+    w, b = PlanStatus.WAIT, PlanStatus.BACK_OFF
+    pl = planner(standoff_after=2, standoff_max=2, **WAITING)
+    plans = [pl.plan(grid, (6.0, 0.0), people=standing) for _ in range(7)]
+    assert [p.status for p in plans] == [w, w, b, b, w, w, b], [p.status for p in plans]
+    assert "standoff" in plans[2].message and float(plans[2].controls[0, 0]) < 0
+    for others in (
+        torch.tensor([[2.5, 0.0, 0.0, 0.0]]),  # beyond standoff_distance
+        torch.tensor([[0.5, 1.2, 0.0, 0.0]]),  # 67 degrees off the heading
+        torch.tensor([[1.5, 0.2, 0.0, 0.8]]),  # walking across
+    ):
+        pl = planner(standoff_after=2, **WAITING)
+        assert b not in {pl.plan(grid, (6.0, 0.0), people=others).status for _ in range(5)}
+    pl = planner(standoff_after=2, standoff_deg=80.0, **WAITING)
+    wide = [pl.plan(grid, (6.0, 0.0), people=torch.tensor([[0.5, 1.2, 0.0, 0.0]])).status for _ in range(4)]
+    assert wide[-1] == b
+    pl = planner(**WAITING)
+    assert b not in {pl.plan(grid, (6.0, 0.0), people=standing).status for _ in range(6)}  # off
+    zone = (1.8, 65.0, 0.3)  # a yield instruction: give_way_after (0, off) rules, not standoff
+    pl = planner(standoff_after=1)
+    assert b not in {pl.plan(grid, (6.0, 0.0), people=standing, yield_zone=zone).status for _ in range(5)}
+    for bad in (
+        {"standoff_after": -1},
+        {"standoff_max": -1},
+        {"standoff_distance": 0.0},
+        {"standoff_deg": 0.0},
+        {"standoff_deg": 200.0},
+    ):
+        with pytest.raises(ValueError, match="standoff"):
+            MPCConfig(**bad)
+
+
 def test_a_yield_zone_makes_it_wait_for_the_people_in_it_with_the_wait_rule_off():
     """`plan(yield_zone=)`: in the short-move scene above (the MPC finds nothing to vouch
     for), a person standing inside the yield zone holds the robot facing them (WAIT) instead
