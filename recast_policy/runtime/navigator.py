@@ -174,6 +174,14 @@ class NavigatorConfig:
     turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
     unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
+    first_wait_turn: bool = False
+    """While the judge's first answer is awaited, turn on the spot toward the goal when its
+    bearing lies outside the view rule's field (`MPCConfig.fov_margin_deg`), instead of
+    standing still (a named addition, session 47; off by default). The first answer takes 1-3
+    s (the lag), and the robot then turned to face its route for 1.45 s per episode on
+    dynanav85 offset 0 while still within 2 m of its start, where 28 of the 61 first
+    collisions with people begin (`docs/results/dynanav85_avx512/diag_plan_time_start.*`).
+    The turn has no map yet: it stops when the base refuses it (two Delta without motion)."""
     turn_pace: float = 0.0
     """Radians, 0 (off, the default): the survey and look-around turns (`survey`,
     `survey_pair`, `seek_named`) go at most this far past the heading of the frame the judge
@@ -1356,7 +1364,10 @@ class RecastMPCNavigator:
         self.record = StepRecord(step=frame.step, tick=tick, timings_ms=times)
         self.speed_scale = tick.speed_scale
         if tick.pivot is None:
-            self.plan = Plan.stopped(
+            turn = self._first_wait_turn(frame)
+            if turn is not None:
+                self.speed_scale = 1.0  # no pivot holds a turn on the spot still (its v is 0)
+            self.plan = turn or Plan.stopped(
                 PlanStatus.STOP_UNVERIFIED, cfg.mpc.horizon, "waiting for the first answer"
             )
             self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
@@ -1510,6 +1521,26 @@ class RecastMPCNavigator:
         self.record.current, self.record.plan = cur, self.plan
         if self.plan.is_stop:
             log.debug("Δ %d: %s (%s)", tick.delta_index, self.plan.status.name, self.plan.message)
+
+    def _first_wait_turn(self, frame: Frame) -> Plan | None:
+        """The turn toward the goal while the first answer is awaited (`first_wait_turn`), or
+        None: off, the goal already within the view rule's field, or the base refusing it."""
+        cfg, mpc = self.cfg, self.cfg.mpc
+        if not cfg.first_wait_turn or self._stall >= 2:
+            return None
+        bearing = frame.goal_bearing
+        if abs(bearing) <= math.radians(cfg.acmap.camera.hfov_deg / 2.0 - mpc.fov_margin_deg):
+            return None
+        s = 1 if bearing > 0 else -1
+        ctrl = torch.zeros(mpc.horizon, 2)
+        ctrl[:, 1] = s * mpc.rotate_speed
+        return Plan(
+            PlanStatus.ROTATE,
+            torch.zeros(mpc.horizon, 2),
+            ctrl,
+            rotate=s,
+            message="waiting for the first answer: turning toward the goal",
+        )
 
     def _survey_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
         """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`,

@@ -70,6 +70,29 @@ def test_holds_still_before_the_first_answer_then_drives_to_the_goal_on_whitelis
     assert PlanStatus.GO in statuses
 
 
+@pytest.mark.parametrize("turn", [False, True])
+def test_with_first_wait_turn_the_robot_turns_toward_a_goal_behind_it_while_the_first_answer_is_awaited(
+    turn,
+):
+    """The goal lies behind the robot and the first answer takes 4 Delta (20 steps): by
+    default it stands still until then; with `first_wait_turn` it turns on the spot toward
+    the goal's side (never forward), and stops turning once the goal is within the view
+    rule's field (the goal is 45 degrees to its right)."""
+    layout = open_floor(start=(0.0, 0.0, 0.0), goal=(-6.0, -6.0))
+    nav = navigator(latency=(4, 4), config=NavigatorConfig(first_wait_turn=turn))
+    _, actions, statuses, _, nav = run(layout, 19, nav)
+    assert nav.scheduler.counters.answered == 0
+    assert np.abs(actions[:, 0]).max() == 0.0  # never forward before the first answer
+    if not turn:
+        assert np.abs(actions).max() == 0.0 and set(statuses) == {PlanStatus.STOP_UNVERIFIED}
+        return
+    assert actions[:, 1].min() < -0.5 and actions[:, 1].max() <= 0.0  # right: the goal's side
+    assert PlanStatus.ROTATE in statuses and statuses[-1] == PlanStatus.STOP_UNVERIFIED
+    yaw = float(nav.plan_pose[2])
+    bearing = math.remainder(math.atan2(-6.0, -6.0) - yaw, 2 * math.pi)
+    assert abs(bearing) <= math.radians(45.0 + 30.0) + 0.1
+
+
 def test_a_wall_across_the_way_is_never_driven_through():
     """The goal lies behind a wall: the robot may search along it for a way round (the route
     memory), but never touches it and never gets to the other side through it."""
