@@ -174,14 +174,23 @@ class NavigatorConfig:
     turning among people for 8 s), so it is off. Skipped when the turn's footprint sweep is
     unsafe; `survey_turn` radians."""
     survey_turn: float = 2.0 * math.pi
-    first_wait_turn: bool = False
+    first_wait_turn: bool = True
     """While the judge's first answer is awaited, turn on the spot toward the goal when its
     bearing lies outside the view rule's field (`MPCConfig.fov_margin_deg`), instead of
-    standing still (a named addition, session 47; off by default). The first answer takes 1-3
-    s (the lag), and the robot then turned to face its route for 1.45 s per episode on
-    dynanav85 offset 0 while still within 2 m of its start, where 28 of the 61 first
-    collisions with people begin (`docs/results/dynanav85_avx512/diag_plan_time_start.*`).
-    The turn has no map yet: it stops when the base refuses it (two Delta without motion)."""
+    standing still (a named addition, session 47). The first answer takes 1-3 s (the lag),
+    and the robot then turned to face its route for 1.45 s per episode on dynanav85 offset 0
+    while still within 2 m of its start, where 28 of the 61 first collisions with people
+    begin (`docs/results/dynanav85_avx512/diag_plan_time_start.*`). The turn has no map yet:
+    it stops when the base refuses it (two Delta without motion). Measured on all 850
+    episodes of dynanav85 offsets 0-9 (`scripts/eval.py --method=mpc --set
+    first_wait_turn=true --seed-offset=S`, `docs/results/dynanav85_avx512*/mpc.*`, against
+    the standing wait's `mpc_session45.*`): SR 80.6 against 80.0 (33 won, 28 lost), CR 65.6
+    against 66.9 (52 episodes better, 41 worse, McNemar p 0.30; better at 7 offsets of 10),
+    compliance 94.1 against 93.6 (94.8 against 95.0 over successful episodes), mean episode
+    33.4 s against 34.1 s; episodes with a contact with a static body 36 against 38 (none
+    before 4 s; contact onsets 136 against 90, mostly from six episodes wedged on a jamb or a
+    desk for tens of seconds long after the start). The default since session 47: no rate is
+    worse by more than 0.2 points, though the CR gain is within the churn."""
     turn_pace: float = 0.0
     """Radians, 0 (off, the default): the survey and look-around turns (`survey`,
     `survey_pair`, `seek_named`) go at most this far past the heading of the frame the judge
