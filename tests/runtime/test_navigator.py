@@ -74,10 +74,10 @@ def test_holds_still_before_the_first_answer_then_drives_to_the_goal_on_whitelis
 def test_with_first_wait_turn_the_robot_turns_toward_a_goal_behind_it_while_the_first_answer_is_awaited(
     turn,
 ):
-    """The goal lies behind the robot and the first answer takes 4 Delta (20 steps): by
-    default it stands still until then; with `first_wait_turn` it turns on the spot toward
-    the goal's side (never forward), and stops turning once the goal is within the view
-    rule's field (the goal is 45 degrees to its right)."""
+    """The goal lies 135 degrees to the robot's right and the first answer takes 4 Delta (20
+    steps): with `first_wait_turn` off it stands still until then; on (the default) it turns
+    on the spot toward the goal's side (never forward), and stops turning once the goal is
+    within the view rule's field (75 degrees either side)."""
     layout = open_floor(start=(0.0, 0.0, 0.0), goal=(-6.0, -6.0))
     nav = navigator(latency=(4, 4), config=NavigatorConfig(first_wait_turn=turn))
     _, actions, statuses, _, nav = run(layout, 19, nav)
