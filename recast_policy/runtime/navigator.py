@@ -191,6 +191,11 @@ class NavigatorConfig:
     before 4 s; contact onsets 136 against 90, mostly from six episodes wedged on a jamb or a
     desk for tens of seconds long after the start). The default since session 47: no rate is
     worse by more than 0.2 points, though the CR gain is within the churn."""
+    first_wait_turn_deg: float | None = None
+    """Degrees either side of the heading within which the `first_wait_turn` turn leaves the
+    goal; None: the view rule's field (`MPCConfig.fov_margin_deg`, 75 degrees). A turn lasts
+    at least one Delta (0.4 rad at `MPCConfig.rotate_speed`), so a field narrower than about 12
+    degrees can swing the goal from one side to the other."""
     turn_pace: float = 0.0
     """Radians, 0 (off, the default): the survey and look-around turns (`survey`,
     `survey_pair`, `seek_named`) go at most this far past the heading of the frame the judge
@@ -857,6 +862,10 @@ class NavigatorConfig:
     camera does not look, so the instruction's heading and gap guidance would be lost)."""
 
     def __post_init__(self) -> None:
+        if self.first_wait_turn_deg is not None and not 0.0 < self.first_wait_turn_deg < 180.0:
+            raise ValueError(
+                f"first_wait_turn_deg must be None or in (0, 180), got {self.first_wait_turn_deg}"
+            )
         if self.memory_in_grid not in ("off", "semantic", "blocked", "near", "clear", "all"):
             raise ValueError(
                 "memory_in_grid must be 'off', 'semantic', 'blocked', 'near', 'clear' or 'all', "
@@ -1537,8 +1546,11 @@ class RecastMPCNavigator:
         cfg, mpc = self.cfg, self.cfg.mpc
         if not cfg.first_wait_turn or self._stall >= 2:
             return None
+        field = cfg.first_wait_turn_deg
+        if field is None:
+            field = cfg.acmap.camera.hfov_deg / 2.0 - mpc.fov_margin_deg
         bearing = frame.goal_bearing
-        if abs(bearing) <= math.radians(cfg.acmap.camera.hfov_deg / 2.0 - mpc.fov_margin_deg):
+        if abs(bearing) <= math.radians(field):
             return None
         s = 1 if bearing > 0 else -1
         ctrl = torch.zeros(mpc.horizon, 2)

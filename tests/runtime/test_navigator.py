@@ -90,7 +90,16 @@ def test_with_first_wait_turn_the_robot_turns_toward_a_goal_behind_it_while_the_
     assert PlanStatus.ROTATE in statuses and statuses[-1] == PlanStatus.STOP_UNVERIFIED
     yaw = float(nav.plan_pose[2])
     bearing = math.remainder(math.atan2(-6.0, -6.0) - yaw, 2 * math.pi)
-    assert abs(bearing) <= math.radians(45.0 + 30.0) + 0.1
+    assert math.radians(45.0) < abs(bearing) <= math.radians(45.0 + 30.0) + 0.1
+    # A narrower field (`first_wait_turn_deg`): the turn goes on until the goal is within it.
+    nav = navigator(latency=(8, 8), config=NavigatorConfig(first_wait_turn_deg=20.0))
+    _, _, statuses, _, nav = run(layout, 39, nav)  # 115 degrees at 0.8 rad/s: 2.5 s
+    assert nav.scheduler.counters.answered == 0 and statuses[-1] == PlanStatus.STOP_UNVERIFIED
+    bearing = math.remainder(math.atan2(-6.0, -6.0) - float(nav.plan_pose[2]), 2 * math.pi)
+    assert abs(bearing) <= math.radians(20.0) + 0.05
+    for bad in (0.0, 180.0, -5.0):
+        with pytest.raises(ValueError, match="first_wait_turn_deg"):
+            NavigatorConfig(first_wait_turn_deg=bad)
 
 
 def test_a_wall_across_the_way_is_never_driven_through():
