@@ -195,7 +195,12 @@ class NavigatorConfig:
     """Degrees either side of the heading within which the `first_wait_turn` turn leaves the
     goal; None: the view rule's field (`MPCConfig.fov_margin_deg`, 75 degrees). A turn lasts
     at least one Delta (0.4 rad at `MPCConfig.rotate_speed`), so a field narrower than about 12
-    degrees can swing the goal from one side to the other."""
+    degrees can swing the goal from one side to the other. At 20 on dynanav85 offsets 0-2
+    (session 47, `scripts/eval.py --method=mpc --set first_wait_turn_deg=20`,
+    `docs/results/dynanav85_avx512*/mpc_first_wait_turn20.*`), SR / CR / compliance 81.2 /
+    67.1 / 96.9, 84.7 / 60.0 / 93.8 and 77.6 / 63.5 / 98.4, against the default's 81.2 / 69.4
+    / 92.2, 85.9 / 64.7 / 95.3 and 80.0 / 65.9 / 96.9: CR 23 episodes better, 15 worse (p
+    0.26), SR 10 won, 13 lost. Not measured on offsets 3-9; not the default."""
     turn_pace: float = 0.0
     """Radians, 0 (off, the default): the survey and look-around turns (`survey`,
     `survey_pair`, `seek_named`) go at most this far past the heading of the frame the judge
