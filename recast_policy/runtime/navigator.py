@@ -200,7 +200,10 @@ class NavigatorConfig:
     `docs/results/dynanav85_avx512*/mpc_first_wait_turn20.*`), SR / CR / compliance 81.2 /
     67.1 / 96.9, 84.7 / 60.0 / 93.8 and 77.6 / 63.5 / 98.4, against the default's 81.2 / 69.4
     / 92.2, 85.9 / 64.7 / 95.3 and 80.0 / 65.9 / 96.9: CR 23 episodes better, 15 worse (p
-    0.26), SR 10 won, 13 lost. Not measured on offsets 3-9; not the default."""
+    0.26), SR 10 won, 13 lost; offsets 3-6 then gave 82.4 / 71.8 / 93.8, 75.3 / 72.9 / 95.3,
+    78.8 / 67.1 / 95.3 and 78.8 / 68.2 / 95.3 against 81.2 / 64.7 / 92.2, 77.6 / 72.9 / 96.9,
+    77.6 / 65.9 / 93.8 and 81.2 / 64.7 / 93.8, and over offsets 0-6 CR is 37 episodes better
+    and 35 worse, SR 21 won and 26 lost. Not the default."""
     turn_pace: float = 0.0
     """Radians, 0 (off, the default): the survey and look-around turns (`survey`,
     `survey_pair`, `seek_named`) go at most this far past the heading of the frame the judge
