@@ -145,6 +145,13 @@ class Plan:
         z = torch.zeros(horizon, 2)
         return cls(status, z, z.clone(), message=message, **kw)
 
+    @classmethod
+    def rotation(cls, direction: int, horizon: int, rate: float, message: str = "", **kw: object) -> Plan:
+        """A ROTATE plan: on the spot at `rate` rad/s, `direction` +1 (left) or -1 (right)."""
+        ctrl = torch.zeros(horizon, 2)
+        ctrl[:, 1] = direction * rate
+        return cls(PlanStatus.ROTATE, torch.zeros(horizon, 2), ctrl, rotate=direction, message=message, **kw)
+
 
 @dataclass(frozen=True)
 class RouteTarget:
@@ -399,11 +406,7 @@ class TrainingFreePlanner:
             return Plan.stopped(
                 PlanStatus.STOP_NO_PROGRESS, h, "searched a full turn: no safe way toward the goal"
             )
-        ctrl = torch.zeros(h, 2)
-        ctrl[:, 1] = s * c.rotate_speed
-        return Plan(
-            PlanStatus.ROTATE, torch.zeros(h, 2), ctrl, rotate=s, selection_reason=reason, message=message
-        )
+        return Plan.rotation(s, h, c.rotate_speed, message, selection_reason=reason)
 
     def turn(self, grid: CostGrid, direction: int, message: str = "turning in place") -> Plan | None:
         """A ROTATE plan in `direction` (+1 left, -1 right), or None when the footprint's
@@ -417,9 +420,7 @@ class TrainingFreePlanner:
         self.mpc.reset_warm_start()
         self._last_status = PlanStatus.ROTATE
         self._rot_dir = direction
-        ctrl = torch.zeros(h, 2)
-        ctrl[:, 1] = direction * c.rotate_speed
-        return Plan(PlanStatus.ROTATE, torch.zeros(h, 2), ctrl, rotate=direction, message=message)
+        return Plan.rotation(direction, h, c.rotate_speed, message)
 
     def _back_off(self, grid: CostGrid) -> Plan | None:
         """A straight reverse of `back_off_distance` when no grid cell under the disc centres'
@@ -494,10 +495,9 @@ class TrainingFreePlanner:
             if plan is None:
                 s = -(self._rot_dir or 1)
                 self._rot_dir = s
-                ctrl = torch.zeros(self.cfg.horizon, 2)
-                ctrl[:, 1] = s * self.cfg.rotate_speed
-                z = torch.zeros(self.cfg.horizon, 2)
-                plan = Plan(PlanStatus.ROTATE, z, ctrl, rotate=s, message="stalled: turning the other way")
+                plan = Plan.rotation(
+                    s, self.cfg.horizon, self.cfg.rotate_speed, "stalled: turning the other way"
+                )
             self._last_status = plan.status
             return plan
         self._people = people

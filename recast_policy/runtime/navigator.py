@@ -1561,15 +1561,8 @@ class RecastMPCNavigator:
         if abs(bearing) <= math.radians(field):
             return None
         s = 1 if bearing > 0 else -1
-        ctrl = torch.zeros(mpc.horizon, 2)
-        ctrl[:, 1] = s * mpc.rotate_speed
-        return Plan(
-            PlanStatus.ROTATE,
-            torch.zeros(mpc.horizon, 2),
-            ctrl,
-            rotate=s,
-            message="waiting for the first answer: turning toward the goal",
-        )
+        message = "waiting for the first answer: turning toward the goal"
+        return Plan.rotation(s, mpc.horizon, mpc.rotate_speed, message)
 
     def _survey_plan(self, frame: Frame, grid: CostGrid) -> Plan | None:
         """The survey turn's ROTATE plan while it lasts (`NavigatorConfig.survey`,
