@@ -38,10 +38,11 @@ under the two plans' statuses ("GO>GO", "GO>ROTATE", ...). And, reading the simu
 of the robot's centre after the step. Per episode it writes the seconds in each bucket, in
 each bucket with someone near, the turn reversals and the outcome to
 DIR/episodes.jsonl (appended as episodes finish; a rerun resumes only a run of the same
-suite, offset and overrides, and refuses any other); DIR/summary.json holds the shares of the
-failed and the successful episodes' time, overall and per scene, and DIR/plan_time.png draws
-them. `--limit` takes the suite's first N episodes (spread over the scenes) before `--family`
-and `--episodes` filter them.
+suite, offset, overrides and `--no-people`, and refuses any other); DIR/summary.json holds the
+shares of the failed and the successful episodes' time, overall and per scene, and
+DIR/plan_time.png draws them. `--limit` takes the suite's first N episodes (spread over the
+scenes) before `--family` and `--episodes` filter them. `--no-people` removes every pedestrian
+(as `scripts/eval.py --no-people`): where the time goes when nobody is in the way.
 
 Measured at the defaults of this script's commit (session 24's behaviour) on dynanav85 offset 3 (session 25,
 `docs/results/dynanav85_epyc_offset3/diag_plan_time.*`, `docs/results/plan_time.png`): see
@@ -51,6 +52,7 @@ Measured at the defaults of this script's commit (session 24's behaviour) on dyn
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing as mp
 import re
@@ -176,13 +178,16 @@ def plan_time_of(
     layout: SceneLayout | None = None,
     max_seconds: float | None = None,
     sets: tuple[str, ...] = (),
+    no_people: bool = False,
 ) -> dict:
     """Run one episode (the suite's layout of `spec`, or `layout`; to its end, or at most
-    `max_seconds`) and return its record."""
+    `max_seconds`; without its pedestrians if `no_people`) and return its record."""
     import torch
 
     torch.set_num_threads(1)
     layout = layout if layout is not None else episode_layout(spec)
+    if no_people:
+        layout = dataclasses.replace(layout, pedestrians=())
     env = RecastNavEnv(spec.family)
     method = RecastMPCMethod(config=ev.navigator_config(sets))
     obs, info = env.reset(options={"layout": layout})
@@ -260,6 +265,7 @@ def plan_time_of(
         "index": spec.index,
         "offset": spec.offset,
         "overrides": list(sets),
+        "no_people": no_people,
         "instruction": None if layout.instruction is None else layout.instruction.kind,
         "success": bool(info.get("success", False)),
         "collision": bool(env.monitor.collisions),
@@ -568,7 +574,12 @@ def _resumable(rec_file: Path, run: dict) -> dict[tuple[str, int], dict]:
     out = {}
     for line in rec_file.read_text().splitlines():
         rec = json.loads(line)
-        got = {"suite": rec.get("suite"), "offset": rec.get("offset"), "overrides": rec.get("overrides")}
+        got = {
+            "suite": rec.get("suite"),
+            "offset": rec.get("offset"),
+            "overrides": rec.get("overrides"),
+            "no_people": rec.get("no_people", False),
+        }
         if got != run:
             raise SystemExit(
                 f"{rec_file} holds a record of another run ({got}, this run: {run}): use another --out"
@@ -584,15 +595,16 @@ def _collect(jobs, total: int, rec_file: Path) -> None:
             f.write(json.dumps(rec) + "\n")
 
 
-def _job(args: tuple[EpisodeSpec, tuple[str, ...]]) -> dict:
-    spec, sets = args
-    return plan_time_of(spec, sets=sets)
+def _job(args: tuple[EpisodeSpec, tuple[str, ...], bool]) -> dict:
+    spec, sets, no_people = args
+    return plan_time_of(spec, sets=sets, no_people=no_people)
 
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_episode_arguments(ap)
     ap.add_argument("--set", action="append", default=[], help="a NavigatorConfig override, as in eval.py")
+    ap.add_argument("--no-people", dest="no_people", action="store_true", help="remove all pedestrians")
     args = ap.parse_args(argv)
     sets = tuple(args.set)
     ev.navigator_config(sets)  # a bad override fails here, before any episode runs
@@ -600,9 +612,14 @@ def main(argv: list[str] | None = None) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rec_file = out / "episodes.jsonl"
-    run = {"suite": args.suite, "offset": args.seed_offset, "overrides": list(sets)}
+    run = {
+        "suite": args.suite,
+        "offset": args.seed_offset,
+        "overrides": list(sets),
+        "no_people": args.no_people,
+    }
     done = _resumable(rec_file, run)
-    todo = [(s, sets) for s in specs if (s.family, s.index) not in done]
+    todo = [(s, sets, args.no_people) for s in specs if (s.family, s.index) not in done]
     if args.workers > 1 and len(todo) > 1:
         # The context manager terminates the workers on any error (a Ctrl-C, a failed episode)
         # instead of waiting for every queued episode.
@@ -614,7 +631,9 @@ def main(argv: list[str] | None = None) -> dict:
     recs = list(_resumable(rec_file, run).values())
     recs = [r for r in recs if (r["family"], r["index"]) in keys]
     summary = summarize(recs)
-    summary.update(suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets))
+    summary.update(
+        suite=args.suite, seed_offset=args.seed_offset, overrides=list(sets), no_people=args.no_people
+    )
     summary["rules"] = rules_summary(recs)
     summary["outcomes"] = outcomes(recs)
     summary["start_zone"] = start_zone(recs)

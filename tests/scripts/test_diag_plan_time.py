@@ -159,6 +159,18 @@ def test_time_with_someone_near_is_counted_within_its_bucket():
     assert all(near[b] <= rec["seconds"][b] for b in near)
 
 
+def test_no_people_runs_the_episode_without_its_pedestrians():
+    from envs.layout import Pedestrian
+
+    person = Pedestrian(((3.0, 0.0), (-3.0, 0.0)), 1.0, ignores_robot=True, loop=False)
+    layout = open_floor(goal=(6.0, 0.0), pedestrians=(person,))
+    spec = EpisodeSpec("test", 0, "office", 0, 0, None)
+    with_people = mod.plan_time_of(spec, layout=layout, max_seconds=5.0)
+    alone = mod.plan_time_of(spec, layout=layout, max_seconds=5.0, no_people=True)
+    assert with_people["collision"] and not with_people["no_people"]
+    assert not alone["collision"] and alone["no_people"] and alone["exposure"] == 0.0
+
+
 def test_exposure_and_collision_onsets_are_filed_under_the_rule_of_their_step():
     from envs.layout import Pedestrian
 
@@ -201,10 +213,11 @@ def test_a_run_resumes_only_its_own_records(tmp_path):
     rec = {"suite": "dynanav85", "family": "office", "index": 0, "offset": 1, "overrides": [],
            "success": True, "time": 1.0, "seconds": {"go_fast": 1.0}, "seconds_person_near": {}}  # fmt: skip
     (out / "episodes.jsonl").write_text(json.dumps(rec) + "\n" + json.dumps({**rec, "time": 2.0}) + "\n")
-    run = {"suite": "dynanav85", "offset": 1, "overrides": []}
-    held = mod._resumable(out / "episodes.jsonl", run)
+    run = {"suite": "dynanav85", "offset": 1, "overrides": [], "no_people": False}
+    held = mod._resumable(out / "episodes.jsonl", run)  # records from before --no-people: with people
     assert list(held) == [("office", 0)] and held[("office", 0)]["time"] == 2.0  # once, the newest
-    for other in ({**run, "offset": 0}, {**run, "overrides": ["person_radius=0.25"]}):
+    others = ({**run, "offset": 0}, {**run, "overrides": ["person_radius=0.25"]}, {**run, "no_people": True})
+    for other in others:
         with pytest.raises(SystemExit, match="another run"):
             mod._resumable(out / "episodes.jsonl", other)
     with pytest.raises(SystemExit, match="another run"):
