@@ -181,16 +181,20 @@ def goal_in_view(goal: torch.Tensor, hfov_deg: float, margin_deg: float = 0.0) -
     return abs(bearing) <= math.radians(hfov_deg / 2.0 - margin_deg)
 
 
+def _turn_angle(bearing: float, direction: int) -> float:
+    """Radians a turn in `direction` (+1 left, -1 right) takes to face `bearing` (radians)."""
+    left = bearing % (2.0 * math.pi)
+    return left if direction > 0 else 2.0 * math.pi - left
+
+
 def rotation_direction(bearing: float, cost_left: float, cost_right: float, side_weight: float) -> int:
     """+1 (left) or -1 (right): the rotate-in-place rule (see the module docstring).
 
     `bearing` is the goal bearing in radians (left positive); `cost_left`/`cost_right` the
     mean cell cost in [0, 1] on each side.
     """
-    turn_left = bearing % (2.0 * math.pi)  # counter-clockwise angle that faces the goal
-    turn_right = 2.0 * math.pi - turn_left
-    j_left = turn_left / math.pi + side_weight * cost_left
-    j_right = turn_right / math.pi + side_weight * cost_right
+    j_left = _turn_angle(bearing, 1) / math.pi + side_weight * cost_left
+    j_right = _turn_angle(bearing, -1) / math.pi + side_weight * cost_right
     return 1 if j_left <= j_right else -1
 
 
@@ -392,8 +396,15 @@ class TrainingFreePlanner:
             bearing, float(cost[left].mean()), float(cost[right].mean()), c.rotate_side_weight
         )
         searching = reason != StopReason.EMPTY_WINDOW
-        if self._last_status == PlanStatus.ROTATE and self._rot_dir != 0 and searching:
-            s = self._rot_dir  # keep searching the same way (no left-right dithering)
+        if self._last_status == PlanStatus.ROTATE and self._rot_dir != 0:
+            if searching:
+                s = self._rot_dir  # keep searching the same way (no left-right dithering)
+            elif _turn_angle(bearing, self._rot_dir) <= math.pi + c.rotate_speed * c.delta:
+                # A route nearly behind: the ongoing turn faces it within half a turn and one
+                # Delta, so it goes on; choosing afresh every Delta swung the robot 0.4 rad left
+                # and right for 36 s with nobody about (office 3 of offset 0 without its people,
+                # the route behind it and a keep-away zone's edge refusing the shorter way).
+                s = self._rot_dir
         if self._rot_lock:
             s = self._rot_lock  # the other way stalled against something the grid does not hold
         if not allowed[s] and not self._rot_lock:

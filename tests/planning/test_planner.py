@@ -73,6 +73,20 @@ def test_goal_out_of_view_rotates_toward_it(goal, side):
     assert w == pytest.approx(side * CFG.rotate_speed)
 
 
+def test_a_turn_toward_a_route_nearly_behind_goes_on_the_way_it_began():
+    """The route swings across straight behind between two Delta steps (the robot turned, or
+    the route's aim moved): the turn keeps its direction while that way faces the route within
+    half a turn and one Delta, instead of swinging back (office 3 of offset 0 without its
+    people turned 0.4 rad left and right for 36 s); beyond that it turns the shorter way."""
+    pl = planner()
+    grid = current_grid(free)
+    assert pl.plan(grid, (-3.0, 0.3)).rotate == 1  # 174 degrees left: left is shorter
+    assert pl.plan(grid, (-3.0, -0.2)).rotate == 1  # now 176 right: left still faces it in 184
+    assert planner().plan(grid, (-3.0, -0.2)).rotate == -1  # afresh, the shorter way
+    # 207 degrees the ongoing way, more than half a turn and a Delta's 23: the shorter way
+    assert pl.plan(grid, (-3.0, -1.5)).rotate == -1
+
+
 def test_goal_straight_behind_turns_to_the_cheaper_side():
     # an unsafe patch on the left front: the rotation goes right
     score_fn = lambda xy: torch.where((xy[..., 1] > 0) & (xy[..., 0] > 0.5), 0.0, 1.0)  # noqa: E731
