@@ -404,13 +404,6 @@ class MPCConfig:
     way: the end discs swing up to 0.2 m, and a robot turning at a zone's edge from Delta to
     Delta ratcheted in (office 16 of offset 8 to 1.50 m of a printer it was told to keep 1.5 m
     from)."""
-    zone_pocket_depth: float = 0.05
-    """Metres `zone_turn_depth` grows to once a keep-away zone's edge has refused the turn each
-    way since the last GO (a named addition): the robot stands in a pocket of the edge where
-    turning either way swings an end disc in, so it can face its route on the spot only a
-    little deeper in (warehouse 20 of dynanav85 offset 0 without its people swung 1 rad to and
-    fro for 17 s, its route behind it and the way ahead closed; at 0.1 it turned out at 46 s).
-    At or below `zone_turn_depth` (the default: equal) the rule is off."""
     rotate_side_radius: float = 2.0
     """Radius (m) of the half-discs left and right of the robot whose mean cost decides the
     rotation side when the goal bearing alone does not."""
@@ -592,7 +585,6 @@ class MPCConfig:
             (self.depth_stride >= 1, "depth_stride must be >= 1"),
             (0 < self.rotate_speed <= self.w_max, "rotate_speed must be in (0, w_max]"),
             (self.zone_turn_depth >= 0, "zone_turn_depth must be >= 0"),
-            (self.zone_pocket_depth >= 0, "zone_pocket_depth must be >= 0"),
             (self.wait_people_distance >= 0, "wait_people_distance must be >= 0"),
             (self.clearance >= 0 and self.w_clearance >= 0, "clearance and w_clearance must be >= 0"),
             (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),

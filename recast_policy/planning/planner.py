@@ -297,7 +297,6 @@ class TrainingFreePlanner:
         self._rot_dir = 0  # the direction of an ongoing search rotation (hysteresis)
         self._search = 0  # consecutive search rotations (< 0: cooling down after a full turn)
         self._rot_lock = 0  # a rotation direction forced after the other one stalled (until GO)
-        self._refused: set[int] = set()  # turns a keep-away zone's edge refused (until GO)
         self._waited = 0  # WAIT Delta steps since the last GO
         self._pinned = 0  # Delta steps stood still with a standing person ahead (give way)
         self._giving = 0  # Delta steps of the ongoing give-way back-off
@@ -313,7 +312,6 @@ class TrainingFreePlanner:
         self._rot_dir = 0
         self._search = 0
         self._rot_lock = 0
-        self._refused = set()
         self._waited = 0
         self._pinned = 0
         self._giving = 0
@@ -387,12 +385,8 @@ class TrainingFreePlanner:
                     now, d_left, d_right = zone_turn_depths(
                         grid, tuple(c.footprint_offsets), c.rotate_speed * c.delta
                     )
-                    # refused each way since the last GO: a pocket (`MPCConfig.zone_pocket_depth`)
-                    depth = c.zone_turn_depth
-                    if len(self._refused) == 2:
-                        depth = max(depth, c.zone_pocket_depth)
                     if now <= c.zone_turn_depth:
-                        allowed = {1: d_left <= depth, -1: d_right <= depth}
+                        allowed = {1: d_left <= c.zone_turn_depth, -1: d_right <= c.zone_turn_depth}
                         if not any(allowed.values()):
                             allowed = {1: d_left <= d_right, -1: d_right < d_left}
             else:
@@ -417,7 +411,6 @@ class TrainingFreePlanner:
         if self._rot_lock:
             s = self._rot_lock  # the other way stalled against something the grid does not hold
         if not allowed[s] and not self._rot_lock:
-            self._refused.add(s)
             s = -s  # the other way keeps out of the keep-away zone, or less deep (checked above)
         self._rot_dir = s
         # A search lasts until the next GO; turning back toward the goal is part of it.
@@ -543,7 +536,6 @@ class TrainingFreePlanner:
         if plan.status == PlanStatus.GO:
             self._search = 0
             self._rot_lock = 0
-            self._refused = set()
             self._waited = 0
         # Decisions change every few Delta in a crowd: DEBUG, so evaluation logs stay readable.
         if plan.status != self._last_status:

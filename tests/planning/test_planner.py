@@ -162,28 +162,6 @@ def test_a_turn_in_a_keep_away_zones_edge_keeps_within_zone_turn_depth():
     assert planner().plan(deep, (-3.0, 1.0)).rotate == 1
 
 
-def test_a_robot_refused_each_way_by_a_zones_edge_may_turn_zone_pocket_depth_in():
-    """A zone's edge refuses the turn toward the route one way (a zone at the rear right) and,
-    a Delta later, the other way (one at the rear left): the robot stands in a pocket of the
-    edge. From then until the next GO a turn may swing an end disc `zone_pocket_depth` in
-    (warehouse 20 of offset 0 without its people swung to and fro for 17 s); at the default
-    (`zone_turn_depth`) it turns the other way, as before."""
-    grid = _walled(current_grid(free))
-    rear_right = with_zones(grid, torch.tensor([[-0.3, -0.5]]), torch.tensor([0.55]), footprint=OFFSETS)
-    rear_left = with_zones(grid, torch.tensor([[-0.3, 0.5]]), torch.tensor([0.55]), footprint=OFFSETS)
-    angle = CFG.rotate_speed * CFG.delta
-    assert zone_turn_depths(rear_left, CFG.footprint_offsets, angle)[2] == pytest.approx(0.11, abs=0.01)
-    for depth, way in ((CFG.zone_turn_depth, 1), (0.12, -1)):
-        pl = planner(zone_pocket_depth=depth)
-        assert pl.plan(rear_right, (-3.0, 1.0)).rotate == -1  # left refused
-        assert pl.plan(rear_left, (-3.0, -1.0)).rotate == 1  # right refused (the turn went on right)
-        assert pl.plan(rear_left, (0.5, -4.0)).rotate == way  # the route 83 degrees right
-    # without the first refusal the pocket rule does not apply
-    assert planner(zone_pocket_depth=0.12).plan(rear_left, (0.5, -4.0)).rotate == 1
-    with pytest.raises(ValueError, match="zone_pocket_depth"):
-        MPCConfig(zone_pocket_depth=-0.01)
-
-
 def test_a_turn_may_take_the_footprint_into_a_zone_by_zone_turn_depth():
     """A robot just outside a zone's remembered edge may turn toward the route although the
     rear disc swings 0.04 m in: within `zone_turn_depth`, the room the zone's margin leaves;
