@@ -404,12 +404,6 @@ class MPCConfig:
     way: the end discs swing up to 0.2 m, and a robot turning at a zone's edge from Delta to
     Delta ratcheted in (office 16 of offset 8 to 1.50 m of a printer it was told to keep 1.5 m
     from)."""
-    zone_pocket_flips: int = 2
-    """A named addition (session 49): after this many times a keep-away zone's edge turned an
-    ongoing turn toward the route back (`zone_turn_depth`), with no other plan between, the
-    robot backs off (`back_off_speed`, over cells the grid does not block) before it turns
-    again: in a pocket of the edge a turn on the spot only swings to and fro (warehouse 20 of
-    dynanav85's offset 0 without its people, 17 s to the timeout). 0: never."""
     rotate_side_radius: float = 2.0
     """Radius (m) of the half-discs left and right of the robot whose mean cost decides the
     rotation side when the goal bearing alone does not."""
@@ -591,7 +585,6 @@ class MPCConfig:
             (self.depth_stride >= 1, "depth_stride must be >= 1"),
             (0 < self.rotate_speed <= self.w_max, "rotate_speed must be in (0, w_max]"),
             (self.zone_turn_depth >= 0, "zone_turn_depth must be >= 0"),
-            (self.zone_pocket_flips >= 0, "zone_pocket_flips must be >= 0"),
             (self.wait_people_distance >= 0, "wait_people_distance must be >= 0"),
             (self.clearance >= 0 and self.w_clearance >= 0, "clearance and w_clearance must be >= 0"),
             (self.wait_max_delta >= 0, "wait_max_delta must be >= 0"),

@@ -300,7 +300,6 @@ class TrainingFreePlanner:
         self._waited = 0  # WAIT Delta steps since the last GO
         self._pinned = 0  # Delta steps stood still with a standing person ahead (give way)
         self._giving = 0  # Delta steps of the ongoing give-way back-off
-        self._zone_flips = 0  # consecutive view-rule turns a keep-away zone's edge turned back
         self._people: object | None = None
         self._yield_zone: tuple[float, float, float] | None = None
         self._traffic: torch.Tensor | None = None
@@ -316,7 +315,6 @@ class TrainingFreePlanner:
         self._waited = 0
         self._pinned = 0
         self._giving = 0
-        self._zone_flips = 0
 
     def _give_way(self, grid: CostGrid, v0: float) -> Plan | None:
         """The give-way back-off (`MPCConfig.give_way_after`) when it is due, else None."""
@@ -414,18 +412,6 @@ class TrainingFreePlanner:
             s = self._rot_lock  # the other way stalled against something the grid does not hold
         if not allowed[s] and not self._rot_lock:
             s = -s  # the other way keeps out of the keep-away zone, or less deep (checked above)
-            if not searching and self._last_status == PlanStatus.ROTATE and s != self._rot_dir:
-                # The zone's edge turned an ongoing turn toward the route back.
-                self._zone_flips += 1
-                if c.zone_pocket_flips and self._zone_flips >= c.zone_pocket_flips:
-                    # A pocket of the edge: the turn swings to and fro and never faces the
-                    # route (warehouse 20 of offset 0 without its people stood so for 17 s,
-                    # to the timeout). Back out the way the robot came, then turn.
-                    back = self._back_off(grid)
-                    if back is not None:
-                        self._zone_flips = 0
-                        note = f"{message} (backing out of a keep-away zone's pocket)"
-                        return dataclasses.replace(back, message=note)
         self._rot_dir = s
         # A search lasts until the next GO; turning back toward the goal is part of it.
         self._search = self._search + 1 if (searching or self._search > 0) else 0
@@ -526,13 +512,15 @@ class TrainingFreePlanner:
                 plan = Plan.rotation(
                     s, self.cfg.horizon, self.cfg.rotate_speed, "stalled: turning the other way"
                 )
-            return self._settle(plan)
+            self._last_status = plan.status
+            return plan
         self._people = people
         self._yield_zone = yield_zone
         self._traffic = traffic
         plan = self._give_way(grid, v0)
         if plan is not None:
-            return self._settle(plan)
+            self._last_status = plan.status
+            return plan
         if self._lattice_now():
             plan = self._lattice_plan(grid, g, v0, w0, route)
         else:
@@ -552,12 +540,6 @@ class TrainingFreePlanner:
         # Decisions change every few Delta in a crowd: DEBUG, so evaluation logs stay readable.
         if plan.status != self._last_status:
             logger.debug("plan: %s (%s)", plan.status.name, plan.message)
-        return self._settle(plan)
-
-    def _settle(self, plan: Plan) -> Plan:
-        """Record `plan` as the last one (the rules' hysteresis reads it) and return it."""
-        if plan.status != PlanStatus.ROTATE:
-            self._zone_flips = 0  # the pocket count lasts while the robot only turns
         self._last_status = plan.status
         return plan
 

@@ -187,37 +187,6 @@ def test_a_robot_whose_every_turn_goes_deeper_into_a_zone_turns_the_shallower_wa
     assert plan.status == PlanStatus.ROTATE and plan.rotate == -1
 
 
-def test_a_turn_a_zones_edge_keeps_turning_back_backs_out_of_the_pocket():
-    """The route nearly behind, the robot in a pocket of a keep-away zone's edge: a zone at the
-    rear right refuses the left turn, and after it a zone at the rear left refuses the right
-    one (as the robot turns, the zones move round it). The second time the edge turns an
-    ongoing turn back (`zone_pocket_flips`), the robot backs off the way it came before it
-    turns again (warehouse 20 of offset 0 without its people swung to and fro 17 s); with a
-    wall behind it, or the rule off, it turns as before."""
-    r = torch.tensor([0.5])
-    right_rear = with_zones(current_grid(free), torch.tensor([[-0.3, -0.5]]), r, footprint=OFFSETS)
-    left_rear = with_zones(current_grid(free), torch.tensor([[-0.3, 0.5]]), r, footprint=OFFSETS)
-    angle = CFG.rotate_speed * CFG.delta
-    for zoned, refused in ((right_rear, 1), (left_rear, 2)):
-        now, *depths = zone_turn_depths(zoned, CFG.footprint_offsets, angle)
-        assert now <= CFG.zone_turn_depth < depths[refused - 1]  # refused: left, then right
-    goal = (-3.0, 0.3)  # 174 degrees left
-
-    def turns(pl, grids):
-        return [pl.plan(g, goal) for g in grids]
-
-    first, second, third = turns(planner(), (right_rear, left_rear, right_rear))
-    assert (first.rotate, second.rotate) == (-1, 1)  # refused left, then refused right
-    assert third.status == PlanStatus.BACK_OFF and "pocket" in third.message
-    assert float(third.controls[0, 0]) == pytest.approx(-CFG.back_off_speed)
-    _, _, off = turns(planner(zone_pocket_flips=0), (right_rear, left_rear, right_rear))
-    assert off.status == PlanStatus.ROTATE and off.rotate == -1
-    _, _, walled = turns(planner(), [_walled(g) for g in (right_rear, left_rear, right_rear)])
-    assert walled.status == PlanStatus.ROTATE and walled.rotate == -1
-    with pytest.raises(ValueError, match="zone_pocket_flips"):
-        MPCConfig(zone_pocket_flips=-1)
-
-
 @given(
     st.floats(-2.0, 2.0),
     st.floats(-2.0, 2.0),
