@@ -543,7 +543,12 @@ class NavigatorConfig:
     / 74.1 / 92.2 (33.7 s, 7.9 s), CR 3 episodes better and 2 worse; at offset 1 83.5 / 62.4 /
     95.3 (32.7 s) against 83.5 / 68.2 / 93.8 (34.2 s), CR 5 better and none worse; at offset 2
     75.3 / 68.2 / 92.2 (35.2 s) against 72.9 / 65.9 / 92.2 (36.1 s), CR 1 better and 3 worse.
-    Not the default: 9 episodes better and 5 worse over three offsets is within the churn."""
+    Not the default: 9 episodes better and 5 worse over three offsets is within the churn.
+    Measured again on all 850 episodes of offsets 0-9 (session 49, AVX-512 machine,
+    `docs/results/dynanav85_avx512*/mpc_slow_yield_only.*`): 82.5 / 66.6 / 93.0 against the
+    defaults' 80.7 / 65.3 / 94.1, exposure 6.6 s against 7.1 s; SR 35 won and 20 lost (p
+    0.058), CR 27 better and 38 worse, compliance 4 won and 11 lost (below 90 at offsets 6
+    and 7). Less time near people, yet not fewer collisions."""
     yield_margin: float = 0.3
     """Metres beyond a judge-given person radius (a yield instruction) within which a person
     ahead (|bearing| < `yield_cone_deg`) holds the robot still: the ground point lies on the
