@@ -189,6 +189,33 @@ class MPCConfig:
     over the next 3 s (`scripts/diag_prediction.py`), not where they walked before."""
     traffic_tail: float = 1.0
     """Seconds at the end of each rollout the traffic term reads."""
+    w_future: float = 0.0
+    """Waiting in a walker's way (`MPPIPlanner._future_term`, a named addition after the
+    privileged expert's `ExpertParams.w_future`): w_future * sum_t e^(-(t - people_horizon) /
+    future_decay) max(0, future_margin - gap_t) dt over t in (people_horizon, future_horizon],
+    the robot at the rollout's pose at t (its end pose once the rollout is over: it is taken
+    to wait there) and each tracked person walking faster than `future_speed` at constant
+    velocity. The people term ends at `people_horizon`, so a plan that stops in the way of
+    someone walking at the robot 3-8 s out cost nothing, and standing still was the cheap plan
+    while people who ignore the robot walk into it. 0 (the default) disables it: it did not
+    pay on dynanav85 offset 0 (session 50, `scripts/eval.py --method=mpc --set
+    mpc.w_future=1.0`, `docs/results/dynanav85_avx512/mpc_future1.*`): SR / CR / compliance
+    83.5 / 69.4 / 93.8 against the defaults' 82.4 / 69.4 / 92.2, the same 59 episodes with a
+    collision but one each way; with `w_future` 2.0 and `threat_horizon` 2.0 (so the view and
+    no-progress rules let the MPC evade, `mpc_future2_threat2.*`) 77.6 / 67.1 / 96.9 (SR 3
+    won, 7 lost; CR 4 better, 2 worse). Traced (office 24): the plans it would charge rarely
+    come up, because the robot's turns on the spot and short plans near people come from the
+    rules around the MPC, not from its cost."""
+    future_horizon: float = 8.0
+    """Seconds from now the future term looks ahead (the expert's 8 s)."""
+    future_decay: float = 2.0
+    """Seconds: the e-folding time of the future term's weight after `people_horizon`."""
+    future_margin: float = 0.3
+    """Metres (footprint edge to person edge) the future term keeps (the expert's 0.3)."""
+    future_speed: float = 0.3
+    """m/s: slower people (standing, fresh tracks) get no future term."""
+    future_dt: float = 0.25
+    """Seconds between the future term's samples."""
     lattice_hold: int = 0
     """Delta steps of the first command of the lattice samples (a named addition, after the
     privileged expert's search): with it > 0 the first MPPI iteration also tries every (speed,
@@ -430,7 +457,10 @@ class MPCConfig:
     off). Traced in the hospital, the robot then waits in a doorway the people need too.
     Measured again at 2.0 with session 18's defaults (session 19; `mpc_wait2.*`): offset 2
     57.6 / 75.3 / 85.9 against 57.6 / 68.2 / 81.2, offset 3 61.2 / 74.1 / 84.4 against 63.5 /
-    75.3 / 87.5."""
+    75.3 / 87.5. Measured again at session 49's defaults (session 50, offset 0, `--set
+    mpc.wait_people_distance=2.0`, `docs/results/dynanav85_avx512/mpc_wait2.*`): 77.6 / 69.4 /
+    90.6, exposure 9.5 s, against 82.4 / 69.4 / 92.2 and 8.1 s (SR 1 won, 5 lost; CR 2 each
+    way): waiting facing people keeps the robot among them longer."""
     wait_people_deg: float = 70.0
     wait_back_off: bool = True
     """While waiting, back off (`back_off_speed`, over cells the grid does not block) when a
@@ -571,6 +601,15 @@ class MPCConfig:
             (self.temperature > 0, "temperature must be > 0"),
             (0 <= self.unknown_cost <= 1, "unknown_cost must be in [0, 1]"),
             (0 <= self.w_traffic < float("inf"), "w_traffic must be a finite weight >= 0"),
+            (0 <= self.w_future < float("inf"), "w_future must be a finite weight >= 0"),
+            (
+                self.people_horizon < self.future_horizon < float("inf"),
+                "future_horizon must be a finite time > people_horizon seconds",
+            ),
+            (0 < self.future_decay < float("inf"), "future_decay must be a finite time > 0 s"),
+            (0 < self.future_dt < float("inf"), "future_dt must be a finite time > 0 s"),
+            (0 <= self.future_margin < float("inf"), "future_margin must be a finite distance >= 0 m"),
+            (0 <= self.future_speed < float("inf"), "future_speed must be a finite speed >= 0"),
             (
                 0 < self.traffic_tail <= self.horizon * self.delta,
                 "traffic_tail must be in (0, horizon * delta] seconds",

@@ -61,7 +61,7 @@ from recast_policy.planning.kernel import TERM_NAMES, evaluate_rollouts
 from recast_policy.planning.rollout import Rollout, clip_controls, unicycle_rollout
 from recast_policy.planning.route import proximity
 
-__all__ = ["MPCSolution", "MPPIPlanner", "as_goal", "fan_people", "oncoming_people"]
+__all__ = ["MPCSolution", "MPPIPlanner", "as_goal", "fan_people", "future_term", "oncoming_people"]
 
 logger = logging.getLogger(__name__)
 
@@ -260,6 +260,38 @@ def _traffic_term(
     return cfg.w_traffic * _field_at(traffic, bev, tail[..., 0], tail[..., 1]).mean(dim=1)
 
 
+def future_term(roll: Rollout, people: torch.Tensor | None, cfg: MPCConfig) -> torch.Tensor:
+    """(N,) charge for waiting in the way of people walking at constant velocity
+    (`MPCConfig.w_future`), batched over the rollouts:
+
+        w_future * sum_t e^(-(t - people_horizon) / future_decay) max(0, future_margin - gap_t) dt
+
+    over t in (people_horizon, future_horizon] every `future_dt` seconds, gap_t the footprint-edge
+    to person-edge distance between the rollout's footprint at t (its end pose after the
+    rollout) and each person (P, 4) (body frame x, y, vx, vy) walking faster than
+    `future_speed`. Zeros without people, walkers or a weight."""
+    n = roll.xy.shape[0]
+    if people is None or cfg.w_future <= 0.0 or people.shape[0] == 0:
+        return torch.zeros(n)
+    walk = people[torch.linalg.norm(people[:, 2:4], dim=1) > cfg.future_speed]
+    if walk.shape[0] == 0:
+        return torch.zeros(n)
+    steps = math.floor((cfg.future_horizon - cfg.people_horizon) / cfg.future_dt + 1e-9)
+    t = cfg.people_horizon + cfg.future_dt * torch.arange(1, steps + 1, dtype=torch.float32)  # (S,)
+    idx = (torch.round(t / cfg.dt).long() - 1).clamp(0, roll.xy.shape[1] - 1)
+    xy, th = roll.xy[:, idx], roll.theta[:, idx]  # (N, S, 2), (N, S)
+    off = torch.tensor(cfg.footprint_offsets, dtype=torch.float32)[:, None, None]
+    fx = xy[None, ..., 0] + off * torch.cos(th)[None]  # (F, N, S)
+    fy = xy[None, ..., 1] + off * torch.sin(th)[None]
+    px = walk[:, 0:1] + walk[:, 2:3] * t[None]  # (P, S)
+    py = walk[:, 1:2] + walk[:, 3:4] * t[None]
+    dist = torch.hypot(fx[..., None] - px.T[None, None], fy[..., None] - py.T[None, None])
+    gap = dist.amin(0) - (cfg.footprint_radius + cfg.person_radius)  # (N, S, P)
+    wt = torch.exp(-(t - cfg.people_horizon) / cfg.future_decay)  # (S,)
+    per = (cfg.future_margin - gap).clamp_min(0.0).sum(2)  # (N, S)
+    return cfg.w_future * (per * wt[None]).sum(1) * cfg.future_dt
+
+
 def _yield_inputs(
     people: torch.Tensor | None, zone: tuple[float, float, float] | None
 ) -> tuple[torch.Tensor, tuple[float, float, float]] | None:
@@ -435,19 +467,24 @@ class MPPIPlanner:
             yielding=_yield_inputs(people, yield_zone),
         )
         out[3]["intrusion"] = self._intrusion(out[2], predicted)
-        return self._with_traffic(out, _check_field(traffic, grid.bev, "traffic"), grid.bev)
+        return self._with_traffic(out, _check_field(traffic, grid.bev, "traffic"), grid.bev, people)
 
     def _with_traffic(
         self,
         out: tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]],
         traffic: torch.Tensor | None,
         bev: BEVConfig,
+        people: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
-        """An evaluation with the traffic term (`_traffic_term`) in its terms and its cost."""
+        """An evaluation with the traffic term (`_traffic_term`) and the future term
+        (`future_term`, over `people`) in its terms and its cost."""
         cost, feas, roll, terms = out
         terms["traffic"] = _traffic_term(roll, traffic, bev, self.cfg)
         if traffic is not None and self.cfg.w_traffic > 0:
             cost = cost + terms["traffic"]
+        terms["future"] = future_term(roll, people, self.cfg)
+        if people is not None and self.cfg.w_future > 0:
+            cost = cost + terms["future"]
         return cost, feas, roll, terms
 
     def _evaluate(
@@ -858,7 +895,7 @@ class MPPIPlanner:
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
             out = self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
             out[3]["intrusion"] = self._intrusion(out[2], predicted)
-            return self._with_traffic(out, traffic, grid.bev)
+            return self._with_traffic(out, traffic, grid.bev, people)
 
         h = c.horizon
         if self._mean is None:

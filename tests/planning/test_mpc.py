@@ -10,7 +10,7 @@ from planning_helpers import ACM, BEV, CELLS, CFG, COV, current_grid, disc_score
 
 from recast_policy.acmap import bev_lookup
 from recast_policy.planning import MPPIPlanner, PlanStatus, TrainingFreePlanner, build_cost_grid
-from recast_policy.planning.mpc import _lookup_table, as_goal, fan_people, oncoming_people
+from recast_policy.planning.mpc import _lookup_table, as_goal, fan_people, future_term, oncoming_people
 from recast_policy.planning.rollout import footprint_points, unicycle_rollout
 
 
@@ -324,6 +324,94 @@ def test_the_traffic_term_is_the_weighted_mean_over_the_rollout_tail():
     torch.testing.assert_close(cost - base, terms["traffic"], atol=1e-5, rtol=0)
     off, *_ = MPPIPlanner(CFG).evaluate(u, grid, (9.0, 0.0), 0.0, 0.0, traffic=lane)
     torch.testing.assert_close(off, base)  # no weight: the field changes nothing
+
+
+def test_the_future_term_charges_waiting_where_a_walker_will_pass():
+    # One person walks straight down the robot's x axis toward it at 1 m/s from 6 m: a robot
+    # standing at the origin is in their way from t = 5 s on, one that drove 2 m to the side
+    # and stopped never is, and a standing person costs nothing.
+    cfg = dataclasses.replace(CFG, w_future=1.0, future_dt=0.25)
+    u = torch.zeros(2, cfg.horizon, 2)
+    u[1, :4, 1] = math.pi / 4 / 2.0  # a quarter turn left over 2 s ...
+    u[1, 4:8, 0] = 1.0  # ... then 2 m to the left, then waits there
+    roll = unicycle_rollout(u, 0.0, 0.0, cfg)
+    walker = torch.tensor([[6.0, 0.0, -1.0, 0.0]])
+    cost = future_term(roll, walker, cfg)
+    # The standing robot by hand: the footprint discs at x = -0.2, 0, 0.2 and the walker at
+    # x = 6 - t, gap = min |x_disc - x_p| - 0.5, over t = 3.25 .. 8 s.
+    t = torch.arange(1, 20, dtype=torch.float64) * 0.25 + 3.0
+    x = 6.0 - t
+    gap = torch.stack([(x - o).abs() for o in (-0.2, 0.0, 0.2)]).amin(0) - 0.5
+    want = ((0.3 - gap).clamp_min(0) * torch.exp(-(t - 3.0) / 2.0)).sum() * 0.25
+    assert float(cost[0]) == pytest.approx(float(want), rel=1e-4)
+    assert float(cost[0]) > 0.05 and float(cost[1]) == 0.0
+    standing = torch.tensor([[1.0, 0.0, 0.0, 0.0]])
+    assert torch.equal(future_term(roll, standing, cfg), torch.zeros(2))
+    assert torch.equal(future_term(roll, walker, CFG), torch.zeros(2))  # w_future 0: off
+    assert torch.equal(future_term(roll, None, cfg), torch.zeros(2))
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.floats(1.0, 8.0),
+    st.floats(-2.0, 2.0),
+    st.floats(-1.5, 1.5),
+    st.floats(-1.5, 1.5),
+    st.floats(0.1, 4.0),
+)
+def test_the_future_term_is_batched_non_negative_and_linear_in_its_weight(x, y, vx, vy, w):
+    cfg = dataclasses.replace(CFG, w_future=1.0)
+    gen = torch.Generator().manual_seed(0)
+    u = torch.rand(4, cfg.horizon, 2, generator=gen) * torch.tensor([1.0, 2.0]) - torch.tensor([0.0, 1.0])
+    roll = unicycle_rollout(u, 0.0, 0.0, cfg)
+    people = torch.tensor([[x, y, vx, vy], [x - 1.0, -y, -vx, vy]])
+    one = future_term(roll, people, cfg)
+    assert one.shape == (4,) and bool((one >= 0).all())
+    scaled = future_term(roll, people, dataclasses.replace(cfg, w_future=w))
+    torch.testing.assert_close(scaled, w * one)
+    rows = torch.stack(
+        [future_term(unicycle_rollout(u[i : i + 1], 0.0, 0.0, cfg), people, cfg)[0] for i in range(4)]
+    )
+    torch.testing.assert_close(rows, one)  # each rollout's charge is its own
+
+
+def test_with_the_future_term_the_mpc_does_not_wait_in_a_walkers_way():
+    # Open ground, the goal straight ahead behind someone walking at the robot down its
+    # axis: the charge is in the evaluation's terms and its cost, and its plan ends off the
+    # walker's line more than the plan without it does.
+    grid = current_grid(free)
+    walker = torch.tensor([[5.0, 0.0, -1.0, 0.0]])
+    cfg = dataclasses.replace(CFG, w_future=2.0)
+    u = torch.zeros(1, cfg.horizon, 2)
+    cost, _, _, terms = MPPIPlanner(cfg).evaluate(u, grid, (9.0, 0.0), 0.0, 0.0, people=walker)
+    base, _, _, base_terms = MPPIPlanner(CFG).evaluate(u, grid, (9.0, 0.0), 0.0, 0.0, people=walker)
+    assert float(terms["future"][0]) > 0.0 and float(base_terms["future"][0]) == 0.0
+    torch.testing.assert_close(cost - base, terms["future"], atol=1e-5, rtol=0)
+    with_term = MPPIPlanner(cfg).solve(grid, (9.0, 0.0), 0.0, 0.0, people=walker)
+    without = MPPIPlanner(CFG).solve(grid, (9.0, 0.0), 0.0, 0.0, people=walker)
+    assert with_term.feasible
+    assert (
+        with_term.terms["future"]
+        < future_term(unicycle_rollout(without.controls[None], 0.0, 0.0, cfg), walker, cfg)[0] + 1e-6
+    )
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("w_future", -1.0),
+        ("w_future", math.inf),
+        ("future_horizon", 3.0),
+        ("future_horizon", math.inf),
+        ("future_decay", 0.0),
+        ("future_dt", 0.0),
+        ("future_margin", -0.1),
+        ("future_speed", math.nan),
+    ],
+)
+def test_bad_future_settings_are_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=field):
+        dataclasses.replace(CFG, **{field: value})
 
 
 def test_a_robot_standing_in_a_lane_steps_out_of_it_and_bad_traffic_is_refused():
