@@ -291,18 +291,6 @@ class RouteConfig:
     lane_cost: float = 1.0
     """Extra per-metre weight of a cell on the reference path or left of it (see
     `lane_offset`), falling linearly to 0 at `lane_offset` right of it."""
-    hysteresis: float = 0.0
-    """Fraction by which the cells within one cell of the last route to the same target are
-    cheaper for the next search (a named addition, off by default: 0): a route that would
-    swing round the other side of an obstacle must then be that much cheaper before it
-    does. Two ways round a desk block or a rack of about equal length swapped from one Delta
-    to the next as the memory filled in (counted on dynanav85 offset 0 without people: 83
-    swings of the route's view point by more than 60 degrees with the robot standing, in 22
-    episodes), and each swing past the view rule's 75 degrees turns the robot on the spot.
-    The last route is kept per target (`hysteresis_target`)."""
-    hysteresis_target: float = 0.5
-    """Metres: a target (the goal, the pass-between gate, a look-out point) farther than this
-    from the last route's own starts afresh."""
     blocked_slope: float = 3.0
     """Cost-to-go growth per metre into blocked cells in the MPC's field (they are infeasible
     anyway; a finite slope keeps the field smooth where inflated walls and the coarse grid
@@ -315,8 +303,6 @@ class RouteConfig:
                 raise ValueError(f"RouteConfig.{name} must be finite and > 0, got {v}")
         if not 0.0 <= self.unknown_cost <= 1.0:
             raise ValueError(f"RouteConfig.unknown_cost must be in [0, 1], got {self.unknown_cost}")
-        if not (math.isfinite(self.hysteresis) and 0.0 <= self.hysteresis < 1.0):
-            raise ValueError(f"RouteConfig.hysteresis must be in [0, 1), got {self.hysteresis}")
         if not 0.0 < self.blocked_share <= 1.0:
             raise ValueError(f"RouteConfig.blocked_share must be in (0, 1], got {self.blocked_share}")
         for name in (
@@ -331,7 +317,6 @@ class RouteConfig:
             "stale_after",
             "lane_offset",
             "lane_cost",
-            "hysteresis_target",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -436,8 +421,6 @@ class RouteMemory:
         """The value of `updates` when each cell was last written (0: never)."""
         self._lo = np.array([self.n, self.n])
         self._hi = np.array([-1, -1])
-        self._last: list[tuple[np.ndarray, np.ndarray]] = []
-        """(target, world path) of the last route found to each target (`RouteConfig.hysteresis`)."""
 
     # -- indexing ---------------------------------------------------------------------
     def _anchor(self, pose: np.ndarray) -> None:
@@ -640,9 +623,7 @@ class RouteMemory:
         hi = np.minimum(np.maximum.reduce([self._hi, r_ij, g_ij]) + m, self.n - 1)
         st = self.state[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
         cs = self.cost[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
-        last = self._last_path(goal) if cfg.hysteresis > 0 else None
-        prefer = None if last is None else self._near_path(last, lo, st.shape)
-        guide = self._route_in(st, cs, lo, pose, goal, r_ij, g_ij, fences, discs, prefer)
+        guide = self._route_in(st, cs, lo, pose, goal, r_ij, g_ij, fences, discs)
         if guide is None and cfg.stale_after > 0:
             win = (slice(lo[0], hi[0] + 1), slice(lo[1], hi[1] + 1))
             stale = (
@@ -651,44 +632,9 @@ class RouteMemory:
             if stale.any():
                 log.debug("route: retrying with %d stale blocked cells as never seen", int(stale.sum()))
                 guide = self._route_in(
-                    np.where(stale, UNKNOWN, st), cs, lo, pose, goal, r_ij, g_ij, fences, discs, prefer
+                    np.where(stale, UNKNOWN, st), cs, lo, pose, goal, r_ij, g_ij, fences, discs
                 )
-        if guide is not None and cfg.hysteresis > 0:
-            self._remember_path(goal, guide.path)
         return guide
-
-    def _last_path(self, target: np.ndarray) -> np.ndarray | None:
-        """The world path (K, 2) of the last route to a target within `hysteresis_target` of
-        `target`, or None."""
-        for t, path in self._last:
-            if float(np.linalg.norm(t - target)) <= self.cfg.hysteresis_target:
-                return path
-        return None
-
-    def _remember_path(self, target: np.ndarray, path: np.ndarray) -> None:
-        keep = [
-            (t, p) for t, p in self._last if float(np.linalg.norm(t - target)) > self.cfg.hysteresis_target
-        ]
-        self._last = [(target.copy(), np.asarray(path, float).copy()), *keep[:3]]
-
-    def _near_path(self, path: np.ndarray, lo: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-        """(h, w) cells of the window at `lo` within one cell of the polyline `path`."""
-        cfg = self.cfg
-        seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-        n = np.maximum(np.ceil(seg / (0.5 * cfg.resolution)).astype(int), 1)
-        pts = [path[:1]] + [
-            path[k] + np.linspace(0.0, 1.0, n[k] + 1)[1:, None] * (path[k + 1] - path[k])
-            for k in range(len(seg))
-        ]
-        ij = self.index(np.concatenate(pts)) - lo
-        out = np.zeros(shape, bool)
-        h, w = shape
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                q = ij + np.array([di, dj])
-                ok = (q[:, 0] >= 0) & (q[:, 0] < h) & (q[:, 1] >= 0) & (q[:, 1] < w)
-                out[q[ok, 0], q[ok, 1]] = True
-        return out
 
     def _route_in(
         self,
@@ -701,11 +647,9 @@ class RouteMemory:
         g_ij: np.ndarray,
         fences: tuple[tuple[np.ndarray, np.ndarray], ...],
         discs: tuple[tuple[np.ndarray, float], ...],
-        prefer: np.ndarray | None = None,
     ) -> RouteGuide | None:
         """`route` on the window of states `st` and costs `cs` whose cell (0, 0) is the grid's
-        cell `lo`; None when the goal is unreachable in it. `prefer`: (h, w) cells made
-        `RouteConfig.hysteresis` cheaper (the last route's)."""
+        cell `lo`; None when the goal is unreachable in it."""
         cfg = self.cfg
         assert self.origin is not None
         h, w = st.shape
@@ -713,8 +657,6 @@ class RouteMemory:
         passable = st != BLOCKED
         if cfg.clearance_cost > 0:
             weight = weight + cfg.clearance_cost * proximity(passable, cfg.resolution, cfg.clearance)
-        if prefer is not None:  # the last route's seen ground: exploring cells stays unbiased
-            weight = np.where(prefer & (st == FREE), (1.0 - cfg.hysteresis) * weight, weight)
         xs = self.origin[0] + (np.arange(lo[0], lo[0] + h) + 0.5) * cfg.resolution  # cell centres
         ys = self.origin[1] + (np.arange(lo[1], lo[1] + w) + 0.5) * cfg.resolution
 

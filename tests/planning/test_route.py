@@ -482,33 +482,3 @@ def test_lane_penalty_is_a_bounded_ramp_right_of_the_path(length, half, offset, 
             assert (np.isclose(p[i], want) | (p[i] == 0)).all(), (i, p[i], want)
     assert (lane_penalty(free, ref, res, 0.0) == 0).all()
     assert (lane_penalty(free, ref[:1], res, offset) == 0).all()
-
-
-def test_the_route_keeps_to_its_side_of_an_obstacle_until_the_other_is_clearly_cheaper():
-    """`RouteConfig.hysteresis` (a named addition): round a wall whose two ends are about as far,
-    the route found from the robot at y = -0.3 passes its -y end; from y = +0.3 the +y end is
-    shorter by a cell's diagonal and the memoryless route swings there, while with the
-    hysteresis it stays. A target elsewhere, or the kept side blocked, routes afresh."""
-    observed, blocked, cost = wall_obs(3.0, -2.0, 2.0)
-
-    def end_side(mem: RouteMemory, y0: float, goal=(6.0, 0.0)) -> float:
-        guide = mem.route(np.array([0.0, y0, 0.0]), np.array(goal))
-        assert guide is not None
-        near = guide.path[np.abs(guide.path[:, 0] - 3.15) < 0.3]
-        return float(np.sign(near[:, 1].mean()))
-
-    plain, sticky = RouteMemory(RouteConfig(), BEV), RouteMemory(RouteConfig(hysteresis=0.3), BEV)
-    for mem in (plain, sticky):
-        mem.update(np.zeros(3), observed, blocked, cost)
-    assert end_side(plain, -0.3) == -1.0 and end_side(plain, 0.3) == 1.0  # the swing
-    assert end_side(sticky, -0.3) == -1.0 and end_side(sticky, 0.3) == -1.0  # kept
-    assert end_side(sticky, 0.3, goal=(6.0, 0.8)) == 1.0  # another target: afresh
-    # The kept side walled off: the route takes the other one.
-    _, longer, _ = wall_obs(3.0, -7.0, 2.0)
-    sticky.update(np.zeros(3), observed, longer, cost)
-    assert end_side(sticky, -0.3) == 1.0
-    for bad in (-0.1, 1.0, float("nan")):
-        with pytest.raises(ValueError, match="hysteresis"):
-            RouteConfig(hysteresis=bad)
-    with pytest.raises(ValueError, match="hysteresis_target"):
-        RouteConfig(hysteresis_target=-1.0)
