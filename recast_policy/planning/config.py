@@ -190,9 +190,10 @@ class MPCConfig:
     traffic_tail: float = 1.0
     """Seconds at the end of each rollout the traffic term reads."""
     w_future: float = 0.0
-    """Waiting in a walker's way (`MPPIPlanner._future_term`, a named addition after the
-    privileged expert's `ExpertParams.w_future`): w_future * sum_t e^(-(t - people_horizon) /
-    future_decay) max(0, future_margin - gap_t) dt over t in (people_horizon, future_horizon],
+    """Waiting in a walker's way (`recast_policy.planning.mpc.future_term`, a named addition
+    after the privileged expert's `ExpertParams.w_future`): w_future * sum_t e^(-(t -
+    people_horizon) / future_decay) max(0, future_margin - gap_t) dt over t in
+    (people_horizon, future_horizon],
     the robot at the rollout's pose at t (its end pose once the rollout is over: it is taken
     to wait there) and each tracked person walking faster than `future_speed` at constant
     velocity. The people term ends at `people_horizon`, so a plan that stops in the way of

@@ -467,9 +467,9 @@ class MPPIPlanner:
             yielding=_yield_inputs(people, yield_zone),
         )
         out[3]["intrusion"] = self._intrusion(out[2], predicted)
-        return self._with_traffic(out, _check_field(traffic, grid.bev, "traffic"), grid.bev, people)
+        return self._with_extra_terms(out, _check_field(traffic, grid.bev, "traffic"), grid.bev, people)
 
-    def _with_traffic(
+    def _with_extra_terms(
         self,
         out: tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]],
         traffic: torch.Tensor | None,
@@ -895,7 +895,7 @@ class MPPIPlanner:
         def evaluate(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Rollout, dict[str, torch.Tensor]]:
             out = self._evaluate(u, tab, grid, g, v0, w0, field, predicted, d0, yielding, depth)
             out[3]["intrusion"] = self._intrusion(out[2], predicted)
-            return self._with_traffic(out, traffic, grid.bev, people)
+            return self._with_extra_terms(out, traffic, grid.bev, people)
 
         h = c.horizon
         if self._mean is None:
