@@ -190,23 +190,22 @@ class MPCConfig:
     traffic_tail: float = 1.0
     """Seconds at the end of each rollout the traffic term reads."""
     w_future: float = 0.0
-    """Waiting in a walker's way (`recast_policy.planning.mpc.future_term`, a named addition
-    after the privileged expert's `ExpertParams.w_future`): w_future * sum_t e^(-(t -
-    people_horizon) / future_decay) max(0, future_margin - gap_t) dt over t in
-    (people_horizon, future_horizon],
-    the robot at the rollout's pose at t (its end pose once the rollout is over: it is taken
-    to wait there) and each tracked person walking faster than `future_speed` at constant
-    velocity. The people term ends at `people_horizon`, so a plan that stops in the way of
-    someone walking at the robot 3-8 s out cost nothing, and standing still was the cheap plan
-    while people who ignore the robot walk into it. 0 (the default) disables it: it did not
-    pay on dynanav85 offset 0 (session 50, `scripts/eval.py --method=mpc --set
-    mpc.w_future=1.0`, `docs/results/dynanav85_avx512/mpc_future1.*`): SR / CR / compliance
-    83.5 / 69.4 / 93.8 against the defaults' 82.4 / 69.4 / 92.2, the same 59 episodes with a
-    collision but one each way; with `w_future` 2.0 and `threat_horizon` 2.0 (so the view and
-    no-progress rules let the MPC evade, `mpc_future2_threat2.*`) 77.6 / 67.1 / 96.9 (SR 3
-    won, 7 lost; CR 4 better, 2 worse). Traced (office 24): the plans it would charge rarely
-    come up, because the robot's turns on the spot and short plans near people come from the
-    rules around the MPC, not from its cost."""
+    """Waiting in a walker's way (`recast_policy.planning.mpc.future_term`, a named addition after
+    the privileged expert's `ExpertParams.w_future`): w_future * sum_t e^(-(t - people_horizon)
+    / future_decay) max(0, future_margin - gap_t) dt over t in (people_horizon, future_horizon],
+    the robot at the rollout's pose at t (its end pose once the rollout is over: it is taken to
+    wait there) and each tracked person walking faster than `future_speed` at constant velocity.
+    The people term ends at `people_horizon`, so a plan that stops in the way of someone walking
+    at the robot 3-8 s out cost nothing, and standing still was the cheap plan while people who
+    ignore the robot walk into it. 0 (the default) disables it: it did not pay on dynanav85
+    offset 0 (session 50, `scripts/eval.py --method=mpc --set mpc.w_future=1.0`,
+    `docs/results/dynanav85_avx512/mpc_future1.*`): SR / CR / compliance 83.5 / 69.4 / 93.8
+    against the defaults' 82.4 / 69.4 / 92.2, 59 episodes with a collision either way (CR 1
+    better, 1 worse); with `w_future` 2.0 and `threat_horizon` 2.0 (so the view and no-progress
+    rules let the MPC evade, `mpc_future2_threat2.*`) 77.6 / 67.1 / 96.9 (SR 3 won, 7 lost; CR 4
+    better, 2 worse). Traced (office 24, `w_future` 2.0): every GO plan's charge was 0; the
+    robot's turns on the spot and short plans near people come from the rules around the MPC,
+    not from its cost."""
     future_horizon: float = 8.0
     """Seconds from now the future term looks ahead (the expert's 8 s)."""
     future_decay: float = 2.0

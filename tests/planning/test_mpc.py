@@ -328,12 +328,12 @@ def test_the_traffic_term_is_the_weighted_mean_over_the_rollout_tail():
 
 def test_the_future_term_charges_waiting_where_a_walker_will_pass():
     # One person walks straight down the robot's x axis toward it at 1 m/s from 6 m: a robot
-    # standing at the origin is in their way from t = 5 s on, one that drove 2 m to the side
-    # and stopped never is, and a standing person costs nothing.
+    # standing at the origin is in their way from t = 5 s on, one that turned 45 degrees left
+    # and drove 2 m before stopping never is, and a standing person costs nothing.
     cfg = dataclasses.replace(CFG, w_future=1.0, future_dt=0.25)
     u = torch.zeros(2, cfg.horizon, 2)
-    u[1, :4, 1] = math.pi / 4 / 2.0  # a quarter turn left over 2 s ...
-    u[1, 4:8, 0] = 1.0  # ... then 2 m to the left, then waits there
+    u[1, :4, 1] = math.pi / 4 / 2.0  # 45 degrees left over 2 s ...
+    u[1, 4:8, 0] = 1.0  # ... then 2 m on that heading, then waits there
     roll = unicycle_rollout(u, 0.0, 0.0, cfg)
     walker = torch.tensor([[6.0, 0.0, -1.0, 0.0]])
     cost = future_term(roll, walker, cfg)
@@ -377,8 +377,8 @@ def test_the_future_term_is_batched_non_negative_and_linear_in_its_weight(x, y, 
 
 def test_with_the_future_term_the_mpc_does_not_wait_in_a_walkers_way():
     # Open ground, the goal straight ahead behind someone walking at the robot down its
-    # axis: the charge is in the evaluation's terms and its cost, and its plan ends off the
-    # walker's line more than the plan without it does.
+    # axis: the charge is in the evaluation's terms and its cost, and the plan chosen with it
+    # carries no more of the charge than the plan chosen without it would.
     grid = current_grid(free)
     walker = torch.tensor([[5.0, 0.0, -1.0, 0.0]])
     cfg = dataclasses.replace(CFG, w_future=2.0)
