@@ -23,6 +23,16 @@ the routes (`predict_route_blind`). Session 45, offset 0, in session 44's lattic
 --lag=1 --judge-noise=0`; `docs/results/dynanav85_avx512/mpc_model_people_lattice*`), SR / CR /
 compliance: constant velocity 82.4 / 57.6 / 100, route-blind 81.2 / 51.8 / 96.9, no turn back
 74.1 / 36.5 / 98.4, the crowd model 72.9 / 29.4 / 98.4.
+
+    python scripts/diag_true_people.py --method=mpc_true_people_camera ...
+
+`mpc_true_people_camera` (`CameraTruePeopleMPC`) hands over only what a forward camera could
+show: each person's true state while within the camera's 90 degrees and 8 m, kept 2 s at
+constant velocity after the last sighting. Session 51 at the defaults
+(`docs/results/dynanav85_avx512*/mpc_true_people_camera.*`, `mpc_true_people.*`), SR / CR /
+compliance: offset 0 80.0 / 62.4 / 89.1 against every person's truth 80.0 / 58.8 / 96.9 and
+the tracker's 82.4 / 69.4 / 92.2; offset 1 88.2 / 63.5 / 93.8 against the tracker's 85.9 /
+64.7 / 95.3 (over offsets 0-1, CR 16 episodes better and 9 worse than the tracker).
 """
 
 from __future__ import annotations
@@ -37,8 +47,9 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
-from diag_expert_ladder import predict_no_turnback, predict_route_blind
+from diag_expert_ladder import MEMORY, in_view, predict_no_turnback, predict_route_blind
 
+from envs.nav_env import DT
 from recast_policy.runtime.method import RecastMPCMethod
 
 RANGE = 10.0
@@ -67,6 +78,52 @@ class TruePeopleMPC(RecastMPCMethod):
             vel = crowd.vel @ rot.T
             keep = crowd.started & (np.linalg.norm(pos, axis=1) < RANGE)
             return np.concatenate([pos, vel], 1)[keep]
+
+        tracker.state_body = state_body  # the navigator asks the tracker for people here
+
+
+class CameraTruePeopleMPC(RecastMPCMethod):
+    """`mpc_true_people` limited to what a forward camera could show: each person's true
+    position and velocity while they are within the camera's 90 degrees and 8 m of the robot
+    (`diag_expert_ladder.in_view`, no occlusion test), then kept for 2 s at constant velocity
+    from the last sighting (`diag_expert_ladder.MEMORY`), as the expert's `_camera` rung reads
+    them. Against `mpc_true_people` (every person, 360 degrees) it measures what the camera's
+    field of view costs; against the tracker, what the tracker's own estimates cost."""
+
+    name = "mpc_true_people_camera"
+    privileged = True
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        if env is None:
+            raise RuntimeError("mpc_true_people_camera needs the environment (privileged)")
+        super().reset(obs, info)
+        tracker = self.nav.tracker
+        if tracker is None:
+            raise RuntimeError("mpc_true_people_camera needs the navigator's person tracker (people=None)")
+        seen: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
+
+        def state_body(pose: np.ndarray, t: float | None = None) -> np.ndarray:
+            crowd, st = env.crowd, env.state
+            if crowd is None or not len(crowd.pos):
+                return np.zeros((0, 4))
+            now = env.steps * DT
+            visible = in_view(crowd.pos, (st.x, st.y, st.yaw)) & crowd.started
+            for i in np.flatnonzero(visible):
+                seen[int(i)] = (now, crowd.pos[i].copy(), crowd.vel[i].copy())
+            at = now if t is None else float(t)
+            rows = []
+            for i, (t0, p0, v0) in list(seen.items()):
+                if now - t0 > MEMORY + 1e-9:
+                    del seen[i]
+                    continue
+                rows.append(np.concatenate([p0 + v0 * (at - t0), v0]))
+            if not rows:
+                return np.zeros((0, 4))
+            world = np.array(rows)
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            rot = np.array([[c, s], [-s, c]])  # world -> body
+            pos = (world[:, :2] - np.asarray(pose[:2], float)) @ rot.T
+            return np.concatenate([pos, world[:, 2:] @ rot.T], 1)
 
         tracker.state_body = state_body  # the navigator asks the tracker for people here
 
@@ -131,7 +188,10 @@ class RouteBlindPeopleMPC(ModelPeopleMPC):
         return predict_route_blind(crowd, steps, dt, xy, yaw)
 
 
-METHODS = {cls.name: cls for cls in (TruePeopleMPC, ModelPeopleMPC, NoTurnBackPeopleMPC, RouteBlindPeopleMPC)}
+METHODS = {
+    cls.name: cls
+    for cls in (TruePeopleMPC, CameraTruePeopleMPC, ModelPeopleMPC, NoTurnBackPeopleMPC, RouteBlindPeopleMPC)
+}
 """Every diagnostic method of this script, by name."""
 
 

@@ -1,0 +1,250 @@
+"""Diagnostic: how well the person tracker estimates the people the camera shows.
+
+    python scripts/diag_tracker.py --suite=dynanav85 [--seed-offset=0] [--every=2] [--workers=2] \\
+        [--set KEY=VALUE ...] --out=DIR
+
+Runs RECAST-MPC (the defaults, or the `--set` overrides) on every `--every`-th episode and
+records, at every control tick, the person ground points the runtime's detector gives on that
+frame (world frame, as `RecastMPCNavigator._track` computes them), the camera's view, and the
+simulator's truth about every pedestrian. Then, offline, it feeds the *same* detections to
+tracker variants and scores each at every decision (every 5th tick) against the truth:
+
+* recall: the share of the people within `NEAR` m of the robot and in the camera's 90 degrees
+  (no occlusion test) that some track lies within `MATCH` m of;
+* the matched tracks' position and velocity errors (m, m/s);
+* the constant-velocity prediction error 1 s and 2 s ahead (m), against where the person
+  really walked: what the MPC's people term reads;
+* false tracks: tracks farther than `MATCH` from every started person.
+
+Simulator truth enters only the scoring: the tracks are built from the detector's output
+alone. Writes DIR/diag_tracker.json and prints a table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import eval as ev
+
+from envs.nav_env import DT, RecastNavEnv
+from envs.protocol import episode_layout, suite_episodes
+from recast_policy.perception import frame_from_env
+from recast_policy.planning.route import body_to_world
+from recast_policy.runtime.method import RecastMPCMethod
+from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
+
+NEAR = 5.0
+"""Metres: the people scored are within this of the robot (the ones the MPC acts on)."""
+MATCH = 0.8
+"""Metres: a track within this of a person stands for them."""
+HALF_FOV = math.radians(45.0)
+STEPS_PER_DECISION = 5
+
+
+def record(args: tuple[Any, tuple[str, ...]]) -> dict:
+    """One episode's per-tick detections (world), views, robot poses and the truth."""
+    spec, overrides = args
+    torch.set_num_threads(1)
+    lay = episode_layout(spec)
+    env = RecastNavEnv(spec.family)
+    method = RecastMPCMethod(config=ev.navigator_config(overrides))
+    obs, info = env.reset(options={"layout": lay})
+    method.reset(obs, info)
+    nav = method.nav
+    ticks: list[dict] = []
+    done = False
+    while not done:
+        frame = frame_from_env(obs, info)
+        pts = [d.ground_xy for d in nav.detector.detect(frame, ["person"]) if d.ground_xy is not None]
+        cfg = nav.cfg
+        ground = np.array(pts, float).reshape(-1, 2)
+        centres = person_centres(ground, cfg.acmap.camera.mount_x, cfg.person_depth)
+        world = body_to_world(np.asarray(frame.pose, float), centres)
+        cam, half = nav._camera_view(frame)
+        crowd = env.crowd
+        ticks.append(
+            {
+                "t": frame.step * cfg.env_dt,
+                "pose": np.asarray(frame.pose, float),
+                "det": np.asarray(world, float).reshape(-1, 2),
+                "view": (np.asarray(cam, float), float(half)),
+                "pos": crowd.pos.copy() if crowd is not None else np.zeros((0, 2)),
+                "vel": crowd.vel.copy() if crowd is not None else np.zeros((0, 2)),
+                "started": crowd.started.copy() if crowd is not None else np.zeros(0, bool),
+            }
+        )
+        action = method.act(obs, info)
+        obs, _, term, trunc, info = env.step(action)
+        done = term or trunc
+    env.close()
+    return {"family": spec.family, "index": spec.index, "ticks": ticks}
+
+
+class WindowTracker(PersonTracker):
+    """The runtime's tracker with each track's velocity a least-squares slope over its
+    detections of the last `window` seconds (at least two), instead of the smoothed one."""
+
+    def __init__(self, cfg: TrackerConfig | None = None, window: float = 0.8) -> None:
+        self.window = window
+        super().__init__(cfg)
+
+    def reset(self) -> None:
+        super().reset()
+        self._hist: dict[int, list[tuple[float, np.ndarray]]] = {}
+
+    def update(self, points_world: np.ndarray, t: float, view: Any = None) -> None:
+        before = {id(tr) for tr in self.tracks}  # alive until the update ends: ids stay unique
+        super().update(points_world, t, view)
+        hist: dict[int, list[tuple[float, np.ndarray]]] = {}
+        for tr in self.tracks:
+            key = id(tr)
+            h = list(self._hist.get(key, [])) if key in before else []
+            if tr.unseen == 0.0:  # matched, or new: a detection at t
+                h.append((float(t), tr.pos.copy()))
+            h = [(ti, q) for ti, q in h if ti >= float(t) - self.window - 1e-9]
+            if len(h) >= 2:
+                ts = np.array([ti for ti, _ in h])
+                ps = np.stack([q for _, q in h])
+                tc = ts - ts.mean()
+                den = float((tc**2).sum())
+                if den > 1e-9:
+                    v = (tc[:, None] * (ps - ps.mean(0))).sum(0) / den
+                    speed = float(np.linalg.norm(v))
+                    if speed > self.cfg.max_speed:
+                        v *= self.cfg.max_speed / speed
+                    tr.vel = v
+            hist[key] = h
+        self._hist = hist
+
+
+def score(ep: dict, make: Callable[[], PersonTracker], every: int) -> dict:
+    """The tracker's errors on one recorded episode, fed a detection every `every` ticks."""
+    ticks = ep["ticks"]
+    tr = make()
+    out = {"n": 0, "hit": 0, "pos": [], "ray": [], "vel": [], "p1": [], "p2": [], "false": 0, "tracks": 0}
+    k1, k2 = round(1.0 / DT), round(2.0 / DT)
+    for k, tk in enumerate(ticks):
+        if k % every == 0:
+            tr.update(tk["det"], tk["t"], view=tk["view"])
+        if k % STEPS_PER_DECISION != 0:
+            continue
+        pose = tk["pose"]
+        est = tr.state_body(np.array([0.0, 0.0, 0.0]), tk["t"])  # world frame at this time
+        started, pos, vel = tk["started"], tk["pos"], tk["vel"]
+        rel = pos - pose[:2]
+        dist = np.linalg.norm(rel, axis=1)
+        bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - pose[2]))))
+        scored = started & (dist < NEAR) & (bearing <= HALF_FOV)
+        out["tracks"] += len(est)
+        if len(est):
+            live = pos[started]
+            if len(live):
+                d_any = np.linalg.norm(est[:, None, :2] - live[None], axis=-1).min(1)
+                out["false"] += int((d_any > MATCH).sum())
+            else:
+                out["false"] += len(est)
+        for i in np.flatnonzero(scored):
+            out["n"] += 1
+            if not len(est):
+                continue
+            d = np.linalg.norm(est[:, :2] - pos[i], axis=1)
+            j = int(d.argmin())
+            if d[j] > MATCH:
+                continue
+            out["hit"] += 1
+            out["pos"].append(float(d[j]))
+            ray = rel[i] / max(float(dist[i]), 1e-6)
+            out["ray"].append(float((est[j, :2] - pos[i]) @ ray))
+            out["vel"].append(float(np.linalg.norm(est[j, 2:] - vel[i])))
+            for key, kk in (("p1", k1), ("p2", k2)):
+                if k + kk < len(ticks) and i < len(ticks[k + kk]["pos"]):
+                    fut = ticks[k + kk]["pos"][i]
+                    out[key].append(float(np.linalg.norm(est[j, :2] + est[j, 2:] * kk * DT - fut)))
+    return out
+
+
+VARIANTS: dict[str, tuple[Callable[[], PersonTracker], int]] = {
+    "default (every decision, smoothed)": (lambda: PersonTracker(TrackerConfig()), STEPS_PER_DECISION),
+    "every tick, smoothed": (lambda: PersonTracker(TrackerConfig()), 1),
+    "every tick, unsmoothed": (lambda: PersonTracker(TrackerConfig(smoothing=1.0)), 1),
+    "every decision, window 1.0 s": (lambda: WindowTracker(TrackerConfig(), 1.0), STEPS_PER_DECISION),
+    "every tick, window 0.5 s": (lambda: WindowTracker(TrackerConfig(), 0.5), 1),
+    "every tick, window 0.8 s": (lambda: WindowTracker(TrackerConfig(), 0.8), 1),
+    "every tick, window 1.2 s": (lambda: WindowTracker(TrackerConfig(), 1.2), 1),
+}
+
+
+def summarise(parts: Sequence[dict]) -> dict:
+    n = sum(p["n"] for p in parts)
+    hit = sum(p["hit"] for p in parts)
+
+    def mean(key: str) -> float:
+        vals = [v for p in parts for v in p[key]]
+        return float(np.mean(vals)) if vals else float("nan")
+
+    return {
+        "scored": n,
+        "recall": hit / n if n else float("nan"),
+        "pos_err_m": mean("pos"),
+        "pos_along_ray_m": mean("ray"),
+        "vel_err_mps": mean("vel"),
+        "pred_1s_m": mean("p1"),
+        "pred_2s_m": mean("p2"),
+        "tracks": sum(p["tracks"] for p in parts),
+        "false": sum(p["false"] for p in parts),
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--suite", default="dynanav85")
+    p.add_argument("--seed-offset", type=int, default=0)
+    p.add_argument("--every", type=int, default=2, help="record every k-th episode")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--out", required=True)
+    a = p.parse_args(argv)
+    if a.every < 1 or a.workers < 1:
+        raise SystemExit("--every and --workers must be >= 1")
+    specs = list(suite_episodes(a.suite, a.seed_offset))[:: a.every]
+    jobs = [(s, tuple(a.overrides)) for s in specs]
+    with ProcessPoolExecutor(a.workers) as pool:
+        eps = list(tqdm(pool.map(record, jobs), total=len(jobs), desc="recording"))
+    rows = {}
+    for name, (make, every) in VARIANTS.items():
+        rows[name] = summarise([score(ep, make, every) for ep in eps])
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {
+        "suite": a.suite,
+        "offset": a.seed_offset,
+        "every": a.every,
+        "episodes": len(eps),
+        "overrides": a.overrides,
+    }
+    (out / "diag_tracker.json").write_text(json.dumps({"meta": meta, "variants": rows}, indent=2))
+    print(f"{len(eps)} episodes; people within {NEAR} m in the camera's 90 degrees, scored every decision")
+    print("| variant | recall | position | along the ray | velocity | CV at 1 s | CV at 2 s | false tracks |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, r in rows.items():
+        print(
+            f"| {name} | {100 * r['recall']:.1f} % | {r['pos_err_m']:.3f} m | "
+            f"{r['pos_along_ray_m']:+.3f} m | {r['vel_err_mps']:.3f} m/s | "
+            f"{r['pred_1s_m']:.3f} m | {r['pred_2s_m']:.3f} m | {r['false']} of {r['tracks']} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
