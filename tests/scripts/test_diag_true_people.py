@@ -61,6 +61,41 @@ def test_the_diagnostic_hands_the_planner_every_pedestrians_true_state_in_the_bo
     env.close()
 
 
+def test_the_camera_diagnostic_hands_over_only_the_people_in_view_and_keeps_them_2_s():
+    mod = _module()
+    ahead = Pedestrian(((3.0, -2.0), (3.0, 2.0)), speed=1.0)  # crosses 3 m in front
+    behind = Pedestrian(((-3.0, -2.0), (-3.0, 2.0)), speed=1.0)  # never in the forward view
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=(ahead, behind))})
+    method = mod.CameraTruePeopleMPC()
+    with pytest.raises(RuntimeError, match="privileged"):
+        method.reset(obs, info, None)
+    method.reset(obs, info, env)
+    for _ in range(5):
+        obs, *_, info = env.step(np.zeros(2, np.float32))
+    st = env.state
+    pose = np.array([st.x, st.y, st.yaw])
+    got = method.nav.tracker.state_body(pose)
+    assert got.shape == (1, 4)  # the one behind is not handed over
+    np.testing.assert_allclose(got[0, :2], env.crowd.pos[0] - pose[:2], atol=1e-9)  # facing +x
+    seen_pos, seen_vel = env.crowd.pos[0].copy(), env.crowd.vel[0].copy()
+    t_seen = env.steps * 0.1
+    # Turned away (facing -y, both people 75 degrees off the heading), the person is kept at
+    # constant velocity from the last sighting for 2 s.
+    away = np.array([st.x, st.y, -math.pi / 2])
+    for _ in range(10):
+        env.step(np.zeros(2, np.float32))
+    env.state.yaw = away[2]
+    got = method.nav.tracker.state_body(away)
+    assert got.shape == (1, 4)
+    wx, wy = seen_pos + seen_vel * (env.steps * 0.1 - t_seen) - away[:2]
+    np.testing.assert_allclose(got[0, :2], [-wy, wx], atol=1e-6)  # body x = -world y here
+    for _ in range(11):
+        env.step(np.zeros(2, np.float32))
+    assert method.nav.tracker.state_body(away).shape == (0, 4)  # 2.1 s unseen: dropped
+    env.close()
+
+
 def test_the_model_diagnostic_hands_the_mpc_the_crowd_models_prediction_in_the_body_frame():
     px, py, wt, people, body, mpc = _prediction_against(
         _module().ModelPeopleMPC, lambda crowd, *a: crowd.predict(*a)
@@ -77,6 +112,7 @@ def test_the_partial_foresight_diagnostics_predict_by_their_own_crowd_predictors
     ladder = load_script("diag_expert_ladder")
     assert set(mod.METHODS) == {
         "mpc_true_people",
+        "mpc_true_people_camera",
         "mpc_model_people",
         "mpc_model_people_no_turnback",
         "mpc_model_people_route_blind",
