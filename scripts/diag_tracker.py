@@ -43,7 +43,7 @@ from envs.protocol import episode_layout, suite_episodes
 from recast_policy.perception import frame_from_env
 from recast_policy.planning.route import body_to_world
 from recast_policy.runtime.method import RecastMPCMethod
-from recast_policy.runtime.people import PersonTracker, TrackerConfig, person_centres
+from recast_policy.runtime.people import PersonTracker, TrackerConfig, _Track, person_centres
 
 NEAR = 5.0
 """Metres: the people scored are within this of the robot (the ones the MPC acts on)."""
@@ -129,6 +129,91 @@ class WindowTracker(PersonTracker):
         self._hist = hist
 
 
+class KalmanTracker(PersonTracker):
+    """Nearest-neighbour association as the runtime's tracker, each track a constant-velocity
+    Kalman filter (white acceleration of `accel` m/s^2 rms, detections `noise` m rms) instead
+    of the smoothed displacement."""
+
+    def __init__(self, cfg: TrackerConfig | None = None, noise: float = 0.15, accel: float = 1.0) -> None:
+        self.noise, self.accel = noise, accel
+        super().__init__(cfg)
+
+    def reset(self) -> None:
+        super().reset()
+        self._cov: dict[int, np.ndarray] = {}
+
+    def update(self, points_world: np.ndarray, t: float, view: Any = None) -> None:
+        pts = np.asarray(points_world, float).reshape(-1, 2)
+        pts = pts[np.isfinite(pts).all(1)]
+        dt = 0.0 if self._time is None else max(float(t) - self._time, 0.0)
+        self._time = float(t)
+        cfg = self.cfg
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
+        q1 = self.accel**2 * np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]])
+        q = np.zeros((4, 4))
+        q[np.ix_([0, 2], [0, 2])] = q1
+        q[np.ix_([1, 3], [1, 3])] = q1
+        r = self.noise**2 * np.eye(2)
+        h = np.eye(2, 4)
+        states, covs = [], []
+        for tr in self.tracks:
+            x = f @ np.concatenate([tr.pos, tr.vel])
+            states.append(x)
+            covs.append(f @ self._cov[id(tr)] @ f.T + q)
+        used = np.zeros(len(pts), bool)
+        pairs: list[tuple[int, int]] = []
+        if states and len(pts):
+            pred = np.array([x[:2] for x in states])
+            d = np.linalg.norm(pred[:, None] - pts[None], axis=-1)
+            for flat in np.argsort(d, axis=None):
+                i, j = divmod(int(flat), len(pts))
+                if d[i, j] > cfg.gate:
+                    break
+                if used[j] or any(pi == i for pi, _ in pairs):
+                    continue
+                pairs.append((i, j))
+                used[j] = True
+        matched = dict(pairs)
+        kept, cov = [], {}
+        for i, tr in enumerate(self.tracks):
+            x, pcov = states[i], covs[i]
+            if i in matched:
+                innov = pts[matched[i]] - h @ x
+                s_mat = h @ pcov @ h.T + r
+                gain = pcov @ h.T @ np.linalg.inv(s_mat)
+                x = x + gain @ innov
+                pcov = (np.eye(4) - gain @ h) @ pcov
+                tr.unseen, tr.age = 0.0, tr.age + 1
+            else:
+                tr.unseen += dt
+            speed = float(np.linalg.norm(x[2:]))
+            if speed > cfg.max_speed:
+                x[2:] *= cfg.max_speed / speed
+            tr.pos, tr.vel = x[:2].copy(), x[2:].copy()
+            if tr.unseen <= cfg.max_unseen + 1e-9:
+                kept.append(tr)
+                cov[id(tr)] = pcov
+        for j in np.flatnonzero(~used):
+            tr = _Track(pts[j].copy(), np.zeros(2))
+            kept.append(tr)
+            cov[id(tr)] = np.diag([self.noise**2, self.noise**2, 1.0, 1.0])  # walking speed unknown
+        self.tracks, self._cov = kept, cov
+
+
+def shifted(ep: dict, depth: float) -> dict:
+    """`ep` with every detection pushed `depth` m on along the ray from the camera (the
+    runtime's `person_depth`, applied offline)."""
+    ticks = []
+    for tk in ep["ticks"]:
+        cam = tk["view"][0][:2]
+        d = tk["det"] - cam
+        n = np.linalg.norm(d, axis=1, keepdims=True)
+        det = np.where(n > 1e-6, tk["det"] + depth * d / np.maximum(n, 1e-6), tk["det"])
+        ticks.append({**tk, "det": det})
+    return {**ep, "ticks": ticks}
+
+
 def score(ep: dict, make: Callable[[], PersonTracker], every: int) -> dict:
     """The tracker's errors on one recorded episode, fed a detection every `every` ticks."""
     ticks = ep["ticks"]
@@ -183,7 +268,14 @@ VARIANTS: dict[str, tuple[Callable[[], PersonTracker], int]] = {
     "every tick, window 0.5 s": (lambda: WindowTracker(TrackerConfig(), 0.5), 1),
     "every tick, window 0.8 s": (lambda: WindowTracker(TrackerConfig(), 0.8), 1),
     "every tick, window 1.2 s": (lambda: WindowTracker(TrackerConfig(), 1.2), 1),
+    "every decision, Kalman": (lambda: KalmanTracker(TrackerConfig()), STEPS_PER_DECISION),
+    "every tick, Kalman": (lambda: KalmanTracker(TrackerConfig()), 1),
+    "every tick, Kalman, noise 0.25 m": (lambda: KalmanTracker(TrackerConfig(), noise=0.25), 1),
+    "every tick, Kalman, accel 2": (lambda: KalmanTracker(TrackerConfig(), accel=2.0), 1),
 }
+SHIFTED = ("default (every decision, smoothed)", "every tick, smoothed", "every tick, Kalman")
+"""Variants also scored with the detections pushed `SHIFT` m along the camera's ray."""
+SHIFT = 0.2
 
 
 def summarise(parts: Sequence[dict]) -> dict:
@@ -225,6 +317,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     rows = {}
     for name, (make, every) in VARIANTS.items():
         rows[name] = summarise([score(ep, make, every) for ep in eps])
+    moved = [shifted(ep, SHIFT) for ep in eps]
+    for name in SHIFTED:
+        make, every = VARIANTS[name]
+        rows[f"{name}, +{SHIFT:g} m along the ray"] = summarise([score(ep, make, every) for ep in moved])
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {

@@ -82,6 +82,38 @@ class TruePeopleMPC(RecastMPCMethod):
         tracker.state_body = state_body  # the navigator asks the tracker for people here
 
 
+def camera_people(env: Any) -> Any:
+    """A `PersonTracker.state_body` stand-in: the true position and velocity of each person
+    while within the camera's 90 degrees and 8 m of the robot (`diag_expert_ladder.in_view`, no
+    occlusion test), then kept `MEMORY` s at constant velocity from the last sighting."""
+    seen: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
+
+    def state_body(pose: np.ndarray, t: float | None = None) -> np.ndarray:
+        crowd, st = env.crowd, env.state
+        if crowd is None or not len(crowd.pos):
+            return np.zeros((0, 4))
+        now = env.steps * DT
+        visible = in_view(crowd.pos, (st.x, st.y, st.yaw)) & crowd.started
+        for i in np.flatnonzero(visible):
+            seen[int(i)] = (now, crowd.pos[i].copy(), crowd.vel[i].copy())
+        at = now if t is None else float(t)
+        rows = []
+        for i, (t0, p0, v0) in list(seen.items()):
+            if now - t0 > MEMORY + 1e-9:
+                del seen[i]
+                continue
+            rows.append(np.concatenate([p0 + v0 * (at - t0), v0]))
+        if not rows:
+            return np.zeros((0, 4))
+        world = np.array(rows)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        rot = np.array([[c, s], [-s, c]])  # world -> body
+        pos = (world[:, :2] - np.asarray(pose[:2], float)) @ rot.T
+        return np.concatenate([pos, world[:, 2:] @ rot.T], 1)
+
+    return state_body
+
+
 class CameraTruePeopleMPC(RecastMPCMethod):
     """`mpc_true_people` limited to what a forward camera could show: each person's true
     position and velocity while they are within the camera's 90 degrees and 8 m of the robot
@@ -100,32 +132,7 @@ class CameraTruePeopleMPC(RecastMPCMethod):
         tracker = self.nav.tracker
         if tracker is None:
             raise RuntimeError("mpc_true_people_camera needs the navigator's person tracker (people=None)")
-        seen: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
-
-        def state_body(pose: np.ndarray, t: float | None = None) -> np.ndarray:
-            crowd, st = env.crowd, env.state
-            if crowd is None or not len(crowd.pos):
-                return np.zeros((0, 4))
-            now = env.steps * DT
-            visible = in_view(crowd.pos, (st.x, st.y, st.yaw)) & crowd.started
-            for i in np.flatnonzero(visible):
-                seen[int(i)] = (now, crowd.pos[i].copy(), crowd.vel[i].copy())
-            at = now if t is None else float(t)
-            rows = []
-            for i, (t0, p0, v0) in list(seen.items()):
-                if now - t0 > MEMORY + 1e-9:
-                    del seen[i]
-                    continue
-                rows.append(np.concatenate([p0 + v0 * (at - t0), v0]))
-            if not rows:
-                return np.zeros((0, 4))
-            world = np.array(rows)
-            c, s = math.cos(pose[2]), math.sin(pose[2])
-            rot = np.array([[c, s], [-s, c]])  # world -> body
-            pos = (world[:, :2] - np.asarray(pose[:2], float)) @ rot.T
-            return np.concatenate([pos, world[:, 2:] @ rot.T], 1)
-
-        tracker.state_body = state_body  # the navigator asks the tracker for people here
+        tracker.state_body = camera_people(env)  # the navigator asks the tracker for people here
 
 
 class ModelPeopleMPC(TruePeopleMPC):

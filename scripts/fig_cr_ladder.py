@@ -14,8 +14,13 @@ with AVX-512), in three groups:
   the people's true present state at constant velocity, the crowd model with straight walks
   for the routes, the crowd model without the turn back at a route's end, the crowd model
   itself, and the true static map as well;
+* the privileged expert's local planner driven by RECAST-MPC's own perception (route memory,
+  judge, tracker: `scripts/diag_expert_planner.py`), then with the camera's true people, then
+  with the true walls in the route memory as well;
 * the privileged expert's own planner with a camera's knowledge of people and of the static
-  scene (`expert_cv_camera_map`), and with the crowd model's foresight (no turn back).
+  scene (`expert_cv_camera_map`: every body known whole once any part of it was seen, the
+  instruction's terrain and objects true), and with the crowd model's foresight (no turn
+  back).
 
 and marks the navigator issue's target (CR <= 25 %) and `dwa`'s CR on the same episodes. Each
 rung names the record it reads; the table goes to the same path with `.md`. A rung whose
@@ -75,6 +80,21 @@ RUNGS: tuple[Rung, ...] = (
         "crowd model and the true static map",
         "RECAST-MPC, lattice regime",
         f"{AVX}/mpc_true_map_model_people_lattice.episodes.jsonl",
+    ),
+    Rung(
+        "the person tracker",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner.episodes.jsonl",
+    ),
+    Rung(
+        "true people within the camera's view, kept 2 s",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner_camera_people.episodes.jsonl",
+    ),
+    Rung(
+        "and the true walls in the route memory",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner_true_map_camera_people.episodes.jsonl",
     ),
     Rung(
         "camera's people (constant velocity), camera's map",
@@ -147,7 +167,7 @@ def draw(rows: Sequence[dict], path: Path, dwa: float | None) -> Path:
     import matplotlib.pyplot as plt
 
     colours = {}
-    palette = ("#c0392b", "#e67e22", "#2471a3", "#7f8c8d")
+    palette = ("#c0392b", "#e67e22", "#27ae60", "#2471a3", "#7f8c8d")
     for r in rows:
         colours.setdefault(r["group"], palette[len(colours) % len(palette)])
     fig, ax = plt.subplots(figsize=(9, 0.42 * len(rows) + 1.6))

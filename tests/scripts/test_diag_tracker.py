@@ -1,6 +1,7 @@
 import math
 
 import numpy as np
+import pytest
 from script_module import load_script
 
 
@@ -66,3 +67,20 @@ def test_people_out_of_view_or_far_are_not_scored_and_phantom_tracks_count_as_fa
     assert out["n"] == 4  # the walker at the 4 decisions; the other two are never scored
     assert out["hit"] == 4
     assert out["false"] == 4  # the phantom, at every decision
+
+
+def test_the_kalman_tracker_converges_on_a_walk_and_the_ray_shift_moves_detections_outward():
+    mod = _module()
+    ep = _walk(n=60, noise=0.05, seed=1)
+    kal = mod.summarise([mod.score(ep, lambda: mod.KalmanTracker(), 1)])
+    assert kal["recall"] == 1.0
+    assert kal["pos_err_m"] < 0.1 and kal["vel_err_mps"] < 0.5
+    tr = mod.KalmanTracker(noise=0.01)
+    for k in range(30):
+        tr.update(np.array([[0.1 * k, 1.0]]), 0.1 * k)
+    (state,) = tr.state_body(np.zeros(3))
+    np.testing.assert_allclose(state[2:], [1.0, 0.0], atol=0.05)
+    moved = mod.shifted(_walk(n=1), 0.2)
+    cam = moved["ticks"][0]["view"][0][:2]
+    before = np.linalg.norm(_walk(n=1)["ticks"][0]["det"][0] - cam)
+    assert np.linalg.norm(moved["ticks"][0]["det"][0] - cam) == pytest.approx(before + 0.2)

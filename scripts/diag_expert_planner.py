@@ -1,0 +1,314 @@
+"""Diagnostic: the privileged expert's local planner driven by RECAST-MPC's own perception.
+
+    python scripts/diag_expert_planner.py --method=mpc_expert_planner --suite=dynanav85 \\
+        --workers=2 --out=DIR [every other scripts/eval.py flag]
+
+The ladders of `diag_true_people.py` and `diag_expert_ladder.py` leave about 20 CR points
+between RECAST-MPC and the expert's planner when both know the same about people (every
+person's true state at constant velocity: RECAST-MPC 57.6 % in session 44's lattice regime,
+the expert 37.6 %; with a camera's knowledge of people and of the static scene, the expert
+35.3 %). This method asks whether those points sit in RECAST-MPC's planning step or in its
+perception: RECAST-MPC runs as usual, every Delta (judge, AC maps, route memory, person
+tracker, keep-away zones), but its command is replaced, at every control tick, by the
+expert's local planner (`envs.methods.expert.ExpertMethod.act`'s algorithm, re-stated here on
+these inputs):
+
+* unicycle rollouts of the expert's lattice (forward speeds only, as `expert_cv_unknown_fwd`:
+  the camera does not see behind), 1 s of the first command then one of four follow-ups,
+  3 s, under the base's acceleration limits, from the odometry's pose and speeds;
+* static feasibility: no footprint disc centre on a cell the route memory holds as blocked
+  (depth obstacles inflated by the robot's half-width, and ground the current map scores
+  below tau: forbidden terrain), nor inside a remembered keep-away zone's disc, except cells
+  and zones the robot already stands on; ground never seen counts as free, as the expert's
+  camera-map rung takes unseen bodies to be;
+* cost: the route memory's cost-to-go at the rollout's end (RECAST-MPC's route to the goal or
+  to its pass-between gate), clearance from blocked cells, proximity to the tracked people
+  and the heading error against the cost-to-go's descent, as the expert scores them, plus the
+  memory's terrain cost along the way (the expert's preferred-terrain term);
+* people: the tracker's tracks at constant velocity over the 3 s, all of them treated as
+  people who ignore the robot (`expert_cv_unknown`), a rollout intruding on the 0.3 m margin
+  counting only when none keeps it, then the least intrusive;
+* a yield (the judge gave people a radius): the expert's own test of moving toward a person
+  close ahead, with the judge's radius.
+
+It reads nothing of the simulator: every input is RECAST-MPC's. Until the route memory has a
+route (the first answer), the navigator's own command (its wait and its turn toward the goal)
+is sent. It is not a method of the package (the policy never imports `envs`): a diagnostic.
+
+`mpc_expert_planner_camera_people` also replaces the tracker by the true state of the people
+the camera could show (`diag_true_people.camera_people`), and
+`mpc_expert_planner_true_map_camera_people` puts the true walls in the route memory as well
+(`diag_true_map.install_true_map`); both are privileged. Session 51, offset 0
+(`docs/results/dynanav85_avx512/mpc_expert_planner*`), SR / CR / compliance: 78.8 / 71.8 /
+82.8, 75.3 / 52.9 / 84.4 and 85.9 / 55.3 / 87.5, against RECAST-MPC's 82.4 / 69.4 / 92.2 and
+its own planner with the camera's true people 80.0 / 62.4 / 89.1: the expert's planner gains
+on RECAST-MPC's only when the people are known exactly, and about 20 points remain to the
+expert's camera-map rung (35.3). Compliance falls because this planner has no pass-between,
+survey or zone-edge rules of its own.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import eval as ev  # registers mpc
+from diag_true_map import install_true_map
+from diag_true_people import camera_people
+
+from envs.methods.expert import ExpertParams
+from envs.pedestrians import PEDESTRIAN_RADIUS
+from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS, RobotLimits
+from recast_policy.perception import frame_from_env
+from recast_policy.planning.route import BLOCKED, RouteGuide
+from recast_policy.runtime.method import RecastMPCMethod
+
+FORWARD = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+"""The expert's speeds without its reverse."""
+
+
+def lattice(speeds: tuple[float, ...], turn_rates: int, w_max: float) -> tuple[np.ndarray, ...]:
+    """(v_cmd, w_cmd, v2, w2), each (4 * len(speeds) * turn_rates,): every first command with
+    its four follow-ups (keep it, straighten, stop, counter-turn), as the expert's lattice."""
+    v1, w1 = np.meshgrid(np.array(speeds), np.linspace(-w_max, w_max, turn_rates))
+    v1, w1 = v1.ravel(), w1.ravel()
+    k = len(v1)
+    v2 = np.concatenate([v1, v1, np.zeros(k), v1])
+    w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
+    return np.tile(v1, 4), np.tile(w1, 4), v2, w2
+
+
+def rollouts(
+    pose: np.ndarray, v0: float, w0: float, cmds: tuple[np.ndarray, ...], p: ExpertParams, lim: RobotLimits
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, yaw, v), each (C, T): the expert's two-segment rollouts from `pose` at (v0, w0)."""
+    v_cmd, w_cmd, v2, w2 = cmds
+    dt = p.dt
+    n1 = round(p.first / dt)
+    t = (np.arange(1, round(p.horizon / dt) + 1) * dt)[None, :]
+    t1, t2 = t[:, :n1], t[:, n1:] - t[0, n1 - 1]
+    v_a = np.clip(v_cmd[:, None], v0 - lim.a_max * t1, v0 + lim.a_max * t1)
+    w_a = np.clip(w_cmd[:, None], w0 - lim.alpha_max * t1, w0 + lim.alpha_max * t1)
+    v_e, w_e = v_a[:, -1:], w_a[:, -1:]
+    v_b = np.clip(v2[:, None], v_e - lim.a_max * t2, v_e + lim.a_max * t2)
+    w_b = np.clip(w2[:, None], w_e - lim.alpha_max * t2, w_e + lim.alpha_max * t2)
+    v = np.concatenate([v_a, v_b], 1)
+    w = np.concatenate([w_a, w_b], 1)
+    yaw = pose[2] + np.cumsum(w * dt, axis=1)
+    x = pose[0] + np.cumsum(v * np.cos(yaw) * dt, axis=1)
+    y = pose[1] + np.cumsum(v * np.sin(yaw) * dt, axis=1)
+    return x, y, yaw, v
+
+
+def field_at(guide: RouteGuide, xy: np.ndarray) -> np.ndarray:
+    """Cost-to-go of world points (..., 2) on the route's crop (its border beyond it)."""
+    ij = np.floor((xy - np.asarray(guide.origin)) / guide.resolution).astype(np.int64)
+    i = np.clip(ij[..., 0], 0, guide.field.shape[0] - 1)
+    j = np.clip(ij[..., 1], 0, guide.field.shape[1] - 1)
+    return guide.field[i, j]
+
+
+class ExpertPlannerOnRecast:
+    """RECAST-MPC's perception, the expert's local planner (module docstring)."""
+
+    name = "mpc_expert_planner"
+    privileged = False
+
+    def __init__(
+        self, judge_noise: float = 1.0, lag: tuple[int, int] = (2, 6), config: Any = None, route=True
+    ):
+        self.inner = RecastMPCMethod(judge_noise=judge_noise, lag=lag, config=config, route=route)
+        self.p = ExpertParams(simulate_people=False, w_future=0.0, speeds=FORWARD)
+        self.lim = RobotLimits()
+        self.cmds = lattice(self.p.speeds, self.p.turn_rates, self.lim.w_max)
+        self.nav: Any = None
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        self.inner.reset(obs, info)
+        self.nav = self.inner.nav
+        if self.nav.memory is None:
+            raise RuntimeError("mpc_expert_planner needs the route memory (RouteConfig.enabled)")
+        self.guide: RouteGuide | None = None
+        self._odom: tuple[int, np.ndarray] | None = None
+        self.v = self.w = 0.0
+        self._dist: np.ndarray | None = None
+        self._dist_at = -1
+
+    def _measure(self, step: int, pose: np.ndarray) -> None:
+        prev, self._odom = self._odom, (step, pose.copy())
+        if prev is None or step <= prev[0]:
+            return
+        dt = (step - prev[0]) * self.nav.cfg.env_dt
+        dyaw = math.remainder(float(pose[2] - prev[1][2]), 2.0 * math.pi)
+        mid = float(prev[1][2]) + 0.5 * dyaw
+        d = pose[:2] - prev[1][:2]
+        self.v = float(d[0] * math.cos(mid) + d[1] * math.sin(mid)) / dt
+        self.w = dyaw / dt
+
+    def _clearance(self, xy: np.ndarray) -> np.ndarray:
+        """Metres from world points (N, 2) to the nearest cell the memory holds as blocked."""
+        mem = self.nav.memory
+        if self._dist is None or self._dist_at != mem.updates:
+            self._dist = distance_transform_edt(mem.state != BLOCKED) * mem.cfg.resolution
+            self._dist_at = mem.updates
+        ij = np.clip(mem.index(xy), 0, mem.n - 1)
+        return self._dist[ij[:, 0], ij[:, 1]]
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        nav = self.nav
+        frame = frame_from_env(obs, info)
+        pose = np.asarray(frame.pose, float)
+        self._measure(int(frame.step), pose)
+        own = self.inner.act(obs, info)  # perception (every Delta) and the navigator's own command
+        rec = nav.record
+        if rec is not None and rec.step == frame.step and getattr(rec, "route", None) is not None:
+            self.guide = rec.route
+        if self.guide is None:
+            return own
+        return self._plan(pose, frame.step * nav.cfg.env_dt)
+
+    def _plan(self, pose: np.ndarray, now: float) -> np.ndarray:
+        nav, p, mem = self.nav, self.p, self.nav.memory
+        x, y, yaw, v_roll = rollouts(pose, self.v, self.w, self.cmds, p, self.lim)
+        v_cmd, w_cmd = self.cmds[0], self.cmds[1]
+        c, n = x.shape
+        discs = np.stack(
+            [
+                x[..., None] + FOOTPRINT_OFFSETS * np.cos(yaw[..., None]),
+                y[..., None] + FOOTPRINT_OFFSETS * np.sin(yaw[..., None]),
+            ],
+            -1,
+        )  # (C, T, 3, 2)
+        flat = discs.reshape(-1, 2)
+        ij = np.clip(mem.index(flat), 0, mem.n - 1)
+        blocked = (mem.state[ij[:, 0], ij[:, 1]] == BLOCKED).reshape(c, n, 3)
+        here = np.stack(
+            [
+                pose[0] + FOOTPRINT_OFFSETS * math.cos(pose[2]),
+                pose[1] + FOOTPRINT_OFFSETS * math.sin(pose[2]),
+            ],
+            -1,
+        )
+        hij = np.clip(mem.index(here), 0, mem.n - 1)
+        on = mem.state[hij[:, 0], hij[:, 1]] == BLOCKED
+        if on.any():  # the cells the robot already stands on do not count
+            lin = ij[:, 0] * mem.n + ij[:, 1]
+            blocked &= ~np.isin(lin, hij[on, 0] * mem.n + hij[on, 1]).reshape(c, n, 3)
+        static_ok = ~blocked.any(axis=(1, 2))
+        for centre, radius in nav._zone_discs() if nav.cfg.keep_away_memory else ():
+            d0 = float(np.min(np.linalg.norm(here - centre, axis=1)))
+            if d0 <= radius:  # inside already: only ways that never go deeper
+                dk = np.linalg.norm(discs - centre, axis=-1).min(axis=2)
+                static_ok &= dk.min(axis=1) >= d0 - 0.005
+            else:
+                static_ok &= np.linalg.norm(discs - centre, axis=-1).min(axis=(1, 2)) > radius
+        clear = self._clearance(flat).reshape(c, n, 3).min(axis=2)
+        guide = self.guide
+        end = np.stack([x[:, -1], y[:, -1]], 1)
+        cost = field_at(guide, end)
+        cost = cost + p.w_clearance * np.clip(0.4 - clear, 0, None).sum(axis=1) * p.dt
+        centres = np.stack([x, y], -1).reshape(-1, 2)
+        cij = np.clip(mem.index(centres), 0, mem.n - 1)
+        terrain = mem.cost[cij[:, 0], cij[:, 1]].reshape(c, n)
+        cost = cost + 3.0 * terrain.mean(axis=1) * np.abs(v_cmd)
+        t = (np.arange(1, n + 1) * p.dt)[:, None]  # (T, 1)
+        people = nav.tracker.state_body(np.zeros(3), now) if nav.tracker is not None else np.zeros((0, 4))
+        violation = np.zeros(c)
+        yield_bad = np.zeros(c)
+        if len(people):
+            pp = people[:, None, :2] + people[:, None, 2:4] * t.T[..., None]  # (P, T, 2) world
+            gap = np.linalg.norm(discs[:, :, :, None, :] - pp.transpose(1, 0, 2)[None, :, None], axis=-1)
+            gap = gap.min(axis=2) - FOOTPRINT_RADIUS - PEDESTRIAN_RADIUS  # (C, T, P)
+            weight = np.exp(-t / p.violation_decay)  # (T, 1)
+            violation = (np.clip(p.person_margin - gap, 0, None) * weight[None]).sum(axis=(1, 2)) * p.dt
+            cost = cost + p.w_people * np.clip(p.person_soft - gap.min(axis=2), 0, None).sum(axis=1) * p.dt
+            radius = float(nav._yield_radius)
+            if radius > 0:
+                yield_bad = self._yield_seconds(x, y, yaw, v_roll, pp, people[:, 2:4], radius)
+        ex, ey = np.array([guide.resolution, 0.0]), np.array([0.0, guide.resolution])
+        gx = field_at(guide, end + ex) - field_at(guide, end - ex)
+        gy = field_at(guide, end + ey) - field_at(guide, end - ey)
+        desired = np.arctan2(-gy, -gx)
+        cost = cost + p.w_heading * np.abs(np.angle(np.exp(1j * (yaw[:, -1] - desired))))
+        people_ok = violation <= 0
+        soft_ok = yield_bad <= 0
+        ok = static_ok & people_ok & soft_ok
+        safe = static_ok & people_ok
+        if ok.any():
+            k = int(np.argmin(np.where(ok, cost, np.inf)))
+        elif safe.any():
+            k = int(np.argmin(np.where(safe, 20.0 * yield_bad + cost, np.inf)))
+        elif static_ok.any():
+            pool = static_ok & soft_ok if (static_ok & soft_ok).any() else static_ok
+            k = int(np.argmin(np.where(pool, 100.0 * violation + 20.0 * yield_bad + cost, np.inf)))
+        else:
+            return np.zeros(2, np.float32)
+        return np.array([v_cmd[k], w_cmd[k]], np.float32)
+
+    def _yield_seconds(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        v_roll: np.ndarray,
+        pp: np.ndarray,
+        vel0: np.ndarray,
+        distance: float,
+    ) -> np.ndarray:
+        """(C,) seconds within `yield_horizon` each rollout moves toward a predicted person close
+        ahead who is not walking away: the expert's yield test with the judge's radius."""
+        p = self.p
+        n = round(p.yield_horizon / p.dt)
+        vel = np.diff(np.concatenate([pp[:, :1] - vel0[:, None] * p.dt, pp], 1), axis=1) / p.dt
+        rel = pp[None, :, :n].transpose(0, 2, 1, 3) - np.stack([x[:, :n], y[:, :n]], -1)[:, :, None]
+        dist = np.linalg.norm(rel, axis=-1)  # (C, n, P)
+        bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[..., 1], rel[..., 0]) - yaw[:, :n, None]))))
+        away = (vel[None, :, :n].transpose(0, 2, 1, 3) * rel).sum(-1) / np.maximum(dist, 1e-6) > 0.4
+        ahead = (dist < distance + 0.3) & (bearing < math.radians(70)) & ~away
+        toward = v_roll[:, :n, None] * np.cos(bearing)
+        return ((ahead & (toward > 0.12)).any(axis=2)).sum(axis=1) * p.dt
+
+
+class ExpertPlannerCameraPeople(ExpertPlannerOnRecast):
+    """`mpc_expert_planner` whose tracker is replaced by the true state of the people the
+    camera could show (`diag_true_people.camera_people`): privileged."""
+
+    name = "mpc_expert_planner_camera_people"
+    privileged = True
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        if env is None:
+            raise RuntimeError(f"{self.name} needs the environment (privileged)")
+        super().reset(obs, info)
+        if self.nav.tracker is None:
+            raise RuntimeError(f"{self.name} needs the navigator's person tracker (people=None)")
+        self.nav.tracker.state_body = camera_people(env)
+
+
+class ExpertPlannerTrueMapCameraPeople(ExpertPlannerCameraPeople):
+    """`mpc_expert_planner_camera_people` whose route memory also holds the scene's true walls
+    and forgets depth phantoms (`diag_true_map.install_true_map`): privileged."""
+
+    name = "mpc_expert_planner_true_map_camera_people"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        install_true_map(self.inner, env)
+
+
+METHODS = {
+    cls.name: cls
+    for cls in (ExpertPlannerOnRecast, ExpertPlannerCameraPeople, ExpertPlannerTrueMapCameraPeople)
+}
+
+
+if __name__ == "__main__":
+    ev.METHODS.update(METHODS)
+    ev.RECAST_METHODS = (*ev.RECAST_METHODS, *METHODS)
+    ev.main(ev.cli(description=__doc__))

@@ -1,0 +1,81 @@
+import math
+
+import numpy as np
+import pytest
+from floors import open_floor
+from script_module import load_script
+
+from envs.methods.expert import ExpertParams
+from envs.nav_env import RecastNavEnv
+from envs.robot import RobotLimits
+from recast_policy.planning.route import RouteGuide
+
+
+def _module():
+    return load_script("diag_expert_planner")
+
+
+def test_the_lattice_and_rollouts_are_the_experts_two_segment_commands():
+    mod = _module()
+    cmds = mod.lattice((0.0, 1.0), 3, 1.0)
+    assert all(len(a) == 4 * 2 * 3 for a in cmds)
+    v_cmd, w_cmd, v2, w2 = cmds
+    k = len(v_cmd) // 4  # the four follow-ups: keep, straighten, stop, counter-turn
+    np.testing.assert_array_equal(v2[:k], v_cmd[:k])
+    np.testing.assert_array_equal(w2[k : 2 * k], 0.0)
+    np.testing.assert_array_equal(v2[2 * k : 3 * k], 0.0)
+    np.testing.assert_array_equal(w2[3 * k :], -w_cmd[3 * k :])
+    p, lim = ExpertParams(), RobotLimits()
+    straight = tuple(np.array([a]) for a in (1.0, 0.0, 1.0, 0.0))
+    x, y, yaw, v = mod.rollouts(np.array([1.0, 2.0, 0.0]), 1.0, 0.0, straight, p, lim)
+    assert x.shape == (1, round(p.horizon / p.dt))
+    np.testing.assert_allclose(x[0, -1], 1.0 + p.horizon, atol=1e-9)  # already at 1 m/s
+    np.testing.assert_allclose(y, 2.0)
+    np.testing.assert_allclose(yaw, 0.0)
+    # From standstill the speed ramps at a_max.
+    _, _, _, v = mod.rollouts(np.zeros(3), 0.0, 0.0, straight, p, lim)
+    np.testing.assert_allclose(v[0, 0], lim.a_max * p.dt)
+
+
+def test_the_field_lookup_reads_the_crop_and_its_border_beyond():
+    mod = _module()
+    field = np.arange(12, dtype=float).reshape(3, 4)
+    guide = RouteGuide(field, (10.0, 20.0), 0.5, 0.0, np.zeros((2, 2)), np.zeros(2))
+    pts = np.array([[10.1, 20.1], [11.4, 21.9], [0.0, 0.0], [99.0, 99.0]])
+    np.testing.assert_array_equal(mod.field_at(guide, pts), [0.0, 11.0, 0.0, 11.0])
+
+
+def test_the_expert_planner_on_recasts_perception_drives_to_a_goal_on_open_ground():
+    mod = _module()
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(6.0, 0.0))})
+    method = mod.ExpertPlannerOnRecast()
+    method.reset(obs, info)
+    done, steps = False, 0
+    while not done and steps < 200:
+        obs, _, term, trunc, info = env.step(method.act(obs, info))
+        done, steps = term or trunc, steps + 1
+    assert method.guide is not None  # the route memory's route drove it
+    assert info["success"] and not env.monitor.collisions
+    assert steps < 150  # 4.5 m in well under 15 s
+    env.close()
+    assert math.isfinite(method.v) and math.isfinite(method.w)
+
+
+def test_the_privileged_variants_refuse_to_run_without_the_environment():
+    mod = _module()
+    assert set(mod.METHODS) == {
+        "mpc_expert_planner",
+        "mpc_expert_planner_camera_people",
+        "mpc_expert_planner_true_map_camera_people",
+    }
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(6.0, 0.0))})
+    for name in ("mpc_expert_planner_camera_people", "mpc_expert_planner_true_map_camera_people"):
+        method = mod.METHODS[name]()
+        assert method.privileged
+        with pytest.raises(RuntimeError, match="privileged"):
+            method.reset(obs, info, None)
+        method.reset(obs, info, env)  # installs the camera's true people (and the true map)
+        assert method.nav.tracker.state_body(np.zeros(3)).shape == (0, 4)  # nobody about
+    env.close()
