@@ -62,7 +62,7 @@ import eval as ev  # registers mpc
 from diag_true_map import install_true_map
 from diag_true_people import camera_people
 
-from envs.methods.expert import ExpertParams
+from envs.methods.expert import ExpertParams, choose_rollout, lattice_commands, lattice_rollouts
 from envs.pedestrians import PEDESTRIAN_RADIUS
 from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS, RobotLimits
 from recast_policy.perception import frame_from_env
@@ -71,39 +71,6 @@ from recast_policy.runtime.method import RecastMPCMethod
 
 FORWARD = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 """The expert's speeds without its reverse."""
-
-
-def lattice(speeds: tuple[float, ...], turn_rates: int, w_max: float) -> tuple[np.ndarray, ...]:
-    """(v_cmd, w_cmd, v2, w2), each (4 * len(speeds) * turn_rates,): every first command with
-    its four follow-ups (keep it, straighten, stop, counter-turn), as the expert's lattice."""
-    v1, w1 = np.meshgrid(np.array(speeds), np.linspace(-w_max, w_max, turn_rates))
-    v1, w1 = v1.ravel(), w1.ravel()
-    k = len(v1)
-    v2 = np.concatenate([v1, v1, np.zeros(k), v1])
-    w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
-    return np.tile(v1, 4), np.tile(w1, 4), v2, w2
-
-
-def rollouts(
-    pose: np.ndarray, v0: float, w0: float, cmds: tuple[np.ndarray, ...], p: ExpertParams, lim: RobotLimits
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(x, y, yaw, v), each (C, T): the expert's two-segment rollouts from `pose` at (v0, w0)."""
-    v_cmd, w_cmd, v2, w2 = cmds
-    dt = p.dt
-    n1 = round(p.first / dt)
-    t = (np.arange(1, round(p.horizon / dt) + 1) * dt)[None, :]
-    t1, t2 = t[:, :n1], t[:, n1:] - t[0, n1 - 1]
-    v_a = np.clip(v_cmd[:, None], v0 - lim.a_max * t1, v0 + lim.a_max * t1)
-    w_a = np.clip(w_cmd[:, None], w0 - lim.alpha_max * t1, w0 + lim.alpha_max * t1)
-    v_e, w_e = v_a[:, -1:], w_a[:, -1:]
-    v_b = np.clip(v2[:, None], v_e - lim.a_max * t2, v_e + lim.a_max * t2)
-    w_b = np.clip(w2[:, None], w_e - lim.alpha_max * t2, w_e + lim.alpha_max * t2)
-    v = np.concatenate([v_a, v_b], 1)
-    w = np.concatenate([w_a, w_b], 1)
-    yaw = pose[2] + np.cumsum(w * dt, axis=1)
-    x = pose[0] + np.cumsum(v * np.cos(yaw) * dt, axis=1)
-    y = pose[1] + np.cumsum(v * np.sin(yaw) * dt, axis=1)
-    return x, y, yaw, v
 
 
 def field_at(guide: RouteGuide, xy: np.ndarray) -> np.ndarray:
@@ -126,7 +93,7 @@ class ExpertPlannerOnRecast:
         self.inner = RecastMPCMethod(judge_noise=judge_noise, lag=lag, config=config, route=route)
         self.p = ExpertParams(simulate_people=False, w_future=0.0, speeds=FORWARD)
         self.lim = RobotLimits()
-        self.cmds = lattice(self.p.speeds, self.p.turn_rates, self.lim.w_max)
+        self.cmds = lattice_commands(self.p.speeds, self.p.turn_rates, self.lim.w_max)
         self.nav: Any = None
 
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
@@ -175,7 +142,7 @@ class ExpertPlannerOnRecast:
 
     def _plan(self, pose: np.ndarray, now: float) -> np.ndarray:
         nav, p, mem = self.nav, self.p, self.nav.memory
-        x, y, yaw, v_roll = rollouts(pose, self.v, self.w, self.cmds, p, self.lim)
+        x, y, yaw, v_roll = lattice_rollouts(tuple(pose), self.v, self.w, self.cmds, p, self.lim)
         v_cmd, w_cmd = self.cmds[0], self.cmds[1]
         c, n = x.shape
         discs = np.stack(
@@ -238,16 +205,8 @@ class ExpertPlannerOnRecast:
         cost = cost + p.w_heading * np.abs(np.angle(np.exp(1j * (yaw[:, -1] - desired))))
         people_ok = violation <= 0
         soft_ok = yield_bad <= 0
-        ok = static_ok & people_ok & soft_ok
-        safe = static_ok & people_ok
-        if ok.any():
-            k = int(np.argmin(np.where(ok, cost, np.inf)))
-        elif safe.any():
-            k = int(np.argmin(np.where(safe, 20.0 * yield_bad + cost, np.inf)))
-        elif static_ok.any():
-            pool = static_ok & soft_ok if (static_ok & soft_ok).any() else static_ok
-            k = int(np.argmin(np.where(pool, 100.0 * violation + 20.0 * yield_bad + cost, np.inf)))
-        else:
+        k = choose_rollout(cost, static_ok, people_ok, soft_ok, violation, yield_bad)
+        if k is None:
             return np.zeros(2, np.float32)
         return np.array([v_cmd[k], w_cmd[k]], np.float32)
 

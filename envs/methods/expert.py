@@ -30,7 +30,7 @@ from envs.pedestrians import PEDESTRIAN_RADIUS
 from envs.planning import build_cost_grid, cost_to_go
 from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS, RobotLimits
 
-__all__ = ["ExpertMethod", "ExpertParams"]
+__all__ = ["ExpertMethod", "ExpertParams", "choose_rollout", "lattice_commands", "lattice_rollouts"]
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,71 @@ class ExpertParams:
     future_decay: float = 2.0
     refresh_steps: int = 5
     """The long prediction is recomputed every this many steps (and shifted in between)."""
+
+
+def lattice_commands(speeds: tuple[float, ...], turn_rates: int, w_max: float) -> tuple[np.ndarray, ...]:
+    """The first commands (v, w), every one of `speeds` by `turn_rates` yaw rates in [-w_max,
+    w_max], each with its four follow-ups (keep it, straighten, stop, counter-turn): (v_cmd,
+    w_cmd, v2, w2), each (4 * len(speeds) * turn_rates,)."""
+    v1, w1 = np.meshgrid(np.array(speeds), np.linspace(-w_max, w_max, turn_rates))
+    v1, w1 = v1.ravel(), w1.ravel()
+    k = len(v1)
+    v2 = np.concatenate([v1, v1, np.zeros(k), v1])
+    w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
+    return np.tile(v1, 4), np.tile(w1, 4), v2, w2
+
+
+def lattice_rollouts(
+    pose: tuple[float, float, float],
+    v0: float,
+    w0: float,
+    cmds: tuple[np.ndarray, ...],
+    p: ExpertParams,
+    lim: RobotLimits,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, yaw, v), each (C, T): unicycle rollouts of the two-segment commands `cmds`
+    (`lattice_commands`) from `pose` (x, y, yaw) at speeds (v0, w0): the first command for
+    `p.first` s, then its follow-up, over `p.horizon` s, under the acceleration limits."""
+    v_cmd, w_cmd, v2, w2 = cmds
+    dt, n1 = p.dt, round(p.first / p.dt)
+    t = (np.arange(1, round(p.horizon / dt) + 1) * dt)[None, :]
+    t1, t2 = t[:, :n1], t[:, n1:] - t[0, n1 - 1]
+    v_a = np.clip(v_cmd[:, None], v0 - lim.a_max * t1, v0 + lim.a_max * t1)
+    w_a = np.clip(w_cmd[:, None], w0 - lim.alpha_max * t1, w0 + lim.alpha_max * t1)
+    v_e, w_e = v_a[:, -1:], w_a[:, -1:]
+    v_b = np.clip(v2[:, None], v_e - lim.a_max * t2, v_e + lim.a_max * t2)
+    w_b = np.clip(w2[:, None], w_e - lim.alpha_max * t2, w_e + lim.alpha_max * t2)
+    v = np.concatenate([v_a, v_b], 1)
+    w = np.concatenate([w_a, w_b], 1)
+    yaw = pose[2] + np.cumsum(w * dt, axis=1)
+    x = pose[0] + np.cumsum(v * np.cos(yaw) * dt, axis=1)
+    y = pose[1] + np.cumsum(v * np.sin(yaw) * dt, axis=1)
+    return x, y, yaw, v
+
+
+def choose_rollout(
+    cost: np.ndarray,
+    static_ok: np.ndarray,
+    people_ok: np.ndarray,
+    soft_ok: np.ndarray,
+    violation: np.ndarray,
+    yield_bad: np.ndarray,
+) -> int | None:
+    """The expert's choice among rollouts (C,): the cheapest that keeps everything; else, when
+    the yield rule or a speed cap leaves nothing that keeps the people margins, the margins win
+    (a collision is the worse failure) and the rule's breach is kept short; else, nothing
+    keeping every margin, least intrusion first (keeping the speed caps and the yield rule
+    where any such rollout exists), then the usual cost. None: no rollout is statically safe."""
+    ok = static_ok & people_ok & soft_ok
+    safe = static_ok & people_ok
+    if ok.any():
+        return int(np.argmin(np.where(ok, cost, np.inf)))
+    if safe.any():
+        return int(np.argmin(np.where(safe, 20.0 * yield_bad + cost, np.inf)))
+    if static_ok.any():
+        pool = static_ok & soft_ok if (static_ok & soft_ok).any() else static_ok
+        return int(np.argmin(np.where(pool, 100.0 * violation + 20.0 * yield_bad + cost, np.inf)))
+    return None
 
 
 def _fill_inf(ctg: np.ndarray, res: float) -> np.ndarray:
@@ -150,16 +215,8 @@ class ExpertMethod:
         self._long_at = 0
 
     def lattice(self, speeds: tuple[float, ...]) -> tuple[np.ndarray, ...]:
-        """The first commands (v, w), every one of `speeds` by `turn_rates` yaw rates, each with
-        its four follow-ups (keep it, straighten, stop, counter-turn): (v_cmd, w_cmd, v2, w2),
-        each (4 * len(speeds) * turn_rates,)."""
-        lim = self.limits
-        v1, w1 = np.meshgrid(np.array(speeds), np.linspace(-lim.w_max, lim.w_max, self.p.turn_rates))
-        v1, w1 = v1.ravel(), w1.ravel()
-        k = len(v1)
-        v2 = np.concatenate([v1, v1, np.zeros(k), v1])
-        w2 = np.concatenate([w1, np.zeros(k), np.zeros(k), -w1])
-        return np.tile(v1, 4), np.tile(w1, 4), v2, w2
+        """`lattice_commands` of `speeds` with this expert's turn rates and yaw-rate limit."""
+        return lattice_commands(speeds, self.p.turn_rates, self.limits.w_max)
 
     def build_maps(self, lay: SceneLayout) -> None:
         """The static obstacles' cost grid, clearance distances and cost-to-go fields of the
@@ -204,20 +261,8 @@ class ExpertMethod:
 
     def _rollouts(self, s) -> tuple[np.ndarray, ...]:
         """Unicycle rollouts (C, T) of two-segment commands under the acceleration limits."""
-        lim, dt, n1 = self.limits, self.p.dt, self._n1
-        t = self._t
-        t1, t2 = t[:, :n1], t[:, n1:] - t[0, n1 - 1]
-        v_a = np.clip(self._v_cmd[:, None], s.v - lim.a_max * t1, s.v + lim.a_max * t1)
-        w_a = np.clip(self._w_cmd[:, None], s.w - lim.alpha_max * t1, s.w + lim.alpha_max * t1)
-        v_e, w_e = v_a[:, -1:], w_a[:, -1:]
-        v_b = np.clip(self._v2[:, None], v_e - lim.a_max * t2, v_e + lim.a_max * t2)
-        w_b = np.clip(self._w2[:, None], w_e - lim.alpha_max * t2, w_e + lim.alpha_max * t2)
-        v = np.concatenate([v_a, v_b], 1)
-        w = np.concatenate([w_a, w_b], 1)
-        yaw = s.yaw + np.cumsum(w * dt, axis=1)
-        x = s.x + np.cumsum(v * np.cos(yaw) * dt, axis=1)
-        y = s.y + np.cumsum(v * np.sin(yaw) * dt, axis=1)
-        self._v_roll = v
+        cmds = (self._v_cmd, self._w_cmd, self._v2, self._w2)
+        x, y, yaw, self._v_roll = lattice_rollouts((s.x, s.y, s.yaw), s.v, s.w, cmds, self.p, self.limits)
         return x, y, yaw, self._v_cmd, self._w_cmd
 
     def _lookup(self, field: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -362,18 +407,7 @@ class ExpertMethod:
             "people_ok": int(people_ok.sum()),
             "ok": int(ok.sum()),
         }
-        safe = static_ok & people_ok
-        if ok.any():
-            k = int(np.argmin(np.where(ok, cost, np.inf)))
-        elif safe.any():
-            # The yield rule or a speed cap leaves nothing that keeps the people margins: the
-            # margins win (a collision is the worse failure); the rule's breach is kept short.
-            k = int(np.argmin(np.where(safe, 20.0 * yield_bad + cost, np.inf)))
-        elif static_ok.any():
-            # Nothing keeps every margin: least intrusion first, keeping the speed caps and the
-            # yield rule where any such rollout exists, then the usual cost.
-            pool = static_ok & soft_ok if (static_ok & soft_ok).any() else static_ok
-            k = int(np.argmin(np.where(pool, 100.0 * violation + 20.0 * yield_bad + cost, np.inf)))
-        else:
+        k = choose_rollout(cost, static_ok, people_ok, soft_ok, violation, yield_bad)
+        if k is None:
             return np.zeros(2, np.float32)
         return np.array([v_cmd[k], w_cmd[k]], np.float32)

@@ -5,7 +5,7 @@ import pytest
 from floors import open_floor
 from script_module import load_script
 
-from envs.methods.expert import ExpertParams
+from envs.methods.expert import ExpertParams, choose_rollout, lattice_commands, lattice_rollouts
 from envs.nav_env import RecastNavEnv
 from envs.robot import RobotLimits
 from recast_policy.planning.route import RouteGuide
@@ -16,8 +16,7 @@ def _module():
 
 
 def test_the_lattice_and_rollouts_are_the_experts_two_segment_commands():
-    mod = _module()
-    cmds = mod.lattice((0.0, 1.0), 3, 1.0)
+    cmds = lattice_commands((0.0, 1.0), 3, 1.0)
     assert all(len(a) == 4 * 2 * 3 for a in cmds)
     v_cmd, w_cmd, v2, w2 = cmds
     k = len(v_cmd) // 4  # the four follow-ups: keep, straighten, stop, counter-turn
@@ -27,13 +26,13 @@ def test_the_lattice_and_rollouts_are_the_experts_two_segment_commands():
     np.testing.assert_array_equal(w2[3 * k :], -w_cmd[3 * k :])
     p, lim = ExpertParams(), RobotLimits()
     straight = tuple(np.array([a]) for a in (1.0, 0.0, 1.0, 0.0))
-    x, y, yaw, v = mod.rollouts(np.array([1.0, 2.0, 0.0]), 1.0, 0.0, straight, p, lim)
+    x, y, yaw, v = lattice_rollouts((1.0, 2.0, 0.0), 1.0, 0.0, straight, p, lim)
     assert x.shape == (1, round(p.horizon / p.dt))
     np.testing.assert_allclose(x[0, -1], 1.0 + p.horizon, atol=1e-9)  # already at 1 m/s
     np.testing.assert_allclose(y, 2.0)
     np.testing.assert_allclose(yaw, 0.0)
     # From standstill the speed ramps at a_max.
-    _, _, _, v = mod.rollouts(np.zeros(3), 0.0, 0.0, straight, p, lim)
+    _, _, _, v = lattice_rollouts((0.0, 0.0, 0.0), 0.0, 0.0, straight, p, lim)
     np.testing.assert_allclose(v[0, 0], lim.a_max * p.dt)
 
 
@@ -79,3 +78,17 @@ def test_the_privileged_variants_refuse_to_run_without_the_environment():
         method.reset(obs, info, env)  # installs the camera's true people (and the true map)
         assert method.nav.tracker.state_body(np.zeros(3)).shape == (0, 4)  # nobody about
     env.close()
+
+
+def test_the_choice_keeps_everything_first_then_the_people_margins_then_least_intrusion():
+    cost = np.array([3.0, 1.0, 2.0])
+    yes, no = np.ones(3, bool), np.zeros(3, bool)
+    zero = np.zeros(3)
+    assert choose_rollout(cost, yes, yes, yes, zero, zero) == 1
+    soft = np.array([True, False, True])
+    assert choose_rollout(cost, yes, yes, soft, zero, zero) == 2
+    # the yield rule leaves nothing inside the margins: the margins win, the breach kept short
+    assert choose_rollout(cost, yes, yes, no, zero, np.array([0.1, 0.5, 0.5])) == 0
+    # nothing keeps the margins: least intrusion first
+    assert choose_rollout(cost, yes, no, yes, np.array([0.2, 0.1, 0.3]), zero) == 1
+    assert choose_rollout(cost, no, yes, yes, zero, zero) is None
