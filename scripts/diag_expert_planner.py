@@ -88,8 +88,8 @@ class ExpertPlannerOnRecast:
     privileged = False
 
     def __init__(
-        self, judge_noise: float = 1.0, lag: tuple[int, int] = (2, 6), config: Any = None, route=True
-    ):
+        self, judge_noise: float = 1.0, lag: tuple[int, int] = (2, 6), config: Any = None, route: bool = True
+    ) -> None:
         self.inner = RecastMPCMethod(judge_noise=judge_noise, lag=lag, config=config, route=route)
         self.p = ExpertParams(simulate_people=False, w_future=0.0, speeds=FORWARD)
         self.lim = RobotLimits()
