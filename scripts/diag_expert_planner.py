@@ -44,7 +44,11 @@ the camera could show (`diag_true_people.camera_people`), and
 its own planner with the camera's true people 80.0 / 62.4 / 89.1: the expert's planner gains
 on RECAST-MPC's only when the people are known exactly, and about 20 points remain to the
 expert's camera-map rung (35.3). Compliance falls because this planner has no pass-between,
-survey or zone-edge rules of its own.
+survey or zone-edge rules of its own. With each person's ground point pushed 0.2 m on along the
+ray (`--set person_depth=0.2`, the tracker's near-side bias; `mpc_expert_planner_depth02.*`),
+offsets 0 and 1: 80.0 / 63.5 / 84.4 and 75.3 / 54.1 / 78.1, against RECAST-MPC's 82.4 / 69.4
+/ 92.2 and 85.9 / 64.7 / 95.3 (over the two, CR 24 episodes better and 10 worse, p 0.024; SR
+11 won and 22 lost; compliance 6 won and 22 lost).
 """
 
 from __future__ import annotations
