@@ -39,18 +39,25 @@ def _prediction_against(method_cls, predictor):
     return px, py, wt, people, (world - pose[:2]) @ np.array([[c, s], [-s, c]]).T, mpc
 
 
+def _reset_privileged(method_cls, pedestrians, steps: int = 5):
+    """`method_cls` reset on an open floor with `pedestrians` (refused first without the
+    environment), after `steps` standing ticks; returns (method, env)."""
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=tuple(pedestrians))})
+    method = method_cls()
+    with pytest.raises(RuntimeError, match="privileged"):
+        method.reset(obs, info, None)
+    method.reset(obs, info, env)
+    for _ in range(steps):
+        env.step(np.zeros(2, np.float32))
+    return method, env
+
+
 def test_the_diagnostic_hands_the_planner_every_pedestrians_true_state_in_the_body_frame():
     mod = _module()
     walker = Pedestrian(((3.0, 2.0), (3.0, -2.0)), speed=1.0)
     far = Pedestrian(((30.0, 0.0), (31.0, 0.0)), speed=1.0)
-    env = RecastNavEnv("office")
-    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=(walker, far))})
-    method = mod.TruePeopleMPC()
-    with pytest.raises(RuntimeError, match="privileged"):
-        method.reset(obs, info, None)
-    method.reset(obs, info, env)
-    for _ in range(5):
-        obs, *_, info = env.step(np.zeros(2, np.float32))
+    method, env = _reset_privileged(mod.TruePeopleMPC, (walker, far))
     crowd = env.crowd
     pose = np.array([1.0, 1.0, math.pi / 2])  # at (1, 1) facing +y
     got = method.nav.tracker.state_body(pose)
@@ -65,14 +72,7 @@ def test_the_camera_diagnostic_hands_over_only_the_people_in_view_and_keeps_them
     mod = _module()
     ahead = Pedestrian(((3.0, -2.0), (3.0, 2.0)), speed=1.0)  # crosses 3 m in front
     behind = Pedestrian(((-3.0, -2.0), (-3.0, 2.0)), speed=1.0)  # never in the forward view
-    env = RecastNavEnv("office")
-    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), pedestrians=(ahead, behind))})
-    method = mod.CameraTruePeopleMPC()
-    with pytest.raises(RuntimeError, match="privileged"):
-        method.reset(obs, info, None)
-    method.reset(obs, info, env)
-    for _ in range(5):
-        obs, *_, info = env.step(np.zeros(2, np.float32))
+    method, env = _reset_privileged(mod.CameraTruePeopleMPC, (ahead, behind))
     st = env.state
     pose = np.array([st.x, st.y, st.yaw])
     got = method.nav.tracker.state_body(pose)
