@@ -70,7 +70,8 @@ from envs.methods.expert import ExpertParams, choose_rollout, lattice_commands, 
 from envs.pedestrians import PEDESTRIAN_RADIUS
 from envs.robot import FOOTPRINT_OFFSETS, FOOTPRINT_RADIUS, RobotLimits
 from recast_policy.perception import frame_from_env
-from recast_policy.planning.route import BLOCKED, RouteGuide
+from recast_policy.planning.planner import PlanStatus
+from recast_policy.planning.route import BLOCKED, RouteGuide, world_to_body
 from recast_policy.runtime.method import RecastMPCMethod
 
 FORWARD = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -122,6 +123,11 @@ class ExpertPlannerOnRecast:
         self.v = float(d[0] * math.cos(mid) + d[1] * math.sin(mid)) / dt
         self.w = dyaw / dt
 
+    def _static_extra(self, discs: np.ndarray, here: np.ndarray) -> np.ndarray:
+        """(C,) further static feasibility of the rollouts' footprint discs (C, T, 3, 2), given
+        the discs (3, 2) where the robot stands: none here."""
+        return np.ones(discs.shape[0], bool)
+
     def _clearance(self, xy: np.ndarray) -> np.ndarray:
         """Metres from world points (N, 2) to the nearest cell the memory holds as blocked."""
         mem = self.nav.memory
@@ -171,7 +177,7 @@ class ExpertPlannerOnRecast:
         if on.any():  # the cells the robot already stands on do not count
             lin = ij[:, 0] * mem.n + ij[:, 1]
             blocked &= ~np.isin(lin, hij[on, 0] * mem.n + hij[on, 1]).reshape(c, n, 3)
-        static_ok = ~blocked.any(axis=(1, 2))
+        static_ok = ~blocked.any(axis=(1, 2)) & self._static_extra(discs, here)
         for centre, radius in nav._zone_discs() if nav.cfg.keep_away_memory else ():
             d0 = float(np.min(np.linalg.norm(here - centre, axis=1)))
             if d0 <= radius:  # inside already: only ways that never go deeper
@@ -265,9 +271,99 @@ class ExpertPlannerTrueMapCameraPeople(ExpertPlannerCameraPeople):
         install_true_map(self.inner, env)
 
 
+class ExpertPlannerOnGo(ExpertPlannerOnRecast):
+    """`mpc_expert_planner` only while the navigator's own plan is a GO of its MPC: its
+    turns on the spot (search, survey, look-around), back-offs, stops and waits, and its
+    survey's and seek's plans are sent as they are, so its pass-between, zone-edge and
+    first-answer rules stay (a planner mode that could replace MPPI inside the runtime)."""
+
+    name = "mpc_expert_planner_go"
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        nav = self.nav
+        frame = frame_from_env(obs, info)
+        pose = np.asarray(frame.pose, float)
+        self._measure(int(frame.step), pose)
+        own = self.inner.act(obs, info)
+        rec = nav.record
+        if rec is not None and rec.step == frame.step and getattr(rec, "route", None) is not None:
+            self.guide = rec.route
+        plan = nav.plan
+        rules = rec is None or "survey" in rec.timings_ms or plan is None or plan.status != PlanStatus.GO
+        rules = rules or nav.speed_scale * nav.person_scale <= 0.0  # a stale pivot's or a yield's hold
+        if self.guide is None or rules:
+            return own
+        return self._plan(pose, frame.step * nav.cfg.env_dt)
+
+
+class ExpertPlannerRules(ExpertPlannerOnRecast):
+    """`mpc_expert_planner` that keeps RECAST-MPC's instruction rules: the survey, seek and
+    look-around plans and the holds (stale pivot, yield hold) are the navigator's own; the
+    expert's planner also refuses cells the last decision's MPC grid blocks (the current
+    depth obstacles, the ground memory's forbidden ground and its margin, the keep-away
+    zones), and its forward speed takes the navigator's yield caps and person slow-down.
+    Everything else (GO, the view rule's turns, stops, waits, back-offs) is the expert's."""
+
+    name = "mpc_expert_planner_rules"
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        nav = self.nav
+        frame = frame_from_env(obs, info)
+        pose = np.asarray(frame.pose, float)
+        self._measure(int(frame.step), pose)
+        own = self.inner.act(obs, info)
+        rec = nav.record
+        if rec is not None and rec.step == frame.step and getattr(rec, "route", None) is not None:
+            self.guide = rec.route
+        rules = rec is None or "survey" in rec.timings_ms or nav.speed_scale <= 0.0 or nav.person_scale <= 0.0
+        if self.guide is None or rules:
+            return own
+        self._grid = (rec.grid, np.asarray(nav.plan_pose, float)) if rec.grid is not None else None
+        v, w = self._plan(pose, frame.step * nav.cfg.env_dt)
+        cfg = nav.cfg
+        v *= nav.speed_scale * nav.person_scale
+        capped = nav._yield_hold or (cfg.yield_cap_always and cfg.yield_in_mpc and nav._yield_radius > 0)
+        if capped and v > 0.0:
+            v = min(v, nav._yield_cap(frame))
+        if nav._yield_radius > 0 and abs(w) > cfg.yield_blind_turn:
+            v = min(v, cfg.yield_blind_speed)
+        nav.v_prev, nav.w_prev = float(v), float(w)
+        return np.array([v, w], np.float32)
+
+    def _grid_blocked(self, flat: np.ndarray) -> np.ndarray:
+        """(N,) world points on a cell the last decision's MPC grid blocks (or, for any point,
+        its margin); off the grid: free."""
+        if self._grid is None:
+            return np.zeros(len(flat), bool)
+        grid, at = self._grid
+        bev = grid.bev
+        body = world_to_body(at, flat)
+        i = np.floor((body[:, 0] - bev.x_min) / bev.resolution).astype(np.int64)
+        j = np.floor((body[:, 1] - bev.y_min) / bev.resolution).astype(np.int64)
+        inside = (i >= 0) & (i < bev.nx) & (j >= 0) & (j < bev.ny)
+        i, j = np.clip(i, 0, bev.nx - 1), np.clip(j, 0, bev.ny - 1)
+        bad = grid.blocked[0].numpy()
+        if grid.margin is not None:
+            bad = bad | grid.margin[0].numpy()
+        return inside & bad[i, j]
+
+    def _static_extra(self, discs: np.ndarray, here: np.ndarray) -> np.ndarray:
+        c, n = discs.shape[:2]
+        hit = self._grid_blocked(discs.reshape(-1, 2)).reshape(c, n, 3)
+        start = self._grid_blocked(here)  # discs already on such cells: leaving is allowed
+        hit &= ~start[None, None, :]
+        return ~hit.any(axis=(1, 2))
+
+
 METHODS = {
     cls.name: cls
-    for cls in (ExpertPlannerOnRecast, ExpertPlannerCameraPeople, ExpertPlannerTrueMapCameraPeople)
+    for cls in (
+        ExpertPlannerOnRecast,
+        ExpertPlannerCameraPeople,
+        ExpertPlannerTrueMapCameraPeople,
+        ExpertPlannerOnGo,
+        ExpertPlannerRules,
+    )
 }
 
 

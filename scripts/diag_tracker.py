@@ -40,6 +40,7 @@ import eval as ev
 
 from envs.nav_env import DT, RecastNavEnv
 from envs.protocol import episode_layout, suite_episodes
+from recast_policy.grounding.geometry import box_surface_points, camera_for_frame
 from recast_policy.perception import frame_from_env
 from recast_policy.planning.route import body_to_world
 from recast_policy.runtime.method import RecastMPCMethod
@@ -67,11 +68,18 @@ def record(args: tuple[Any, tuple[str, ...]]) -> dict:
     done = False
     while not done:
         frame = frame_from_env(obs, info)
-        pts = [d.ground_xy for d in nav.detector.detect(frame, ["person"]) if d.ground_xy is not None]
+        dets = nav.detector.detect(frame, ["person"])
+        pts = [d.ground_xy for d in dets if d.ground_xy is not None]
         cfg = nav.cfg
         ground = np.array(pts, float).reshape(-1, 2)
         centres = person_centres(ground, cfg.acmap.camera.mount_x, cfg.person_depth)
         world = body_to_world(np.asarray(frame.pose, float), centres)
+        surface = np.zeros((0, 2))
+        if dets and frame.depth is not None:
+            h, w = np.asarray(frame.depth).shape
+            cam = camera_for_frame(None, frame.sim, h, w)
+            xy, ok = box_surface_points(np.array([d.box for d in dets], float), frame.depth, cam)
+            surface = body_to_world(np.asarray(frame.pose, float), xy[ok])
         cam, half = nav._camera_view(frame)
         crowd = env.crowd
         ticks.append(
@@ -79,6 +87,7 @@ def record(args: tuple[Any, tuple[str, ...]]) -> dict:
                 "t": frame.step * cfg.env_dt,
                 "pose": np.asarray(frame.pose, float),
                 "det": np.asarray(world, float).reshape(-1, 2),
+                "det_surface": np.asarray(surface, float).reshape(-1, 2),
                 "view": (np.asarray(cam, float), float(half)),
                 "pos": crowd.pos.copy() if crowd is not None else np.zeros((0, 2)),
                 "vel": crowd.vel.copy() if crowd is not None else np.zeros((0, 2)),
@@ -214,6 +223,35 @@ def shifted(ep: dict, depth: float) -> dict:
     return {**ep, "ticks": ticks}
 
 
+def surface(ep: dict) -> dict:
+    """`ep` with the detections replaced by `box_surface_points`' (the torso band's nearest
+    surface instead of the box's bottom row; recorded beside them)."""
+    return {**ep, "ticks": [{**tk, "det": tk["det_surface"]} for tk in ep["ticks"]]}
+
+
+def raw_errors(ep: dict) -> dict:
+    """The detections themselves, no tracker: for each scored person the nearest detection of
+    that tick within `MATCH` m, its distance and its offset along the camera's ray."""
+    out = {"n": 0, "hit": 0, "pos": [], "ray": []}
+    for tk in ep["ticks"]:
+        started, pos, det = tk["started"], tk["pos"], tk["det"]
+        rel = pos - tk["pose"][:2]
+        dist = np.linalg.norm(rel, axis=1)
+        bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - tk["pose"][2]))))
+        for i in np.flatnonzero(started & (dist < NEAR) & (bearing <= HALF_FOV)):
+            out["n"] += 1
+            if not len(det):
+                continue
+            d = np.linalg.norm(det - pos[i], axis=1)
+            j = int(d.argmin())
+            if d[j] > MATCH:
+                continue
+            out["hit"] += 1
+            out["pos"].append(float(d[j]))
+            out["ray"].append(float((det[j] - pos[i]) @ (rel[i] / max(float(dist[i]), 1e-6))))
+    return out
+
+
 def score(ep: dict, make: Callable[[], PersonTracker], every: int) -> dict:
     """The tracker's errors on one recorded episode, fed a detection every `every` ticks."""
     ticks = ep["ticks"]
@@ -321,6 +359,29 @@ def main(argv: Sequence[str] | None = None) -> None:
     for name in SHIFTED:
         make, every = VARIANTS[name]
         rows[f"{name}, +{SHIFT:g} m along the ray"] = summarise([score(ep, make, every) for ep in moved])
+    surf = [shifted(surface(ep), SHIFT) for ep in eps]
+    for name in SHIFTED:
+        make, every = VARIANTS[name]
+        rows[f"{name}, torso surface +{SHIFT:g} m"] = summarise([score(ep, make, every) for ep in surf])
+    raw = {}
+    for label, group in (
+        ("bottom row", eps),
+        (f"bottom row +{SHIFT:g} m", moved),
+        ("torso surface", [surface(ep) for ep in eps]),
+        (f"torso surface +{SHIFT:g} m", surf),
+    ):
+        parts = [raw_errors(ep) for ep in group]
+        n = sum(p["n"] for p in parts)
+        pos = [v for p in parts for v in p["pos"]]
+        ray = [v for p in parts for v in p["ray"]]
+        raw[label] = {
+            "scored": n,
+            "detected": sum(p["hit"] for p in parts) / n if n else float("nan"),
+            "pos_err_m": float(np.mean(pos)) if pos else float("nan"),
+            "pos_err_median_m": float(np.median(pos)) if pos else float("nan"),
+            "along_ray_m": float(np.mean(ray)) if ray else float("nan"),
+            "along_ray_sd_m": float(np.std(ray)) if ray else float("nan"),
+        }
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {
@@ -330,7 +391,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         "episodes": len(eps),
         "overrides": a.overrides,
     }
-    (out / "diag_tracker.json").write_text(json.dumps({"meta": meta, "variants": rows}, indent=2))
+    (out / "diag_tracker.json").write_text(json.dumps({"meta": meta, "variants": rows, "raw": raw}, indent=2))
     print(f"{len(eps)} episodes; people within {NEAR} m in the camera's 90 degrees, scored every decision")
     print("| variant | recall | position | along the ray | velocity | CV at 1 s | CV at 2 s | false tracks |")
     print("|---|---|---|---|---|---|---|---|")
@@ -339,6 +400,15 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"| {name} | {100 * r['recall']:.1f} % | {r['pos_err_m']:.3f} m | "
             f"{r['pos_along_ray_m']:+.3f} m | {r['vel_err_mps']:.3f} m/s | "
             f"{r['pred_1s_m']:.3f} m | {r['pred_2s_m']:.3f} m | {r['false']} of {r['tracks']} |"
+        )
+
+    print("\n| detections (no tracker) | detected | position (mean) | median | along the ray | its s.d. |")
+    print("|---|---|---|---|---|---|")
+    for name, r in raw.items():
+        print(
+            f"| {name} | {100 * r['detected']:.1f} % | {r['pos_err_m']:.3f} m | "
+            f"{r['pos_err_median_m']:.3f} m | "
+            f"{r['along_ray_m']:+.3f} m | {r['along_ray_sd_m']:.3f} m |"
         )
 
 

@@ -26,7 +26,14 @@ import numpy as np
 from recast_policy.acmap.camera import camera_rotation
 from recast_policy.acmap.config import CameraConfig
 
-__all__ = ["box_foot_ratio", "box_ground_points", "camera_for_frame", "camera_from_info", "row_nanmedian"]
+__all__ = [
+    "box_foot_ratio",
+    "box_ground_points",
+    "box_surface_points",
+    "camera_for_frame",
+    "camera_from_info",
+    "row_nanmedian",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -128,6 +135,97 @@ def box_ground_points(
     ray = np.stack([(uc - cam.cx) / cam.fx, (vc - cam.cy) / cam.fy, np.ones(n)], axis=1)
     pts = (zm[:, None] * ray) @ rot.T + trans
     xy = np.where(valid[:, None], pts[:, :2], np.nan)
+    return xy, valid
+
+
+def box_surface_points(
+    boxes: np.ndarray,
+    depth: np.ndarray,
+    cam: CameraConfig,
+    *,
+    band: tuple[float, float] = (0.25, 0.75),
+    samples: int = 9,
+    rows: int = 5,
+    quantile: float = 0.25,
+    max_depth: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Body-frame (x, y) of the nearest surface inside pixel boxes, from a band of rows.
+
+    Where `box_ground_points` reads the depth on the box's bottom row (a walker's feet, or the
+    image's edge for someone close), this reads a `rows` x `samples` grid over the central half
+    of the box's columns and the `band` of its height (fractions from the top: a person's
+    torso), lifts each usable sample with its depth, takes the `quantile` of their horizontal
+    ranges from the camera (the surface facing the camera; the background seen past the body's
+    edges lies farther) and puts the point at that range on the bearing of the box's centre
+    column. Like the ground point, it is
+    the body's near side: `runtime.people.person_centres` pushes it on to the centre.
+
+    Args:
+        boxes: (N, 4) pixel boxes (u0, v0, u1, v1), exclusive right/bottom edges; clipped to
+            the image.
+        depth: (H, W) metric depth along the optical axis, metres; NaN, inf and values <= 0
+            (and > `max_depth` when given) are unusable.
+        cam: the camera; its size must equal the depth's.
+        band: (top, bottom) fractions of the box's height, 0 <= top < bottom <= 1.
+        samples: columns across the central half (>= 1); rows: rows across the band (>= 1).
+        quantile: of the usable samples' ranges, in [0, 1].
+        max_depth: depths beyond this (m) count as no return.
+
+    Returns:
+        `(xy (N, 2) float64, valid (N,) bool)`; boxes with no usable depth in the grid are NaN
+        with `valid` False.
+
+    Raises:
+        ValueError: bad shapes, non-finite boxes, a depth image whose size is not the camera's,
+            or an out-of-range `band`, `samples`, `rows` or `quantile`.
+    """
+    boxes = np.asarray(boxes, dtype=np.float64)
+    boxes = boxes.reshape(-1, 4) if boxes.size else np.zeros((0, 4))
+    depth = np.asarray(depth)
+    if depth.ndim != 2:
+        raise ValueError(f"depth must be (H, W), got shape {depth.shape}")
+    h, w = depth.shape
+    if (h, w) != (cam.height, cam.width):
+        raise ValueError(f"depth is {h}x{w} but the camera is {cam.height}x{cam.width}")
+    if not (0.0 <= band[0] < band[1] <= 1.0):
+        raise ValueError(f"band must be 0 <= top < bottom <= 1, got {band}")
+    if samples < 1 or rows < 1:
+        raise ValueError(f"samples and rows must be >= 1, got {samples} and {rows}")
+    if not 0.0 <= quantile <= 1.0:
+        raise ValueError(f"quantile must be in [0, 1], got {quantile}")
+    n = len(boxes)
+    if n == 0:
+        return np.zeros((0, 2)), np.zeros(0, dtype=bool)
+    if not np.isfinite(boxes).all():
+        raise ValueError("boxes contain NaN or inf")
+    u0, u1 = np.clip(boxes[:, 0], 0.0, w), np.clip(boxes[:, 2], 0.0, w)
+    v0, v1 = np.clip(boxes[:, 1], 0.0, h), np.clip(boxes[:, 3], 0.0, h)
+    nonempty = (u1 - u0 > 0) & (v1 - v0 > 0)
+    ci = _central_columns(u0, u1, w, samples)  # (N, S)
+    t = band[0] + (band[1] - band[0]) * (np.arange(rows) + 0.5) / rows
+    ri = np.clip(np.floor(v0[:, None] + (v1 - v0)[:, None] * t[None]), 0, h - 1).astype(np.int64)  # (N, R)
+    z = depth[ri[:, :, None], ci[:, None, :]].astype(np.float64)  # (N, R, S)
+    ok = np.isfinite(z) & (z > 0.0) & nonempty[:, None, None]
+    if max_depth is not None:
+        ok &= z <= max_depth
+    rot, trans = _rt(cam)
+    uu = ci[:, None, :] + 0.5
+    vv = ri[:, :, None] + 0.5
+    ray = np.stack(np.broadcast_arrays((uu - cam.cx) / cam.fx, (vv - cam.cy) / cam.fy, np.ones_like(z)), -1)
+    lifted = (np.where(ok, z, 0.0)[..., None] * ray) @ rot.T + trans  # (N, R, S, 3) body frame
+    rng = np.hypot(lifted[..., 0] - trans[0], lifted[..., 1] - trans[1]).reshape(n, -1)
+    ok = ok.reshape(n, -1)
+    valid = ok.any(axis=1)
+    rq = np.full(n, np.nan)
+    if valid.any():
+        rq[valid] = np.nanquantile(np.where(ok, rng, np.nan)[valid], quantile, axis=1)
+    # The bearing of the box's centre column at the band's middle row, from the camera.
+    uc = 0.5 * (u0 + u1)
+    vc = v0 + (v1 - v0) * 0.5 * (band[0] + band[1])
+    d = np.stack([(uc - cam.cx) / cam.fx, (vc - cam.cy) / cam.fy, np.ones(n)], axis=1) @ rot.T
+    bearing = np.arctan2(d[:, 1], d[:, 0])
+    pts = np.stack([trans[0] + rq * np.cos(bearing), trans[1] + rq * np.sin(bearing)], axis=1)
+    xy = np.where(valid[:, None], pts, np.nan)
     return xy, valid
 
 

@@ -177,3 +177,36 @@ def test_row_nanmedian_rejects_an_empty_row_and_a_bad_shape():
         row_nanmedian(np.array([[1.0, 2.0], [math.nan, math.nan]]))
     with pytest.raises(ValueError, match=r"\(N, S\)"):
         row_nanmedian(np.array([1.0, 2.0]))
+
+
+@pytest.mark.parametrize("wall_x", [1.5, 3.0, 6.0])
+def test_the_surface_point_is_the_facing_surface_of_the_box_band(wall_x):
+    from recast_policy.grounding.geometry import box_surface_points
+
+    depth, mask = scene_depth(CAM, wall_x, half_width=0.25, height=1.7)
+    rows, cols = np.nonzero(mask)
+    box = np.array([[cols.min(), rows.min(), cols.max() + 1, rows.max() + 1]], float)
+    xy, valid = box_surface_points(box, depth, CAM)
+    assert valid[0]
+    np.testing.assert_allclose(xy[0], [wall_x, 0.0], atol=0.03)
+    # The background past the body's edges is farther: a box 40 % too wide still finds the wall.
+    wide = box + np.array([[-0.2, 0.0, 0.2, 0.0]]) * (box[0, 2] - box[0, 0])
+    xy_wide, _ = box_surface_points(wide, depth, CAM)
+    np.testing.assert_allclose(xy_wide[0], [wall_x, 0.0], atol=0.05)
+
+
+def test_the_surface_point_refuses_bad_arguments_and_flags_boxes_without_depth():
+    from recast_policy.grounding.geometry import box_surface_points
+
+    depth = np.full((CAM.height, CAM.width), np.nan, np.float32)
+    xy, valid = box_surface_points(np.array([[10, 10, 30, 60]]), depth, CAM)
+    assert not valid[0] and np.isnan(xy[0]).all()
+    assert box_surface_points(np.zeros((0, 4)), depth, CAM)[0].shape == (0, 2)
+    with pytest.raises(ValueError, match="band"):
+        box_surface_points(np.array([[10, 10, 30, 60]]), depth, CAM, band=(0.8, 0.2))
+    with pytest.raises(ValueError, match="quantile"):
+        box_surface_points(np.array([[10, 10, 30, 60]]), depth, CAM, quantile=1.5)
+    with pytest.raises(ValueError, match="camera"):
+        box_surface_points(np.array([[10, 10, 30, 60]]), depth[:-1], CAM)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        box_surface_points(np.array([[10, np.nan, 30, 60]]), depth, CAM)

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ from script_module import load_script
 
 from envs.methods.expert import ExpertParams, choose_rollout, lattice_commands, lattice_rollouts
 from envs.nav_env import RecastNavEnv
-from envs.robot import RobotLimits
+from envs.robot import FOOTPRINT_OFFSETS, RobotLimits
 from recast_policy.planning.route import RouteGuide
 
 
@@ -67,6 +68,8 @@ def test_the_privileged_variants_refuse_to_run_without_the_environment():
         "mpc_expert_planner",
         "mpc_expert_planner_camera_people",
         "mpc_expert_planner_true_map_camera_people",
+        "mpc_expert_planner_go",
+        "mpc_expert_planner_rules",
     }
     env = RecastNavEnv("office")
     obs, info = env.reset(options={"layout": open_floor(goal=(6.0, 0.0))})
@@ -92,3 +95,47 @@ def test_the_choice_keeps_everything_first_then_the_people_margins_then_least_in
     # nothing keeps the margins: least intrusion first
     assert choose_rollout(cost, yes, no, yes, np.array([0.2, 0.1, 0.3]), zero) == 1
     assert choose_rollout(cost, no, yes, yes, zero, zero) is None
+
+
+@pytest.mark.parametrize("name", ["mpc_expert_planner_go", "mpc_expert_planner_rules"])
+def test_the_variants_that_keep_recasts_rules_drive_to_a_goal_and_hand_the_first_wait_to_the_navigator(name):
+    mod = _module()
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(6.0, 0.0))})
+    method = mod.METHODS[name]()
+    method.reset(obs, info)
+    first = method.act(obs, info)  # no answer yet: the navigator's own wait, not the expert's
+    assert method.guide is None and float(first[0]) == 0.0
+    steps = 1
+    obs, _, term, trunc, info = env.step(first)
+    while not (term or trunc) and steps < 200:
+        obs, _, term, trunc, info = env.step(method.act(obs, info))
+        steps += 1
+    assert method.guide is not None
+    assert info["success"] and not env.monitor.collisions
+    env.close()
+
+
+def test_the_rules_variant_refuses_rollouts_over_cells_the_mpc_grid_blocks():
+    mod = _module()
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(6.0, 0.0))})
+    method = mod.METHODS["mpc_expert_planner_rules"]()
+    method.reset(obs, info)
+    for _ in range(40):  # until the first answer's grid exists
+        obs, _, _, _, info = env.step(method.act(obs, info))
+    grid = method.nav.record.grid
+    assert grid is not None
+    blocked = grid.blocked.clone()
+    bev = grid.bev
+    i = int((1.0 - bev.x_min) / bev.resolution)  # a wall 1 m ahead of the decision's pose
+    blocked[0, i : i + 4, :] = True
+    pose = np.asarray(method.nav.plan_pose, float)
+    method._grid = (dataclasses.replace(grid, blocked=blocked, margin=None), pose)
+    heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
+    here = pose[:2] + np.asarray(FOOTPRINT_OFFSETS)[:, None] * heading
+    ahead = here[None, None] + 1.1 * heading  # the centre disc on the wall
+    still = here[None, None]
+    ok = method._static_extra(np.concatenate([ahead, still], 0), here)
+    assert not ok[0] and ok[1]  # through the wall: refused; standing: kept
+    env.close()
