@@ -37,7 +37,7 @@ from recast_policy.acmap.maps import FrameMaps, build_frame_maps
 from recast_policy.acmap.objects import GapPairs, ObjectSet
 from recast_policy.geometry.se2 import se2_relative
 from recast_policy.grounding.base import Detector, Segmenter
-from recast_policy.grounding.geometry import box_foot_ratio
+from recast_policy.grounding.geometry import box_foot_ratio, box_surface_points, camera_for_frame
 from recast_policy.grounding.labels import SAFETY_VOCABULARY, normalize_label
 from recast_policy.grounding.tracking import redetect, to_object_set
 from recast_policy.judge.answer import JudgeAnswer, SurfaceVerdict
@@ -440,6 +440,15 @@ class NavigatorConfig:
     collision, offset 0: 59 / 59 / 64 of 85 against 61 / 59 / 63; offset 1: 63 / 57 / 57
     against 64 / 60 / 55 (offsets 2 and 3 not run): the people margins were measured with
     the bias in them. M^C holes stay at the ground points, as the paper draws them."""
+    person_point: str = "bottom"
+    """Where a person's detection is measured before `person_depth` pushes it to the centre
+    (a named addition, session 52): "bottom", the detector's ground point (the box's bottom
+    row, `grounding.geometry.box_ground_points`, as every other object); "surface", the
+    nearest surface of the box's torso band (`grounding.geometry.box_surface_points`: the
+    walker's feet and the image's bottom edge leave it). Offline on every third episode of
+    dynanav85 offset 0 (`scripts/diag_tracker.py`, the same detections), each pushed 0.2 m on:
+    median error of the detections 0.08 m against 0.15 m, the tracks' 0.14 m against 0.19 m,
+    false tracks 203 against 352; the velocity error stays 0.48 m/s against 0.50."""
     escape_people: float = 0.0
     """Metres: with the escape rule on (`MPCConfig.escape_slack`), only the depth-obstacle cells
     within this distance of a person (this frame's detections at their centres and the
@@ -933,6 +942,8 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if self.person_point not in ("bottom", "surface"):
+            raise ValueError(f"person_point must be 'bottom' or 'surface', got {self.person_point!r}")
         if not (math.isfinite(self.person_depth) and 0.0 <= self.person_depth <= 1.0):
             raise ValueError(f"person_depth must be in [0, 1] m, got {self.person_depth}")
         if not 0.0 < self.unnamed_mass <= 1.0:
@@ -1202,12 +1213,21 @@ class RecastMPCNavigator:
 
     def _track(self, frame: Frame) -> None:
         """Between decisions: this frame's person detections into the tracker."""
-        pts = [d.ground_xy for d in self.detector.detect(frame, ["person"]) if d.ground_xy is not None]
-        centres = person_centres(
-            np.array(pts, float).reshape(-1, 2), self.cfg.acmap.camera.mount_x, self.cfg.person_depth
-        )
+        pts = self._person_points(self.detector.detect(frame, ["person"]), frame)
+        centres = person_centres(pts, self.cfg.acmap.camera.mount_x, self.cfg.person_depth)
         world = body_to_world(np.asarray(frame.pose, float), centres)
         self.tracker.update(world, frame.step * self.cfg.env_dt, view=self._camera_view(frame))
+
+    def _person_points(self, detections: Sequence[Detection], frame: Frame) -> np.ndarray:
+        """(P, 2) body-frame points of the detected people, as `person_point` measures them:
+        their ground points, or the nearest surface of their boxes' torso band."""
+        ppl = [d for d in detections if d.label == "person" and d.ground_xy is not None]
+        if self.cfg.person_point == "bottom" or not ppl or frame.depth is None:
+            return np.array([d.ground_xy for d in ppl], float).reshape(-1, 2)
+        depth = np.asarray(frame.depth)
+        cam = camera_for_frame(None, frame.sim, *depth.shape)  # as the detector's ground points
+        xy, ok = box_surface_points(np.array([d.box for d in ppl], float), depth, cam)
+        return np.where(ok[:, None], xy, np.array([d.ground_xy for d in ppl], float))
 
     def _camera_view(self, frame: Frame) -> tuple[np.ndarray, float]:
         """The camera's world pose and half field of view (`PersonTracker.update(view=)`)."""
@@ -2260,7 +2280,8 @@ class RecastMPCNavigator:
             [d.ground_xy for d in redet.detections if d.label == "person" and d.ground_xy is not None], float
         ).reshape(-1, 2)
         self._people_ground = ground  # the route memory's person clearance reads ground points
-        self._people = person_centres(ground, cfg.acmap.camera.mount_x, cfg.person_depth)
+        measured = ground if cfg.person_point == "bottom" else self._person_points(redet.detections, frame)
+        self._people = person_centres(measured, cfg.acmap.camera.mount_x, cfg.person_depth)
         close = any(
             g[0] > 0
             and math.hypot(*g) < cfg.person_slow_distance

@@ -1622,6 +1622,45 @@ def test_a_tracked_person_lies_at_their_centre_not_at_their_near_side(depth):
             NavigatorConfig(person_depth=bad)
 
 
+def _walker_range_errors(point: str) -> tuple[np.ndarray, list[float]]:
+    """A person walking across 2.5 m ahead, tracked with `person_point` = `point` and pushed
+    0.2 m on: each live track's range from the robot minus the centre's, and how far each
+    measurement lies from the detection's ground point."""
+    from envs.layout import Pedestrian
+
+    person = Pedestrian(((2.5, -1.5), (2.5, 1.5)), 0.8, ignores_robot=True, loop=False)
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor(goal=(8.0, 3.0), pedestrians=(person,))})
+    nav = navigator(config=NavigatorConfig(person_point=point, person_depth=0.2))
+    errors, moved = [], []
+    for _ in range(25):
+        frame = frame_from_env(*only_whitelisted(obs, info))
+        dets = [d for d in nav.detector.detect(frame, ["person"]) if d.ground_xy is not None]
+        if dets:
+            moved.append(float(np.linalg.norm(nav._person_points(dets, frame)[0] - dets[0].ground_xy)))
+        obs, *_, info = env.step(nav.act(frame))
+        robot = np.array([env.state.x, env.state.y])
+        truth = float(np.linalg.norm(env.crowd.pos[0] - robot))
+        live = [tr for tr in nav.tracker.tracks if tr.unseen == 0]
+        errors += [float(np.linalg.norm(tr.pos - robot)) - truth for tr in live]
+    env.close()
+    return np.array(errors), moved
+
+
+def test_the_surface_point_measures_a_walker_from_their_torso_not_their_feet():
+    """Measured at the nearest surface of the box's torso band (`person_point="surface"`), a
+    walker's tracks lie nearer their centre than measured at the box's bottom row (both pushed
+    0.2 m on), and the measurement is not the ground point; a bad value is refused by name."""
+    surface, moved = _walker_range_errors("surface")
+    bottom, same = _walker_range_errors("bottom")
+    assert len(surface) >= 3 and len(bottom) >= 3
+    assert np.median(np.abs(surface)) < 0.08, surface
+    assert np.median(np.abs(surface)) < np.median(np.abs(bottom)), (surface, bottom)
+    assert max(moved) > 0.0 and max(same) == 0.0
+    with pytest.raises(ValueError, match="person_point"):
+        NavigatorConfig(person_point="feet")
+
+
 @pytest.mark.parametrize("bad", [-0.1, math.inf, math.nan])
 def test_escape_people_must_be_a_finite_distance(bad):
     with pytest.raises(ValueError, match="escape_people"):
