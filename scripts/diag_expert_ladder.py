@@ -198,7 +198,7 @@ class CameraPeople(UnknownIntent):
         n = len(crowd)
         started, pos, vel = np.zeros(n, bool), np.zeros((n, 2)), np.zeros((n, 2))
         if n:
-            visible = in_view(crowd.pos, (s.x, s.y, s.yaw)) & crowd.started
+            visible = self._visible(crowd, s) & crowd.started
             for i in np.flatnonzero(visible):
                 self._seen[int(i)] = (self._clock, crowd.pos[i].copy(), crowd.vel[i].copy())
             for i, (t0, p0, v0) in list(self._seen.items()):
@@ -208,6 +208,11 @@ class CameraPeople(UnknownIntent):
                     continue
                 started[i], pos[i], vel[i] = True, p0 + v0 * age, v0
         return PeopleView(crowd, started, pos, vel)
+
+    def _visible(self, crowd: Any, s: Any) -> np.ndarray:
+        """(N,) the people in the camera's view now: within `HALF_FOV` and `RANGE` of the
+        robot's heading (no occlusion test)."""
+        return in_view(crowd.pos, (s.x, s.y, s.yaw))
 
 
 MAP_RANGE = 8.0
@@ -316,6 +321,36 @@ class CameraMap(CameraPeople):
             self._look()
             self._look_in = SEE_EVERY
         return super().act(obs, info)
+
+
+class CameraMapOccluded(CameraMap):
+    """`expert_cv_camera_map` whose camera also cannot see people through what hides them: a
+    person counts as seen only when the segment from the camera (at the robot's mount) to
+    their centre, or to a point `PERSON_SIDE` m to either side of it across the view, crosses
+    no footprint of a body at least `OCCLUDER_HEIGHT` tall (`seen_points`, within
+    `MAP_RANGE`, as the map rung's bodies). Other people hide nobody. The velocity is still
+    the true one, kept at constant velocity `MEMORY` seconds after the last sighting."""
+
+    name = "expert_cv_camera_map_occluded"
+
+    def _visible(self, crowd: Any, s: Any) -> np.ndarray:
+        ok = super()._visible(crowd, s)
+        if not ok.any():
+            return ok
+        eye = np.array([s.x + CAMERA_MOUNT * math.cos(s.yaw), s.y + CAMERA_MOUNT * math.sin(s.yaw)])
+        pos = crowd.pos[ok]
+        rel = pos - eye
+        side = np.stack([-rel[:, 1], rel[:, 0]], 1) / np.maximum(np.linalg.norm(rel, axis=1), 1e-9)[:, None]
+        pts = np.concatenate([pos, pos + PERSON_SIDE * side, pos - PERSON_SIDE * side])
+        seen = seen_points(pts, eye, s.yaw, self._occluders, np.full(len(pts), -1)).reshape(3, -1).any(0)
+        out = ok.copy()
+        out[ok] = seen
+        return out
+
+
+PERSON_SIDE = 0.2
+"""Metres either side of a person's centre, across the camera's view, also tested for a line
+of sight (the drawn body is 0.36-0.5 m wide): a person half behind a door frame is seen."""
 
 
 def in_view(points: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
@@ -547,6 +582,7 @@ RUNGS = {
     "expert_cv_unknown_fwd": lambda: UnknownIntent(forward_only=True, name="expert_cv_unknown_fwd"),
     "expert_cv_camera": CameraPeople,
     "expert_cv_camera_map": CameraMap,
+    "expert_cv_camera_map_occluded": CameraMapOccluded,
     "expert_cv_camera_map_slow": SlowCameraMap,
     "expert_cv_camera_map_slow_near": SlowNearCameraMap,
     "expert_cv_camera_map_rules": RulesCameraMap,

@@ -266,3 +266,27 @@ def test_the_rules_rung_waits_for_the_first_answer_then_turns_on_the_spot_toward
     first = plain.act(obs, info)
     env.close()
     assert first[0] != 0.0 or first[1] != 0.0
+
+
+def test_the_occluded_camera_rung_sees_no_one_through_a_wall_but_someone_half_behind_a_door_frame():
+    from floors import open_floor
+
+    from envs.layout import Body
+    from envs.nav_env import RecastNavEnv
+
+    mod = _module()
+    wall = Body("wall", 3.0, -1.0, 0.0, "box", (0.2, 4.0, 2.0), name="wall_1")  # y from -3 to 1
+    env = RecastNavEnv("office")
+    obs, info = env.reset(options={"layout": open_floor(goal=(9.0, 0.0), bodies=(wall,))})
+    m = mod.CameraMapOccluded()
+    m.reset(obs, info, env)
+    state = SimpleNamespace(x=0.0, y=0.0, yaw=0.0)
+    # behind the wall; in the open; behind the wall's end by less than PERSON_SIDE; behind the robot
+    crowd = _Crowd([[5.0, -1.0], [5.0, 2.5], [5.0, 1.64], [-2.0, 0.0]], np.zeros((4, 2)))
+    assert m._visible(crowd, state).tolist() == [False, True, True, False]
+    crowd.pos[2, 1] = 1.4  # now the wall hides the side points too
+    assert not m._visible(crowd, state)[2]
+    crowd.pos[2, 1] = 1.64
+    plain = mod.RUNGS["expert_cv_camera_map"]()
+    assert plain._visible(crowd, state).tolist() == [True, True, True, False]  # no occlusion test
+    env.close()
