@@ -448,7 +448,10 @@ class NavigatorConfig:
     walker's feet and the image's bottom edge leave it). Offline on every third episode of
     dynanav85 offset 0 (`scripts/diag_tracker.py`, the same detections), each pushed 0.2 m on:
     median error of the detections 0.08 m against 0.15 m, the tracks' 0.14 m against 0.19 m,
-    false tracks 203 against 352; the velocity error stays 0.48 m/s against 0.50."""
+    false tracks 203 against 352; the velocity error stays 0.48 m/s against 0.50. Off by
+    default: closed loop it did not pay (`docs/results/dynanav85_avx512*/mpc_person_surface02.*`,
+    offsets 0-1: CR 115 of 170 episodes against 114, SR 141 against 143, compliant 118
+    against 120; nor under the expert's planner, `mpc_expert_planner_surface02`)."""
     escape_people: float = 0.0
     """Metres: with the escape rule on (`MPCConfig.escape_slack`), only the depth-obstacle cells
     within this distance of a person (this frame's detections at their centres and the
