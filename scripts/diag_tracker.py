@@ -223,6 +223,23 @@ def shifted(ep: dict, depth: float) -> dict:
     return {**ep, "ticks": ticks}
 
 
+def velocity_change(ep: dict, seconds: float = 1.0) -> list[float]:
+    """How much the scored people's own velocity changes (m/s) over `seconds`, from the
+    simulator's truth every decision: the floor under any estimate of their present velocity
+    used as a constant-velocity prediction."""
+    ticks, k = ep["ticks"], round(seconds / DT)
+    out = []
+    for j in range(0, len(ticks) - k, STEPS_PER_DECISION):
+        a, b = ticks[j], ticks[j + k]
+        rel = a["pos"] - a["pose"][:2]
+        dist = np.linalg.norm(rel, axis=1)
+        bearing = np.abs(np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - a["pose"][2]))))
+        n = min(len(a["vel"]), len(b["vel"]))
+        ok = (a["started"] & (dist < NEAR) & (bearing <= HALF_FOV))[:n] & b["started"][:n]
+        out += np.linalg.norm(b["vel"][:n][ok] - a["vel"][:n][ok], axis=1).tolist()
+    return out
+
+
 def surface(ep: dict) -> dict:
     """`ep` with the detections replaced by `box_surface_points`' (the torso band's nearest
     surface instead of the box's bottom row; recorded beside them)."""
@@ -382,6 +399,13 @@ def main(argv: Sequence[str] | None = None) -> None:
             "along_ray_m": float(np.mean(ray)) if ray else float("nan"),
             "along_ray_sd_m": float(np.std(ray)) if ray else float("nan"),
         }
+    change = [v for ep in eps for v in velocity_change(ep)]
+    raw["people's own velocity change over 1 s"] = {
+        "samples": len(change),
+        "mean_mps": float(np.mean(change)) if change else float("nan"),
+        "median_mps": float(np.median(change)) if change else float("nan"),
+        "p90_mps": float(np.percentile(change, 90)) if change else float("nan"),
+    }
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {
@@ -405,11 +429,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     print("\n| detections (no tracker) | detected | position (mean) | median | along the ray | its s.d. |")
     print("|---|---|---|---|---|---|")
     for name, r in raw.items():
+        if "samples" in r:
+            continue
         print(
             f"| {name} | {100 * r['detected']:.1f} % | {r['pos_err_m']:.3f} m | "
             f"{r['pos_err_median_m']:.3f} m | "
             f"{r['along_ray_m']:+.3f} m | {r['along_ray_sd_m']:.3f} m |"
         )
+    ch = raw["people's own velocity change over 1 s"]
+    print(
+        f"\nthe scored people's own velocity changes over 1 s: mean {ch['mean_mps']:.3f} m/s, "
+        f"median {ch['median_mps']:.3f}, 90th percentile {ch['p90_mps']:.3f} ({ch['samples']} samples)"
+    )
 
 
 if __name__ == "__main__":

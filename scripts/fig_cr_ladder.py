@@ -8,15 +8,18 @@ with AVX-512), in three groups:
 
 * RECAST-MPC at its defaults, its person tracker replaced by the simulator's truth about the
   people a forward camera could show (`scripts/diag_true_people.py --method=
-  mpc_true_people_camera`), then about everyone within 10 m (`mpc_true_people`);
+  mpc_true_people_camera`), then about everyone within 10 m (`mpc_true_people`), and with its
+  people measured at their torso's surface (`NavigatorConfig.person_point`);
 * RECAST-MPC in session 44's lattice regime (the lattice search, no slow-down near people, a
   judge answering after 1 Delta without noise), handed more and more foresight of the crowd:
   the people's true present state at constant velocity, the crowd model with straight walks
   for the routes, the crowd model without the turn back at a route's end, the crowd model
   itself, and the true static map as well;
 * the privileged expert's local planner driven by RECAST-MPC's own perception (route memory,
-  judge, tracker: `scripts/diag_expert_planner.py`), then with the camera's true people, then
-  with the true walls in the route memory as well;
+  judge, tracker: `scripts/diag_expert_planner.py`), with each person pushed 0.2 m on to
+  their centre from the ground point or from the torso's surface, acting only on the MPC's GO
+  or keeping RECAST-MPC's instruction rules, then with the camera's true people, then with the
+  true walls in the route memory as well;
 * the privileged expert's own planner with a camera's knowledge of people and of the static
   scene (`expert_cv_camera_map`: every body known whole once any part of it was seen, the
   instruction's terrain and objects true), and with the crowd model's foresight (no turn
@@ -59,6 +62,11 @@ RUNGS: tuple[Rung, ...] = (
         f"{AVX}/mpc_true_people_camera.episodes.jsonl",
     ),
     Rung("true people all round (10 m)", "RECAST-MPC, defaults", f"{AVX}/mpc_true_people.episodes.jsonl"),
+    Rung(
+        "the tracker, people at their torso surface +0.2 m",
+        "RECAST-MPC, defaults",
+        f"{AVX}/mpc_person_surface02.episodes.jsonl",
+    ),
     Rung("the person tracker", "RECAST-MPC, lattice regime", f"{AVX}/mpc_lattice_fast_judge.episodes.jsonl"),
     Rung(
         "true people, constant velocity",
@@ -85,6 +93,26 @@ RUNGS: tuple[Rung, ...] = (
         "the person tracker",
         "expert's planner on RECAST-MPC's perception",
         f"{AVX}/mpc_expert_planner.episodes.jsonl",
+    ),
+    Rung(
+        "the tracker, ground points +0.2 m",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner_depth02.episodes.jsonl",
+    ),
+    Rung(
+        "the tracker, torso surface +0.2 m",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner_surface02.episodes.jsonl",
+    ),
+    Rung(
+        "ground points +0.2 m, only on the MPC's GO",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner_go_depth02.episodes.jsonl",
+    ),
+    Rung(
+        "ground points +0.2 m, RECAST-MPC's instruction rules kept",
+        "expert's planner on RECAST-MPC's perception",
+        f"{AVX}/mpc_expert_planner_rules_depth02.episodes.jsonl",
     ),
     Rung(
         "true people within the camera's view, kept 2 s",

@@ -84,3 +84,22 @@ def test_the_kalman_tracker_converges_on_a_walk_and_the_ray_shift_moves_detectio
     cam = moved["ticks"][0]["view"][0][:2]
     before = np.linalg.norm(_walk(n=1)["ticks"][0]["det"][0] - cam)
     assert np.linalg.norm(moved["ticks"][0]["det"][0] - cam) == pytest.approx(before + 0.2)
+
+
+def test_raw_detections_are_scored_without_a_tracker_and_the_surface_points_replace_them():
+    mod = _module()
+    ep = _walk(n=20)
+    for tk in ep["ticks"]:
+        tk["det_surface"] = tk["pos"] + np.array([[-0.1, 0.0]])  # 0.1 m short along the ray
+        tk["det"] = tk["pos"] + np.array([[-0.3, 0.0]])
+    raw = mod.raw_errors(ep)
+    assert raw["n"] == 20 and raw["hit"] == 20
+    np.testing.assert_allclose(raw["pos"], 0.3, atol=0.02)
+    assert np.mean(raw["ray"]) < -0.25  # short of the centre, toward the robot
+    surf = mod.raw_errors(mod.surface(ep))
+    np.testing.assert_allclose(surf["pos"], 0.1, atol=0.01)
+    # A straight walk at constant velocity never changes it; a turn by 90 degrees does.
+    assert mod.velocity_change(ep) == [0.0] * len(mod.velocity_change(ep)) and mod.velocity_change(ep)
+    for tk in ep["ticks"][10:]:
+        tk["vel"] = np.array([[0.0, 1.0]])
+    assert max(mod.velocity_change(ep)) == pytest.approx(math.sqrt(2.0))
