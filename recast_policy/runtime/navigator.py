@@ -1222,9 +1222,10 @@ class RecastMPCNavigator:
         self.tracker.update(world, frame.step * self.cfg.env_dt, view=self._camera_view(frame))
 
     def _person_points(self, detections: Sequence[Detection], frame: Frame) -> np.ndarray:
-        """(P, 2) body-frame points of the detected people, as `person_point` measures them:
-        their ground points, or the nearest surface of their boxes' torso band."""
-        ppl = [d for d in detections if d.label == "person" and d.ground_xy is not None]
+        """(P, 2) body-frame points of the people `detections` (those with a ground point), as
+        `person_point` measures them: their ground points, or the nearest surface of their
+        boxes' torso band."""
+        ppl = [d for d in detections if d.ground_xy is not None]
         if self.cfg.person_point == "bottom" or not ppl or frame.depth is None:
             return np.array([d.ground_xy for d in ppl], float).reshape(-1, 2)
         depth = np.asarray(frame.depth)
@@ -2283,7 +2284,9 @@ class RecastMPCNavigator:
             [d.ground_xy for d in redet.detections if d.label == "person" and d.ground_xy is not None], float
         ).reshape(-1, 2)
         self._people_ground = ground  # the route memory's person clearance reads ground points
-        measured = ground if cfg.person_point == "bottom" else self._person_points(redet.detections, frame)
+        measured = ground
+        if cfg.person_point != "bottom":
+            measured = self._person_points([d for d in redet.detections if d.label == "person"], frame)
         self._people = person_centres(measured, cfg.acmap.camera.mount_x, cfg.person_depth)
         close = any(
             g[0] > 0
