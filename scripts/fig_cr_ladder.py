@@ -22,8 +22,8 @@ with AVX-512), in three groups:
   true walls in the route memory as well;
 * the privileged expert's own planner with a camera's knowledge of people and of the static
   scene (`expert_cv_camera_map`: every body known whole once any part of it was seen, the
-  instruction's terrain and objects true), and with the crowd model's foresight (no turn
-  back).
+  instruction's terrain and objects true), the same with people seen only in a line of sight
+  (`expert_cv_camera_map_occluded`), and with the crowd model's foresight (no turn back).
 
 and marks the navigator issue's target (CR <= 25 %) and `dwa`'s CR on the same episodes. Each
 rung names the record it reads; the table goes to the same path with `.md`. A rung whose
@@ -128,6 +128,11 @@ RUNGS: tuple[Rung, ...] = (
         "camera's people (constant velocity), camera's map",
         "privileged expert's planner",
         f"{AVX}/expert_cv_camera_map.episodes.jsonl",
+    ),
+    Rung(
+        "the same, no one seen through a wall or a tall body",
+        "privileged expert's planner",
+        f"{AVX}/expert_cv_camera_map_occluded.episodes.jsonl",
     ),
     Rung(
         "crowd model without the turn back, true map",
