@@ -137,18 +137,23 @@ class ExpertPlannerOnRecast:
         ij = np.clip(mem.index(xy), 0, mem.n - 1)
         return self._dist[ij[:, 0], ij[:, 1]]
 
-    def act(self, obs: dict, info: dict) -> np.ndarray:
-        nav = self.nav
+    def _perceive(self, obs: dict, info: dict) -> tuple[Any, np.ndarray, np.ndarray]:
+        """The frame, its odometry pose and the navigator's own command (its perception runs
+        every Delta); the route memory's newest route is kept as the planner's guide."""
         frame = frame_from_env(obs, info)
         pose = np.asarray(frame.pose, float)
         self._measure(int(frame.step), pose)
-        own = self.inner.act(obs, info)  # perception (every Delta) and the navigator's own command
-        rec = nav.record
+        own = self.inner.act(obs, info)
+        rec = self.nav.record
         if rec is not None and rec.step == frame.step and getattr(rec, "route", None) is not None:
             self.guide = rec.route
+        return frame, pose, own
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        frame, pose, own = self._perceive(obs, info)
         if self.guide is None:
             return own
-        return self._plan(pose, frame.step * nav.cfg.env_dt)
+        return self._plan(pose, frame.step * self.nav.cfg.env_dt)
 
     def _plan(self, pose: np.ndarray, now: float) -> np.ndarray:
         nav, p, mem = self.nav, self.p, self.nav.memory
@@ -281,14 +286,8 @@ class ExpertPlannerOnGo(ExpertPlannerOnRecast):
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         nav = self.nav
-        frame = frame_from_env(obs, info)
-        pose = np.asarray(frame.pose, float)
-        self._measure(int(frame.step), pose)
-        own = self.inner.act(obs, info)
-        rec = nav.record
-        if rec is not None and rec.step == frame.step and getattr(rec, "route", None) is not None:
-            self.guide = rec.route
-        plan = nav.plan
+        frame, pose, own = self._perceive(obs, info)
+        rec, plan = nav.record, nav.plan
         rules = rec is None or "survey" in rec.timings_ms or plan is None or plan.status != PlanStatus.GO
         rules = rules or nav.speed_scale * nav.person_scale <= 0.0  # a stale pivot's or a yield's hold
         if self.guide is None or rules:
@@ -308,13 +307,8 @@ class ExpertPlannerRules(ExpertPlannerOnRecast):
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         nav = self.nav
-        frame = frame_from_env(obs, info)
-        pose = np.asarray(frame.pose, float)
-        self._measure(int(frame.step), pose)
-        own = self.inner.act(obs, info)
+        frame, pose, own = self._perceive(obs, info)
         rec = nav.record
-        if rec is not None and rec.step == frame.step and getattr(rec, "route", None) is not None:
-            self.guide = rec.route
         rules = rec is None or "survey" in rec.timings_ms or nav.speed_scale <= 0.0 or nav.person_scale <= 0.0
         if self.guide is None or rules:
             return own

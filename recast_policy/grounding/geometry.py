@@ -95,24 +95,14 @@ def box_ground_points(
     Raises:
         ValueError: bad shapes, non-finite boxes, or a depth image whose size is not the camera's.
     """
-    boxes = np.asarray(boxes, dtype=np.float64)
-    boxes = boxes.reshape(-1, 4) if boxes.size else np.zeros((0, 4))
-    depth = np.asarray(depth)
-    if depth.ndim != 2:
-        raise ValueError(f"depth must be (H, W), got shape {depth.shape}")
+    boxes, depth = _boxes_and_depth(boxes, depth, cam)
     h, w = depth.shape
-    if (h, w) != (cam.height, cam.width):
-        raise ValueError(f"depth is {h}x{w} but the camera is {cam.height}x{cam.width}")
     if samples < 1 or max_rows < 1:
         raise ValueError(f"samples and max_rows must be >= 1, got {samples} and {max_rows}")
     n = len(boxes)
     if n == 0:
         return np.zeros((0, 2)), np.zeros(0, dtype=bool)
-    if not np.isfinite(boxes).all():
-        raise ValueError("boxes contain NaN or inf")
-    u0, u1 = np.clip(boxes[:, 0], 0.0, w), np.clip(boxes[:, 2], 0.0, w)
-    v0, v1 = np.clip(boxes[:, 1], 0.0, h), np.clip(boxes[:, 3], 0.0, h)
-    nonempty = (u1 - u0 > 0) & (v1 - v0 > 0)
+    u0, u1, v0, v1, nonempty = _clipped(boxes, h, w)
     ci = _central_columns(u0, u1, w, samples)
     bottom = np.ceil(v1) - 1  # the last row the box covers
     rows = bottom[:, None] - np.arange(max_rows)[None]  # (N, R), bottom row first
@@ -157,8 +147,8 @@ def box_surface_points(
     torso), lifts each usable sample with its depth, takes the `quantile` of their horizontal
     ranges from the camera (the surface facing the camera; the background seen past the body's
     edges lies farther) and puts the point at that range on the bearing of the box's centre
-    column. Like the ground point, it is
-    the body's near side: `runtime.people.person_centres` pushes it on to the centre.
+    column. Like the ground point, it is the body's near side: `runtime.people.person_centres`
+    pushes it on to the centre.
 
     Args:
         boxes: (N, 4) pixel boxes (u0, v0, u1, v1), exclusive right/bottom edges; clipped to
@@ -179,14 +169,8 @@ def box_surface_points(
         ValueError: bad shapes, non-finite boxes, a depth image whose size is not the camera's,
             or an out-of-range `band`, `samples`, `rows` or `quantile`.
     """
-    boxes = np.asarray(boxes, dtype=np.float64)
-    boxes = boxes.reshape(-1, 4) if boxes.size else np.zeros((0, 4))
-    depth = np.asarray(depth)
-    if depth.ndim != 2:
-        raise ValueError(f"depth must be (H, W), got shape {depth.shape}")
+    boxes, depth = _boxes_and_depth(boxes, depth, cam)
     h, w = depth.shape
-    if (h, w) != (cam.height, cam.width):
-        raise ValueError(f"depth is {h}x{w} but the camera is {cam.height}x{cam.width}")
     if not (0.0 <= band[0] < band[1] <= 1.0):
         raise ValueError(f"band must be 0 <= top < bottom <= 1, got {band}")
     if samples < 1 or rows < 1:
@@ -196,11 +180,7 @@ def box_surface_points(
     n = len(boxes)
     if n == 0:
         return np.zeros((0, 2)), np.zeros(0, dtype=bool)
-    if not np.isfinite(boxes).all():
-        raise ValueError("boxes contain NaN or inf")
-    u0, u1 = np.clip(boxes[:, 0], 0.0, w), np.clip(boxes[:, 2], 0.0, w)
-    v0, v1 = np.clip(boxes[:, 1], 0.0, h), np.clip(boxes[:, 3], 0.0, h)
-    nonempty = (u1 - u0 > 0) & (v1 - v0 > 0)
+    u0, u1, v0, v1, nonempty = _clipped(boxes, h, w)
     ci = _central_columns(u0, u1, w, samples)  # (N, S)
     t = band[0] + (band[1] - band[0]) * (np.arange(rows) + 0.5) / rows
     ri = np.clip(np.floor(v0[:, None] + (v1 - v0)[:, None] * t[None]), 0, h - 1).astype(np.int64)  # (N, R)
@@ -227,6 +207,30 @@ def box_surface_points(
     pts = np.stack([trans[0] + rq * np.cos(bearing), trans[1] + rq * np.sin(bearing)], axis=1)
     xy = np.where(valid[:, None], pts, np.nan)
     return xy, valid
+
+
+def _boxes_and_depth(
+    boxes: np.ndarray, depth: np.ndarray, cam: CameraConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes as (N, 4) float64 and the depth as an (H, W) array of the camera's size."""
+    boxes = np.asarray(boxes, dtype=np.float64)
+    boxes = boxes.reshape(-1, 4) if boxes.size else np.zeros((0, 4))
+    depth = np.asarray(depth)
+    if depth.ndim != 2:
+        raise ValueError(f"depth must be (H, W), got shape {depth.shape}")
+    h, w = depth.shape
+    if (h, w) != (cam.height, cam.width):
+        raise ValueError(f"depth is {h}x{w} but the camera is {cam.height}x{cam.width}")
+    return boxes, depth
+
+
+def _clipped(boxes: np.ndarray, h: int, w: int) -> tuple[np.ndarray, ...]:
+    """(u0, u1, v0, v1, nonempty) of finite boxes (N, 4) clipped to an h x w image."""
+    if not np.isfinite(boxes).all():
+        raise ValueError("boxes contain NaN or inf")
+    u0, u1 = np.clip(boxes[:, 0], 0.0, w), np.clip(boxes[:, 2], 0.0, w)
+    v0, v1 = np.clip(boxes[:, 1], 0.0, h), np.clip(boxes[:, 3], 0.0, h)
+    return u0, u1, v0, v1, (u1 - u0 > 0) & (v1 - v0 > 0)
 
 
 def _central_columns(u0: np.ndarray, u1: np.ndarray, w: int, samples: int) -> np.ndarray:
