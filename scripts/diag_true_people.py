@@ -48,8 +48,10 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # registers mpc
 from diag_expert_ladder import MEMORY, in_view, predict_no_turnback, predict_route_blind
+from diag_prediction import history_prediction, route_follow_prediction
 
 from envs.nav_env import DT
+from envs.scenes.common import _shortest
 from recast_policy.runtime.method import RecastMPCMethod
 
 RANGE = 10.0
@@ -195,9 +197,124 @@ class RouteBlindPeopleMPC(ModelPeopleMPC):
         return predict_route_blind(crowd, steps, dt, xy, yaw)
 
 
+class _PredictedPeopleMPC(TruePeopleMPC):
+    """`mpc_true_people` whose MPC predicts the people it is handed by `world_prediction` in
+    place of constant velocity (every other rule still reads them at constant velocity)."""
+
+    def world_prediction(self, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float) -> np.ndarray:
+        raise NotImplementedError
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        mpc = self.nav.planner.mpc
+        self.env = env
+
+        def predict(people: Any) -> Any:
+            if people is None or people.shape[0] == 0:
+                return None
+            st = self.env.state
+            c, s = math.cos(st.yaw), math.sin(st.yaw)
+            rot = np.array([[c, s], [-s, c]])  # world -> body
+            body = people.numpy().astype(float)
+            pos = body[:, :2] @ rot + np.array([st.x, st.y])
+            vel = body[:, 2:] @ rot
+            cfg = mpc.cfg
+            steps = cfg.horizon * cfg.substeps
+            world = self.world_prediction(pos, vel, steps, cfg.dt)
+            out = (world - np.array([st.x, st.y])) @ rot.T
+            t = (torch.arange(steps, dtype=torch.float32) + 1.0) * cfg.dt
+            wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
+            px = torch.as_tensor(out[..., 0], dtype=torch.float32).contiguous()
+            py = torch.as_tensor(out[..., 1], dtype=torch.float32).contiguous()
+            return px, py, wt
+
+        mpc._predict_people = predict
+
+
+class RouteFollowPeopleMPC(_PredictedPeopleMPC):
+    """`mpc_true_people` whose MPC predicts each person walking along the robot's true
+    shortest route (either way, within 0.7 m) to follow it (`diag_prediction.
+    route_follow_prediction`): the suite's "oncoming" people walk that route. An upper bound
+    for a lane-following predictor: true people, the true route (the robot's own is its route
+    memory's)."""
+
+    name = "mpc_true_people_route_follow"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self.path = _shortest(env.layout, None)
+
+    def world_prediction(self, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float) -> np.ndarray:
+        if self.path is None:
+            return pos[None] + vel[None] * (np.arange(1, steps + 1) * dt)[:, None, None]
+        return route_follow_prediction(self.path, pos, vel, steps, dt)
+
+
+class HistoryPeopleMPC(_PredictedPeopleMPC):
+    """`mpc_true_people` whose MPC predicts the people by what walkers did next where they
+    walked before in this episode (`diag_prediction.history_prediction`), read from every
+    person's true track since the start (360 degrees, no occlusion): an upper bound for a
+    predictor that learns the episode's walks from a camera's tracks."""
+
+    name = "mpc_true_people_history"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self.past: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def seen(self, crowd: Any) -> np.ndarray:
+        """(Q,) which people the history records this tick: everyone walking."""
+        return crowd.started & ~crowd.done
+
+    def act(self, obs: dict, info: dict) -> np.ndarray:
+        crowd = self.env.crowd
+        if crowd is not None and len(crowd.pos):
+            self.past.append((crowd.pos.copy(), crowd.vel.copy(), self.seen(crowd)))
+        return super().act(obs, info)
+
+    def world_prediction(self, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float) -> np.ndarray:
+        t = np.arange(1, steps + 1) * dt
+        if not self.past or abs(dt - DT) > 1e-9:  # the history is one moment per env step
+            return pos[None] + vel[None] * t[:, None, None]
+        p, v, a = (np.stack(x) for x in zip(*self.past, strict=True))
+        # the earlier walks must be known as far ahead as the people term reads (its weights
+        # are zero beyond `people_horizon`); constant velocity carries on past that
+        n = min(steps, round(self.nav.planner.mpc.cfg.people_horizon / dt))
+        out = pos[None] + vel[None] * t[:, None, None]
+        out[:n] = history_prediction(p, v, a, pos, vel, n, dt)[0]
+        out[n:] += out[n - 1] - (pos + vel * t[n - 1])
+        return out
+
+
+class CameraHistoryPeopleMPC(HistoryPeopleMPC):
+    """`mpc_true_people_camera` whose MPC predicts the people by `history_prediction` read
+    only from what the camera showed (each person's true track while within its 90 degrees
+    and 8 m, `diag_expert_ladder.in_view`): an upper bound for learning the episode's walks
+    from a forward camera's tracks, without their noise."""
+
+    name = "mpc_true_people_camera_history"
+
+    def reset(self, obs: dict, info: dict, env: Any = None) -> None:
+        super().reset(obs, info, env)
+        self.nav.tracker.state_body = camera_people(env)
+
+    def seen(self, crowd: Any) -> np.ndarray:
+        st = self.env.state
+        return super().seen(crowd) & in_view(crowd.pos, (st.x, st.y, st.yaw))
+
+
 METHODS = {
     cls.name: cls
-    for cls in (TruePeopleMPC, CameraTruePeopleMPC, ModelPeopleMPC, NoTurnBackPeopleMPC, RouteBlindPeopleMPC)
+    for cls in (
+        TruePeopleMPC,
+        CameraTruePeopleMPC,
+        ModelPeopleMPC,
+        NoTurnBackPeopleMPC,
+        RouteBlindPeopleMPC,
+        RouteFollowPeopleMPC,
+        HistoryPeopleMPC,
+        CameraHistoryPeopleMPC,
+    )
 }
 """Every diagnostic method of this script, by name."""
 

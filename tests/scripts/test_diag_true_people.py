@@ -116,6 +116,9 @@ def test_the_partial_foresight_diagnostics_predict_by_their_own_crowd_predictors
         "mpc_model_people",
         "mpc_model_people_no_turnback",
         "mpc_model_people_route_blind",
+        "mpc_true_people_route_follow",
+        "mpc_true_people_history",
+        "mpc_true_people_camera_history",
     }
     for name, predictor in (
         ("mpc_model_people_no_turnback", ladder.predict_no_turnback),
@@ -124,3 +127,46 @@ def test_the_partial_foresight_diagnostics_predict_by_their_own_crowd_predictors
         px, py, _, _, body, _ = _prediction_against(mod.METHODS[name], predictor)
         np.testing.assert_allclose(px[:, 0].numpy(), body[:, 0], atol=1e-4)
         np.testing.assert_allclose(py[:, 0].numpy(), body[:, 1], atol=1e-4)
+
+
+def test_the_route_follow_diagnostic_predicts_by_the_true_route_in_the_body_frame():
+    mod = _module()
+    pred = load_script("diag_prediction")
+    walker = Pedestrian(((6.0, 0.3), (0.5, 0.3)), speed=1.0, ignores_robot=True)  # down the route
+    method, env = _reset_privileged(mod.RouteFollowPeopleMPC, (walker,), steps=0)
+    assert method.path is not None and np.linalg.norm(method.path[-1] - np.array([9.0, 0.0])) < 0.3
+    obs, info = env.reset(options={"layout": env.layout})
+    method.reset(obs, info, env)
+    for _ in range(10):
+        obs, *_, info = env.step(method.act(obs, info))
+    import torch
+
+    st = env.state
+    pose = np.array([st.x, st.y, st.yaw])
+    people = torch.as_tensor(method.nav.tracker.state_body(pose), dtype=torch.float32)
+    mpc = method.nav.planner.mpc
+    px, py, _ = mpc._predict_people(people)
+    steps = mpc.cfg.horizon * mpc.cfg.substeps
+    world = pred.route_follow_prediction(method.path, env.crowd.pos, env.crowd.vel, steps, mpc.cfg.dt)[:, 0]
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    body = (world - pose[:2]) @ np.array([[c, s], [-s, c]]).T
+    np.testing.assert_allclose(px[:, 0].numpy(), body[:, 0], atol=1e-4)
+    np.testing.assert_allclose(py[:, 0].numpy(), body[:, 1], atol=1e-4)
+    env.close()
+
+
+def test_the_history_diagnostic_keeps_every_tick_of_the_crowd_and_reads_it():
+    mod = _module()
+    walker = Pedestrian(((3.0, 2.0), (3.0, -2.0)), speed=1.0, ignores_robot=True)
+    method, env = _reset_privileged(mod.HistoryPeopleMPC, (walker,), steps=0)
+    pos, vel = np.array([[3.0, 0.0]]), np.array([[0.0, -1.0]])
+    cv = pos[None] + vel[None] * (np.arange(1, 51) * 0.1)[:, None, None]
+    np.testing.assert_allclose(method.world_prediction(pos, vel, 50, 0.1), cv)  # nothing seen yet
+    obs, info = env.reset(options={"layout": env.layout})
+    method.reset(obs, info, env)
+    for _ in range(12):
+        obs, *_, info = env.step(method.act(obs, info))
+    assert len(method.past) == 12 and method.past[-1][0].shape == (1, 2)
+    out = method.world_prediction(pos, vel, 50, 0.1)
+    assert out.shape == (50, 1, 2) and np.isfinite(out).all()
+    env.close()
