@@ -33,6 +33,19 @@ constant velocity after the last sighting. Session 51 at the defaults
 compliance: offset 0 80.0 / 62.4 / 89.1 against every person's truth 80.0 / 58.8 / 96.9 and
 the tracker's 82.4 / 69.4 / 92.2; offset 1 88.2 / 63.5 / 93.8 against the tracker's 85.9 /
 64.7 / 95.3 (over offsets 0-1, CR 16 episodes better and 9 worse than the tracker).
+
+    python scripts/diag_true_people.py --method=mpc_true_people_history ...
+
+Three predictors a camera-limited runtime could carry, handed true people first to bound what
+they are worth (session 53, `docs/results/dynanav85_avx512*/`): `mpc_true_people_route_follow`
+(people walking along the robot's true shortest route follow it, `diag_prediction.
+route_follow_prediction`), `mpc_true_people_history` (what walkers did next where they walked
+before, `history_prediction`, from every person's true track) and
+`mpc_true_people_camera_history` (the camera's true people, the history only of what the camera
+showed). SR / CR / compliance at offset 0: 82.4 / 62.4 / 96.9, 81.2 / 54.1 / 95.3 and 81.2 /
+60.0 / 90.6, against constant velocity's 80.0 / 58.8 / 96.9 (all round) and 80.0 / 62.4 / 89.1
+(the camera's); the camera's history at offset 1 85.9 / 61.2 / 95.3 against 88.2 / 63.5 / 93.8.
+Over offsets 0-1 the camera's history gains 4 of 170 collision-free episodes (6 better, 2 worse).
 """
 
 from __future__ import annotations

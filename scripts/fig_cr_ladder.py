@@ -8,8 +8,11 @@ with AVX-512), in three groups:
 
 * RECAST-MPC at its defaults, its person tracker replaced by the simulator's truth about the
   people a forward camera could show (`scripts/diag_true_people.py --method=
-  mpc_true_people_camera`), then about everyone within 10 m (`mpc_true_people`), and with its
-  people measured at their torso's surface (`NavigatorConfig.person_point`);
+  mpc_true_people_camera`), then about everyone within 10 m (`mpc_true_people`), each also
+  predicted by what people did next where they walked before in the episode
+  (`mpc_true_people_camera_history`, `mpc_true_people_history`) or, walking along the robot's
+  true route, following it (`mpc_true_people_route_follow`), and with its people measured at
+  their torso's surface (`NavigatorConfig.person_point`);
 * RECAST-MPC in session 44's lattice regime (the lattice search, no slow-down near people, a
   judge answering after 1 Delta without noise), handed more and more foresight of the crowd:
   the people's true present state at constant velocity, the crowd model with straight walks
@@ -61,7 +64,22 @@ RUNGS: tuple[Rung, ...] = (
         "RECAST-MPC, defaults",
         f"{AVX}/mpc_true_people_camera.episodes.jsonl",
     ),
+    Rung(
+        "true camera people, predicted by where the camera saw people walk",
+        "RECAST-MPC, defaults",
+        f"{AVX}/mpc_true_people_camera_history.episodes.jsonl",
+    ),
     Rung("true people all round (10 m)", "RECAST-MPC, defaults", f"{AVX}/mpc_true_people.episodes.jsonl"),
+    Rung(
+        "true people all round, predicted by where people walked before",
+        "RECAST-MPC, defaults",
+        f"{AVX}/mpc_true_people_history.episodes.jsonl",
+    ),
+    Rung(
+        "true people all round, walkers along the true route follow it",
+        "RECAST-MPC, defaults",
+        f"{AVX}/mpc_true_people_route_follow.episodes.jsonl",
+    ),
     Rung(
         "the tracker, people at their torso surface +0.2 m",
         "RECAST-MPC, defaults",
