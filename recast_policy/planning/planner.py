@@ -56,7 +56,7 @@ import torch
 from recast_policy.acmap.bev import bev_cell_centres
 from recast_policy.acmap.config import ACMapConfig, BEVConfig, SelectionConfig
 from recast_policy.planning.config import MPCConfig
-from recast_policy.planning.grid import CostGrid, zone_depth
+from recast_policy.planning.grid import CostGrid, GridSource, zone_depth
 from recast_policy.planning.mpc import MPCSolution, MPPIPlanner, as_goal
 from recast_policy.selection import StopReason, current_term, densify
 
@@ -240,13 +240,23 @@ def people_ahead(
     return bool(hit.any())
 
 
+def _sweep_blocked_seen(grid: CostGrid, sweep: torch.Tensor) -> torch.Tensor:
+    """(nx, ny) blocked cells of the rotation `sweep` mask that a map of this frame or the
+    pivot's holds: a cell only the route memory recalls (`GridSource.MEMORY`, under
+    `NavigatorConfig.memory_in_grid`) does not refuse a turn on the spot. The memory's coarse,
+    inflated cells beside a robot in a doorway or an aisle held it still to the timeout (hospital
+    21 of dynanav85 offset 0 stood 45 s, "rotation blocked"); a turn into something real is
+    refused by the base, and the stall rule turns the other way (`MPCPlanner.plan(stalled=)`)."""
+    return grid.blocked[0] & sweep & (grid.source[0] != int(GridSource.MEMORY))
+
+
 def _sweep_blocked_beyond_zones(grid: CostGrid, sweep: torch.Tensor) -> bool:
     """Whether a cell of the rotation `sweep` mask is blocked by more than a keep-away zone
-    (`CostGrid.zone_only`)."""
-    blocked = grid.blocked[0]
+    (`CostGrid.zone_only`) or the route memory (`_sweep_blocked_seen`)."""
+    blocked = _sweep_blocked_seen(grid, sweep)
     if grid.zone_only is not None:
         blocked = blocked & ~grid.zone_only[0]
-    return bool(blocked[sweep].any())
+    return bool(blocked.any())
 
 
 def zone_turn_depths(
@@ -371,7 +381,7 @@ class TrainingFreePlanner:
         )
         self.mpc.reset_warm_start()
         allowed = {1: True, -1: True}
-        if bool(grid.blocked[0][sweep].any()):
+        if bool(_sweep_blocked_seen(grid, sweep).any()):
             if not _sweep_blocked_beyond_zones(grid, sweep):
                 # Only a keep-away zone's cells lie in the sweep (the robot stands in its edge):
                 # turn. A stop here never ended (office 16 of offset 2 stood 42 s to the
@@ -424,12 +434,13 @@ class TrainingFreePlanner:
 
     def turn(self, grid: CostGrid, direction: int, message: str = "turning in place") -> Plan | None:
         """A ROTATE plan in `direction` (+1 left, -1 right), or None when the footprint's
-        rotation sweep touches a blocked cell (the navigator's survey turn)."""
+        rotation sweep touches a blocked cell other than the route memory's
+        (`_sweep_blocked_seen`; the navigator's survey turn)."""
         c, h = self.cfg, self.cfg.horizon
         if direction not in (-1, 1):
             raise ValueError(f"direction must be +1 or -1, got {direction}")
         _, _, sweep = _near_masks(grid.bev, c.rotate_side_radius, max(abs(o) for o in c.footprint_offsets))
-        if bool(grid.blocked[0][sweep].any()):
+        if bool(_sweep_blocked_seen(grid, sweep).any()):
             return None
         self.mpc.reset_warm_start()
         self._last_status = PlanStatus.ROTATE

@@ -824,7 +824,8 @@ class NavigatorConfig:
     the cells the map itself blocked (keep-away zones, obstacle holes, forbidden ground);
     "blocked", every remembered blocked cell; "near", the blocked cells within
     `memory_near_radius` of the robot; "clear", the blocked cells and the free ones remembered
-    with score >= `memory_clear_score`; "all", every remembered cell, free and blocked.
+    with score >= `memory_clear_score`; "all", every remembered cell, free and blocked;
+    "stall", the "near" cells for `memory_stall_hold` Delta after the robot last stalled.
     Measured on an early draft of the suite (7094f5739af51aff), SR / compliance: "off" 61.2 /
     71.9, "semantic" 56.5 / 68.8, "all" 45.9 / 76.6. Measured again on the frozen dynanav85
     (offset 0, session 10, `--set memory_in_grid=...`), SR / CR / compliance and contacts with
@@ -843,7 +844,14 @@ class NavigatorConfig:
     backing off from people): offset 0 68.2 / 72.9 / 92.2 against 72.9 / 77.6 / 84.4,
     offset 1 69.4 / 63.5 / 90.6 against 71.8 / 62.4 / 93.8 (SR 10 won, 16 lost over both)."""
     memory_near_radius: float = 1.0
-    """Metres: the reach of `memory_in_grid="near"`."""
+    """Metres: the reach of `memory_in_grid="near"` (and of "stall")."""
+    memory_stall_hold: int = 10
+    """Delta steps `memory_in_grid="stall"` keeps the "near" cells in the grid after the robot
+    last stalled (a moving plan that did not move it: the base refused the motion, the robot
+    touches something). "stall" is "near" only where it is needed: the strip beside the view
+    holds what the robot touches (a door jamb), and "near" at all times also puts back cells
+    the route memory holds for people the detector missed, so in a crowded aisle nothing was
+    feasible (session 53: warehouse 12 of offset 0, `--set memory_in_grid=near`)."""
     memory_clear_score: float = 0.8
     """The least remembered score of a free cell `memory_in_grid="clear"` recalls."""
     people: TrackerConfig | None = field(default_factory=TrackerConfig)
@@ -891,11 +899,13 @@ class NavigatorConfig:
             raise ValueError(
                 f"first_wait_turn_deg must be None or in (0, 180), got {self.first_wait_turn_deg}"
             )
-        if self.memory_in_grid not in ("off", "semantic", "blocked", "near", "clear", "all"):
+        if self.memory_in_grid not in ("off", "semantic", "blocked", "near", "clear", "all", "stall"):
             raise ValueError(
-                "memory_in_grid must be 'off', 'semantic', 'blocked', 'near', 'clear' or 'all', "
-                f"got {self.memory_in_grid!r}"
+                "memory_in_grid must be 'off', 'semantic', 'blocked', 'near', 'clear', 'all' or "
+                f"'stall', got {self.memory_in_grid!r}"
             )
+        if self.memory_stall_hold < 1:
+            raise ValueError(f"memory_stall_hold must be >= 1 Delta, got {self.memory_stall_hold}")
         if not (self.memory_near_radius >= 0 and 0.0 <= self.memory_clear_score <= 1.0):
             raise ValueError(
                 "memory_near_radius must be >= 0 and memory_clear_score in [0, 1], got "
@@ -1107,6 +1117,7 @@ class RecastMPCNavigator:
         self._people_ground: np.ndarray = np.zeros((0, 2))
         self._detections: list[Detection] = []
         self._stall = 0
+        self._memory_hold = 0  # Delta steps left of `memory_in_grid="stall"`'s near cells
         self._decide_pose: np.ndarray | None = None
         self._gate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (a, b, normal) world
         self._gate_done = False
@@ -1412,6 +1423,7 @@ class RecastMPCNavigator:
             self._stall = 0 if (math.hypot(d[0], d[1]) > 0.02 or turned > 0.03) else self._stall + 1
         else:
             self._stall = 0
+        self._memory_hold = cfg.memory_stall_hold if self._stall > 0 else max(self._memory_hold - 1, 0)
         self._decide_pose = pose_now
         labels = self.scheduler.guide.detector_labels()
         tick = self.scheduler.tick(frame, lambda f: self.detector.detect(f, labels))
@@ -1490,15 +1502,18 @@ class RecastMPCNavigator:
             t = time.perf_counter()
             score_cur = cur.score[0] if unblock is None else cur.score[0] * unblock[0]
             route = self._route(frame, ground, obstacles[0], score_cur, goal)
-            if cfg.memory_in_grid != "off":
+            mode = cfg.memory_in_grid
+            if mode == "stall":
+                mode = "near" if self._memory_hold > 0 else "off"
+            if mode != "off":
                 state, score = self.memory.body_layers(
-                    np.asarray(frame.pose, float), semantic_only=cfg.memory_in_grid == "semantic"
+                    np.asarray(frame.pose, float), semantic_only=mode == "semantic"
                 )
-                if cfg.memory_in_grid != "semantic":
+                if mode != "semantic":
                     state = select_memory(
                         state,
                         score,
-                        cfg.memory_in_grid,
+                        mode,
                         cfg.acmap.bev,
                         near_radius=cfg.memory_near_radius,
                         clear_score=cfg.memory_clear_score,

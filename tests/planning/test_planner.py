@@ -142,6 +142,31 @@ def test_a_robot_in_a_keep_away_zones_edge_turns_where_an_obstacle_would_stop_it
     assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
 
 
+def test_cells_only_the_route_memory_recalls_do_not_refuse_a_turn_on_the_spot():
+    """A remembered block beside the robot (`NavigatorConfig.memory_in_grid`, source MEMORY) in
+    the rotation sweep, a wall behind refusing the back-off: the robot turns (hospital 21 of
+    offset 0 stood 45 s to the timeout so under `memory_in_grid="near"`); the same cells seen in
+    this frame stop it, and the survey turn obeys the same rule."""
+    from recast_policy.planning.grid import GridSource
+
+    grid = _walled(current_grid(free))
+    side = torch.linalg.norm(CELLS - torch.tensor([-0.1, 0.22]), dim=-1) < 0.06  # beside the robot
+    sweep = torch.linalg.norm(CELLS, dim=-1) <= 0.2 + 0.5 * math.sqrt(2.0) * BEV.resolution
+    assert bool((side & sweep).any())
+    blocked = grid.blocked.clone()
+    blocked[0][side] = True
+    source = grid.source.clone()
+    source[0][side] = int(GridSource.MEMORY)
+    recalled = dataclasses.replace(grid, blocked=blocked, source=source)
+    plan = planner().plan(recalled, (-3.0, 1.0))
+    assert plan.status == PlanStatus.ROTATE, plan.message
+    assert planner().turn(recalled, 1) is not None
+    seen = dataclasses.replace(recalled, source=grid.source)
+    plan = planner().plan(seen, (-3.0, 1.0))
+    assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
+    assert planner().turn(seen, 1) is None
+
+
 def test_a_turn_in_a_keep_away_zones_edge_keeps_within_zone_turn_depth():
     """Rear right, the rear disc 0.04 m in: a left turn toward the route would swing it 0.11 m
     in, past `zone_turn_depth` (the ratchet that took office 16 of offset 8 to 1.50 m of its

@@ -242,7 +242,9 @@ def test_navigator_config_names_a_bad_memory_mode():
         NavigatorConfig(memory_in_grid="near", memory_near_radius=-0.5)
     with pytest.raises(ValueError, match="memory_clear_score"):
         NavigatorConfig(memory_in_grid="clear", memory_clear_score=2.0)
-    for mode in ("off", "semantic", "blocked", "near", "clear", "all"):
+    with pytest.raises(ValueError, match="memory_stall_hold"):
+        NavigatorConfig(memory_in_grid="stall", memory_stall_hold=0)
+    for mode in ("off", "semantic", "blocked", "near", "clear", "all", "stall"):
         assert NavigatorConfig(memory_in_grid=mode).memory_in_grid == mode
 
 

@@ -1354,6 +1354,42 @@ def test_a_delta_the_navigator_held_the_robot_still_is_no_stall(held):
     assert nav._stall == (0 if held else 1)
 
 
+def test_the_stall_memory_mode_recalls_the_near_cells_only_for_a_while_after_a_stall():
+    """`memory_in_grid="stall"`: the route memory's near cells fill the grid for
+    `memory_stall_hold` Delta after a Delta whose moving plan did not move the robot, and not
+    before or after."""
+    import dataclasses
+
+    nav, _, frame = driving()
+    cfg = dataclasses.replace(nav.cfg, memory_in_grid="stall", memory_stall_hold=2)
+    nav = RecastMPCNavigator(nav.scheduler, nav.segmenter, nav.detector, cfg)
+    nav.reset(0)
+    recalls = []
+    body_layers = nav.memory.body_layers
+    nav.memory.body_layers = lambda *a, **k: recalls.append(nav._memory_hold) or body_layers(*a, **k)
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    k = cfg.steps_per_delta
+    for _ in range(4 * k):
+        frame = frame_from_env(*only_whitelisted(obs, info))
+        obs, _, _, _, info = env.step(nav.act(frame))
+    env.close()
+    assert nav.plan.status == PlanStatus.GO and nav._memory_hold == 0 and recalls == []
+    frame = dataclasses.replace(frame, step=(frame.step // k + 1) * k)
+    nav.act(frame)
+    stuck = [dataclasses.replace(frame, step=frame.step + i * k) for i in range(1, 4)]
+    nav.act(stuck[0])  # a Delta the base refused: the robot stands where it stood
+    assert nav._stall == 1 and nav._memory_hold == 2 and recalls == [2]
+    moved = [
+        dataclasses.replace(f, pose=(f.pose[0] + 0.3 * (i + 1), *f.pose[1:])) for i, f in enumerate(stuck[1:])
+    ]
+    for f in moved:
+        nav.act(f)
+    assert nav._memory_hold == 0 and recalls == [2, 1]  # one more Delta of it, then none
+    with pytest.raises(ValueError, match="memory_stall_hold"):
+        dataclasses.replace(cfg, memory_stall_hold=0)
+
+
 def test_the_people_guard_gets_out_of_the_way_of_someone_walking_at_the_robot():
     """A person who ignores the robot walks head-on at it on the open floor: the MPC alone
     (the defaults: the guard off, tracks updated every Δ) is walked into; the guard, with
