@@ -74,6 +74,8 @@ class GridSource(enum.IntEnum):
     PIVOT = 1
     CURRENT = 2
     MEMORY = 3
+    """Remembered forbidden ground beside the view (`with_ground_memory`)."""
+    ROUTE_MEMORY = 4
     """Seen earlier by a current frame, recalled from the route memory (`with_memory`)."""
 
 
@@ -680,7 +682,7 @@ def with_memory(
     if keep_clear is not None:
         block &= ~keep_clear.to(torch.bool)
     source = torch.where(
-        free | block, torch.tensor(int(GridSource.MEMORY), dtype=torch.uint8), grid.source[0]
+        free | block, torch.tensor(int(GridSource.ROUTE_MEMORY), dtype=torch.uint8), grid.source[0]
     )
     new_score = torch.where(free, score.to(torch.float32).clamp(0.0, 1.0), grid.score[0])
     return _with_blocks(grid, new_score, source, block)

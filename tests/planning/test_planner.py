@@ -143,7 +143,7 @@ def test_a_robot_in_a_keep_away_zones_edge_turns_where_an_obstacle_would_stop_it
 
 
 def test_cells_only_the_route_memory_recalls_do_not_refuse_a_turn_on_the_spot():
-    """A remembered block beside the robot (`NavigatorConfig.memory_in_grid`, source MEMORY) in
+    """A remembered block beside the robot (`NavigatorConfig.memory_in_grid`, ROUTE_MEMORY) in
     the rotation sweep, a wall behind refusing the back-off: the robot turns (hospital 21 of
     offset 0 stood 45 s to the timeout so under `memory_in_grid="near"`); the same cells seen in
     this frame stop it, and the survey turn obeys the same rule."""
@@ -156,7 +156,7 @@ def test_cells_only_the_route_memory_recalls_do_not_refuse_a_turn_on_the_spot():
     blocked = grid.blocked.clone()
     blocked[0][side] = True
     source = grid.source.clone()
-    source[0][side] = int(GridSource.MEMORY)
+    source[0][side] = int(GridSource.ROUTE_MEMORY)
     recalled = dataclasses.replace(grid, blocked=blocked, source=source)
     plan = planner().plan(recalled, (-3.0, 1.0))
     assert plan.status == PlanStatus.ROTATE, plan.message
@@ -165,6 +165,9 @@ def test_cells_only_the_route_memory_recalls_do_not_refuse_a_turn_on_the_spot():
     plan = planner().plan(seen, (-3.0, 1.0))
     assert plan.status == PlanStatus.STOP_INFEASIBLE and "rotation" in plan.message
     assert planner().turn(seen, 1) is None
+    source[0][side] = int(GridSource.MEMORY)  # remembered forbidden ground still refuses it
+    ground = dataclasses.replace(recalled, source=source)
+    assert planner().plan(ground, (-3.0, 1.0)).status == PlanStatus.STOP_INFEASIBLE
 
 
 def test_a_turn_in_a_keep_away_zones_edge_keeps_within_zone_turn_depth():
