@@ -150,6 +150,16 @@ class CameraTruePeopleMPC(RecastMPCMethod):
         tracker.state_body = camera_people(env)  # the navigator asks the tracker for people here
 
 
+def mpc_prediction(body: np.ndarray, cfg: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """What `MPPIPlanner._predict_people` returns, from (T, P, 2) body-frame positions at the
+    MPC's T substeps: x (T, P), y (T, P) and the time weight (T,) of `cfg` (`MPCConfig`)."""
+    t = (torch.arange(body.shape[0], dtype=torch.float32) + 1.0) * cfg.dt
+    wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
+    px = torch.as_tensor(body[..., 0], dtype=torch.float32).contiguous()
+    py = torch.as_tensor(body[..., 1], dtype=torch.float32).contiguous()
+    return px, py, wt
+
+
 class ModelPeopleMPC(TruePeopleMPC):
     """`mpc_true_people` whose MPC also predicts the people by the crowd model itself
     (`Crowd.predict`, the robot held still) in place of constant velocity: the foresight the
@@ -180,12 +190,7 @@ class ModelPeopleMPC(TruePeopleMPC):
             cfg = mpc.cfg
             steps = cfg.horizon * cfg.substeps
             world = self.crowd_prediction(crowd, steps, cfg.dt, pose[:2], float(pose[2]))[:, keep]
-            body = (world - pose[:2]) @ rot.T
-            t = (torch.arange(steps, dtype=torch.float32) + 1.0) * cfg.dt
-            wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
-            px = torch.as_tensor(body[..., 0], dtype=torch.float32).contiguous()
-            py = torch.as_tensor(body[..., 1], dtype=torch.float32).contiguous()
-            return px, py, wt
+            return mpc_prediction((world - pose[:2]) @ rot.T, cfg)
 
         mpc._predict_people = predict
 
@@ -234,12 +239,7 @@ class _PredictedPeopleMPC(TruePeopleMPC):
             cfg = mpc.cfg
             steps = cfg.horizon * cfg.substeps
             world = self.world_prediction(pos, vel, steps, cfg.dt)
-            out = (world - np.array([st.x, st.y])) @ rot.T
-            t = (torch.arange(steps, dtype=torch.float32) + 1.0) * cfg.dt
-            wt = torch.exp(-t / cfg.people_decay) * (t <= cfg.people_horizon)
-            px = torch.as_tensor(out[..., 0], dtype=torch.float32).contiguous()
-            py = torch.as_tensor(out[..., 1], dtype=torch.float32).contiguous()
-            return px, py, wt
+            return mpc_prediction((world - np.array([st.x, st.y])) @ rot.T, cfg)
 
         mpc._predict_people = predict
 
