@@ -13,12 +13,23 @@ def _module():
     return load_script("diag_true_people")
 
 
+def _mpc_view(method, env):
+    """The robot's pose, the people `method`'s tracker hands its MPC (body frame), the MPC's
+    prediction of them, its number of substeps and the MPC."""
+    import torch
+
+    st = env.state
+    pose = np.array([st.x, st.y, st.yaw])
+    people = torch.as_tensor(method.nav.tracker.state_body(pose), dtype=torch.float32)
+    mpc = method.nav.planner.mpc
+    return pose, people, mpc._predict_people(people), mpc.cfg.horizon * mpc.cfg.substeps, mpc
+
+
 def _prediction_against(method_cls, predictor):
     """Run `method_cls` 2 s beside a walker whose route turns at (3, 3) (constant velocity
     would carry them on along +x); return its MPC's prediction px, py, wt of the people it is
     handed, those people (body frame), `predictor(crowd, steps, dt, xy, yaw)`'s prediction of
     the walker in the body frame (T, 2), and the MPC."""
-    import torch
 
     walker = Pedestrian(((0.0, 3.0), (3.0, 3.0), (3.0, 8.0)), speed=1.0, ignores_robot=True)
     env = RecastNavEnv("office")
@@ -27,12 +38,7 @@ def _prediction_against(method_cls, predictor):
     method.reset(obs, info, env)
     for _ in range(20):
         obs, *_, info = env.step(np.zeros(2, np.float32))
-    st = env.state
-    pose = np.array([st.x, st.y, st.yaw])
-    people = torch.as_tensor(method.nav.tracker.state_body(pose), dtype=torch.float32)
-    mpc = method.nav.planner.mpc
-    px, py, wt = mpc._predict_people(people)
-    steps = mpc.cfg.horizon * mpc.cfg.substeps
+    pose, people, (px, py, wt), steps, mpc = _mpc_view(method, env)
     world = predictor(env.crowd, steps, mpc.cfg.dt, pose[:2], float(pose[2]))[:, 0]  # (T, 2)
     c, s = math.cos(pose[2]), math.sin(pose[2])
     env.close()
@@ -139,14 +145,7 @@ def test_the_route_follow_diagnostic_predicts_by_the_true_route_in_the_body_fram
     method.reset(obs, info, env)
     for _ in range(10):
         obs, *_, info = env.step(method.act(obs, info))
-    import torch
-
-    st = env.state
-    pose = np.array([st.x, st.y, st.yaw])
-    people = torch.as_tensor(method.nav.tracker.state_body(pose), dtype=torch.float32)
-    mpc = method.nav.planner.mpc
-    px, py, _ = mpc._predict_people(people)
-    steps = mpc.cfg.horizon * mpc.cfg.substeps
+    pose, _, (px, py, _), steps, mpc = _mpc_view(method, env)
     world = pred.route_follow_prediction(method.path, env.crowd.pos, env.crowd.vel, steps, mpc.cfg.dt)[:, 0]
     c, s = math.cos(pose[2]), math.sin(pose[2])
     body = (world - pose[:2]) @ np.array([[c, s], [-s, c]]).T
