@@ -842,7 +842,17 @@ class NavigatorConfig:
     chance, and the contacts it ends touch 8 of 85 episodes at offset 0. "semantic" again at
     session 22's defaults (traced: the robot drove over a forbidden rug beside it after
     backing off from people): offset 0 68.2 / 72.9 / 92.2 against 72.9 / 77.6 / 84.4,
-    offset 1 69.4 / 63.5 / 90.6 against 71.8 / 62.4 / 93.8 (SR 10 won, 16 lost over both)."""
+    offset 1 69.4 / 63.5 / 90.6 against 71.8 / 62.4 / 93.8 (SR 10 won, 16 lost over both).
+    "near" again at session 49's defaults (session 53, offset 0,
+    `docs/results/dynanav85_avx512/mpc_memory_near_session53.*`): 70.6 / 69.4 / 92.2 against
+    82.4 / 69.4 / 92.2 (SR 3 won, 13 lost), the hospital's contacts with static bodies 25 -> 12:
+    the remembered cells in the turn's sweep held robots still to the timeout (the planner now
+    ignores them there, `planner._sweep_blocked_seen`), and cells remembered for people the
+    detector missed left nothing feasible in crowded aisles. "stall" (session 53, offsets 0-4,
+    `docs/results/dynanav85_avx512*/mpc_memory_stall.*`): SR 346 of 425 against 346 (5 won,
+    5 lost), with a collision 287 against 286, compliant 302 against 303, contacts with static
+    bodies 48 against 62 (in 15 episodes against 17): it frees a robot wedged on a door jamb
+    (hospital 17 of offset 0: 16 contacts to none), but it moves no target. Not the default."""
     memory_near_radius: float = 1.0
     """Metres: the reach of `memory_in_grid="near"` (and of "stall")."""
     memory_stall_hold: int = 10
