@@ -241,13 +241,13 @@ def people_ahead(
 
 
 def _sweep_blocked_seen(grid: CostGrid, sweep: torch.Tensor) -> torch.Tensor:
-    """(nx, ny) blocked cells of the rotation `sweep` mask that a map of this frame or the
-    pivot's holds: a cell only the route memory recalls (`GridSource.ROUTE_MEMORY`, under
-    `NavigatorConfig.memory_in_grid`) does not refuse a turn on the spot; remembered forbidden
-    ground (`GridSource.MEMORY`, the ground memory) still does. The memory's coarse,
-    inflated cells beside a robot in a doorway or an aisle held it still to the timeout (hospital
-    21 of dynanav85 offset 0 stood 45 s, "rotation blocked"); a turn into something real is
-    refused by the base, and the stall rule turns the other way (`MPCPlanner.plan(stalled=)`)."""
+    """(nx, ny) blocked cells of the rotation `sweep` mask that refuse a turn on the spot: all
+    but those only the route memory recalls (`GridSource.ROUTE_MEMORY`, under
+    `NavigatorConfig.memory_in_grid`); remembered forbidden ground (`GridSource.MEMORY`, the
+    ground memory) still refuses it. The route memory's coarse, inflated cells beside a robot
+    in a doorway or an aisle held it still to the timeout (hospital 21 of dynanav85 offset 0
+    stood 45 s, "rotation blocked"); a turn into something real is refused by the base, and
+    the stall rule then turns the other way (`TrainingFreePlanner.plan(stalled=)`)."""
     return grid.blocked[0] & sweep & (grid.source[0] != int(GridSource.ROUTE_MEMORY))
 
 
