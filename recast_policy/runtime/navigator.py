@@ -848,11 +848,12 @@ class NavigatorConfig:
     82.4 / 69.4 / 92.2 (SR 3 won, 13 lost), the hospital's contacts with static bodies 25 -> 12:
     the remembered cells in the turn's sweep held robots still to the timeout (the planner now
     ignores them there, `planner._sweep_blocked_seen`), and cells remembered for people the
-    detector missed left nothing feasible in crowded aisles. "stall" (session 53, offsets 0-4,
-    `docs/results/dynanav85_avx512*/mpc_memory_stall.*`): SR 346 of 425 against 346 (5 won,
-    5 lost), with a collision 287 against 286, compliant 302 against 303, contacts with static
-    bodies 48 against 62 (in 15 episodes against 17): it frees a robot wedged on a door jamb
-    (hospital 17 of offset 0: 16 contacts to none), but it moves no target. Not the default."""
+    detector missed left nothing feasible in crowded aisles. "stall" (session 53, offsets 0-9,
+    `docs/results/dynanav85_avx512*/mpc_memory_stall.*`): SR 680 of 850 against 686 (11 won,
+    17 lost), with a collision 553 against 555, compliant 597 of 640 against 602 (offset 7
+    89.1), contacts with static bodies 106 against 135 (in 33 episodes against 35): it frees a
+    robot wedged on a door jamb (hospital 17 of offset 0: 16 contacts to none), but it moves
+    no target. Not the default."""
     memory_near_radius: float = 1.0
     """Metres: the reach of `memory_in_grid="near"` (and of "stall")."""
     memory_stall_hold: int = 10
