@@ -220,7 +220,9 @@ class _PredictedPeopleMPC(TruePeopleMPC):
     place of constant velocity (every other rule still reads them at constant velocity)."""
 
     def world_prediction(self, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float) -> np.ndarray:
-        raise NotImplementedError
+        """(steps, P, 2) world positions of the people at `pos`, `vel` (P, 2): here constant
+        velocity, the MPC's own prediction; each diagnostic below replaces it."""
+        return pos[None] + vel[None] * (np.arange(1, steps + 1) * dt)[:, None, None]
 
     def reset(self, obs: dict, info: dict, env: Any = None) -> None:
         super().reset(obs, info, env)
@@ -259,7 +261,7 @@ class RouteFollowPeopleMPC(_PredictedPeopleMPC):
 
     def world_prediction(self, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float) -> np.ndarray:
         if self.path is None:
-            return pos[None] + vel[None] * (np.arange(1, steps + 1) * dt)[:, None, None]
+            return super().world_prediction(pos, vel, steps, dt)
         return route_follow_prediction(self.path, pos, vel, steps, dt)
 
 
@@ -288,7 +290,7 @@ class HistoryPeopleMPC(_PredictedPeopleMPC):
     def world_prediction(self, pos: np.ndarray, vel: np.ndarray, steps: int, dt: float) -> np.ndarray:
         t = np.arange(1, steps + 1) * dt
         if not self.past or abs(dt - DT) > 1e-9:  # the history is one moment per env step
-            return pos[None] + vel[None] * t[:, None, None]
+            return super().world_prediction(pos, vel, steps, dt)
         p, v, a = (np.stack(x) for x in zip(*self.past, strict=True))
         # the earlier walks must be known as far ahead as the people term reads (its weights
         # are zero beyond `people_horizon`); constant velocity carries on past that
