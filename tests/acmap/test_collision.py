@@ -69,8 +69,9 @@ def test_overlapping_holes_keep_the_deepest(s1, s2):
 
 
 @given(st.floats(0, 1), st.floats(0, 1))
-def test_lower_object_score_never_lowers_the_composite_less(s, drop):
-    # Monotonicity: a lower s_i gives a deeper hole, so M_in can only fall.
+def test_lower_object_score_never_raises_the_collision_map(s, drop):
+    # Monotonicity (each hole has depth 1 - s_i): a lower s_i gives a deeper hole, so M^C can
+    # only fall.
     hi = collision_map_image(ObjectSet.single([[3.0, 0.0]], [s]), CAM, **KW)
     lo = collision_map_image(ObjectSet.single([[3.0, 0.0]], [s * drop]), CAM, **KW)
     assert bool((lo >= hi - 1e-6).all())

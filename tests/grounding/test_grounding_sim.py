@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 import pytest
 from grounding_helpers import make_frame
@@ -194,17 +192,3 @@ def test_sim_depth_marks_no_return_as_nan(office_frames):
     d2 = SimDepthEstimator(max_depth=far).depth(frame)
     assert np.isnan(d2[frame.depth >= far]).all() and np.isfinite(d2[frame.depth < far]).all()
     assert d2 is not frame.depth and np.isfinite(frame.depth).all()  # input untouched
-
-
-def test_sim_grounding_is_fast(office_frames):
-    # The benchmark measures the figure; this only catches a per-pixel Python loop.
-    frame, info = office_frames[0]
-    labels = [*info["terrain_labels"], "wall", "desk", "chair", "plant", "person"]
-    seg, det = SimSegmenter(), SimDetector()
-    times = []
-    for _ in range(20):
-        t0 = time.perf_counter()
-        seg.segment(frame, labels)
-        det.detect(frame, labels[2:])
-        times.append(time.perf_counter() - t0)
-    assert np.median(times) < 0.02

@@ -75,12 +75,13 @@ def test_a_person_walking_at_the_robot_is_met_with_the_margin_kept():
     assert float(gap) > LAT.footprint_radius + LAT.person_radius + 0.2  # the centre disc alone
 
 
-def test_boxed_in_the_robot_stops_and_standing_is_a_wait():
+def test_boxed_in_the_robot_stops_and_a_person_in_a_narrow_corridor_is_not_driven_into():
     grid = current_grid(corridor)
     grid = dataclasses.replace(grid, blocked=torch.ones_like(grid.blocked))  # even under the robot
     plan = TrainingFreePlanner(LAT, ACM).plan(grid, (5.0, 0.0))
     assert plan.status == PlanStatus.STOP_INFEASIBLE and plan.is_stop and plan.solution.n_feasible == 0
-    # someone standing in a 1.2 m wide corridor right ahead: nothing passes, standing is cheapest
+    # someone standing in a 1.2 m wide corridor right ahead: nothing passes; the cheapest plan
+    # stands (WAIT) or creeps short of the person (GO: at these weights it stops 0.6 m short)
     narrow = lambda xy: (xy[..., 1].abs() < 0.6).float()  # noqa: E731
     people = torch.tensor([[1.6, 0.0, 0.0, 0.0]])
     plan = TrainingFreePlanner(LAT, ACM).plan(current_grid(narrow), (6.0, 0.0), people=people)

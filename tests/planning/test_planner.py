@@ -334,7 +334,12 @@ def test_a_stalled_robot_backs_off_then_turns_the_other_way():
     assert back.status == PlanStatus.BACK_OFF
     # still stuck after backing off: turn, the other way from any ongoing rotation
     turn = pl.plan(grid, (5.0, 0.0), stalled=3)
-    assert turn.status == PlanStatus.ROTATE and turn.rotate in (-1, 1)
+    assert turn.status == PlanStatus.ROTATE and turn.rotate == -1  # no turn before: the right
+    assert "stalled: turning the other way" in turn.message
+    # that turn refused too: back off again, then turn the other way from it
+    assert pl.plan(grid, (5.0, 0.0), stalled=2).status == PlanStatus.BACK_OFF
+    again = pl.plan(grid, (5.0, 0.0), stalled=3)
+    assert again.status == PlanStatus.ROTATE and again.rotate == 1
     # moving again: back to normal planning
     assert pl.plan(grid, (5.0, 0.0), stalled=0).status == PlanStatus.GO
 

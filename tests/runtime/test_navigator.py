@@ -982,14 +982,19 @@ def test_centre_holes_moves_plain_obstacles_onto_their_centres_and_leaves_the_re
     assert paper.ground_xy[0, 0].tolist() == pytest.approx([3.0, 0.0])
     assert float(paper.radius[0, 0]) == 0.0
     # the rock, its centre at world x = c = 3 + hw, seen from x = 0 facing +x and from x = 2c
-    # facing -x (the same box in both views): the centred holes coincide on c, the paper's
-    # sit on the two front contacts, 2 hw apart
+    # facing -x. From x = 2c the near face is at world c + hw, 3 m ahead again, so the second
+    # view's detection is the same box at body (3, 0): its holes are computed afresh from that
+    # view and put into the world (x_world = 2c - x_body). The centred holes coincide on c,
+    # the paper's sit on the two front contacts, 2 hw apart.
     h = float(hw[0])
     c = 3.0 + h
-    centred = [float(holes.ground_xy[0, 0, 0]), 2 * c - float(holes.ground_xy[0, 0, 0])]
+    view2 = [Detection("rock", (100, 40, 130, 90), ground_xy=(2 * c - (c + h), 0.0)), *dets[1:]]
+    objects2 = to_object_set(view2, [0.0, 0.0, 0.0, 0.5, 0.0], obstacle, [0.0] * 4 + [1.0])
+    centred2, paper2 = nav._holes(objects2, people), off._holes(objects2, people)
+    centred = [float(holes.ground_xy[0, 0, 0]), 2 * c - float(centred2.ground_xy[0, 0, 0])]
     assert centred == pytest.approx([c, c], abs=1e-4)
-    contacts = [float(paper.ground_xy[0, 0, 0]), 2 * c - float(paper.ground_xy[0, 0, 0])]
-    assert contacts[1] - contacts[0] == pytest.approx(2 * h, abs=1e-4)
+    contacts = [float(paper.ground_xy[0, 0, 0]), 2 * c - float(paper2.ground_xy[0, 0, 0])]
+    assert contacts == pytest.approx([c - h, c + h], abs=1e-4)
     with pytest.raises(ValueError, match="centre_holes"):
         dataclasses.replace(base.cfg, centre_holes=-0.1)
     with pytest.raises(ValueError, match="centre_holes_scope"):

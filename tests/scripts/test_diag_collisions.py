@@ -69,8 +69,8 @@ def test_a_walker_who_ignores_the_robot_is_recorded_with_its_history(tmp_path):
     r = recs[0]
     assert r["family"] == "office" and r["ignores_robot"] and 0 < r["t"] <= 8.0
     for key in ("before_0.5s", "before_1s"):
-        if key in r:
-            assert set(r[key]) >= {"xy", "v", "bearing_deg", "in_view", "tracked", "status"}
+        assert key in r, key  # the walker was 1.2 m and more away 1 s before: on record
+        assert set(r[key]) >= {"xy", "v", "bearing_deg", "in_view", "tracked", "status"}
     mod.figure(recs, tmp_path / "c.png", 90.0, 0.2)
     assert (tmp_path / "c.png").stat().st_size > 1000
     json.dumps(recs)  # plain data
@@ -91,7 +91,7 @@ def test_the_summary_counts_each_episodes_first_collision_by_the_plan_before_it(
     assert s["first_collision_robot_below_0.1_m_s"] == 2
 
 
-def test_the_planner_is_handed_the_true_people_on_request(tmp_path):
+def test_the_planner_is_handed_the_true_people_on_request(tmp_path, capsys):
     mod = _module()
     spec = EpisodeSpec("test", 0, "office", 0, 0, None)
     with pytest.raises(ValueError, match="people must be one of"):
@@ -107,11 +107,12 @@ def test_the_planner_is_handed_the_true_people_on_request(tmp_path):
         tracked[people] = recs[0]["before_0.5s"]["tracked"]
         assert not recs[0]["before_0.5s"]["in_view"]
     assert tracked == {"tracker": False, "true": True}
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as e:
         mod.main(["--people=oracle", f"--out={tmp_path}"])
+    assert e.value.code == 2 and "--people: invalid choice: 'oracle'" in capsys.readouterr().err
 
 
-def test_a_rerun_refuses_an_out_dir_of_another_run(tmp_path):
+def test_a_rerun_refuses_an_out_dir_of_another_run(tmp_path, capsys):
     mod = _module()
     (tmp_path / "episodes.jsonl").write_text(
         json.dumps({"family": "office", "index": 0, "collisions": 0}) + "\n"
@@ -119,5 +120,6 @@ def test_a_rerun_refuses_an_out_dir_of_another_run(tmp_path):
     (tmp_path / "run.json").write_text(
         json.dumps({"suite": "dynanav85", "seed_offset": 0, "people": "tracker"})
     )
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as e:
         mod.main(["--people=true", "--limit=1", f"--out={tmp_path}"])
+    assert e.value.code == 2 and "holds a run of" in capsys.readouterr().err

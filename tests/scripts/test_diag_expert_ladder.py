@@ -146,12 +146,15 @@ def test_the_route_blind_prediction_walks_straight_where_the_route_turns():
     )
     for _ in range(10):  # 1 s: walking at about 1 m/s along +x
         crowd.step(0.1, np.array([-5.0, -5.0]), np.zeros(2))
+    before = (crowd.pos.copy(), crowd.vel.copy(), crowd.target.copy(), crowd.direction.copy())
     true = crowd.predict(30, 0.1, np.array([-5.0, -5.0]))
     blind = mod.predict_route_blind(crowd, 30, 0.1, np.array([-5.0, -5.0]))
     assert true[-1, 0, 1] > 1.0  # the route turned
     assert abs(blind[-1, 0, 1]) < 0.1 and blind[-1, 0, 0] > 3.0  # straight on along +x
     np.testing.assert_allclose(blind[:, 1], np.broadcast_to(crowd.pos[1], (30, 2)))  # standing stays
-    assert crowd.target[0] == 1 or crowd.target[0] == 2  # the crowd itself is untouched
+    after = (crowd.pos, crowd.vel, crowd.target, crowd.direction)
+    for b, a in zip(before, after, strict=True):  # the crowd itself is untouched
+        np.testing.assert_array_equal(a, b)
     assert mod.RUNGS["expert_model_route_blind"]().name == "expert_model_route_blind"
 
 

@@ -23,10 +23,9 @@ def test_constant_velocity_is_exact_on_a_straight_walk_and_misses_a_turn():
 
 def test_the_script_refuses_a_walk_shorter_than_its_horizon(capsys):
     mod = load_script("diag_prediction")
-    try:
+    with pytest.raises(SystemExit) as e:
         mod.main(["--seconds=2"])
-    except SystemExit as e:
-        assert e.code == 2
+    assert e.value.code == 2
     assert "--seconds" in capsys.readouterr().err
     assert np.isfinite(max(mod.HORIZONS))
 

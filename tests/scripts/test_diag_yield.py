@@ -120,13 +120,14 @@ def test_a_robot_driving_at_a_person_breaks_the_yield_and_the_record_says_how_th
     assert mod.summarize([rec])["unavoidable_at_entry"] == 1
 
 
-def test_a_layout_without_a_yield_and_a_selection_without_one_are_refused(tmp_path):
+def test_a_layout_without_a_yield_and_a_selection_without_one_are_refused(tmp_path, capsys):
     spec = EpisodeSpec("test", 0, "office", 0, 0, None)
     with pytest.raises(ValueError, match="no yield instruction"):
         mod.yield_of(spec, layout=open_floor())
     first = next(s for s in suite_episodes("dynanav85", 0) if s.instruction != "yield")
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as e:
         mod.main(["--episodes", f"{first.family}:{first.index}", "--out", str(tmp_path)])
+    assert e.value.code == 2 and "no yield episode among the selected ones" in capsys.readouterr().err
     with pytest.raises(SystemExit, match="no field"):
         mod.main(["--set", "no_such_field=1", "--out", str(tmp_path)])
     assert dataclasses.is_dataclass(MetricParams())

@@ -52,8 +52,10 @@ def test_a_run_without_exposure_is_refused_by_name(tmp_path):
     p = _write(tmp_path / "old.episodes.jsonl", [{"collision": True, "collisions": []}])
     with pytest.raises(ValueError, match=r"old\.episodes\.jsonl: 1 of 1 episodes carry no exposure"):
         mod.run_point(p)
-    with pytest.raises(SystemExit):
-        mod.main(["--help"])
+    # and so is it through the command line, before any figure is drawn
+    with pytest.raises(ValueError, match="carry no exposure"):
+        mod.main([str(p), "--out", str(tmp_path / "fig.png")])
+    assert not (tmp_path / "fig.png").exists()
 
 
 def test_the_figure_the_table_and_the_numbers_are_written(tmp_path):
