@@ -48,6 +48,7 @@ v0: initial release.
 from __future__ import annotations
 
 import math
+import numbers
 import string
 from typing import Any, ClassVar
 
@@ -94,10 +95,22 @@ class RecastNavEnv(gym.Env):
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
             )
+        depth_noise, odom_drift = float(depth_noise), float(odom_drift)
+        if not (math.isfinite(depth_noise) and depth_noise >= 0.0):
+            raise ValueError(f"RecastNavEnv.depth_noise must be finite and >= 0, got {depth_noise!r}")
+        if not (math.isfinite(odom_drift) and odom_drift >= 0.0):
+            raise ValueError(f"RecastNavEnv.odom_drift must be finite and >= 0, got {odom_drift!r}")
+        # Below 1, bodies with no pixel in view would pass the count test with inverted boxes.
+        if (
+            isinstance(min_object_pixels, bool)
+            or not isinstance(min_object_pixels, numbers.Integral)
+            or min_object_pixels < 1
+        ):
+            raise ValueError(f"RecastNavEnv.min_object_pixels must be an int >= 1, got {min_object_pixels!r}")
         self.family = family
         self.render_mode = render_mode
-        self.depth_noise = float(depth_noise)
-        self.odom_drift = float(odom_drift)
+        self.depth_noise = depth_noise
+        self.odom_drift = odom_drift
         self.min_object_pixels = int(min_object_pixels)
         self.limits = limits or RobotLimits()
         self.camera = camera or EgoCamera()
@@ -122,7 +135,9 @@ class RecastNavEnv(gym.Env):
         self.layout: SceneLayout | None = None
 
     # -- episode --------------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
         super().reset(seed=seed)
         options = options or {}
         from envs.scenes import generate
@@ -152,7 +167,7 @@ class RecastNavEnv(gym.Env):
         self._collisions_seen = 0
         return self._observe()
 
-    def step(self, action):
+    def step(self, action: np.ndarray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if self.layout is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64)
@@ -273,14 +288,14 @@ class RecastNavEnv(gym.Env):
             for i in keep
         ]
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array" or self.layout is None:
             return None
         return draw_top_down(
             self.layout, (self.state.x, self.state.y, self.state.yaw), self._people_xy(), np.array(self.path)
         )
 
-    def close(self):
+    def close(self) -> None:
         if self.world is not None:
             self.world.close()
             self.world = None

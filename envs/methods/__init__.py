@@ -8,6 +8,7 @@ environments know nothing of the policy.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -41,7 +42,47 @@ METHODS: dict[str, Callable[..., Method]] = {
 }
 
 
+def _options(factory: Callable[..., Method]) -> str:
+    """The keyword options a method factory takes, for error messages."""
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return "unknown"
+    names = [
+        f"**{p.name}" if p.kind is p.VAR_KEYWORD else p.name
+        for p in params
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY, p.VAR_KEYWORD)
+    ]
+    return ", ".join(names) or "none"
+
+
 def make_method(name: str, **kwargs: Any) -> Method:
+    """A fresh method registered in `METHODS` under `name`, built with `kwargs`.
+
+    Keyword options of the built-in methods: "goal" takes `v_max`, `w_max`, `k_turn`;
+    "dwa" takes `params` (a `DWAParams`) and any `DWAParams` field as an override; "expert"
+    takes `params` (an `ExpertParams`) and `use_instruction`; "expert_no_instruction" and
+    "expert_cv" take none. Methods that scripts register (e.g. `scripts/eval.py`) take what
+    their factory takes.
+
+    Raises:
+        ValueError: unknown name, or keyword options the method's factory does not take.
+    """
     if name not in METHODS:
         raise ValueError(f"unknown method {name!r}; valid: {', '.join(sorted(METHODS))}")
-    return METHODS[name](**kwargs)
+    factory = METHODS[name]
+    if kwargs:
+        try:
+            sig = inspect.signature(factory)
+        except (TypeError, ValueError):  # no signature to check against: the factory decides
+            sig = None
+        if sig is not None:
+            try:
+                sig.bind(**kwargs)
+            except TypeError as err:
+                by_method = "; ".join(f"{n}: {_options(f)}" for n, f in sorted(METHODS.items()))
+                raise ValueError(
+                    f"method {name!r} does not take the keyword options {sorted(kwargs)} ({err}); "
+                    f"keyword options by method: {by_method}"
+                ) from None
+    return factory(**kwargs)

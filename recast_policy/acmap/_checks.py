@@ -6,15 +6,7 @@ import math
 
 import torch
 
-__all__ = ["as_float_tensor", "check_finite", "check_shape"]
-
-
-def as_float_tensor(x: object, name: str) -> torch.Tensor:
-    """Convert array-likes to a float32 tensor (float64 stays float64)."""
-    t = torch.as_tensor(x)
-    if not (t.is_floating_point()):
-        t = t.to(torch.float32)
-    return t
+__all__ = ["check_finite", "check_shape"]
 
 
 def check_finite(t: torch.Tensor, name: str) -> None:

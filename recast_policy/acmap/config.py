@@ -10,10 +10,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Literal
 
 __all__ = ["ACMapConfig", "BEVConfig", "CameraConfig", "SelectionConfig"]
+
+#: The judge's heading query has this many zones (`recast_policy.judge.answer.NUM_ZONES`; a
+#: literal here because the judge imports this module, so importing it back would be a cycle).
+_JUDGE_NUM_ZONES = 7
+
+
+def _finite(owner: str, name: str, value: object) -> None:
+    if not (isinstance(value, numbers.Real) and math.isfinite(value)):
+        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -36,6 +46,20 @@ class CameraConfig:
     """Forward offset of the optical centre from the body origin, metres."""
     pitch_deg: float = 20.0
     """Downward pitch of the optical axis, degrees (positive looks at the ground)."""
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1:
+                raise ValueError(f"CameraConfig.{name} must be an int >= 1, got {v!r}")
+        for name in ("hfov_deg", "mount_height", "mount_x", "pitch_deg"):
+            _finite("CameraConfig", name, getattr(self, name))
+        if not 0.0 < self.hfov_deg < 180.0:
+            raise ValueError(f"CameraConfig.hfov_deg must be in (0, 180), got {self.hfov_deg!r}")
+        if not self.mount_height > 0.0:
+            raise ValueError(f"CameraConfig.mount_height must be > 0, got {self.mount_height!r}")
+        if not -90.0 <= self.pitch_deg <= 90.0:
+            raise ValueError(f"CameraConfig.pitch_deg must be in [-90, 90], got {self.pitch_deg!r}")
 
     @property
     def fx(self) -> float:
@@ -70,6 +94,23 @@ class BEVConfig:
     max_range: float = 10.0
     """Cells farther than this from the camera are not covered (ground-plane error grows)."""
 
+    def __post_init__(self) -> None:
+        for name in ("x_min", "x_max", "y_min", "y_max", "resolution", "max_range"):
+            _finite("BEVConfig", name, getattr(self, name))
+        if not self.resolution > 0.0:
+            raise ValueError(f"BEVConfig.resolution must be > 0, got {self.resolution!r}")
+        if not self.x_min < self.x_max:
+            raise ValueError(f"BEVConfig.x_min must be < x_max, got {(self.x_min, self.x_max)!r}")
+        if not self.y_min < self.y_max:
+            raise ValueError(f"BEVConfig.y_min must be < y_max, got {(self.y_min, self.y_max)!r}")
+        if not self.max_range > 0.0:
+            raise ValueError(f"BEVConfig.max_range must be > 0, got {self.max_range!r}")
+        if self.nx < 1 or self.ny < 1:
+            raise ValueError(
+                f"BEVConfig grid must have at least one cell per axis, got (nx, ny) = {(self.nx, self.ny)!r}"
+                f" at resolution {self.resolution!r}"
+            )
+
     @property
     def nx(self) -> int:
         return round((self.x_max - self.x_min) / self.resolution)
@@ -97,6 +138,28 @@ class SelectionConfig:
     """Candidates are resampled to at most this spacing (m) before map lookup, so a thin
     obstacle between two 0.5 m waypoints is still seen."""
 
+    def __post_init__(self) -> None:
+        for name in ("tau", "percentile", "align_weight", "sigma_theta_deg", "densify_spacing"):
+            _finite("SelectionConfig", name, getattr(self, name))
+        if not 0.0 <= self.tau <= 1.0:
+            raise ValueError(f"SelectionConfig.tau must be in [0, 1], got {self.tau!r}")
+        try:
+            lo, hi = self.window
+        except (TypeError, ValueError):
+            raise ValueError(f"SelectionConfig.window must be a (lo, hi) pair, got {self.window!r}") from None
+        _finite("SelectionConfig", "window[0]", lo)
+        _finite("SelectionConfig", "window[1]", hi)
+        if not 0.0 <= lo < hi:
+            raise ValueError(f"SelectionConfig.window must satisfy 0 <= lo < hi, got {self.window!r}")
+        if not 0.0 <= self.percentile <= 100.0:
+            raise ValueError(f"SelectionConfig.percentile must be in [0, 100], got {self.percentile!r}")
+        if not self.align_weight >= 0.0:
+            raise ValueError(f"SelectionConfig.align_weight must be >= 0, got {self.align_weight!r}")
+        if not self.sigma_theta_deg > 0.0:
+            raise ValueError(f"SelectionConfig.sigma_theta_deg must be > 0, got {self.sigma_theta_deg!r}")
+        if not self.densify_spacing > 0.0:
+            raise ValueError(f"SelectionConfig.densify_spacing must be > 0, got {self.densify_spacing!r}")
+
 
 @dataclass(frozen=True)
 class ACMapConfig:
@@ -121,7 +184,8 @@ class ACMapConfig:
     sigma_gap_px: float = 0.0
     """Extra smoothing of M^P (its corridor is already Gaussian across the gap)."""
     heading_zones: int = 7
-    """Number of vertical heading zones of the heading query."""
+    """Number of vertical heading zones of the heading query; must equal the judge's
+    `NUM_ZONES` (7), the only count implemented."""
     heading_max_score: float = 10.0
     """The VLM scores zones on 0..heading_max_score; normalised to [0, 1]."""
     unlabelled_terrain_score: float = 0.0
@@ -160,12 +224,10 @@ class ACMapConfig:
             raise ValueError(f"gamma must be >= 1, got {self.gamma}")
         if not self.radius > 0.0:
             raise ValueError(f"radius must be > 0, got {self.radius}")
-        if self.heading_zones < 1:
-            raise ValueError(f"heading_zones must be >= 1, got {self.heading_zones}")
+        if self.heading_zones != _JUDGE_NUM_ZONES:
+            raise ValueError(
+                f"ACMapConfig.heading_zones must be {_JUDGE_NUM_ZONES}, got {self.heading_zones!r}: "
+                f"the judge's heading query has {_JUDGE_NUM_ZONES} zones; other counts are not implemented"
+            )
         if not 0.0 <= self.terrain_min_prob <= 1.0:
             raise ValueError(f"terrain_min_prob must be in [0, 1], got {self.terrain_min_prob}")
-        lo, hi = self.selection.window
-        if not 0.0 <= lo < hi:
-            raise ValueError(f"selection.window must satisfy 0 <= lo < hi, got {(lo, hi)}")
-        if not 0.0 <= self.selection.percentile <= 100.0:
-            raise ValueError(f"selection.percentile must be in [0, 100], got {self.selection.percentile}")

@@ -48,6 +48,8 @@ log = logging.getLogger(__name__)
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
 _RETRY_STATUS = frozenset({408, 409, 425, 429, 500, 502, 503, 504})
 _MAX_BODY = 4_000_000
+#: The pause between retries; a seam so tests can record the pauses instead of waiting.
+_sleep = time.sleep
 
 
 def _env(*names: str) -> str | None:
@@ -106,8 +108,23 @@ class OpenAIJudgeConfig:
         key = self.api_key if self.api_key is not None else _env("RECAST_VLM_API_KEY", "OPENAI_API_KEY")
         if not model:
             raise ValueError("the openai judge needs a model: pass model=... or set RECAST_VLM_MODEL")
-        if not (self.timeout_s > 0 and self.max_retries >= 0 and self.backoff_s >= 0):
-            raise ValueError("timeout_s must be > 0, max_retries and backoff_s >= 0")
+        if not self.timeout_s > 0:
+            raise ValueError(f"OpenAIJudgeConfig.timeout_s must be > 0, got {self.timeout_s!r}")
+        if not self.max_retries >= 0:
+            raise ValueError(f"OpenAIJudgeConfig.max_retries must be >= 0, got {self.max_retries!r}")
+        if not self.backoff_s >= 0:
+            raise ValueError(f"OpenAIJudgeConfig.backoff_s must be >= 0, got {self.backoff_s!r}")
+        if not self.max_backoff_s >= 0:
+            raise ValueError(f"OpenAIJudgeConfig.max_backoff_s must be >= 0, got {self.max_backoff_s!r}")
+        if not self.max_tokens > 0:
+            raise ValueError(f"OpenAIJudgeConfig.max_tokens must be > 0, got {self.max_tokens!r}")
+        if not self.image_size > 0:
+            raise ValueError(f"OpenAIJudgeConfig.image_size must be > 0, got {self.image_size!r}")
+        # "jpg" and any case are what `encode_image` accepts as well.
+        if not (isinstance(self.image_format, str) and self.image_format.lower() in ("jpeg", "jpg", "png")):
+            raise ValueError(
+                f"OpenAIJudgeConfig.image_format must be 'jpeg' or 'png', got {self.image_format!r}"
+            )
         return dataclasses.replace(self, base_url=base.rstrip("/"), model=model, api_key=key)
 
 
@@ -227,7 +244,7 @@ class OpenAIJudge:
                     cfg.max_retries,
                     pause,
                 )
-                time.sleep(pause)
+                _sleep(pause)
         with self._lock:
             self.stats["failures"] += 1
         raise JudgeRequestError(f"{prompt.query} query failed after {attempts} attempts: {last}")

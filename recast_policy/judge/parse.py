@@ -314,7 +314,9 @@ def _objects(value: Any, n_objects: int) -> tuple[ObjectVerdict, ...] | None:
     if not isinstance(value, Mapping | list):
         return None
     merged: dict[int, ObjectVerdict] = {}
-    for key, payload in _entries(value, _INDEX_KEYS):
+    entries = _entries(value, _INDEX_KEYS)
+    dropped = 0
+    for key, payload in entries:
         idx = _index(key, n_objects) if key is not None else None
         score = radius = None
         obstacle = True
@@ -338,6 +340,7 @@ def _objects(value: Any, n_objects: int) -> tuple[ObjectVerdict, ...] | None:
         else:
             score = _number(payload)
         if idx is None or score is None:
+            dropped += 1
             continue  # unknown index, or no usable score: the converter's default applies
         rad = 0.0 if radius is None else _clamp(radius, 0.0, MAX_RADIUS)
         v = ObjectVerdict(idx, _clamp(score, 0.0, 1.0), obstacle, rad, label)
@@ -351,6 +354,13 @@ def _objects(value: Any, n_objects: int) -> tuple[ObjectVerdict, ...] | None:
                 old.label or v.label,
             )
         merged[idx] = v
+    if dropped:
+        log.debug(
+            "judge objects: dropped %d of %d entries (index outside [0, %d) or no usable score)",
+            dropped,
+            len(entries),
+            n_objects,
+        )
     return tuple(merged[k] for k in sorted(merged))
 
 
@@ -517,7 +527,9 @@ def _keep_away(value: Any) -> tuple[tuple[str, float], ...]:
     positive number is dropped; a distance above `MAX_RADIUS` is capped there; a class named
     twice keeps its largest distance."""
     best: dict[str, float] = {}
-    for key, payload in _entries(value, _KEEP_LABEL_KEYS):
+    entries = _entries(value, _KEEP_LABEL_KEYS)
+    dropped = 0
+    for k, (key, payload) in enumerate(entries):
         label, dist = _label(key), None
         if isinstance(payload, Mapping):
             found, lab = _find(payload, _KEEP_LABEL_KEYS, depth=0)
@@ -527,10 +539,19 @@ def _keep_away(value: Any) -> tuple[tuple[str, float], ...]:
         else:
             dist = _number(payload)
         if label is None or dist is None or dist <= 0.0:
+            dropped += 1
             continue
         best[label] = max(best.get(label, 0.0), min(dist, MAX_RADIUS))
         if len(best) == MAX_KEEP_AWAY:
+            if k + 1 < len(entries):
+                log.warning(
+                    "judge named %d keep-away classes; ignoring the %d entries after them",
+                    MAX_KEEP_AWAY,
+                    len(entries) - k - 1,
+                )
             break
+    if dropped:
+        log.debug("judge keep_away: dropped %d entries without a class or a positive distance", dropped)
     return tuple(best.items())
 
 
@@ -569,12 +590,18 @@ def parse_pair_classes(text: object) -> tuple[str, ...]:
 def _yield_distance(value: Any) -> float:
     """Metres of a "yield_distance" value: a number, a numeric string or a {"distance"} entry;
     anything else, or a number that is not positive, is no yield (0); capped at `MAX_RADIUS`."""
+    raw = value
     if isinstance(value, Mapping):
         found, value = _find(value, _KEEP_DISTANCE_KEYS, depth=0)
         if not found or isinstance(value, Mapping):
+            log.debug("judge yield_distance %.80r has no usable distance; reading it as no yield", raw)
             return 0.0
     dist = _number(value)
-    return min(dist, MAX_RADIUS) if dist is not None and dist > 0.0 else 0.0
+    if dist is not None and dist > 0.0:
+        return min(dist, MAX_RADIUS)
+    if dist != 0.0:  # an explicit 0 is a plain "no yield"
+        log.debug("judge yield_distance %.80r is not a positive number; reading it as no yield", raw)
+    return 0.0
 
 
 def parse_yield_distance(text: object) -> float:

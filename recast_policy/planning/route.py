@@ -430,12 +430,14 @@ class RouteMemory:
 
     def index(self, xy: np.ndarray) -> np.ndarray:
         """Integer (row, col) world cells of world points (..., 2) (may lie off the grid)."""
-        assert self.origin is not None
+        if self.origin is None:
+            raise RuntimeError("RouteMemory.index called before the first update()")
         return np.floor((np.asarray(xy, float) - self.origin) / self.cfg.resolution).astype(np.int64)
 
     def centre(self, ij: np.ndarray) -> np.ndarray:
         """World (x, y) centres of cells (..., 2)."""
-        assert self.origin is not None
+        if self.origin is None:
+            raise RuntimeError("RouteMemory.centre called before the first update()")
         return self.origin + (np.asarray(ij, float) + 0.5) * self.cfg.resolution
 
     # -- memory -----------------------------------------------------------------------

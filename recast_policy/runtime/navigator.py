@@ -1318,7 +1318,7 @@ class RecastMPCNavigator:
             and self.tracker.tracks
             and self._guard_grid is not None  # no static knowledge yet: no escapes
         ):
-            v, w = self._guard(frame, now, float(v), float(w))
+            v, w = self._guard(frame, float(v), float(w))
         self.v_prev, self.w_prev = float(v), float(w)
         return np.array([v, w], np.float32)
 
@@ -1340,7 +1340,7 @@ class RecastMPCNavigator:
             return math.inf
         return float((cfg.yield_creep / cos_b[held]).min())
 
-    def _guard(self, frame: Frame, now: float, v: float, w: float) -> tuple[float, float]:
+    def _guard(self, frame: Frame, v: float, w: float) -> tuple[float, float]:
         """The reactive people guard on the command about to be sent (`guard_command`)."""
         gcfg, mpc = self.cfg.guard, self.cfg.mpc
         pose = np.asarray(frame.pose, float)

@@ -275,7 +275,8 @@ class TrafficMemory:
 
     def index(self, xy: np.ndarray) -> np.ndarray:
         """(K, 2) integer cells (row: world x, column: world y) of world points (K, 2)."""
-        assert self.origin is not None
+        if self.origin is None:
+            raise RuntimeError("TrafficMemory.index called before the first update()")
         return np.floor((np.asarray(xy, float).reshape(-1, 2) - self.origin) / self.cfg.resolution).astype(
             int
         )

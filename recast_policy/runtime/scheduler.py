@@ -79,8 +79,12 @@ class SchedulerConfig:
         lo, hi = self.lag_token_range
         if not 1 <= lo <= hi:
             raise ValueError(f"lag_token_range must satisfy 1 <= lo <= hi, got {self.lag_token_range}")
-        if self.max_age < 1 or self.stop_ramp < 0 or self.steps_per_delta < 1:
-            raise ValueError("max_age and steps_per_delta must be >= 1, stop_ramp >= 0")
+        if self.max_age < 1:
+            raise ValueError(f"SchedulerConfig.max_age must be >= 1, got {self.max_age!r}")
+        if self.stop_ramp < 0:
+            raise ValueError(f"SchedulerConfig.stop_ramp must be >= 0, got {self.stop_ramp!r}")
+        if self.steps_per_delta < 1:
+            raise ValueError(f"SchedulerConfig.steps_per_delta must be >= 1, got {self.steps_per_delta!r}")
 
 
 @dataclass(frozen=True)
@@ -240,10 +244,13 @@ class WallClock:
     Args:
         query_timeout_s: a query still running after this long is abandoned and reported
             failed (its late answer is discarded); None: wait forever.
+        now: the clock the timeout is measured on, seconds (`time.monotonic`; a test may
+            hand in a fake one).
     """
 
-    def __init__(self, query_timeout_s: float | None = 120.0):
+    def __init__(self, query_timeout_s: float | None = 120.0, now: Callable[[], float] = time.monotonic):
         self.query_timeout_s = query_timeout_s
+        self._now = now
         self._done: queue.Queue[JudgeOutcome] = queue.Queue()
         self._current: tuple[JudgeQuery, float] | None = None
         self._threads: list[threading.Thread] = []
@@ -253,7 +260,7 @@ class WallClock:
             self._done.put(_run(judge, query, timed=True))
 
         t = threading.Thread(target=work, name=f"recast-judge-{query.query_id}", daemon=True)
-        self._current = (query, time.monotonic())
+        self._current = (query, self._now())
         self._threads = [th for th in self._threads if th.is_alive()]
         self._threads.append(t)
         t.start()
@@ -270,7 +277,7 @@ class WallClock:
             log.debug("discarding the late answer of abandoned query %d", out.query.query_id)
         if self._current is not None and self.query_timeout_s is not None:
             q, t0 = self._current
-            if time.monotonic() - t0 > self.query_timeout_s:
+            if self._now() - t0 > self.query_timeout_s:
                 self._current = None
                 return JudgeOutcome(
                     q, error=JudgeError(f"query {q.query_id} timed out after {self.query_timeout_s} s")
@@ -422,7 +429,9 @@ class JudgeScheduler:
             else:
                 s.last_failed = True
                 c = SchedulerCounters(c.issued, c.answered, c.failed + 1, c.retries)
-                log.warning("judge query %d failed: %s", q.query_id, out.error)
+                err = out.error
+                log.warning("judge query %d failed: %s: %s", q.query_id, type(err).__name__, err)
+                log.debug("judge query %d failure traceback", q.query_id, exc_info=err)
         if s.in_flight is None:
             dets = detections(frame) if callable(detections) else detections
             q = JudgeQuery(

@@ -68,3 +68,18 @@ def test_the_constant_velocity_expert_is_the_expert_without_foresight():
     assert not m.p.simulate_people and m.p.w_future == 0.0 and m.use_instruction
     crossing = Pedestrian(((4.5, -3.0), (4.5, 3.0)), speed=1.0, ignores_robot=True, loop=False)
     assert rollout(floor(pedestrians=(crossing,)), method="expert_cv")["success"]
+
+
+def test_make_method_rejects_options_the_method_does_not_take():
+    with pytest.raises(ValueError, match=r"unknown method 'nope'; valid: "):
+        make_method("nope")
+    with pytest.raises(
+        ValueError,
+        match=r"method 'expert_cv' does not take the keyword options \['use_instruction'\] .*"
+        r"expert: params, use_instruction; expert_cv: none;.* goal: v_max, w_max, k_turn",
+    ):
+        make_method("expert_cv", use_instruction=False)
+    with pytest.raises(ValueError, match=r"method 'goal' does not take the keyword options \['vmax'\]"):
+        make_method("goal", vmax=0.5)
+    assert make_method("goal", v_max=0.5).v_max == 0.5
+    assert make_method("expert", use_instruction=False).use_instruction is False

@@ -129,13 +129,16 @@ def test_generated_layouts_respect_the_protocol_bounds():
 
 def test_sensor_noise_is_off_by_default_and_seeded_when_on():
     def depth(noise):
-        env = envs.RecastNavEnv("outdoor", depth_noise=noise, odom_drift=noise)
+        kw = {} if noise is None else {"depth_noise": noise, "odom_drift": noise}
+        env = envs.RecastNavEnv("outdoor", **kw)
         obs, _ = env.reset(seed=4)
         obs, *_ = env.step(np.array([0.5, 0.0], np.float32))
         env.close()
         return obs["depth"], obs["pose"], env.state
 
     clean, pose, state = depth(0.0)
+    default, default_pose, _ = depth(None)  # the defaults: no noise
+    assert np.array_equal(default, clean) and np.array_equal(default_pose, pose)
     a, pa, _ = depth(0.02)
     b, pb, _ = depth(0.02)
     assert np.array_equal(a, b) and np.array_equal(pa, pb)
@@ -169,3 +172,22 @@ def test_ground_is_drawn_exactly_with_its_terrain_and_hidden_people_never_show()
     assert (-rays[seg == -1][:, 2] * cam["far"] <= cam["mount_height"] + 1e-6).all()
     assert not any(o["label"] == "person" for o in info["visible_objects"])
     env.close()
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.5, "30", True, None])
+def test_min_object_pixels_must_be_a_positive_int(bad):
+    with pytest.raises(ValueError, match=r"RecastNavEnv\.min_object_pixels must be an int >= 1, got "):
+        envs.RecastNavEnv("office", min_object_pixels=bad)
+
+
+def test_min_object_pixels_accepts_numpy_ints():
+    env = envs.RecastNavEnv("office", min_object_pixels=np.int64(5))
+    assert env.min_object_pixels == 5 and type(env.min_object_pixels) is int
+    env.close()
+
+
+@pytest.mark.parametrize("field", ["depth_noise", "odom_drift"])
+@pytest.mark.parametrize("bad", [-0.01, math.nan, math.inf])
+def test_sensor_noise_must_be_finite_and_non_negative(field, bad):
+    with pytest.raises(ValueError, match=rf"RecastNavEnv\.{field} must be finite and >= 0, got {bad!r}"):
+        envs.RecastNavEnv("office", **{field: bad})

@@ -29,6 +29,7 @@ from recast_policy.judge import (
     OpenAIJudge,
     OpenAIJudgeConfig,
     make_judge,
+    openai_compat,
 )
 
 TRAV = {
@@ -187,12 +188,19 @@ def test_malformed_content_raises_the_parse_error(server, request_):
         _judge(server, "malformed").judge(request_)
 
 
-def test_slow_server_times_out_after_bounded_retries(server, request_):
+@pytest.fixture
+def pauses(monkeypatch):
+    """The retry pauses `complete` asks for, recorded instead of slept."""
+    got: list[float] = []
+    monkeypatch.setattr(openai_compat, "_sleep", got.append)
+    return got
+
+
+def test_slow_server_times_out_after_bounded_retries(server, request_, pauses):
     judge = _judge(server, "slow", timeout_s=0.2, max_retries=1, parallel=False)
-    t0 = time.monotonic()
-    with pytest.raises(JudgeRequestError, match="after 2 attempts"):
+    with pytest.raises(JudgeRequestError, match=r"after 2 attempts: (TimeoutError|URLError): .*timed out"):
         judge.complete(build_prompt(request_))
-    assert time.monotonic() - t0 < 2.0
+    assert pauses == [0.01]
     assert server.counts[("slow", "traversability")] == 2
     assert judge.stats == {"requests": 2, "retries": 1, "failures": 1}
 
@@ -214,14 +222,13 @@ def test_http_500_is_retried(server, request_):
         _judge(server, "flaky-again", max_retries=0).judge(request_)
 
 
-def test_retry_after_is_honoured_and_capped(server, request_):
+def test_retry_after_is_honoured_and_capped(server, request_, pauses):
     prompt = build_prompt(request_)
-    t0 = time.monotonic()
     _judge(server, "ratelimit-a").complete(prompt)
-    assert 0.3 <= time.monotonic() - t0 < 1.5
-    t0 = time.monotonic()
+    assert pauses == [0.3]  # max(backoff 0.01, Retry-After 0.3), under max_backoff_s 8
+    pauses.clear()
     _judge(server, "ratelimit-b", max_backoff_s=0.05).complete(prompt)
-    assert time.monotonic() - t0 < 0.28
+    assert pauses == [0.05]  # Retry-After 0.3 capped at max_backoff_s
 
 
 def test_refusal_fails_at_once_and_bad_envelope_is_retried(server, request_):
@@ -273,3 +280,25 @@ def test_answers_on_unmarked_objects_are_dropped():
     got = _restrict(a, {0, 1})
     assert got.gaps == ((0, 1),) and got.through is None and got.named == (1,)
     assert _restrict(a, {0, 1, 3}) is a
+
+
+@pytest.mark.parametrize(
+    ("field", "bad", "rule"),
+    [
+        ("timeout_s", 0.0, "must be > 0"),
+        ("max_retries", -1, "must be >= 0"),
+        ("backoff_s", -0.5, "must be >= 0"),
+        ("max_backoff_s", -1.0, "must be >= 0"),
+        ("max_tokens", 0, "must be > 0"),
+        ("image_size", 0, "must be > 0"),
+        ("image_format", "gif", "must be 'jpeg' or 'png'"),
+    ],
+)
+def test_config_settings_are_checked_one_by_one(field, bad, rule):
+    with pytest.raises(ValueError, match=rf"OpenAIJudgeConfig\.{field} {rule}, got {bad!r}"):
+        OpenAIJudgeConfig(model="m", **{field: bad}).resolved()
+
+
+def test_config_accepts_the_formats_encode_image_accepts():
+    for fmt in ("jpeg", "png", "jpg", "PNG"):
+        assert OpenAIJudgeConfig(model="m", image_format=fmt).resolved().image_format == fmt

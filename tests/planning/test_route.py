@@ -248,6 +248,14 @@ def test_navigator_config_names_a_bad_memory_mode():
         assert NavigatorConfig(memory_in_grid=mode).memory_in_grid == mode
 
 
+def test_cell_lookups_before_any_update_name_the_misuse():
+    mem = RouteMemory(RouteConfig(), BEV)
+    with pytest.raises(RuntimeError, match=r"RouteMemory\.index called before the first update"):
+        mem.index(np.zeros(2))
+    with pytest.raises(RuntimeError, match=r"RouteMemory\.centre called before the first update"):
+        mem.centre(np.zeros(2, np.int64))
+
+
 def test_free_at_answers_in_the_body_frame_of_any_pose():
     mem = RouteMemory(RouteConfig(), BEV)
     assert not mem.free_at(np.array([[1.0, 0.0]]), np.zeros(3)).any()  # nothing seen yet

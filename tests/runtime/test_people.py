@@ -192,6 +192,8 @@ def test_traffic_marks_where_people_walk_and_fades():
     cfg = TrafficConfig(resolution=0.2, size=20.0, radius=0.45, min_speed=0.2, decay=10.0, saturation=0.5)
     mem = TrafficMemory(cfg)
     assert mem.traffic_at(np.zeros((1, 2)))[0] == 0.0  # before any update
+    with pytest.raises(RuntimeError, match=r"TrafficMemory\.index called before the first update"):
+        mem.index(np.zeros((1, 2)))
     walker = lambda x: np.array([[x, 2.1, 1.0, 0.0]])  # noqa: E731  (y = 2.1: a cell centre)
     stander = np.array([[0.1, -1.9, 0.05, 0.0]])
     for k in range(11):  # 5 s at 0.5 s: the walker goes from x = 0 to 5

@@ -189,8 +189,11 @@ def test_reset_and_time_order():
     assert sched.pivot is None and sched.counters.issued == 0
     s = _run(sched, range(3))
     assert s[0].hold and s[1].pivot.delta_index == 0
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="lag_token_range"):
         SchedulerConfig(lag_token_range=(3, 2))
+    for name, bad in (("max_age", 0), ("stop_ramp", -1), ("steps_per_delta", 0)):
+        with pytest.raises(ValueError, match=rf"SchedulerConfig\.{name} must be .*, got {bad}"):
+            SchedulerConfig(**{name: bad})
     with pytest.raises(TypeError):
         JudgeScheduler(object(), SimulatedClock())
 
@@ -217,21 +220,47 @@ def test_wall_clock_with_a_worker_thread():
 
 
 def test_wall_clock_abandons_a_hung_query():
-    sleeps = iter([0.5, 0.0, 0.0, 0.0, 0.0])
-    judge = FakeJudge(sleep_s=lambda: next(sleeps, 0.0))
-    sched = JudgeScheduler(judge, WallClock(query_timeout_s=0.1))
-    states = []
-    for d in range(40):
+    # The timeout runs on a fake clock, so the test does not race the machine's load: the
+    # first query hangs on an event until the test releases it, the clock is moved past the
+    # timeout by hand, and the retry's answer may take as long as the machine needs.
+    release = threading.Event()
+
+    class HangingFirst(FakeJudge):
+        def judge(self, request):
+            if not self.calls:
+                self.calls.append(request)
+                release.wait(5.0)
+                return JudgeAnswer()
+            return super().judge(request)
+
+    judge = HangingFirst()
+    clock = [0.0]
+    sched = JudgeScheduler(judge, WallClock(query_timeout_s=0.1, now=lambda: clock[0]))
+    first = sched.tick(_frame(0))
+    assert first.hold and first.in_flight
+    for d in range(1, 4):  # still within the timeout on the fake clock: nothing is abandoned
+        assert not sched.tick(_frame(d)).new_pivot
+    assert sched.counters.failed == 0
+    clock[0] = 0.2  # past the timeout: the hung query is reported failed and retried
+    states = [sched.tick(_frame(4))]
+    assert sched.counters.failed == 1 and sched.counters.retries == 1
+    for d in range(5, 1000):
         states.append(sched.tick(_frame(d)))
-        if any(s.new_pivot for s in states):
+        if states[-1].new_pivot:
             break
-        time.sleep(0.02)
-    sched.close()
-    c = states[-1].counters
-    assert c.failed == 1 and c.retries == 1 and states[-1].new_pivot
+        time.sleep(0.01)
+    assert states[-1].new_pivot
     assert states[-1].pivot.frame.step > 0  # the answer of the retry, not of the hung query
-    time.sleep(0.5)  # the hung query's late answer is discarded
-    assert sched.clock.poll(99) is None
+    release.set()  # the hung query now answers late: its answer is discarded
+    threads = list(sched.clock._threads)  # the hung query's and the next query's, if issued
+    assert any(t.name == "recast-judge-0" for t in threads)
+    for t in threads:
+        t.join(5.0)
+    assert not any(t.is_alive() for t in threads)
+    outcomes = [sched.clock.poll(99) for _ in range(3)]
+    assert all(o is None or o.query.query_id != 0 for o in outcomes)
+    assert outcomes[-1] is None
+    sched.close()
 
 
 def test_bad_frames_through_the_oracle():
