@@ -120,10 +120,12 @@ class Crowd:
         return out
 
     def step(self, dt: float, robot_xy: np.ndarray, robot_vel: np.ndarray, robot_yaw: float = 0.0) -> None:
-        """Advance every person by `dt` seconds given the robot's position, velocity and yaw.
+        """Advance every person by `dt` seconds given the robot's position and yaw.
 
         People who see the robot are repelled by the nearest disc of its footprint, so a
-        person ahead of its nose keeps the same space as one beside it.
+        person ahead of its nose keeps the same space as one beside it. The repulsion depends
+        on where the robot is, not on how it moves (Helbing & Molnar's static potential):
+        `robot_vel` is accepted for callers that have it and is not read.
         """
         self.time += dt
         n = len(self)
