@@ -56,8 +56,11 @@ def score_map(
     `bev_terrain_heading` is BEV(M^T M^H) rasterised by ground-plane projection (M^T alone on
     a current frame); M^C is drawn in BEV from metric ground points after rasterisation so its
     holes stay metric. M^P enters as the metric BEV corridor of DESIGN.md ("M^P profile"),
-    which equals BEV(M^P) in value but keeps its metric width: this factorisation
-    BEV(M^T M^H M^P) = BEV(M^T M^H) BEV(M^P) is exact for nearest sampling.
+    drawn from the gap's ground points (`gap.gap_map_bev`) instead of projecting the image
+    corridor: a named departure from Eq. 5's letter. The two are not equal: the image
+    column runs from the image's bottom edge to the gap's ground row, the BEV corridor is
+    centred on the gap and metric in width. Rasterisation here samples bilinearly, so even
+    BEV(M^T M^H) BEV(M^P) differs from BEV(M^T M^H M^P) by the interpolation of a product.
     Range: [0, gamma] on a pivot frame (no gamma^-1 in Eq. 5), [0, 1] on a current frame.
     """
     _check_maps(bev_terrain_heading=bev_terrain_heading, bev_collision=bev_collision, bev_gap=bev_gap)
