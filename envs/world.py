@@ -8,6 +8,7 @@ drawn with OpenCV from the layout, which is faster and clearer than a second ren
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -288,14 +289,9 @@ def _camera_rays(cam: EgoCamera) -> np.ndarray:
     return pixel_rays({**cam.intrinsics(), **cam.extrinsics()}).reshape(-1, 3)
 
 
-def draw_top_down(
-    layout: SceneLayout,
-    robot_pose: tuple[float, float, float],
-    people_xy: np.ndarray,
-    path: np.ndarray,
-    size: int = 480,
-) -> np.ndarray:
-    """A top-down picture (size, size, 3) uint8: terrain, bodies, people, robot, goal and path."""
+def top_down_frame(layout: SceneLayout, size: int) -> tuple[Callable[[np.ndarray], np.ndarray], float]:
+    """How `draw_top_down` frames a layout in a (size, size) picture: the map from world
+    points (..., 2) to integer pixel (column, row) pairs (K, 2), and the pixels per metre."""
     xmin, xmax, ymin, ymax = layout.bounds
     span = max(xmax - xmin, ymax - ymin) + 2.0
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
@@ -308,6 +304,19 @@ def draw_top_down(
             .round()
             .astype(np.int32)
         )
+
+    return px, s
+
+
+def draw_top_down(
+    layout: SceneLayout,
+    robot_pose: tuple[float, float, float],
+    people_xy: np.ndarray,
+    path: np.ndarray,
+    size: int = 480,
+) -> np.ndarray:
+    """A top-down picture (size, size, 3) uint8: terrain, bodies, people, robot, goal and path."""
+    px, s = top_down_frame(layout, size)
 
     def rect(x, y, sx, sy, yaw) -> np.ndarray:
         c, sn = math.cos(yaw), math.sin(yaw)

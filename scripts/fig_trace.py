@@ -35,7 +35,7 @@ from envs.layout import SceneLayout
 from envs.nav_env import DT, RecastNavEnv
 from envs.pedestrians import PEDESTRIAN_RADIUS
 from envs.protocol import EpisodeSpec, episode_layout, suite_episodes
-from envs.world import draw_top_down
+from envs.world import draw_top_down, top_down_frame
 from recast_policy.runtime.method import RecastMPCMethod
 
 SIZE = 900
@@ -106,15 +106,7 @@ def draw_trace(trace: dict, crop: float = 6.0) -> np.ndarray:
     size = SIZE if crop == 0 else min(4000, max(SIZE, round(CROP_PIXELS * span / (2 * crop))))
     img = draw_top_down(lay, (end[1], end[2], end[3]), people[-1], robot[:, 1:3], size=size)
     img = np.ascontiguousarray(img[..., ::-1])  # cv2 draws in BGR
-    cx, cy, s = (xmin + xmax) / 2, (ymin + ymax) / 2, size / span
-
-    def px(p: np.ndarray) -> np.ndarray:
-        p = np.asarray(p, float).reshape(-1, 2)
-        return (
-            np.stack([(p[:, 0] - cx) * s + size / 2, size / 2 - (p[:, 1] - cy) * s], 1)
-            .round()
-            .astype(np.int32)
-        )
+    px, s = top_down_frame(lay, size)
 
     for j in range(people.shape[1]):
         colour = tuple(int(c) for c in np.random.default_rng(j).integers(60, 230, 3))
