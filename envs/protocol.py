@@ -268,6 +268,11 @@ def load_records(path: str | Path) -> dict[tuple, dict]:
             key = (r["suite"], r["offset"], r["family"], r["index"])
         except (json.JSONDecodeError, KeyError) as e:
             raise ValueError(f"{p}, line {n} is not an episode record ({e})") from e
+        if key in out and out[key].get("method") != r.get("method"):
+            raise ValueError(
+                f"{p}, line {n}: {key[2]} {key[3]} of offset {key[1]} again, by method {r.get('method')!r} "
+                f"after {out[key].get('method')!r}: a file of two runs"
+            )
         out[key] = r
     return out
 

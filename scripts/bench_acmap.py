@@ -101,4 +101,7 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeats", type=int, default=Args.repeats)
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
-    main(Args(**vars(p.parse_args())))
+    a = p.parse_args()
+    if a.repeats < 1:
+        p.error(f"--repeats must be >= 1, got {a.repeats}")
+    main(Args(**vars(a)))

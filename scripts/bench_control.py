@@ -102,4 +102,7 @@ if __name__ == "__main__":
     p.add_argument("--steps", type=int, default=Args.steps)
     p.add_argument("--out", default=Args.out)
     p.add_argument("--instruction", default=None, help="only episodes with this instruction kind")
-    main(Args(**vars(p.parse_args())))
+    a = p.parse_args()
+    if a.episodes < 1 or a.steps < 1:
+        p.error(f"--episodes and --steps must be >= 1, got {a.episodes} and {a.steps}")
+    main(Args(**vars(a)))

@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from envs.methods import make_method
 from envs.nav_env import RecastNavEnv
-from envs.protocol import episode_layout, suite_episodes
+from envs.protocol import SUITES, episode_layout, suite_episodes
 
 
 def main() -> None:
@@ -29,6 +29,10 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=150)
     p.add_argument("--json", default=None)
     a = p.parse_args()
+    if a.steps < 1 or (a.limit is not None and a.limit < 1):
+        p.error(f"--steps and --limit must be >= 1, got {a.steps} and {a.limit}")
+    if a.suite not in SUITES:
+        p.error(f"unknown --suite {a.suite!r}; valid: {', '.join(SUITES)}")
     rates: dict[str, list[float]] = {}
     for spec in tqdm(suite_episodes(a.suite, 0, a.limit), desc="bench env"):
         env = RecastNavEnv(spec.family)

@@ -147,4 +147,10 @@ if __name__ == "__main__":
     p.add_argument("--out", default=Args.out, help="JSON file for the figures ('' to skip)")
     p.add_argument("--samples", type=int, default=None, help="override MPCConfig.num_samples")
     p.add_argument("--iterations", type=int, default=None, help="override MPCConfig.iterations")
-    main(Args(**vars(p.parse_args())))
+    a = p.parse_args()
+    if a.repeats < 2:
+        p.error(f"--repeats must be >= 2 (the p90 needs two timings), got {a.repeats}")
+    for flag, v in (("--samples", a.samples), ("--iterations", a.iterations)):
+        if v is not None and v < 1:
+            p.error(f"{flag} must be >= 1, got {v}")
+    main(Args(**vars(a)))

@@ -227,6 +227,8 @@ def main(argv: list[str] | None = None) -> str:
     ap.add_argument("b", help="run B, the same")
     ap.add_argument("--out", help="also write the report to this file")
     args = ap.parse_args(argv)
+    if args.out and Path(args.out).is_dir():
+        ap.error(f"--out {args.out} is a folder; give a file path")
     report = compare(load(args.a), load(args.b))
     if args.out:
         Path(args.out).write_text(report)
@@ -236,5 +238,5 @@ def main(argv: list[str] | None = None) -> str:
 if __name__ == "__main__":
     try:
         sys.stdout.write(main())
-    except (FileNotFoundError, ValueError) as e:
+    except (OSError, ValueError) as e:
         sys.exit(str(e))

@@ -172,4 +172,7 @@ if __name__ == "__main__":
     p.add_argument("--out", default=Args.out)
     p.add_argument("--episodes", type=int, default=Args.episodes)
     p.add_argument("--seed-offset", dest="seed_offset", type=int, default=Args.seed_offset)
-    main(Args(**vars(p.parse_args())))
+    a = p.parse_args()
+    if a.episodes < 1:
+        p.error(f"--episodes must be >= 1, got {a.episodes}")
+    main(Args(**vars(a)))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -122,4 +123,7 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default=Args.out)
     p.add_argument("--seconds", type=float, default=Args.seconds)
-    main(Args(**vars(p.parse_args())))
+    a = p.parse_args()
+    if not (math.isfinite(a.seconds) and a.seconds > 0):
+        p.error(f"--seconds must be a finite number > 0, got {a.seconds}")
+    main(Args(**vars(a)))

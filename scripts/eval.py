@@ -23,6 +23,7 @@ import argparse
 import dataclasses
 import json
 import logging
+import math
 import multiprocessing as mp
 import sys
 import time
@@ -174,6 +175,65 @@ def select_episodes(
     return [s for s in specs if str(s.instruction).lower() == instruction]
 
 
+RUN_FILE = "run.json"
+"""The arguments that decide every episode's outcome, written into the output folder by the
+first run there; a rerun with other ones is refused (its episodes would mix with these)."""
+
+
+def run_identity(args: Args) -> dict:
+    """What a run's episodes depend on: the method, the suite and offset, the people, and for
+    RECAST methods the judge's noise and lag, the route ablation and the `--set` overrides.
+    (`--limit`, `--instruction`, `--workers` and `--video` only choose or show episodes.)"""
+    ident: dict = {
+        "method": args.method,
+        "suite": args.suite,
+        "seed_offset": args.seed_offset,
+        "no_people": args.no_people,
+    }
+    if args.method in RECAST_METHODS:
+        ident.update(
+            judge_noise=args.judge_noise,
+            lag=list(parse_lag(args.lag)),
+            no_route=args.no_route,
+            overrides=list(args.overrides),
+        )
+    return ident
+
+
+def load_finished(path: Path, ident: dict) -> dict[tuple[str, int], dict]:
+    """The finished episodes of `path` (an episodes.jsonl being resumed), keyed by (family,
+    index). A last line cut short by an interrupted write is dropped from the file (with a
+    warning) so the next record starts on a line of its own; a malformed line anywhere else,
+    or a record of another method or offset, is refused by its line number."""
+    done: dict[tuple[str, int], dict] = {}
+    if not path.exists():
+        return done
+    text = path.read_text()
+    lines = text.split("\n")
+    keep = len(text)
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            if n == len(lines):  # the last line, with no newline after it: a cut-short write
+                keep = len(text) - len(line)
+                log.warning("%s: dropping line %d, cut short by an interrupted run", path, n)
+                break
+            raise SystemExit(f"{path}: line {n} is not a JSON record; move the file aside to rerun") from None
+        if rec.get("method") != ident["method"] or rec.get("offset") != ident["seed_offset"]:
+            raise SystemExit(
+                f"{path}: line {n} holds method {rec.get('method')!r} at offset {rec.get('offset')!r}, "
+                f"not {ident['method']!r} at {ident['seed_offset']}: use another --out"
+            )
+        done[(rec["family"], rec["index"])] = rec
+    if keep < len(text):
+        with path.open("r+") as f:
+            f.truncate(keep)
+    return done
+
+
 def main(args: Args) -> dict:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.method not in METHODS:
@@ -182,29 +242,62 @@ def main(args: Args) -> dict:
         raise SystemExit(f"unknown suite {args.suite!r}; valid: {', '.join(SUITES)}")
     if args.workers < 1:
         raise SystemExit("--workers must be >= 1")
+    if args.limit is not None and args.limit < 1:
+        raise SystemExit(f"--limit must be >= 1, got {args.limit}")
     kwargs: dict = {}
     if args.method in RECAST_METHODS:
-        if args.judge_noise < 0:
-            raise SystemExit("--judge-noise must be >= 0")
+        if not (math.isfinite(args.judge_noise) and args.judge_noise >= 0):
+            raise SystemExit(f"--judge-noise must be a finite number >= 0, got {args.judge_noise}")
         kwargs = {"judge_noise": args.judge_noise, "lag": parse_lag(args.lag), "route": not args.no_route}
         if args.overrides:
             kwargs["config"] = navigator_config(tuple(args.overrides))
-    elif args.overrides:
-        raise SystemExit(f"--set applies to RECAST methods ({', '.join(RECAST_METHODS)}) only")
+    else:
+        given = [
+            flag
+            for flag, value, default in (
+                ("--set", args.overrides, []),
+                ("--judge-noise", args.judge_noise, Args.judge_noise),
+                ("--lag", args.lag, Args.lag),
+                ("--no-route", args.no_route, False),
+            )
+            if value != default
+        ]
+        if given:
+            raise SystemExit(
+                f"{', '.join(given)} apply to RECAST methods ({', '.join(RECAST_METHODS)}) only, "
+                f"not to {args.method!r}"
+            )
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise SystemExit(f"--out {out} is a file, not a folder")
+    specs = select_episodes(args.suite, args.seed_offset, args.limit, args.instruction)
+    if not specs:
+        raise SystemExit(
+            f"no episode of {args.suite} offset {args.seed_offset} is left after --limit={args.limit} "
+            f"and --instruction={args.instruction}"
+        )
+    ident = run_identity(args)
+    run_file = out / RUN_FILE
+    if run_file.exists():
+        try:
+            known = json.loads(run_file.read_text())
+        except json.JSONDecodeError:
+            raise SystemExit(f"{run_file} is not JSON: move the folder aside or use another --out") from None
+        if known != ident:
+            diff = [
+                f"{k}: {known.get(k)!r} there, {ident.get(k)!r} here"
+                for k in sorted({*known, *ident})
+                if known.get(k) != ident.get(k)
+            ]
+            raise SystemExit(f"{out} holds a run with other arguments ({'; '.join(diff)}): use another --out")
+    path = out / "episodes.jsonl"
+    done = load_finished(path, ident)  # resume: keep finished episodes of this very run
     try:
         check_frozen(args.suite)
     except RuntimeError as err:
         raise SystemExit(str(err)) from err
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    specs = select_episodes(args.suite, args.seed_offset, args.limit, args.instruction)
-    path = out / "episodes.jsonl"
-    done: dict[tuple[str, int], dict] = {}
-    if path.exists():  # resume: keep finished episodes of the same method/offset
-        for line in path.read_text().splitlines():
-            rec = json.loads(line)
-            if rec["method"] == args.method and rec["offset"] == args.seed_offset:
-                done[(rec["family"], rec["index"])] = rec
+    run_file.write_text(json.dumps(ident, indent=1) + "\n")
     todo = [s for s in specs if (s.family, s.index) not in done]
     jobs = [
         (

@@ -34,7 +34,7 @@ import eval as ev
 from envs.layout import SceneLayout
 from envs.nav_env import DT, RecastNavEnv
 from envs.pedestrians import PEDESTRIAN_RADIUS
-from envs.protocol import EpisodeSpec, episode_layout, suite_episodes
+from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
 from envs.world import draw_top_down, top_down_frame
 from recast_policy.runtime.method import RecastMPCMethod
 
@@ -145,6 +145,10 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     if args.seconds <= 0 or args.crop < 0:
         ap.error("--seconds must be > 0 and --crop >= 0")
+    if args.suite not in SUITES:
+        ap.error(f"unknown --suite {args.suite!r}; valid: {', '.join(SUITES)}")
+    if Path(args.out).suffix.lower() != ".png":
+        ap.error(f"--out must name a .png file (its .json goes beside it), got {args.out}")
     specs = [
         s
         for s in suite_episodes(args.suite, args.seed_offset)

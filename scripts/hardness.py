@@ -24,13 +24,19 @@ from pathlib import Path
 import numpy as np
 
 from envs.geometry import segment_blocked
-from envs.protocol import episode_layout, load_records, suite_episodes
+from envs.protocol import SUITES, episode_layout, load_records, suite_episodes
 from envs.robot import FOOTPRINT_RADIUS
 from envs.scenes import INSTRUCTION_KINDS
 
 
-def _records(d: str, offset: int) -> dict[tuple[str, int], dict]:
-    return {(k[2], k[3]): r for k, r in load_records(Path(d) / "episodes.jsonl").items() if k[1] == offset}
+def _records(d: str, offset: int, method: str) -> dict[tuple[str, int], dict]:
+    """`method`'s records of the run in folder `d` at `offset`; a run of another method is
+    refused (the three folders are easy to pass in the wrong slots)."""
+    recs = {(k[2], k[3]): r for k, r in load_records(Path(d) / "episodes.jsonl").items() if k[1] == offset}
+    other = sorted({str(r.get("method")) for r in recs.values()} - {method})
+    if other:
+        raise SystemExit(f"{d} holds records of {', '.join(other)}, not {method}")
+    return recs
 
 
 def _dist(xs: list[float]) -> dict[str, float]:
@@ -52,8 +58,15 @@ def main() -> None:
     p.add_argument("--goal", required=True)
     p.add_argument("--out", default=None)
     a = p.parse_args()
+    if a.suite not in SUITES:
+        p.error(f"unknown --suite {a.suite!r}; valid: {', '.join(SUITES)}")
     specs = suite_episodes(a.suite, a.offset)
-    ex, ni, go = _records(a.expert, a.offset), _records(a.expert_ni, a.offset), _records(a.goal, a.offset)
+    try:
+        ex = _records(a.expert, a.offset, "expert")
+        ni = _records(a.expert_ni, a.offset, "expert_no_instruction")
+        go = _records(a.goal, a.offset, "goal")
+    except (FileNotFoundError, ValueError) as e:
+        raise SystemExit(str(e)) from e
     missing = [
         s
         for s in specs

@@ -79,6 +79,12 @@ def test_bad_inputs_get_errors_that_name_the_problem(tmp_path):
     (tmp_path / "bad" / "episodes.jsonl").write_text('{"suite": "dynanav85"}\n')
     with pytest.raises(ValueError, match="line 1 is not an episode record"):
         compare_runs.load(str(tmp_path / "bad"))
+    rec = {"suite": "dynanav85", "offset": 0, "family": "office", "index": 3}
+    (tmp_path / "bad" / "episodes.jsonl").write_text(
+        json.dumps({**rec, "method": "goal"}) + "\n" + json.dumps({**rec, "method": "dwa"}) + "\n"
+    )
+    with pytest.raises(ValueError, match="line 2: office 3 of offset 0 again, by method 'dwa' after 'goal'"):
+        compare_runs.load(str(tmp_path / "bad"))
     _write(tmp_path / "a", [(True, False, None)])
     (tmp_path / "c").mkdir()
     (tmp_path / "c" / "episodes.jsonl").write_text(

@@ -3,6 +3,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -30,6 +32,56 @@ def test_eval_contract_and_resume(tmp_path):
     # A rerun with the same arguments keeps the finished episode instead of running it again.
     subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)
     assert len((out / "episodes.jsonl").read_text().splitlines()) == 1
+    assert json.loads((out / "run.json").read_text())["method"] == "expert"
+    # A record cut short by an interrupted write is dropped, the finished one kept.
+    with (out / "episodes.jsonl").open("a") as f:
+        f.write('{"method": "expert", "offset": 0, "fam')
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0 and "cut short by an interrupted run" in r.stderr
+    text = (out / "episodes.jsonl").read_text()
+    assert text.endswith("\n") and len(text.splitlines()) == 1
+    # Another run's arguments are refused, not mixed into this run's records.
+    r = subprocess.run([*cmd, "--no-people"], capture_output=True, text=True, cwd=ROOT)
+    assert (
+        r.returncode != 0
+        and "holds a run with other arguments (no_people: False there, True here)" in r.stderr
+    )
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 1
+
+
+def test_eval_refuses_bad_arguments_before_any_episode_runs(tmp_path):
+    import importlib
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    ev = importlib.import_module("eval")  # as the scripts import it (`import eval as ev`)
+
+    def refusal(*argv: str) -> str:
+        with pytest.raises(SystemExit) as e:
+            ev.main(ev.cli([*argv, f"--out={tmp_path / 'run'}"]))
+        return str(e.value)
+
+    assert "--limit must be >= 1, got 0" in refusal("--method=goal", "--limit=0")
+    assert "--judge-noise, --lag apply to RECAST methods" in refusal(
+        "--method=goal", "--judge-noise=2", "--lag=3"
+    )
+    assert "--judge-noise must be a finite number >= 0, got nan" in refusal(
+        "--method=mpc", "--judge-noise=nan"
+    )
+    assert "no episode of dynanav85 offset 0 is left" in refusal(
+        "--method=goal", "--limit=1", "--instruction=none"
+    )
+    (tmp_path / "file").write_text("")
+    with pytest.raises(SystemExit, match="is a file, not a folder"):
+        ev.main(ev.cli(["--method=goal", f"--out={tmp_path / 'file'}"]))
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "episodes.jsonl").write_text('{"method": "dwa", "offset": 0, "family": "office", "index": 0}\n')
+    with pytest.raises(SystemExit, match="line 1 holds method 'dwa' at offset 0, not 'goal'"):
+        ev.main(ev.cli(["--method=goal", "--limit=1", f"--out={bad}"]))
+    (bad / "episodes.jsonl").write_text('not json\n{"method": "goal"}\n')
+    with pytest.raises(SystemExit, match="line 1 is not a JSON record"):
+        ev.main(ev.cli(["--method=goal", "--limit=1", f"--out={bad}"]))
+    assert not (tmp_path / "run").exists()  # nothing was written for the refused runs
 
 
 def test_eval_rejects_unknown_names():

@@ -48,3 +48,6 @@ def test_the_script_writes_the_picture_and_its_record_and_refuses_an_unknown_epi
     with pytest.raises(SystemExit):
         mod.main(["--family=office", "--index=0", "--seconds=0", f"--out={tmp_path / 'x.png'}"])
     assert "--seconds must be > 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        mod.main(["--family=office", "--index=0", f"--out={tmp_path / 'x.json'}"])
+    assert "--out must name a .png file" in capsys.readouterr().err
