@@ -13,7 +13,8 @@ instruction kind (`none`: those without one), after `--limit`; summary.json reco
 its figures are that subset's, not the suite's.
 
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
-interrupted run keeps them and a rerun with the same arguments skips them), DIR/summary.json
+interrupted run keeps them and a rerun with the same arguments skips them), DIR/run.json (the
+arguments that decide the episodes: a rerun into DIR with other ones is refused), DIR/summary.json
 and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction, expert_cv, mpc.
 """
 
