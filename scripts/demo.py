@@ -4,12 +4,14 @@ latency of 2-6 Δ, simulator grounding, AC map + MPC).
 
 Writes to `--out` (default outputs/demo/):
 
-    <scene>.mp4        ego view with the current AC map overlaid, the MPC's candidate
-                       trajectories in grey and the chosen one in green, a top-down inset and
-                       the instruction as a caption
-    <scene>_acmap.png  the first pivot's four components (M^T, M^C, M^H, M^P), the composite
-                       M_in and the BEV scoring map, in the style of the paper's Fig. 4
-    results.md/.json   the episodes' metrics table (the benchmark's own per-episode records)
+    <scene>_NN.mp4        ego view with the current AC map overlaid, the MPC's candidate
+                          trajectories in grey and the chosen one in green, a top-down inset
+                          and the instruction as a caption (NN: the episode's index in its
+                          scene, e.g. hospital_00.mp4)
+    <scene>_NN_acmap.png  the first pivot's four components (M^T, M^C, M^H, M^P), the
+                          composite M_in and the BEV scoring map, in the style of the paper's
+                          Fig. 4
+    results.md/.json      the episodes' metrics table (the benchmark's own per-episode records)
 
     python scripts/demo.py [--out outputs/demo] [--episodes 1] [--seed-offset 0]
 """

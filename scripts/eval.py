@@ -7,7 +7,8 @@
 
 `--set` overrides a `NavigatorConfig` field (`--set person_slow_factor=1.0`) or, with a
 section prefix, a field of one of its parts: `mpc.` (MPCConfig, `--set mpc.w_people=0.5`),
-`route.` (RouteConfig), `people.` (TrackerConfig), `guard.` (GuardConfig); it may repeat.
+`route.` (RouteConfig), `people.` (TrackerConfig), `guard.` (GuardConfig), `acmap.` (ACMapConfig),
+`traffic.` (TrafficConfig); it may repeat.
 The overrides are recorded in summary.json. `--instruction` keeps only the episodes of one
 instruction kind (`none`: those without one), after `--limit`; summary.json records it, and
 its figures are that subset's, not the suite's.
@@ -106,7 +107,7 @@ def _typed(old: object, text: str, name: str, annotation: object = None) -> obje
 
 def navigator_config(overrides: tuple[str, ...]) -> NavigatorConfig:
     """NavigatorConfig with "FIELD=VALUE" / "SECTION.FIELD=VALUE" overrides, SECTION one of its
-    dataclass-valued fields (acmap, mpc, route, people, guard; only their scalar fields); a
+    dataclass-valued fields (acmap, mpc, route, people, guard, traffic; only their scalar fields); a
     clear error otherwise."""
     top: dict = {}
     nested: dict[str, dict] = {}
@@ -383,7 +384,7 @@ def cli(argv: list[str] | None = None, description: str | None = None) -> Args:
         default=[],
         metavar="FIELD=VALUE",
         help="RECAST methods: override a NavigatorConfig field, or SECTION.FIELD of acmap, mpc, route, "
-        "people, guard; repeatable",
+        "people, guard, traffic; repeatable",
     )
     return Args(**vars(p.parse_args(argv)))
 

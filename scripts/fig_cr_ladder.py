@@ -4,7 +4,7 @@
 
 Draws the CR (episodes with any collision, with its 95 % Wilson interval) of stored records of
 `dynanav85` offset 0 made on one machine kind (`docs/results/dynanav85_avx512/`, the AMD EPYC
-with AVX-512), in three groups:
+with AVX-512), in four groups:
 
 * RECAST-MPC at its defaults, its person tracker replaced by the simulator's truth about the
   people a forward camera could show (`scripts/diag_true_people.py --method=

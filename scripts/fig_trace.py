@@ -1,6 +1,6 @@
 """Figure: one RECAST-MPC episode seen from above, with every person's track.
 
-    python scripts/fig_trace.py --family=hospital --index=14 [--seed-offset=0] [--seconds=16] \\
+    python scripts/fig_trace.py --family=hospital --index=14 [--seed-offset=0] [--seconds=60] \\
         [--no-people] [--crop=6] [--set FIELD=VALUE ...] --out=docs/results/trace_hospital14.png
 
 Runs RECAST-MPC at its defaults (the oracle judge at noise x1, lag 2-6 Δ, as `scripts/eval.py
