@@ -72,7 +72,8 @@ class EpisodeMonitor:
         self.time = 0.0
         self.contact_time = 0.0
         self.collisions: list[dict] = []
-        self._in_collision = False
+        self._in_contact_collision = False
+        self._persons_in_collision: set[int] = set()
         self.min_person_dist = math.inf
         self.exposure = 0.0
         self.exposure_ignoring = 0.0
@@ -120,20 +121,19 @@ class EpisodeMonitor:
         self.path_length += step
         self.contact_time = self.contact_time + dt if state.in_contact else 0.0
         centres = footprint_centres(state.x, state.y, state.yaw)
-        person_hit = False
-        person_dist = math.inf
-        nearest = -1
+        hit_persons: list[int] = []
         if len(people_xy):
             gaps = (
                 np.linalg.norm(people_xy[:, None, :] - centres[None], axis=2)
                 - FOOTPRINT_RADIUS
                 - PEDESTRIAN_RADIUS
             )
-            person_dist = float(gaps.min())
-            row = int(gaps.min(axis=1).argmin())
-            nearest = int(people_index[row]) if people_index is not None else row
+            person_gap = gaps.min(axis=1)
+            person_dist = float(person_gap.min())
             self.min_person_dist = min(self.min_person_dist, person_dist)
-            person_hit = person_dist < self.params.person_margin
+            rows = np.flatnonzero(person_gap < self.params.person_margin)
+            rows = rows[np.argsort(person_gap[rows], kind="stable")]  # the nearest first
+            hit_persons = [int(people_index[r]) if people_index is not None else int(r) for r in rows]
             if person_dist < EXPOSURE_GAP:
                 self.exposure += dt
                 if people_ignoring is not None and bool(
@@ -141,17 +141,17 @@ class EpisodeMonitor:
                 ):
                     self.exposure_ignoring += dt
         contact_hit = self.contact_time >= self.params.contact_seconds - 1e-9
-        hit = person_hit or contact_hit
-        if hit and not self._in_collision:
-            event: dict = {
-                "t": round(self.time, 2),
-                "where": [round(state.x, 2), round(state.y, 2)],
-                "kind": "person" if person_hit else "contact",
-            }
-            if person_hit:
-                event["person"] = nearest
-            self.collisions.append(event)
-        self._in_collision = hit
+        # One event when a collision begins: with each person as they come within the margin,
+        # and with the static scene when a contact has lasted `contact_seconds`; an ongoing
+        # collision of one kind (or with one person) neither hides nor repeats another.
+        began = {"t": round(self.time, 2), "where": [round(state.x, 2), round(state.y, 2)]}
+        for person in hit_persons:
+            if person not in self._persons_in_collision:
+                self.collisions.append({**began, "kind": "person", "person": person})
+        if contact_hit and not self._in_contact_collision:
+            self.collisions.append({**began, "kind": "contact"})
+        self._persons_in_collision = set(hit_persons)
+        self._in_contact_collision = contact_hit
         self._check_instruction(state, pos, people_xy, step, dt)
         self.prev = pos
 

@@ -34,19 +34,29 @@ Progress toward the goal (m) per step, +10 on success, -1 on each new collision.
 ## Episode end
 `terminated` when the robot is within 1.5 m of the goal; `truncated` at the timeout
 (`timeout_seconds(d0)`: 20 s + 3 d0 / v_max). A collision does not end the episode.
+A step after the end logs a warning (time and metrics keep running) until `reset()`; a
+step after `close()` raises `RuntimeError`.
 
 ## Arguments
 `family` (hospital | office | warehouse | outdoor), `render_mode` ("rgb_array": a top-down
 view), `depth_noise` (relative sigma, 0 = off), `odom_drift` (m and rad per sqrt(s), 0 = off),
-`min_object_pixels` (30). `reset(seed=s)` generates the layout from the seed;
-`reset(options={"layout": SceneLayout})` runs an explicit scenario.
+`min_object_pixels` (30), `limits` (`RobotLimits`), `camera` (`EgoCamera`; any width and
+height, square pixels), `pedestrians` (`SocialForceParams`; the -v1 ids set `revision=1`).
+`reset(seed=s)` generates the layout from the seed; `reset(options={"layout": SceneLayout})`
+runs an explicit scenario, its sensor noise seeded from `seed` when one is given. Any other
+option key, a non-finite start or goal, or a start pose overlapping a body raises
+`ValueError` and leaves the last episode as it was.
 
 ## Version history
-v0: initial release.
+v0: initial release (the frozen `dynanav85` suite's dynamics).
+v1: two fixes to the crowd (`SocialForceParams.revision = 1`): people who have not yet
+appeared no longer push those walking, and a delayed person waits until nobody stands on its
+spawn. Suite `dynanav85r1` runs dynanav85's layouts under it.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import numbers
 import string
@@ -58,13 +68,16 @@ from gymnasium import spaces
 
 from envs.layout import SceneLayout
 from envs.metrics import EpisodeMonitor, MetricParams
-from envs.pedestrians import Crowd
-from envs.robot import RobotLimits, RobotState, step_robot
+from envs.pedestrians import Crowd, SocialForceParams
+from envs.robot import RobotLimits, RobotState, free_pose, step_robot
 from envs.world import EgoCamera, World, draw_top_down
 
 __all__ = ["DT", "RecastNavEnv", "timeout_seconds"]
 
+logger = logging.getLogger(__name__)
+
 DT = 0.1
+RESET_OPTIONS = frozenset({"layout"})
 MAX_INSTRUCTION = 1024
 CHARSET = frozenset(string.printable)
 
@@ -86,6 +99,7 @@ class RecastNavEnv(gym.Env):
         min_object_pixels: int = 30,
         limits: RobotLimits | None = None,
         camera: EgoCamera | None = None,
+        pedestrians: SocialForceParams | None = None,
     ):
         from envs.scenes import FAMILIES
 
@@ -114,6 +128,7 @@ class RecastNavEnv(gym.Env):
         self.min_object_pixels = int(min_object_pixels)
         self.limits = limits or RobotLimits()
         self.camera = camera or EgoCamera()
+        self.pedestrian_params = pedestrians or SocialForceParams()
         self.metric_params = MetricParams()
         c = self.camera
         self.action_space = spaces.Box(
@@ -139,30 +154,47 @@ class RecastNavEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         super().reset(seed=seed)
-        options = options or {}
+        options = dict(options or {})
+        unknown = sorted(set(options) - RESET_OPTIONS)
+        if unknown:
+            raise ValueError(f"reset options: unknown key(s) {unknown}; valid: {sorted(RESET_OPTIONS)}")
         from envs.scenes import generate
 
         if "layout" in options:
             layout = options["layout"]
             if not isinstance(layout, SceneLayout):
                 raise ValueError(f"options['layout'] must be a SceneLayout, got {type(layout).__name__}")
+            # A scenario's noise follows reset's seed when one is given (a hand-built layout's
+            # own seed is usually 0, which would give every seed the same noise).
+            noise_seed = layout.seed + 7919 if seed is None else [layout.seed + 7919, int(seed)]
         else:
             ep_seed = int(self.np_random.integers(0, 2**31 - 1)) if seed is None else int(seed)
             layout = generate(self.family, ep_seed)
-        self.layout = layout
+            noise_seed = layout.seed + 7919
+        # Everything is built and checked before any of it replaces the last episode's state, so
+        # a bad layout leaves the environment as it was.
+        sx, sy, syaw = (float(v) for v in layout.start)
+        if not all(math.isfinite(v) for v in (sx, sy, syaw, *layout.goal)):
+            raise ValueError(f"layout start {layout.start} and goal {layout.goal} must be finite")
+        fp = layout.footprints()
+        if not free_pose(fp, sx, sy, syaw):
+            raise ValueError(
+                f"layout start pose ({sx:.2f}, {sy:.2f}, {syaw:.2f}) overlaps a body: "
+                "the robot could never move"
+            )
+        crowd = Crowd(layout.pedestrians, fp, self.pedestrian_params)
+        monitor = EpisodeMonitor(layout, self.metric_params)
+        world = World(layout, self.camera, len(layout.pedestrians))
         if self.world is not None:
             self.world.close()
-        self.world = World(layout, self.camera, len(layout.pedestrians))
-        self.fp = layout.footprints()
-        sx, sy, syaw = layout.start
+        self.layout, self.world, self.fp, self.crowd, self.monitor = layout, world, fp, crowd, monitor
         self.state = RobotState(sx, sy, syaw)
-        self.crowd = Crowd(layout.pedestrians, self.fp)
-        self.monitor = EpisodeMonitor(layout, self.metric_params)
         self.steps = 0
         self.max_steps = math.ceil(timeout_seconds(self.monitor.d0, self.limits.v_max) / DT)
         self.path = [(sx, sy)]
         self.drift = np.zeros(3)
-        self.noise_rng = np.random.default_rng(layout.seed + 7919)
+        self.noise_rng = np.random.default_rng(noise_seed)
+        self._ended_warned = False
         self.success = False
         self._collisions_seen = 0
         return self._observe()
@@ -170,6 +202,16 @@ class RecastNavEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if self.layout is None:
             raise RuntimeError("call reset() before step()")
+        if self.world is None:
+            raise RuntimeError("the environment is closed: call reset() before step()")
+        if (self.steps >= self.max_steps or self.success) and not self._ended_warned:
+            logger.warning(
+                "step() after the episode ended (%s at step %d): time and metrics keep running; "
+                "call reset() for a new episode",
+                "terminated" if self.success else "truncated",
+                self.steps,
+            )
+            self._ended_warned = True
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,) = (v, omega), got {a.shape}")

@@ -21,6 +21,9 @@ __all__ = ["PEDESTRIAN_RADIUS", "Crowd", "SocialForceParams"]
 PEDESTRIAN_RADIUS = 0.25
 SPAWN_CLEARANCE = 1.0
 """A delayed person appears only once the robot's footprint is this far (m) from its spawn."""
+SPAWN_PERSON_GAP = 0.1
+"""Revision 1: a delayed person appears only once everyone already there is this far (m, body
+to body) from its spawn."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,18 @@ class SocialForceParams:
     waypoint_tolerance: float = 0.4
     anisotropy: float = 0.4
     """lambda: weight of forces from behind (1 = isotropic)."""
+    revision: int = 0
+    """0: the dynamics the frozen `dynanav85` runs under, with two defects found in session 55:
+    a person who has not yet appeared (invisible, outside the metrics) still repels the people
+    walking (on dynanav85 offset 0, with the robot held at its start, 63 of the 85 episodes have
+    someone walk more than 0.1 m elsewhere because of it), and a delayed person may appear
+    on top of someone walking past its spawn. 1: neither (`recast_nav/*-v1`, suite
+    `dynanav85r1`). The frozen suite keeps 0 so that its records stay reproducible; this field
+    enters a suite's hash only when it is not 0 (`envs.protocol.dynamics_definition`)."""
+
+    def __post_init__(self) -> None:
+        if self.revision not in (0, 1):
+            raise ValueError(f"SocialForceParams.revision must be 0 or 1, got {self.revision!r}")
 
 
 class Crowd:
@@ -137,7 +152,11 @@ class Crowd:
         discs = np.stack([rx + FOOTPRINT_OFFSETS * c, ry + FOOTPRINT_OFFSETS * sn], 1)
         robot_gap = np.linalg.norm(self.pos[:, None, :] - discs[None], axis=2) - FOOTPRINT_RADIUS
         nearest = np.argmin(robot_gap, axis=1)
-        self.started |= (self.time >= self.delay) & (robot_gap.min(axis=1) > SPAWN_CLEARANCE)
+        due = (self.time >= self.delay) & (robot_gap.min(axis=1) > SPAWN_CLEARANCE) & ~self.started
+        if self.p.revision >= 1 and due.any():
+            gap = np.linalg.norm(self.pos[:, None, :] - self.pos[None, :, :], axis=2) - 2 * PEDESTRIAN_RADIUS
+            due &= ~((gap < SPAWN_PERSON_GAP) & self.started[None, :]).any(axis=1)
+        self.started |= due
         active = self.started & ~self.done
         to_goal = self._goals() - self.pos
         dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
@@ -158,9 +177,11 @@ class Crowd:
             return ((mag * w * mask)[..., None] * nrm).sum(axis=1)
 
         if n > 1:
-            not_self = ~np.eye(n, dtype=bool)
+            others = ~np.eye(n, dtype=bool)
+            if self.p.revision >= 1:
+                others &= self.started[None, :]  # nobody is pushed by someone not yet there
             force += repulse(
-                self.pos, np.full(n, 2 * PEDESTRIAN_RADIUS), self.p.a_people, self.p.b_people, not_self
+                self.pos, np.full(n, 2 * PEDESTRIAN_RADIUS), self.p.a_people, self.p.b_people, others
             )
         d = self.pos - discs[nearest]
         dn = np.linalg.norm(d, axis=1)

@@ -15,20 +15,27 @@ import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from envs.layout import SceneLayout
 from envs.methods import make_method
 from envs.nav_env import RecastNavEnv
+from envs.pedestrians import SocialForceParams
 from envs.scenes import SPECS, generate
 from envs.stats import wilson_interval
 
 __all__ = [
     "FROZEN",
     "SUITES",
+    "SUITE_LAYOUTS",
+    "SUITE_PEDESTRIANS",
     "EpisodeSpec",
     "check_frozen",
+    "dynamics_definition",
+    "episode_env",
+    "pedestrian_params",
     "run_episode",
     "suite_episodes",
     "suite_hash",
@@ -36,10 +43,19 @@ __all__ = [
 ]
 
 SUITES: dict[str, dict[str, int]] = {
-    "dynanav85": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10}
+    "dynanav85": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10},
+    "dynanav85r1": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10},
 }
-FROZEN: dict[str, str] = {"dynanav85": "c8f50277ccdb38e3"}
-"""Frozen suites and their `suite_hash` at seed offset 0 (frozen 2026-12-13). The hash covers
+SUITE_LAYOUTS: dict[str, str] = {"dynanav85r1": "dynanav85"}
+"""Suites that draw another suite's layouts: their episodes' seeds are that suite's, so the two
+compare episode by episode."""
+SUITE_PEDESTRIANS: dict[str, int] = {"dynanav85r1": 1}
+"""The pedestrians' `SocialForceParams.revision` of each suite (0 when not listed):
+`dynanav85r1` is `dynanav85`'s 85 layouts per offset under revision 1, which fixes two defects
+of the crowd model that the frozen `dynanav85` keeps (see `SocialForceParams.revision`)."""
+FROZEN: dict[str, str] = {"dynanav85": "c8f50277ccdb38e3", "dynanav85r1": "baa880d128b911ca"}
+"""Frozen suites and their `suite_hash` at seed offset 0 (dynanav85 frozen 2026-12-13,
+dynanav85r1 on 2026-12-25). The hash covers
 every episode's layout and the dynamics and metrics they run under, so any change to the
 generators, the robot, the pedestrians or the metrics changes it: such a change is a new suite
 name in `SUITES`, never a silent edit of a frozen one (`check_frozen`).
@@ -66,6 +82,7 @@ class EpisodeSpec:
 
 
 def _seed(suite: str, offset: int, family: str, index: int) -> int:
+    suite = SUITE_LAYOUTS.get(suite, suite)
     h = hashlib.sha256(f"{suite}|{offset}|{family}|{index}".encode()).hexdigest()
     return int(h[:8], 16) % (2**31 - 1)
 
@@ -104,7 +121,19 @@ def episode_layout(spec: EpisodeSpec) -> SceneLayout:
     return generate(spec.family, spec.seed, spec.instruction)
 
 
-def dynamics_definition() -> dict:
+def pedestrian_params(suite: str) -> SocialForceParams:
+    """The pedestrians' parameters a suite's episodes run under (`SUITE_PEDESTRIANS`; revision
+    0, the environment's default, for a suite not listed there or a hand-built spec's name)."""
+    return SocialForceParams(revision=SUITE_PEDESTRIANS.get(suite, 0))
+
+
+def episode_env(spec: EpisodeSpec, **kwargs: Any) -> RecastNavEnv:
+    """A `RecastNavEnv` for one of a suite's episodes, under that suite's dynamics; reset it with
+    `options={"layout": episode_layout(spec)}`."""
+    return RecastNavEnv(spec.family, pedestrians=pedestrian_params(spec.suite), **kwargs)
+
+
+def dynamics_definition(suite: str = "dynanav85") -> dict:
     """Everything besides the layouts that decides an episode's outcome: the step, the robot's
     limits, the pedestrians' model, the metrics' thresholds, the camera and the timeout."""
     from envs import pedestrians
@@ -113,23 +142,29 @@ def dynamics_definition() -> dict:
     from envs.robot import RobotLimits
     from envs.world import EgoCamera
 
-    return {
+    people = asdict(pedestrian_params(suite))
+    out = {
         "dt": DT,
         "robot": asdict(RobotLimits()),
-        "pedestrians": asdict(pedestrians.SocialForceParams()),
+        "pedestrians": people,
         "pedestrian_radius": pedestrians.PEDESTRIAN_RADIUS,
         "spawn_clearance": pedestrians.SPAWN_CLEARANCE,
         "metrics": asdict(MetricParams()),
         "camera": {**EgoCamera().intrinsics(), **EgoCamera().extrinsics()},
         "timeout_10m": timeout_seconds(10.0),
     }
+    if people["revision"] == 0:  # the dynamics dynanav85 was frozen with, before the field
+        del people["revision"]
+    else:
+        out["spawn_person_gap"] = pedestrians.SPAWN_PERSON_GAP
+    return out
 
 
 def suite_hash(suite: str, offset: int = 0) -> str:
     """Hash of the full suite's definition at `offset`: every episode's spec and layout, and
     the dynamics they run under (`dynamics_definition`)."""
     h = hashlib.sha256(suite.encode())
-    h.update(json.dumps(dynamics_definition(), sort_keys=True, default=str).encode())
+    h.update(json.dumps(dynamics_definition(suite), sort_keys=True, default=str).encode())
     for spec in suite_episodes(suite, offset):
         h.update(json.dumps(asdict(spec), sort_keys=True).encode())
         h.update(episode_layout(spec).digest().encode())
@@ -177,26 +212,28 @@ def run_episode(
     layout = episode_layout(spec)
     if remove_people:
         layout = dataclasses.replace(layout, pedestrians=())
-    env = RecastNavEnv(spec.family, render_mode="rgb_array" if video else None)
     method = make_method(method_name, **(method_kwargs or {}))
-    obs, info = env.reset(options={"layout": layout})
-    method.reset(obs, info, env if method.privileged else None)
-    frames, env_time, steps, done, info_end = [], 0.0, 0, False, {}
-    ped_tracks, robot_path = [], []
-    while not done:
-        action = method.act(obs, info)
-        t0 = time.perf_counter()
-        obs, _, term, trunc, info = env.step(action)
-        env_time += time.perf_counter() - t0
-        steps += 1
-        done = term or trunc
-        robot_path.append((env.state.x, env.state.y))
-        ped_tracks.append([p[:2] for p in info["people"]])
-        if video:
-            frames.append(_video_frame(obs, env))
-        if done:
-            info_end = info
-    env.close()
+    env = episode_env(spec, render_mode="rgb_array" if video else None)
+    try:
+        obs, info = env.reset(options={"layout": layout})
+        method.reset(obs, info, env if method.privileged else None)
+        frames, env_time, steps, done, info_end = [], 0.0, 0, False, {}
+        ped_tracks, robot_path = [], []
+        while not done:
+            action = method.act(obs, info)
+            t0 = time.perf_counter()
+            obs, _, term, trunc, info = env.step(action)
+            env_time += time.perf_counter() - t0
+            steps += 1
+            done = term or trunc
+            robot_path.append((env.state.x, env.state.y))
+            ped_tracks.append([p[:2] for p in info["people"]])
+            if video:
+                frames.append(_video_frame(obs, env))
+            if done:
+                info_end = info
+    finally:
+        env.close()
     rec = {
         **episode_record(spec, layout, method_name, info_end, steps),
         "env_steps_per_s": steps / max(env_time, 1e-9),

@@ -15,7 +15,7 @@ import numpy as np
 
 from envs.geometry import Footprints
 
-__all__ = ["RobotLimits", "RobotState", "footprint_centres", "step_robot"]
+__all__ = ["RobotLimits", "RobotState", "footprint_centres", "free_pose", "step_robot"]
 
 FOOTPRINT_OFFSETS = np.array([-0.2, 0.0, 0.2])
 FOOTPRINT_RADIUS = 0.25
@@ -50,7 +50,8 @@ def footprint_centres(x: float, y: float, yaw: float) -> np.ndarray:
     return np.stack([x + FOOTPRINT_OFFSETS * np.cos(yaw), y + FOOTPRINT_OFFSETS * np.sin(yaw)], axis=1)
 
 
-def _free(fp: Footprints, x: float, y: float, yaw: float) -> bool:
+def free_pose(fp: Footprints, x: float, y: float, yaw: float) -> bool:
+    """Whether the robot's footprint at (x, y, yaw) is clear of every static body."""
     return bool((fp.sdf(footprint_centres(x, y, yaw)) >= FOOTPRINT_RADIUS).all())
 
 
@@ -65,13 +66,13 @@ def step_robot(
     yaw_mid = state.yaw + 0.5 * w * dt
     nx, ny = state.x + v * dt * np.cos(yaw_mid), state.y + v * dt * np.sin(yaw_mid)
     nyaw = float(np.arctan2(np.sin(state.yaw + w * dt), np.cos(state.yaw + w * dt)))
-    if _free(fp, nx, ny, nyaw):
+    if free_pose(fp, nx, ny, nyaw):
         return RobotState(nx, ny, nyaw, v, w, False)
     # Blocked: keep the largest free fraction of the move (bisection), then stop there.
     lo, hi = 0.0, 1.0
     for _ in range(8):
         mid = 0.5 * (lo + hi)
-        if _free(
+        if free_pose(
             fp, state.x + mid * (nx - state.x), state.y + mid * (ny - state.y), state.yaw + mid * w * dt
         ):
             lo = mid
@@ -79,6 +80,6 @@ def step_robot(
             hi = mid
     px, py = state.x + lo * (nx - state.x), state.y + lo * (ny - state.y)
     pyaw = state.yaw + lo * w * dt
-    if not _free(fp, px, py, pyaw):  # started in contact: do not move at all
+    if not free_pose(fp, px, py, pyaw):  # started in contact: do not move at all
         px, py, pyaw = state.x, state.y, state.yaw
     return RobotState(px, py, float(pyaw), 0.0, 0.0, True)

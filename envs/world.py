@@ -82,6 +82,15 @@ class World:
         self.layout = layout
         self.camera = camera
         self.client = pb.connect(pb.DIRECT)
+        if self.client < 0:
+            raise RuntimeError("PyBullet could not start a DIRECT physics client")
+        try:
+            self._build(layout, camera, n_people)
+        except BaseException:
+            self.close()
+            raise
+
+    def _build(self, layout: SceneLayout, camera: EgoCamera, n_people: int) -> None:
         c = self.client
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
         self.labels: dict[int, str] = {}
@@ -119,9 +128,13 @@ class World:
             # Hidden from its own camera (TinyRenderer would draw the legs into the view).
             pb.changeVisualShape(self.robot, link, rgbaColor=[0, 0, 0, 0], physicsClientId=c)
         self.labels[self.robot] = "robot"
-        self._proj = pb.computeProjectionMatrixFOV(
-            camera.hfov_deg, camera.width / camera.height, camera.near, camera.far
-        )
+        # PyBullet takes the vertical field of view; the intrinsics (square pixels, fx = fy from
+        # the horizontal one) give it for a camera that is not square.
+        aspect = camera.width / camera.height
+        vfov_deg = camera.hfov_deg
+        if camera.width != camera.height:
+            vfov_deg = math.degrees(2 * math.atan(math.tan(math.radians(camera.hfov_deg) / 2) / aspect))
+        self._proj = pb.computeProjectionMatrixFOV(vfov_deg, aspect, camera.near, camera.far)
 
     # -- building -------------------------------------------------------------------------
     def _box(self, pos, size, yaw, color) -> int:

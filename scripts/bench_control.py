@@ -29,8 +29,7 @@ from pathlib import Path
 import torch
 from tqdm import tqdm
 
-from envs.nav_env import RecastNavEnv
-from envs.protocol import episode_layout, suite_episodes
+from envs.protocol import episode_env, episode_layout, suite_episodes
 from recast_policy.perception import frame_from_env
 from recast_policy.runtime.method import RecastMPCMethod
 from recast_policy.utils.machine import machine_info
@@ -63,7 +62,7 @@ def main(args: Args) -> dict:
         if not specs:
             raise SystemExit(f"no dynanav85 episode has the instruction kind {args.instruction!r}")
     for spec in tqdm(specs, desc="bench_control"):
-        env = RecastNavEnv(spec.family)
+        env = episode_env(spec)
         method = RecastMPCMethod()
         obs, info = env.reset(options={"layout": episode_layout(spec)})
         method.reset(obs, info)

@@ -18,8 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from envs.methods import make_method
-from envs.nav_env import RecastNavEnv
-from envs.protocol import SUITES, episode_layout, suite_episodes
+from envs.protocol import SUITES, episode_env, episode_layout, suite_episodes
 
 
 def main() -> None:
@@ -35,7 +34,7 @@ def main() -> None:
         p.error(f"unknown --suite {a.suite!r}; valid: {', '.join(SUITES)}")
     rates: dict[str, list[float]] = {}
     for spec in tqdm(suite_episodes(a.suite, 0, a.limit), desc="bench env"):
-        env = RecastNavEnv(spec.family)
+        env = episode_env(spec)
         obs, info = env.reset(options={"layout": episode_layout(spec)})
         method = make_method("goal")
         method.reset(obs, info)

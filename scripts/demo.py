@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from envs.nav_env import RecastNavEnv
 from envs.protocol import (
+    episode_env,
     episode_layout,
     episode_record,
     suite_episodes,
@@ -108,7 +109,7 @@ def _frame(
 
 def run_demo_episode(spec, out: Path) -> dict:
     layout = episode_layout(spec)
-    env = RecastNavEnv(spec.family, render_mode="rgb_array")
+    env = episode_env(spec, render_mode="rgb_array")
     method = RecastMPCMethod()
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)

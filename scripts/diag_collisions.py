@@ -53,8 +53,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # noqa: F401  (registers the mpc method)
 
 from envs.layout import SceneLayout
-from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from envs.nav_env import DT
+from envs.protocol import SUITES, EpisodeSpec, episode_env, episode_layout, suite_episodes
 from recast_policy.planning.route import body_to_world
 from recast_policy.runtime.method import RecastMPCMethod
 
@@ -110,7 +110,7 @@ def collisions_of(
     if people not in PEOPLE:
         raise ValueError(f"people must be one of {PEOPLE}, got {people!r}")
     layout = layout if layout is not None else episode_layout(spec)
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     if people == "true":
         from diag_true_people import TruePeopleMPC
 

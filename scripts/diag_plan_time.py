@@ -69,8 +69,8 @@ from diag_standoff import add_episode_arguments, selected_episodes
 
 from envs.layout import SceneLayout
 from envs.metrics import EXPOSURE_GAP
-from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import EpisodeSpec, episode_layout
+from envs.nav_env import DT
+from envs.protocol import EpisodeSpec, episode_env, episode_layout
 from recast_policy.runtime.method import RecastMPCMethod
 
 STILL = 0.05
@@ -188,7 +188,7 @@ def plan_time_of(
     layout = layout if layout is not None else episode_layout(spec)
     if no_people:
         layout = dataclasses.replace(layout, pedestrians=())
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     method = RecastMPCMethod(config=ev.navigator_config(sets))
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)

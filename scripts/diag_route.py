@@ -48,7 +48,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # noqa: F401  (registers the mpc method)
 
 from envs.layout import SceneLayout
-from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from envs.protocol import SUITES, EpisodeSpec, episode_env, episode_layout, suite_episodes
 from recast_policy.planning.route import BLOCKED, UNKNOWN, RouteMemory
 
 PROBE_AFTER = 3.0
@@ -98,12 +98,12 @@ def outages_of(
     `max_seconds`) and describe its route outages."""
     import torch
 
-    from envs.nav_env import DT, RecastNavEnv  # DT: env seconds per step
+    from envs.nav_env import DT  # DT: env seconds per step
     from recast_policy.runtime.method import RecastMPCMethod
 
     torch.set_num_threads(1)
     layout = layout or episode_layout(spec)
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     method = RecastMPCMethod()
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)

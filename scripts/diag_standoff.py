@@ -40,8 +40,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev  # noqa: F401  (registers the mpc method)
 
 from envs.layout import SceneLayout
-from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from envs.nav_env import DT
+from envs.protocol import SUITES, EpisodeSpec, episode_env, episode_layout, suite_episodes
 from recast_policy.runtime.method import RecastMPCMethod
 
 NEAR = 2.0
@@ -85,7 +85,7 @@ def standoff_of(
 
     torch.set_num_threads(1)
     layout = layout if layout is not None else episode_layout(spec)
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     method = RecastMPCMethod()
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)

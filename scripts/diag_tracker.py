@@ -38,8 +38,8 @@ from tqdm import tqdm
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev
 
-from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import episode_layout, suite_episodes
+from envs.nav_env import DT
+from envs.protocol import episode_env, episode_layout, suite_episodes
 from recast_policy.grounding.geometry import box_surface_points, camera_for_frame
 from recast_policy.perception import frame_from_env
 from recast_policy.planning.route import body_to_world
@@ -59,7 +59,7 @@ def record(args: tuple[Any, tuple[str, ...]]) -> dict:
     spec, overrides = args
     torch.set_num_threads(1)
     lay = episode_layout(spec)
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     method = RecastMPCMethod(config=ev.navigator_config(overrides))
     obs, info = env.reset(options={"layout": lay})
     method.reset(obs, info)

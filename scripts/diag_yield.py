@@ -50,8 +50,8 @@ from diag_standoff import add_episode_arguments, run_resumable, selected_episode
 
 from envs.layout import SceneLayout
 from envs.metrics import MetricParams
-from envs.nav_env import DT, RecastNavEnv
-from envs.protocol import EpisodeSpec, episode_layout
+from envs.nav_env import DT
+from envs.protocol import EpisodeSpec, episode_env, episode_layout
 from envs.robot import RobotLimits
 from recast_policy.runtime.method import RecastMPCMethod
 
@@ -152,7 +152,7 @@ def yield_of(
     ins = layout.instruction
     if ins is None or ins.kind != "yield":
         raise ValueError(f"{spec.family} {spec.index} of offset {spec.offset} holds no yield instruction")
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     method = method if method is not None else RecastMPCMethod(config=ev.navigator_config(overrides))
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info, env)

@@ -32,9 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import eval as ev
 
 from envs.layout import SceneLayout
-from envs.nav_env import DT, RecastNavEnv
+from envs.nav_env import DT
 from envs.pedestrians import PEDESTRIAN_RADIUS
-from envs.protocol import SUITES, EpisodeSpec, episode_layout, suite_episodes
+from envs.protocol import SUITES, EpisodeSpec, episode_env, episode_layout, suite_episodes
 from envs.world import draw_top_down, top_down_frame
 from recast_policy.runtime.method import RecastMPCMethod
 
@@ -59,7 +59,7 @@ def trace_episode(
         raise ValueError(f"seconds must be > 0, got {seconds}")
     torch.set_num_threads(1)
     layout = layout if layout is not None else episode_layout(spec)
-    env = RecastNavEnv(spec.family)
+    env = episode_env(spec)
     method = RecastMPCMethod(config=ev.navigator_config(overrides))
     obs, info = env.reset(options={"layout": layout})
     method.reset(obs, info)

@@ -130,3 +130,23 @@ def test_a_collision_with_a_person_names_the_nearest_person_by_their_index_in_th
     bare = EpisodeMonitor(layout())  # no indices given: the row
     drive(bare, np.zeros(10), people=lambda k: np.array([[0.0, 3.0], [2.0 - 0.15 * k, 0.0]]), v=0.0)
     assert bare.summary(RobotState(0, 0, 0), success=False)["collisions"][0]["person"] == 1
+
+
+def test_a_collision_of_one_kind_neither_hides_nor_repeats_another():
+    mon = EpisodeMonitor(layout())
+    # Blocked against a wall from t = 0.1 (a contact collision from 1.0 s on); person 3 walks
+    # into the robot at 1.5 s and stays; person 5 joins at 2.0 s; person 3 leaves at 2.5 s
+    # and comes back at 3.0 s.
+    for k in range(1, 36):
+        rows, idx = [], []
+        if 15 <= k < 25 or k >= 30:
+            rows.append([0.6, 0.1])
+            idx.append(3)
+        if k >= 20:
+            rows.append([0.6, -0.1])
+            idx.append(5)
+        people = np.array(rows).reshape(-1, 2)
+        mon.update(RobotState(0.0, 0.0, 0.0, in_contact=True), people, 0.1, None, None, np.array(idx, int))
+    events = mon.summary(RobotState(0, 0, 0), False)["collisions"]
+    got = [(c["kind"], c.get("person"), c["t"]) for c in events]
+    assert got == [("contact", None, 1.0), ("person", 3, 1.5), ("person", 5, 2.0), ("person", 3, 3.0)]

@@ -8,6 +8,7 @@ from gymnasium.utils.env_checker import check_env
 
 import envs
 from envs.layout import Body, SceneLayout
+from envs.nav_env import timeout_seconds
 from envs.scenes import FAMILIES, generate
 
 
@@ -191,3 +192,93 @@ def test_min_object_pixels_accepts_numpy_ints():
 def test_sensor_noise_must_be_finite_and_non_negative(field, bad):
     with pytest.raises(ValueError, match=rf"RecastNavEnv\.{field} must be finite and >= 0, got {bad!r}"):
         envs.RecastNavEnv("office", **{field: bad})
+
+
+def open_scenario(goal: tuple[float, float], bodies: tuple[Body, ...] = ()) -> SceneLayout:
+    return SceneLayout(
+        "office", (-1.0, 12.0, -5.0, 5.0), "carpet", (0.5, 0.3, 0.3, 1), bodies, (), (), (0.0, 0.0, 0.0), goal
+    )
+
+
+def test_non_square_camera_renders_what_its_intrinsics_say():
+    from envs.world import EgoCamera, pixel_rays
+
+    cam = EgoCamera(width=224, height=112)
+    env = envs.RecastNavEnv("office", camera=cam)
+    obs, info = env.reset(options={"layout": wall_scenario()})
+    env.close()
+    assert obs["depth"].shape == (112, 224)
+    wall = next(o["id"] for o in info["visible_objects"] if o["label"] == "wall")
+    rays = pixel_rays(info["camera"])
+    on_wall = obs["segmentation"] == wall
+    assert on_wall.sum() > 1000
+    # Every wall pixel's ray meets the wall's face (x = 2.9 m) at the depth the render gives it.
+    predicted = (2.9 - info["camera"]["mount_x"]) / rays[..., 0]
+    err = np.abs(obs["depth"] - predicted)[on_wall]
+    assert float(np.median(err)) < 0.02, float(np.median(err))
+
+
+def test_reset_refuses_unknown_options_and_bad_layouts_and_keeps_the_last_episode():
+    env = envs.RecastNavEnv("office")
+    env.reset(options={"layout": wall_scenario()})
+    env.step(np.array([0.5, 0.0], np.float32))
+    before = (env.layout, dataclasses.asdict(env.state), env.steps)
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['layuot'\]"):
+        env.reset(options={"layuot": wall_scenario()})
+    inside = dataclasses.replace(wall_scenario(), start=(3.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="overlaps a body"):
+        env.reset(options={"layout": inside})
+    with pytest.raises(ValueError, match="must be finite"):
+        env.reset(options={"layout": dataclasses.replace(wall_scenario(), goal=(math.nan, 0.0))})
+    assert (env.layout, dataclasses.asdict(env.state), env.steps) == before
+    env.step(np.array([0.5, 0.0], np.float32))  # the last episode goes on
+    assert env.steps == before[2] + 1
+    env.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        env.step(np.array([0.5, 0.0], np.float32))
+
+
+def test_a_scenario_noise_follows_the_reset_seed():
+    def depth(seed):
+        env = envs.RecastNavEnv("office", depth_noise=0.05)
+        obs, _ = env.reset(seed=seed, options={"layout": wall_scenario()})
+        env.close()
+        return obs["depth"]
+
+    assert np.array_equal(depth(1), depth(1))
+    assert not np.array_equal(depth(1), depth(2))
+
+
+def test_success_ends_the_episode_with_its_spl_and_ne_and_a_later_step_warns_once(caplog):
+    env = envs.RecastNavEnv("office")
+    env.reset(options={"layout": open_scenario((3.0, 0.0))})
+    term = False
+    while not term:
+        _, _, term, trunc, info = env.step(np.array([1.0, 0.0], np.float32))
+        assert not trunc
+    m = info["episode_metrics"]
+    x = env.state.x
+    assert m["success"] and 3.0 - x <= 1.5 < 3.0 - x + 0.1 + 1e-9  # the first step within 1.5 m
+    assert m["NE"] == pytest.approx(3.0 - x)
+    assert m["d0"] == pytest.approx(3.0) and m["path_length"] == pytest.approx(x)
+    assert m["SPL"] == pytest.approx(3.0 / max(3.0, x))  # a straight path shorter than d0: SPL 1
+    assert m["clean_success"] and m["compliant"] is None and not m["collision"]
+    with caplog.at_level("WARNING", logger="envs.nav_env"):
+        env.step(np.array([0.0, 0.0], np.float32))
+        env.step(np.array([0.0, 0.0], np.float32))
+    assert sum("after the episode ended (terminated" in r.getMessage() for r in caplog.records) == 1
+    env.close()
+
+
+def test_a_robot_that_never_arrives_is_truncated_exactly_at_the_timeout():
+    env = envs.RecastNavEnv("office")
+    env.reset(options={"layout": open_scenario((3.0, 0.0))})
+    want = math.ceil(timeout_seconds(3.0) / 0.1)  # 20 s + 3 d0 / v_max: 290 steps
+    assert env.max_steps == want == 290
+    for k in range(1, want + 1):
+        _, _, term, trunc, info = env.step(np.array([0.0, 0.0], np.float32))
+        assert not term and trunc == (k == want)
+    m = info["episode_metrics"]
+    assert not m["success"] and m["SPL"] == 0.0 and m["NE"] == pytest.approx(3.0)
+    assert m["time"] == pytest.approx(29.0) and not m["clean_success"]
+    env.close()

@@ -84,3 +84,58 @@ def test_a_delayed_person_does_not_appear_on_top_of_the_robot():
     assert not crowd.started[0] and np.allclose(crowd.pos[0], (5.0, 0.0))
     crowd.step(0.1, np.array([1.0, 0.0]), np.zeros(2), 0.0)  # the robot has moved away
     assert crowd.started[0]
+
+
+def _walker_and_waiting(delay: float) -> tuple[Pedestrian, ...]:
+    # a walker along y = 0 and a person who appears at (5, 0.3), on the walker's line, after `delay`
+    return (
+        Pedestrian(((0.0, 0.0), (10.0, 0.0)), 1.0, True, loop=False),
+        Pedestrian(((5.0, 0.3), (5.0, 3.0)), 1.0, True, delay=delay, loop=False),
+    )
+
+
+def test_revision_1_people_not_yet_there_push_nobody_and_revision_0_keeps_the_frozen_defect():
+    from envs.geometry import Footprints
+    from envs.pedestrians import SocialForceParams
+
+    far = np.array([-50.0, 0.0])
+    alone = Crowd(_walker_and_waiting(0.0)[:1], Footprints.empty())
+    for _ in range(60):
+        alone.step(0.1, far, np.zeros(2))
+    runs = {}
+    for rev in (0, 1):
+        crowd = Crowd(_walker_and_waiting(100.0), Footprints.empty(), SocialForceParams(revision=rev))
+        for _ in range(60):
+            crowd.step(0.1, far, np.zeros(2))
+        assert not crowd.started[1]  # still waiting, invisible
+        runs[rev] = crowd.pos[0].copy()
+    assert np.allclose(runs[1], alone.pos[0])  # the waiting person is not there for anyone
+    assert abs(runs[0][1] - alone.pos[0][1]) > 0.05  # the frozen dynamics: pushed off its line
+
+
+def test_revision_1_a_delayed_person_waits_until_nobody_stands_on_its_spawn():
+    from envs.geometry import Footprints
+    from envs.pedestrians import SocialForceParams
+
+    specs = (
+        Pedestrian(((5.0, 0.0),), 1.0, True),  # stands on the spawn for good (a one-point route)
+        Pedestrian(((5.0, 0.2), (5.0, 3.0)), 1.0, True, delay=0.5, loop=False),
+    )
+    for rev, appears in ((0, True), (1, False)):
+        crowd = Crowd(specs, Footprints.empty(), SocialForceParams(revision=rev))
+        for _ in range(20):
+            crowd.step(0.1, np.array([-50.0, 0.0]), np.zeros(2))
+        assert bool(crowd.started[1]) is appears
+    free = Crowd(specs[1:], Footprints.empty(), SocialForceParams(revision=1))
+    for _ in range(20):
+        free.step(0.1, np.array([-50.0, 0.0]), np.zeros(2))
+    assert free.started[0]  # with nobody on the spawn it appears at its delay
+
+
+def test_a_bad_revision_is_refused():
+    import pytest
+
+    from envs.pedestrians import SocialForceParams
+
+    with pytest.raises(ValueError, match="revision must be 0 or 1"):
+        SocialForceParams(revision=2)

@@ -51,7 +51,30 @@ def test_frozen_suite_definition_is_unchanged():
     """A change to a frozen suite's generators, dynamics or metrics must be a new suite name."""
     from envs.protocol import FROZEN, check_frozen
 
-    assert check_frozen("dynanav85") == FROZEN["dynanav85"]
+    for suite in ("dynanav85", "dynanav85r1"):
+        assert check_frozen(suite) == FROZEN[suite]
+
+
+def test_dynanav85r1_is_dynanav85s_layouts_under_the_crowds_revision_1():
+    import gymnasium as gym
+
+    import envs
+    from envs.protocol import dynamics_definition, episode_env, episode_layout, suite_episodes
+
+    old, new = suite_episodes("dynanav85", 3), suite_episodes("dynanav85r1", 3)
+    assert [(s.family, s.index, s.seed, s.instruction) for s in old] == [
+        (s.family, s.index, s.seed, s.instruction) for s in new
+    ]
+    assert episode_layout(old[0]).digest() == episode_layout(new[0]).digest()
+    a, b = dynamics_definition("dynanav85"), dynamics_definition("dynanav85r1")
+    assert "revision" not in a["pedestrians"] and b["pedestrians"]["revision"] == 1  # frozen hash kept
+    assert {k for k in a if a[k] != b.get(k)} == {"pedestrians"} and set(b) - set(a) == {"spawn_person_gap"}
+    assert episode_env(old[0]).pedestrian_params.revision == 0
+    assert episode_env(new[0]).pedestrian_params.revision == 1
+    for family, env_id in envs.ENV_IDS_V1.items():
+        env = gym.make(env_id).unwrapped
+        assert env.family == family and env.pedestrian_params.revision == 1
+        assert gym.make(envs.ENV_IDS[family]).unwrapped.pedestrian_params.revision == 0
 
 
 def test_a_drifted_frozen_suite_is_refused(monkeypatch):
