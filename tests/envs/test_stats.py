@@ -84,3 +84,23 @@ def test_the_summary_carries_wilson_intervals_and_prints_them():
     s = summarize("m", "s", 0, [_rec("office", 0, True, False, None)], "h")
     assert s["overall"]["compliance_ci95"] is None
     assert "compliance [" not in summary_markdown(s)
+
+
+def test_the_summary_aggregates_compliance_over_instructed_and_successful_episodes_and_clean_sr():
+    recs = [
+        _rec("office", 0, True, False, True),  # instructed, successful, compliant, clean
+        _rec("office", 1, True, False, False),  # instructed, successful, broke it
+        _rec("office", 2, False, False, True),  # instructed, failed, compliant
+        _rec("office", 3, True, True, None),  # uninstructed, successful, collided
+        _rec("hospital", 0, True, False, None),  # uninstructed, clean
+    ]
+    recs[1]["clean_success"] = False  # a broken instruction is not a clean success
+    s = summarize("m", "s", 0, recs, "h")
+    o, office = s["overall"], s["per_scene"]["office"]
+    assert o["SR"] == pytest.approx(80.0) and o["CR"] == pytest.approx(20.0)
+    assert o["compliance"] == pytest.approx(100 * 2 / 3)  # over the 3 instructed episodes
+    assert o["compliance_success"] == pytest.approx(50.0)  # over the 2 instructed successes
+    assert o["clean_SR"] == pytest.approx(40.0)  # office 0 and hospital 0
+    assert office["episodes"] == 4 and office["clean_SR"] == pytest.approx(25.0)
+    assert s["per_scene"]["hospital"]["compliance"] is None  # nothing instructed there
+    assert list(s["per_scene"]) == ["hospital", "office"]  # the suite's family order
