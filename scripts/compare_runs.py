@@ -3,7 +3,9 @@
     python scripts/compare_runs.py A B [--out FILE]
 
 A and B are `scripts/eval.py` output folders or their `episodes.jsonl` files. Episodes are
-paired by (suite, offset, family, index); only episodes both runs hold count. For success,
+paired by (suite, offset, family, index), a suite that draws another's layouts
+(`envs.protocol.SUITE_LAYOUTS`: dynanav85r1) standing for that suite, so the same layout under
+two dynamics pairs too; only episodes both runs hold count. For success,
 collision and compliance (instructed episodes only) it prints how many episodes each run alone
 got, the exact McNemar p-value of the difference and the rates with their 95 % Wilson
 intervals, then every episode whose outcome changed. A p-value well above 0.05 says the two
@@ -30,13 +32,19 @@ import statistics
 import sys
 from pathlib import Path
 
-from envs.protocol import load_records
+from envs.protocol import SUITE_LAYOUTS, load_records
 from envs.stats import paired_count, wilson_interval
 
 OUTCOMES = (("success", "SR"), ("collision", "CR"), ("compliant", "compliance"))
 
 
-load = load_records  # records of a run (folder or episodes.jsonl) by (suite, offset, family, index)
+def load(path: str | Path) -> dict[tuple, dict]:
+    """A run's records (`load_records`) by (layout suite, offset, family, index): a suite that
+    draws another suite's layouts is keyed as that suite, so their episodes pair."""
+    out = {}
+    for (suite, *rest), rec in load_records(path).items():
+        out[(SUITE_LAYOUTS.get(suite, suite), *rest)] = rec
+    return out
 
 
 def _interval(k: int, n: int) -> str:
@@ -49,6 +57,10 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
     keys = sorted(set(a) & set(b))
     if not keys:
         raise ValueError("compare_runs: the two runs share no episode")
+    for k in keys:
+        da, db = a[k].get("layout_digest"), b[k].get("layout_digest")
+        if da is not None and db is not None and da != db:
+            raise ValueError(f"compare_runs: {k[2]} {k[3]} of offset {k[1]} has two layouts ({da}, {db})")
     lines = [
         f"{len(keys)} paired episodes.",
         "",

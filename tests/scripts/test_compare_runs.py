@@ -11,18 +11,22 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import compare_runs  # noqa: E402
 
 
-def _write(path: Path, outcomes: list[tuple[bool, bool, bool | None]]) -> None:
+def _write(
+    path: Path, outcomes: list[tuple[bool, bool, bool | None]], suite: str = "dynanav85", digest: str | None = None
+) -> None:
     path.mkdir(parents=True, exist_ok=True)
     keys = ("success", "collision", "compliant")
     lines = []
     for i, values in enumerate(outcomes):
         rec = {
-            "suite": "dynanav85",
+            "suite": suite,
             "offset": 0,
             "family": "office",
             "index": i,
             **dict(zip(keys, values, strict=True)),
         }
+        if digest is not None:
+            rec["layout_digest"] = f"{digest}{i}"
         rec["instruction"] = None if values[2] is None else "yield"
         lines.append(json.dumps(rec))
     (path / "episodes.jsonl").write_text("\n".join(lines) + "\n")
@@ -166,3 +170,13 @@ def test_a_changed_collision_names_when_the_first_collision_with_a_person_began(
     assert "- office 3 (offset 0, none): CR True -> False (first with a person at 4.0 s)" in report
     assert "in the 3 episodes only B collides in (2 with a person; median 5.5 s): 1.5, 9.5 s." in report
     assert "in the 1 episodes only A collides in (1 with a person; median 4.0 s): 4.0 s." in report
+
+
+def test_a_suite_drawing_anothers_layouts_pairs_with_it_layout_by_layout(tmp_path):
+    _write(tmp_path / "a", [(True, True, None), (True, False, None)], digest="d")
+    _write(tmp_path / "b", [(True, False, None), (True, False, None)], suite="dynanav85r1", digest="d")
+    report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
+    assert report.startswith("2 paired episodes.") and "office 0 (offset 0, none): CR True -> False" in report
+    _write(tmp_path / "c", [(True, False, None)], suite="dynanav85r1", digest="other")
+    with pytest.raises(ValueError, match="office 0 of offset 0 has two layouts"):
+        compare_runs.main([str(tmp_path / "a"), str(tmp_path / "c")])
