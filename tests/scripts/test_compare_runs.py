@@ -12,7 +12,10 @@ import compare_runs  # noqa: E402
 
 
 def _write(
-    path: Path, outcomes: list[tuple[bool, bool, bool | None]], suite: str = "dynanav85", digest: str | None = None
+    path: Path,
+    outcomes: list[tuple[bool, bool, bool | None]],
+    suite: str = "dynanav85",
+    digest: str | None = None,
 ) -> None:
     path.mkdir(parents=True, exist_ok=True)
     keys = ("success", "collision", "compliant")
