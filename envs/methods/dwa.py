@@ -4,6 +4,11 @@ Obstacles are the depth image's points between 5 cm and 1.9 m above the ground, 
 the camera's intrinsics and extrinsics; no map memory, no semantics, no instruction. Each
 step it samples reachable (v, omega) within the acceleration window, rolls them out for the
 horizon and maximises alpha * heading-to-goal + beta * clearance + gamma * speed.
+
+Simplifications (named, not measured): the dynamic window is centred on the planner's own last
+command, not on a measured velocity (the observation carries none; after the base is blocked
+and stopped, the window still assumes the commanded speed), and it spans 0.5 s of acceleration
+rather than the 0.1 s control period. The weights were tuned with both in place.
 """
 
 from __future__ import annotations

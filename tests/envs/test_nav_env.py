@@ -12,7 +12,7 @@ from envs.nav_env import timeout_seconds
 from envs.scenes import FAMILIES, generate
 
 
-@pytest.mark.parametrize("env_id", list(envs.ENV_IDS.values()))
+@pytest.mark.parametrize("env_id", [*envs.ENV_IDS.values(), *envs.ENV_IDS_V1.values()])
 def test_gymnasium_checker_passes(env_id):
     env = gym.make(env_id).unwrapped
     check_env(env, skip_render_check=True)
