@@ -22,8 +22,16 @@ from envs.layout import Instruction, SceneLayout
 from envs.pedestrians import PEDESTRIAN_RADIUS
 from envs.robot import FOOTPRINT_RADIUS, RobotState, footprint_centres
 
-__all__ = ["EXPOSURE_GAP", "EpisodeMonitor", "MetricParams", "crosses"]
+__all__ = ["COLLISION_EVENTS", "EXPOSURE_GAP", "EpisodeMonitor", "MetricParams", "crosses"]
 
+
+COLLISION_EVENTS = 2
+"""The rule a record's `collisions` list follows (its `collision_events` field): 2, since
+session 55, one event as each person comes within the margin and one as each sustained contact
+begins; 1 (records without the field), one event whenever no collision of either kind was
+ongoing, so an ongoing collision hid the start of another (on 20 episodes of dynanav85 offset 0,
+39 events under rule 1 are 50 under rule 2, every earlier one kept). Success and the collision
+rate are the same under both."""
 
 EXPOSURE_GAP = 0.5
 """Exposure: seconds some person's body is within this distance (m) of the robot's footprint,
@@ -229,6 +237,7 @@ class EpisodeMonitor:
             "SPL": float(success) * self.d0 / max(self.d0, self.path_length, 1e-9),
             "collision": collided,
             "collisions": self.collisions,
+            "collision_events": COLLISION_EVENTS,
             "instruction": None if ins is None else ins.kind,
             "compliant": compliant,
             "violation": self.violation,

@@ -29,7 +29,9 @@ name, box, pixel count, for bodies and people with at least `min_object_pixels` 
 `terrain_labels`, and the running metrics (`success`, `collision`, `in_contact`, ...).
 
 ## Rewards
-Progress toward the goal (m) per step, +10 on success, -1 on each new collision.
+Progress toward the goal (m) per step, +10 on success, -1 on each new collision event (one
+per person as each comes within the margin, one per sustained contact as it begins; before
+session 55 an ongoing collision hid the start of another, `envs.metrics.COLLISION_EVENTS`).
 
 ## Episode end
 `terminated` when the robot is within 1.5 m of the goal; `truncated` at the timeout
@@ -128,6 +130,10 @@ class RecastNavEnv(gym.Env):
         self.min_object_pixels = int(min_object_pixels)
         self.limits = limits or RobotLimits()
         self.camera = camera or EgoCamera()
+        if pedestrians is not None and not isinstance(pedestrians, SocialForceParams):
+            raise ValueError(
+                f"RecastNavEnv.pedestrians must be a SocialForceParams, got {type(pedestrians).__name__}"
+            )
         self.pedestrian_params = pedestrians or SocialForceParams()
         self.metric_params = MetricParams()
         c = self.camera
@@ -153,37 +159,31 @@ class RecastNavEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
-        super().reset(seed=seed)
         options = dict(options or {})
         unknown = sorted(set(options) - RESET_OPTIONS)
         if unknown:
             raise ValueError(f"reset options: unknown key(s) {unknown}; valid: {sorted(RESET_OPTIONS)}")
         from envs.scenes import generate
 
+        # Everything is built and checked before any of it replaces the last episode's state
+        # (a given layout before the generator is even reseeded), so a refused reset leaves the
+        # environment as it was.
         if "layout" in options:
             layout = options["layout"]
             if not isinstance(layout, SceneLayout):
                 raise ValueError(f"options['layout'] must be a SceneLayout, got {type(layout).__name__}")
+            parts = self._episode_parts(layout)
+            super().reset(seed=seed)
             # A scenario's noise follows reset's seed when one is given (a hand-built layout's
             # own seed is usually 0, which would give every seed the same noise).
             noise_seed = layout.seed + 7919 if seed is None else [layout.seed + 7919, int(seed)]
         else:
+            super().reset(seed=seed)
             ep_seed = int(self.np_random.integers(0, 2**31 - 1)) if seed is None else int(seed)
             layout = generate(self.family, ep_seed)
+            parts = self._episode_parts(layout)
             noise_seed = layout.seed + 7919
-        # Everything is built and checked before any of it replaces the last episode's state, so
-        # a bad layout leaves the environment as it was.
-        sx, sy, syaw = (float(v) for v in layout.start)
-        if not all(math.isfinite(v) for v in (sx, sy, syaw, *layout.goal)):
-            raise ValueError(f"layout start {layout.start} and goal {layout.goal} must be finite")
-        fp = layout.footprints()
-        if not free_pose(fp, sx, sy, syaw):
-            raise ValueError(
-                f"layout start pose ({sx:.2f}, {sy:.2f}, {syaw:.2f}) overlaps a body: "
-                "the robot could never move"
-            )
-        crowd = Crowd(layout.pedestrians, fp, self.pedestrian_params)
-        monitor = EpisodeMonitor(layout, self.metric_params)
+        (sx, sy, syaw), fp, crowd, monitor = parts
         world = World(layout, self.camera, len(layout.pedestrians))
         if self.world is not None:
             self.world.close()
@@ -198,6 +198,22 @@ class RecastNavEnv(gym.Env):
         self.success = False
         self._collisions_seen = 0
         return self._observe()
+
+    def _episode_parts(
+        self, layout: SceneLayout
+    ) -> tuple[tuple[float, float, float], Any, Crowd, EpisodeMonitor]:
+        """The start pose, footprints, crowd and monitor of `layout`, after checking it."""
+        sx, sy, syaw = (float(v) for v in layout.start)
+        if not all(math.isfinite(v) for v in (sx, sy, syaw, *layout.goal)):
+            raise ValueError(f"layout start {layout.start} and goal {layout.goal} must be finite")
+        fp = layout.footprints()
+        if not free_pose(fp, sx, sy, syaw):
+            raise ValueError(
+                f"layout start pose ({sx:.2f}, {sy:.2f}, {syaw:.2f}) overlaps a body: "
+                "the robot could never move"
+            )
+        crowd = Crowd(layout.pedestrians, fp, self.pedestrian_params)
+        return (sx, sy, syaw), fp, crowd, EpisodeMonitor(layout, self.metric_params)
 
     def step(self, action: np.ndarray) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if self.layout is None:

@@ -79,8 +79,8 @@ class Crowd:
         self.done = np.array([len(s.route) < 2 for s in specs], bool)
         self.started = self.delay <= 0
         """Whether each person has appeared: at its delay, once the robot is clear of its spawn
-        point (nobody materialises on top of the robot); people with no delay are there from
-        the start."""
+        point (nobody materialises on top of the robot) and, under revision 1, once nobody
+        already there stands on it; people with no delay are there from the start."""
         self.time = 0.0
 
     def __len__(self) -> int:
@@ -154,9 +154,15 @@ class Crowd:
         nearest = np.argmin(robot_gap, axis=1)
         due = (self.time >= self.delay) & (robot_gap.min(axis=1) > SPAWN_CLEARANCE) & ~self.started
         if self.p.revision >= 1 and due.any():
+            # One at a time in index order, each against everyone there by then (those released
+            # before it in this step included), so two people due together on one spot do not
+            # both appear.
             gap = np.linalg.norm(self.pos[:, None, :] - self.pos[None, :, :], axis=2) - 2 * PEDESTRIAN_RADIUS
-            due &= ~((gap < SPAWN_PERSON_GAP) & self.started[None, :]).any(axis=1)
-        self.started |= due
+            for i in np.flatnonzero(due):
+                if not ((gap[i] < SPAWN_PERSON_GAP) & self.started).any():
+                    self.started[i] = True
+        else:
+            self.started |= due
         active = self.started & ~self.done
         to_goal = self._goals() - self.pos
         dist = np.linalg.norm(to_goal, axis=1, keepdims=True)

@@ -3,7 +3,9 @@
 `dynanav85` mirrors DynaNav's 85 episodes: 25 hospital, 25 office, 25 warehouse and 10
 outdoor, goals 8-16 m away, one timeout formula for every method (`timeout_seconds`). Episode
 seeds derive from (suite, seed offset, family, index), so different offsets never share an
-episode, and `--limit` keeps the scene mix (stratified). 70% of each family's episodes carry
+episode, and `--limit` keeps the scene mix (stratified); a suite that draws another's layouts
+(`SUITE_LAYOUTS`: `dynanav85r1`, dynanav85's under the crowd's revision 1) takes that suite's
+seeds. 70% of each family's episodes carry
 an instruction, the family's kinds cycling in a fixed order.
 """
 
@@ -44,8 +46,8 @@ __all__ = [
 
 SUITES: dict[str, dict[str, int]] = {
     "dynanav85": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10},
-    "dynanav85r1": {"hospital": 25, "office": 25, "warehouse": 25, "outdoor": 10},
 }
+SUITES["dynanav85r1"] = SUITES["dynanav85"]  # the same episodes, so the same counts
 SUITE_LAYOUTS: dict[str, str] = {"dynanav85r1": "dynanav85"}
 """Suites that draw another suite's layouts: their episodes' seeds are that suite's, so the two
 compare episode by episode."""
@@ -56,9 +58,13 @@ of the crowd model that the frozen `dynanav85` keeps (see `SocialForceParams.rev
 FROZEN: dict[str, str] = {"dynanav85": "c8f50277ccdb38e3", "dynanav85r1": "baa880d128b911ca"}
 """Frozen suites and their `suite_hash` at seed offset 0 (dynanav85 frozen 2026-12-13,
 dynanav85r1 on 2026-12-25). The hash covers
-every episode's layout and the dynamics and metrics they run under, so any change to the
-generators, the robot, the pedestrians or the metrics changes it: such a change is a new suite
-name in `SUITES`, never a silent edit of a frozen one (`check_frozen`).
+every episode's layout and the parameters of the dynamics and metrics they run under
+(`dynamics_definition`), so a change to the generators or to those parameters changes it: such
+a change is a new suite name in `SUITES`, never a silent edit of a frozen one (`check_frozen`).
+The code of the dynamics is not hashed; `tests/envs/test_fingerprint.py` drives three episodes
+and compares them with a stored fingerprint instead. One change to the metrics' bookkeeping
+was made without a new suite, as it changes no outcome: the `collisions` list's event rule
+(`envs.metrics.COLLISION_EVENTS`, session 55).
 
 The value changed once without the suite changing: until session 13 the layout digest hashed
 the floats' full precision, and dynanav85 hashed to ee76e497651cf640 on the machines it was

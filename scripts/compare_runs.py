@@ -40,10 +40,17 @@ OUTCOMES = (("success", "SR"), ("collision", "CR"), ("compliant", "compliance"))
 
 def load(path: str | Path) -> dict[tuple, dict]:
     """A run's records (`load_records`) by (layout suite, offset, family, index): a suite that
-    draws another suite's layouts is keyed as that suite, so their episodes pair."""
-    out = {}
+    draws another suite's layouts is keyed as that suite, so their episodes pair. A file holding
+    one layout under two suites is refused."""
+    out: dict[tuple, dict] = {}
     for (suite, *rest), rec in load_records(path).items():
-        out[(SUITE_LAYOUTS.get(suite, suite), *rest)] = rec
+        key = (SUITE_LAYOUTS.get(suite, suite), *rest)
+        if key in out:
+            raise ValueError(
+                f"{path}: {rest[1]} {rest[2]} of offset {rest[0]} under two suites "
+                f"({out[key]['suite']}, {suite}): a file of two runs"
+            )
+        out[key] = rec
     return out
 
 
@@ -60,9 +67,11 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
     for k in keys:
         da, db = a[k].get("layout_digest"), b[k].get("layout_digest")
         if da is not None and db is not None and da != db:
-            raise ValueError(f"compare_runs: {k[2]} {k[3]} of offset {k[1]} has two layouts ({da}, {db})")
+            raise ValueError(f"compare_runs: {k[2]} {k[3]} of offset {k[1]} has two layouts (A {da}, B {db})")
+    suites = [sorted({str(run[k].get("suite")) for k in keys}) for run in (a, b)]
     lines = [
-        f"{len(keys)} paired episodes.",
+        f"{len(keys)} paired episodes."
+        + ("" if suites[0] == suites[1] else f" Suites: A {', '.join(suites[0])}, B {', '.join(suites[1])}."),
         "",
         "| outcome | episodes | A | B | A only | B only | McNemar p | A 95 % | B 95 % |",
         "|---|---|---|---|---|---|---|---|---|",

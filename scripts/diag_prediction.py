@@ -66,9 +66,9 @@ from diag_expert_ladder import predict_no_turnback, predict_route_blind
 from scipy.sparse.csgraph import dijkstra
 
 from envs.layout import SceneLayout
-from envs.pedestrians import Crowd
+from envs.pedestrians import Crowd, SocialForceParams
 from envs.planning import CostGrid, build_cost_grid
-from envs.protocol import episode_layout, suite_episodes
+from envs.protocol import episode_layout, pedestrian_params, suite_episodes
 from envs.scenes.common import _shortest
 
 DT = 0.1
@@ -240,10 +240,13 @@ def geodesic_prediction(
     return out
 
 
-def prediction_errors(layout: SceneLayout, seconds: float) -> dict[str, np.ndarray]:
+def prediction_errors(
+    layout: SceneLayout, seconds: float, params: SocialForceParams | None = None
+) -> dict[str, np.ndarray]:
     """Per predictor, (len(HORIZONS), K) distances (m) between K predicted and true positions
-    of walking people in `layout`'s crowd over `seconds` of walking."""
-    crowd = Crowd(layout.pedestrians, layout.footprints())
+    of walking people in `layout`'s crowd (under `params`, a suite's `pedestrian_params`) over
+    `seconds` of walking."""
+    crowd = Crowd(layout.pedestrians, layout.footprints(), params)
     grid = build_cost_grid(layout, None, res=GEODESIC_RES, margin=0.05, clearance_cost=0.5)
     path = _shortest(layout, None)
     roles = list(layout.meta.get("pedestrian_roles") or ["?"] * len(layout.pedestrians))
@@ -320,7 +323,7 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--every must be >= 1 and --seconds > {max(HORIZONS)}")
     per_scene: dict[str, dict[str, list[np.ndarray]]] = {}
     for spec in list(suite_episodes(args.suite, args.seed_offset))[:: args.every]:
-        errs = prediction_errors(episode_layout(spec), args.seconds)
+        errs = prediction_errors(episode_layout(spec), args.seconds, pedestrian_params(spec.suite))
         for k, e in errs.items():
             per_scene.setdefault(spec.family, {}).setdefault(k, []).append(e)
     scenes = {

@@ -185,6 +185,12 @@ def main(argv: list[str] | None = None) -> dict:
     path = out / "episodes.jsonl"
     lines = path.read_text().splitlines() if path.exists() else []
     done = [json.loads(line) for line in lines if line.strip()]
+    for n, r in enumerate(done, 1):
+        if (r.get("suite"), r.get("offset")) != (a.suite, a.seed_offset):
+            raise SystemExit(
+                f"{path}: record {n} is an episode of {r.get('suite')} offset {r.get('offset')}, "
+                f"not {a.suite} offset {a.seed_offset}: use another --out"
+            )
     seen = {(r["family"], r["index"]) for r in done}
     todo = [s for s in suite_episodes(a.suite, a.seed_offset, a.limit) if (s.family, s.index) not in seen]
     with path.open("a") as f:

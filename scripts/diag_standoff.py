@@ -189,19 +189,30 @@ def run_resumable(
     """Run `job` on every spec that OUT/episodes.jsonl does not hold yet (`workers` processes)
     and return the records of `specs` it then holds. Each finished episode is appended at once,
     so an interrupted run loses only the episodes it was running; a rerun goes on from there.
-    Shared by the diagnostics that write one record per episode."""
+    A folder holding records of another suite or offset is refused (records from before the
+    suite was recorded count as dynanav85's). Shared by the diagnostics that write one record
+    per episode."""
     out.mkdir(parents=True, exist_ok=True)
     rec_file = out / "episodes.jsonl"
+    runs = {(s.suite, s.offset) for s in specs}
     done = set()
     if rec_file.exists():
-        done = {(d["family"], d["index"]) for d in map(json.loads, rec_file.read_text().splitlines())}
+        for n, d in enumerate(map(json.loads, rec_file.read_text().splitlines()), 1):
+            where = (d.get("suite", "dynanav85"), d.get("offset"))
+            if where not in runs:
+                raise SystemExit(
+                    f"{rec_file}: line {n} is an episode of {where[0]} offset {where[1]}, not of this "
+                    f"run ({', '.join(f'{s} offset {o}' for s, o in sorted(runs))}): use another --out"
+                )
+            done.add((d["family"], d["index"]))
     todo = [s for s in specs if (s.family, s.index) not in done]
+    suite_of = {(s.family, s.index): s.suite for s in specs}
     pool = mp.get_context("fork").Pool(workers) if workers > 1 and len(todo) > 1 else None
     try:
         jobs = pool.imap_unordered(job, todo) if pool is not None else map(job, todo)
         for rec in tqdm(jobs, total=len(todo), desc=desc):
             with rec_file.open("a") as f:
-                f.write(json.dumps(rec) + "\n")
+                f.write(json.dumps({"suite": suite_of[(rec["family"], rec["index"])], **rec}) + "\n")
     finally:
         if pool is not None:
             pool.close()

@@ -12,7 +12,8 @@ moves toward them faster than the metric's `yield_speed`. For the first violatio
 episode it describes the person who held the robot longest in the violating stretch:
 
 * when they appeared (`Crowd.started`; a delayed person appears once the robot is
-  `SPAWN_CLEARANCE` m from their spawn point, which may be inside the yield distance);
+  `SPAWN_CLEARANCE` m from their spawn point, which may be inside the yield distance, and
+  under the crowd's revision 1 once nobody already there stands on it);
 * where they were when they entered the zone (distance, bearing from the robot's centre and
   from the camera, whether the camera's field of view held them), and the robot's speed then;
 * `in_fov_before_s`: seconds since they last stood in the camera's field of view (within

@@ -224,10 +224,15 @@ def load_finished(path: Path, ident: dict) -> dict[tuple[str, int], dict]:
                 log.warning("%s: dropping line %d, cut short by an interrupted run", path, n)
                 break
             raise SystemExit(f"{path}: line {n} is not a JSON record; move the file aside to rerun") from None
-        if rec.get("method") != ident["method"] or rec.get("offset") != ident["seed_offset"]:
+        if (rec.get("method"), rec.get("offset"), rec.get("suite")) != (
+            ident["method"],
+            ident["seed_offset"],
+            ident["suite"],
+        ):
             raise SystemExit(
-                f"{path}: line {n} holds method {rec.get('method')!r} at offset {rec.get('offset')!r}, "
-                f"not {ident['method']!r} at {ident['seed_offset']}: use another --out"
+                f"{path}: line {n} holds method {rec.get('method')!r} on {rec.get('suite')!r} offset "
+                f"{rec.get('offset')!r}, not {ident['method']!r} on {ident['suite']!r} offset "
+                f"{ident['seed_offset']}: use another --out"
             )
         done[(rec["family"], rec["index"])] = rec
     if keep < len(text):

@@ -61,6 +61,11 @@ def run_point(path: Path, name: str | None = None) -> dict:
         )
     exposure = np.array([float(r["exposure"]) for r in recs])
     hits = np.array([person_collisions(r) for r in recs])
+    rules = {int(r.get("collision_events", 1)) for r in recs}
+    if len(rules) > 1:
+        raise ValueError(
+            f"{path}: records of two collision-event rules ({sorted(rules)}): their counts do not add"
+        )
     label = (
         name or path.name.removesuffix(".episodes.jsonl").removesuffix("episodes.jsonl") or path.parent.name
     )
@@ -78,6 +83,7 @@ def run_point(path: Path, name: str | None = None) -> dict:
         ),
         "CR": round(100.0 * float(np.mean([bool(r.get("collision")) for r in recs])), 1),
         "person_collisions": int(hits.sum()),
+        "collision_events": rules.pop(),
         "per_exposed_second": round(float(hits.sum() / exposure.sum()), 3) if exposure.sum() > 0 else None,
     }
 
@@ -128,10 +134,17 @@ def table(points: list[dict]) -> str:
     for p in sorted(points, key=lambda p: p["exposure"]):
         offs = ",".join(str(o) for o in p["offsets"])
         ign = "-" if p.get("exposure_ignoring") is None else f"{p['exposure_ignoring']:.2f}"
+        star = "*" if p.get("collision_events", 1) >= 2 else ""
         lines.append(
             f"| {p['run']} | {offs} | {p['episodes']} | {p['exposure']:.2f} | {ign} | {p['CR']:.1f} | "
-            f"{p['person_collisions']} | {p['per_exposed_second']} |"
+            f"{p['person_collisions']}{star} | {p['per_exposed_second']}{star} |"
         )
+    if any(p.get("collision_events", 1) >= 2 for p in points):
+        lines += [
+            "",
+            "\\* counted one event per person as each comes within the margin (`envs.metrics."
+            "COLLISION_EVENTS` 2, records since session 55); the others under rule 1, which counts fewer.",
+        ]
     return "\n".join(lines) + "\n"
 
 

@@ -29,10 +29,15 @@ from envs.robot import FOOTPRINT_RADIUS
 from envs.scenes import INSTRUCTION_KINDS
 
 
-def _records(d: str, offset: int, method: str) -> dict[tuple[str, int], dict]:
-    """`method`'s records of the run in folder `d` at `offset`; a run of another method is
-    refused (the three folders are easy to pass in the wrong slots)."""
-    recs = {(k[2], k[3]): r for k, r in load_records(Path(d) / "episodes.jsonl").items() if k[1] == offset}
+def _records(d: str, suite: str, offset: int, method: str) -> dict[tuple[str, int], dict]:
+    """`method`'s records of the run in folder `d` on `suite` at `offset`; a run of another
+    method or suite is refused (the three folders are easy to pass in the wrong slots, and
+    dynanav85r1 holds dynanav85's layouts)."""
+    all_recs = load_records(Path(d) / "episodes.jsonl")
+    suites = sorted({k[0] for k in all_recs} - {suite})
+    if suites:
+        raise SystemExit(f"{d} holds records of suite {', '.join(suites)}, not {suite}")
+    recs = {(k[2], k[3]): r for k, r in all_recs.items() if k[1] == offset}
     other = sorted({str(r.get("method")) for r in recs.values()} - {method})
     if other:
         raise SystemExit(f"{d} holds records of {', '.join(other)}, not {method}")
@@ -62,9 +67,9 @@ def main() -> None:
         p.error(f"unknown --suite {a.suite!r}; valid: {', '.join(SUITES)}")
     specs = suite_episodes(a.suite, a.offset)
     try:
-        ex = _records(a.expert, a.offset, "expert")
-        ni = _records(a.expert_ni, a.offset, "expert_no_instruction")
-        go = _records(a.goal, a.offset, "goal")
+        ex = _records(a.expert, a.suite, a.offset, "expert")
+        ni = _records(a.expert_ni, a.suite, a.offset, "expert_no_instruction")
+        go = _records(a.goal, a.suite, a.offset, "goal")
     except (FileNotFoundError, ValueError) as e:
         raise SystemExit(str(e)) from e
     missing = [

@@ -1,8 +1,10 @@
-"""A fingerprint of the frozen suites' dynamics: two episodes driven by `goal` for 10 s.
+"""A fingerprint of the frozen suites' dynamics: four episodes driven by `goal` for 10 s.
 
 The suite hash covers the layouts and the parameters the dynamics read (`dynamics_definition`),
 not the code. This fingerprint covers the code too: the robot's footprint and blocking, the
-crowd's forces and spawning, and the metrics. Regenerate it only with a new suite:
+crowd's forces and spawning, and the metrics' record. dynanav85r1's office 13 holds a person
+held back from a spawn someone stands on (revision 1) and a collision with a person during a
+sustained contact. Regenerate it only with a new suite:
 
     python tests/envs/fingerprint_helpers.py --write
 """
@@ -16,7 +18,12 @@ from pathlib import Path
 import numpy as np
 
 PATH = Path(__file__).parent / "data" / "fingerprint.json"
-EPISODES = (("dynanav85", "hospital", 1), ("dynanav85", "warehouse", 4), ("dynanav85r1", "hospital", 1))
+EPISODES = (
+    ("dynanav85", "hospital", 1),
+    ("dynanav85", "warehouse", 4),
+    ("dynanav85r1", "hospital", 1),
+    ("dynanav85r1", "office", 13),
+)
 STEPS = 100
 
 
@@ -40,7 +47,13 @@ def fingerprint() -> dict:
             if term or trunc:
                 break
         m = env.monitor
+        rec = m.summary(env.state, env.success)
         out[f"{suite}/{family}/{index}"] = {
+            "record": {
+                k: round(v, 2) if isinstance(v, float) else v
+                for k, v in rec.items()
+                if k in ("success", "NE", "SPL", "collision", "compliant", "violation", "min_person_dist")
+            },
             "robot": poses,
             "people": np.round(env.crowd.pos, 1).tolist(),
             "started": env.crowd.started.tolist(),

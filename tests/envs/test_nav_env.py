@@ -238,6 +238,27 @@ def test_reset_refuses_unknown_options_and_bad_layouts_and_keeps_the_last_episod
         env.step(np.array([0.5, 0.0], np.float32))
 
 
+def test_a_refused_reset_does_not_reseed_the_generator_and_bad_parameters_are_named():
+    from envs.pedestrians import SocialForceParams
+
+    def next_layout(refuse_first: bool) -> str:
+        env = envs.RecastNavEnv("office")
+        env.reset(seed=3)
+        if refuse_first:
+            inside = dataclasses.replace(wall_scenario(), start=(3.0, 0.0, 0.0))
+            with pytest.raises(ValueError, match="overlaps a body"):
+                env.reset(seed=5, options={"layout": inside})
+        env.reset()
+        env.close()
+        return env.layout.digest()
+
+    assert next_layout(True) == next_layout(False)
+    with pytest.raises(ValueError, match="pedestrians must be a SocialForceParams, got int"):
+        envs.RecastNavEnv("office", pedestrians=1)
+    env = envs.RecastNavEnv("office", pedestrians=SocialForceParams(revision=1))
+    assert env.pedestrian_params.revision == 1
+
+
 def test_a_scenario_noise_follows_the_reset_seed():
     def depth(seed):
         env = envs.RecastNavEnv("office", depth_noise=0.05)

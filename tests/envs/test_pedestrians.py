@@ -139,3 +139,19 @@ def test_a_bad_revision_is_refused():
 
     with pytest.raises(ValueError, match="revision must be 0 or 1"):
         SocialForceParams(revision=2)
+
+
+def test_revision_1_two_people_due_together_on_one_spot_appear_one_after_the_other():
+    from envs.geometry import Footprints
+    from envs.pedestrians import SocialForceParams
+
+    specs = tuple(Pedestrian(((5.0, 0.0), (5.0, 5.0)), 1.0, True, delay=0.25, loop=False) for _ in range(2))
+    crowd = Crowd(specs, Footprints.empty(), SocialForceParams(revision=1))
+    started = []
+    for _ in range(20):
+        crowd.step(0.1, np.array([-50.0, 0.0]), np.zeros(2))
+        started.append(crowd.started.copy())
+    first = next(k for k, s in enumerate(started) if s.any())
+    assert started[first].tolist() == [True, False]  # the first in index order, alone
+    assert started[-1].all()  # the second once the first has walked off the spot
+    assert np.linalg.norm(crowd.pos[0] - crowd.pos[1]) > 2 * PEDESTRIAN_RADIUS

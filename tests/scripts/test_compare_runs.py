@@ -179,7 +179,15 @@ def test_a_suite_drawing_anothers_layouts_pairs_with_it_layout_by_layout(tmp_pat
     _write(tmp_path / "a", [(True, True, None), (True, False, None)], digest="d")
     _write(tmp_path / "b", [(True, False, None), (True, False, None)], suite="dynanav85r1", digest="d")
     report = compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b")])
-    assert report.startswith("2 paired episodes.") and "office 0 (offset 0, none): CR True -> False" in report
+    assert report.startswith("2 paired episodes. Suites: A dynanav85, B dynanav85r1.")
+    assert "office 0 (offset 0, none): CR True -> False" in report
+    both = tmp_path / "both" / "episodes.jsonl"
+    both.parent.mkdir()
+    both.write_text(
+        (tmp_path / "a" / "episodes.jsonl").read_text() + (tmp_path / "b" / "episodes.jsonl").read_text()
+    )
+    with pytest.raises(ValueError, match=r"office 0 of offset 0 under two suites \(dynanav85, dynanav85r1\)"):
+        compare_runs.load(both)
     _write(tmp_path / "c", [(True, False, None)], suite="dynanav85r1", digest="other")
     with pytest.raises(ValueError, match="office 0 of offset 0 has two layouts"):
         compare_runs.main([str(tmp_path / "a"), str(tmp_path / "c")])

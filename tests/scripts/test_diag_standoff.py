@@ -76,3 +76,18 @@ def test_a_walker_heading_for_the_robots_spot_waits_on_it_unless_it_ignores_the_
     else:
         assert rec["standoff_s"] > 0.0 and 1.0 <= rec["first_standoff_t"] <= 6.0
     json.dumps(rec)  # plain data
+
+
+def test_a_resumed_folder_of_another_suite_or_offset_is_refused(tmp_path):
+    specs = suite_episodes("dynanav85r1", 0, limit=4)[:1]
+
+    def job(spec):
+        return {"family": spec.family, "index": spec.index, "offset": spec.offset}
+
+    recs = mod.run_resumable(specs, job, tmp_path, 1, "t")
+    assert recs == [{"suite": "dynanav85r1", **job(specs[0])}]
+    assert mod.run_resumable(specs, job, tmp_path, 1, "t") == recs  # resumed: nothing rerun
+    old = {"family": specs[0].family, "index": specs[0].index, "offset": 0}  # no suite: dynanav85's
+    (tmp_path / "episodes.jsonl").write_text(json.dumps(old) + "\n")
+    with pytest.raises(SystemExit, match="line 1 is an episode of dynanav85 offset 0, not of this run"):
+        mod.run_resumable(specs, job, tmp_path, 1, "t")

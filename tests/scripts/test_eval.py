@@ -75,9 +75,14 @@ def test_eval_refuses_bad_arguments_before_any_episode_runs(tmp_path):
         ev.main(ev.cli(["--method=goal", f"--out={tmp_path / 'file'}"]))
     bad = tmp_path / "bad"
     bad.mkdir()
-    (bad / "episodes.jsonl").write_text('{"method": "dwa", "offset": 0, "family": "office", "index": 0}\n')
-    with pytest.raises(SystemExit, match="line 1 holds method 'dwa' at offset 0, not 'goal'"):
+    rec = {"method": "dwa", "suite": "dynanav85", "offset": 0, "family": "office", "index": 0}
+    (bad / "episodes.jsonl").write_text(json.dumps(rec) + "\n")
+    with pytest.raises(SystemExit, match="line 1 holds method 'dwa' on 'dynanav85' offset 0, not 'goal'"):
         ev.main(ev.cli(["--method=goal", "--limit=1", f"--out={bad}"]))
+    # the same layouts under other dynamics are not the same episodes
+    (bad / "episodes.jsonl").write_text(json.dumps({**rec, "method": "goal"}) + "\n")
+    with pytest.raises(SystemExit, match="not 'goal' on 'dynanav85r1' offset 0"):
+        ev.main(ev.cli(["--method=goal", "--suite=dynanav85r1", "--limit=1", f"--out={bad}"]))
     (bad / "episodes.jsonl").write_text('not json\n{"method": "goal"}\n')
     with pytest.raises(SystemExit, match="line 1 is not a JSON record"):
         ev.main(ev.cli(["--method=goal", "--limit=1", f"--out={bad}"]))

@@ -98,3 +98,27 @@ def test_the_default_runs_are_whole_offsets_with_exposure(tmp_path):
     _write(d / "old.episodes.jsonl", [{"collision": False, "collisions": []}] * 3)
     (d / "other.episodes.jsonl").write_text('{"t": 1.0}\n')  # not an episode record
     assert [p.name for p in mod.default_runs(tmp_path, episodes=3)] == ["whole.episodes.jsonl"]
+
+
+def test_collision_counts_of_two_event_rules_are_told_apart_and_never_summed(tmp_path):
+    hit = {"kind": "person", "t": 1.0}
+    old = _write(tmp_path / "old.episodes.jsonl", [{"collision": True, "collisions": [hit], "exposure": 2.0}])
+    new = _write(
+        tmp_path / "new.episodes.jsonl",
+        [{"collision": True, "collisions": [hit, hit], "exposure": 2.0, "collision_events": 2}],
+    )
+    points = [mod.run_point(old), mod.run_point(new)]
+    assert [p["collision_events"] for p in points] == [1, 2]
+    lines = mod.table(points).splitlines()
+    rows = {line.split("|")[1].strip(): line for line in lines if line.startswith("| ")}
+    assert "| 2* | 1.0* |" in rows["new"] and "| 1 | 0.5 |" in rows["old"]
+    assert "counted one event per person" in mod.table(points)
+    mixed = _write(
+        tmp_path / "mixed.episodes.jsonl",
+        [
+            {"collision": True, "collisions": [hit], "exposure": 2.0},
+            {"collision": True, "collisions": [hit], "exposure": 2.0, "collision_events": 2},
+        ],
+    )
+    with pytest.raises(ValueError, match=r"two collision-event rules \(\[1, 2\]\)"):
+        mod.run_point(mixed)
