@@ -64,14 +64,18 @@ def compare(a: dict[tuple, dict], b: dict[tuple, dict]) -> str:
     keys = sorted(set(a) & set(b))
     if not keys:
         raise ValueError("compare_runs: the two runs share no episode")
-    for k in keys:
-        da, db = a[k].get("layout_digest"), b[k].get("layout_digest")
-        if da is not None and db is not None and da != db:
-            raise ValueError(f"compare_runs: {k[2]} {k[3]} of offset {k[1]} has two layouts (A {da}, B {db})")
     suites = [sorted({str(run[k].get("suite")) for k in keys}) for run in (a, b)]
+    digests = [(a[k].get("layout_digest"), b[k].get("layout_digest")) for k in keys]
+    other = sum(da is not None and db is not None and da != db for da, db in digests)
     lines = [
         f"{len(keys)} paired episodes."
-        + ("" if suites[0] == suites[1] else f" Suites: A {', '.join(suites[0])}, B {', '.join(suites[1])}."),
+        + ("" if suites[0] == suites[1] else f" Suites: A {', '.join(suites[0])}, B {', '.join(suites[1])}.")
+        + (
+            f" The layout digests differ on {other} (records made before session 13 hashed the"
+            " layouts' floats at full precision; otherwise the layouts differ)."
+            if other
+            else ""
+        ),
         "",
         "| outcome | episodes | A | B | A only | B only | McNemar p | A 95 % | B 95 % |",
         "|---|---|---|---|---|---|---|---|---|",

@@ -189,5 +189,5 @@ def test_a_suite_drawing_anothers_layouts_pairs_with_it_layout_by_layout(tmp_pat
     with pytest.raises(ValueError, match=r"office 0 of offset 0 under two suites \(dynanav85, dynanav85r1\)"):
         compare_runs.load(both)
     _write(tmp_path / "c", [(True, False, None)], suite="dynanav85r1", digest="other")
-    with pytest.raises(ValueError, match="office 0 of offset 0 has two layouts"):
-        compare_runs.main([str(tmp_path / "a"), str(tmp_path / "c")])
+    assert "The layout digests differ on 1 " in compare_runs.main([str(tmp_path / "a"), str(tmp_path / "c")])
+    assert "digests differ" not in report
