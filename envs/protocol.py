@@ -5,8 +5,8 @@ outdoor, goals 8-16 m away, one timeout formula for every method (`timeout_secon
 seeds derive from (suite, seed offset, family, index), so different offsets never share an
 episode, and `--limit` keeps the scene mix (stratified); a suite that draws another's layouts
 (`SUITE_LAYOUTS`: `dynanav85r1`, dynanav85's under the crowd's revision 1) takes that suite's
-seeds. 70% of each family's episodes carry
-an instruction, the family's kinds cycling in a fixed order.
+seeds. 70% of each family's episodes carry an instruction, the family's kinds cycling in a
+fixed order.
 """
 
 from __future__ import annotations
@@ -57,11 +57,11 @@ SUITE_PEDESTRIANS: dict[str, int] = {"dynanav85r1": 1}
 of the crowd model that the frozen `dynanav85` keeps (see `SocialForceParams.revision`)."""
 FROZEN: dict[str, str] = {"dynanav85": "c8f50277ccdb38e3", "dynanav85r1": "baa880d128b911ca"}
 """Frozen suites and their `suite_hash` at seed offset 0 (dynanav85 frozen 2026-12-13,
-dynanav85r1 on 2026-12-25). The hash covers
-every episode's layout and the parameters of the dynamics and metrics they run under
-(`dynamics_definition`), so a change to the generators or to those parameters changes it: such
-a change is a new suite name in `SUITES`, never a silent edit of a frozen one (`check_frozen`).
-The code of the dynamics is not hashed; `tests/envs/test_fingerprint.py` drives three episodes
+dynanav85r1 on 2026-12-25). The hash covers every episode's layout and the parameters of the
+dynamics and metrics they run under (`dynamics_definition`), so a change to the generators or
+to those parameters changes it: such a change is a new suite name in `SUITES`, never a silent
+edit of a frozen one (`check_frozen`).
+The code of the dynamics is not hashed; `tests/envs/test_fingerprint.py` drives four episodes
 and compares them with a stored fingerprint instead. One change to the metrics' bookkeeping
 was made without a new suite, as it changes no outcome: the `collisions` list's event rule
 (`envs.metrics.COLLISION_EVENTS`, session 55).
