@@ -16,7 +16,8 @@ its figures are that subset's, not the suite's.
 Writes DIR/episodes.jsonl (one record per episode, appended as episodes finish, so an
 interrupted run keeps them and a rerun with the same arguments skips them), DIR/run.json (the
 arguments that decide the episodes: a rerun into DIR with other ones is refused), DIR/summary.json
-and DIR/summary.md (a table per scene). Methods: goal, dwa, expert, expert_no_instruction, expert_cv, mpc.
+and DIR/summary.md (a table per scene). Methods: goal, dwa, dwa_fox, expert, expert_no_instruction,
+expert_cv, mpc.
 """
 
 from __future__ import annotations

@@ -14,11 +14,16 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from envs.methods.dwa import DWAMethod
+from envs.methods.dwa import DWAMethod, DWAParams
 from envs.methods.expert import ExpertMethod, ExpertParams
 from envs.methods.goal import GoalMethod
 
-__all__ = ["METHODS", "Method", "make_method"]
+__all__ = ["DWA_FOX", "METHODS", "Method", "make_method"]
+
+DWA_FOX = DWAParams(velocity="odometry", window=0.1)
+"""`dwa_fox`'s parameters. `scripts/tune_dwa.py --velocity odometry --window 0.1` (offset 1000,
+8 episodes, the grid that chose `dwa`'s weights) chose `DWAParams`' default weights: SR 12.5 %, CR
+62.5 %, tied with two others and first in the grid's order (`dwa`'s own run: SR 25 %, CR 75 %)."""
 
 
 class Method(Protocol):
@@ -30,9 +35,18 @@ class Method(Protocol):
     def act(self, obs: dict, info: dict) -> np.ndarray: ...
 
 
+def _dwa_fox(params: DWAParams | None = None, **overrides: float) -> DWAMethod:
+    m = DWAMethod(params or DWA_FOX, **overrides)
+    m.name = "dwa_fox"
+    return m
+
+
 METHODS: dict[str, Callable[..., Method]] = {
     "goal": GoalMethod,
     "dwa": DWAMethod,
+    # `dwa` with the dynamic window as Fox et al. define it: centred on the measured velocity,
+    # one control period wide, with weights tuned for it (`DWAParams`, `scripts/tune_dwa.py`).
+    "dwa_fox": _dwa_fox,
     "expert": ExpertMethod,
     "expert_no_instruction": lambda: ExpertMethod(use_instruction=False),
     # The expert without foresight: people predicted at constant velocity from their true
@@ -60,7 +74,7 @@ def make_method(name: str, **kwargs: Any) -> Method:
     """A fresh method registered in `METHODS` under `name`, built with `kwargs`.
 
     Keyword options of the built-in methods: "goal" takes `v_max`, `w_max`, `k_turn`;
-    "dwa" takes `params` (a `DWAParams`) and any `DWAParams` field as an override; "expert"
+    "dwa" and "dwa_fox" take `params` (a `DWAParams`) and any `DWAParams` field as an override; "expert"
     takes `params` (an `ExpertParams`) and `use_instruction`; "expert_no_instruction" and
     "expert_cv" take none. Methods that scripts register (e.g. `scripts/eval.py`) take what
     their factory takes.

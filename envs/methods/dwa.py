@@ -5,10 +5,17 @@ the camera's intrinsics and extrinsics; no map memory, no semantics, no instruct
 step it samples reachable (v, omega) within the acceleration window, rolls them out for the
 horizon and maximises alpha * heading-to-goal + beta * clearance + gamma * speed.
 
-Simplifications (named, not measured): the dynamic window is centred on the planner's own last
-command, not on a measured velocity (the observation carries none; after the base is blocked
-and stopped, the window still assumes the commanded speed), and it spans 0.5 s of acceleration
-rather than the 0.1 s control period. The weights were tuned with both in place.
+Like any purely local DWA it has the classic local minimum: a body square on the straight line
+to the goal stops it for good in front of the body (standing still, facing the goal, scores
+best once every forward arc loses clearance; `tests/envs/test_dwa.py` pins this).
+
+Two simplifications of the benchmark's frozen `dwa` (the defaults of `DWAParams`): the dynamic
+window is centred on the planner's own last command, not on a measured velocity (after the base
+is blocked and stopped, the window still assumes the commanded speed), and it spans 0.5 s of
+acceleration rather than the 0.1 s control period. The weights were tuned with both in place.
+`DWAParams(velocity="odometry", window=0.1)` removes both, as Fox et al. define the window:
+centred on the velocity measured from the last two odometry poses and spanning one control
+period. `dwa_fox` (`envs.methods.METHODS`) runs it with weights tuned the same way.
 """
 
 from __future__ import annotations
@@ -35,6 +42,23 @@ class DWAParams:
     safety: float = 0.12
     max_clear: float = 1.5
     stride: int = 4
+    velocity: str = "command"
+    """What the dynamic window is centred on: "command" (the planner's last command, the frozen
+    baseline) or "odometry" (the velocity measured from the last two `obs["pose"]`s)."""
+    window: float = 0.5
+    """Seconds of acceleration the window spans either side of its centre (one control period,
+    0.1 s, in Fox et al.)."""
+
+    def __post_init__(self) -> None:
+        if self.velocity not in VELOCITY_SOURCES:
+            raise ValueError(
+                f"DWAParams.velocity must be one of {', '.join(VELOCITY_SOURCES)}, got {self.velocity!r}"
+            )
+        if not (math.isfinite(self.window) and self.window > 0):
+            raise ValueError(f"DWAParams.window must be finite and > 0 seconds, got {self.window!r}")
+
+
+VELOCITY_SOURCES = ("command", "odometry")
 
 
 class DWAMethod:
@@ -45,6 +69,7 @@ class DWAMethod:
         base = params or DWAParams()
         self.p = DWAParams(**{**base.__dict__, **overrides}) if overrides else base
         self.v = self.w = 0.0
+        self._pose: np.ndarray | None = None
 
     def reset(self, obs: dict, info: dict, env=None) -> None:
         from envs.world import pixel_rays
@@ -53,6 +78,21 @@ class DWAMethod:
         self._rays = pixel_rays(cam, self.p.stride)  # body frame, per unit optical depth
         self._mount = np.array([cam["mount_x"], 0.0, cam["mount_height"]])
         self.v = self.w = 0.0
+        self._pose = np.asarray(obs["pose"], np.float64).copy()
+
+    def _centre(self, pose: np.ndarray) -> tuple[float, float]:
+        """The (v, omega) the dynamic window is centred on, per `DWAParams.velocity`."""
+        if self.p.velocity == "command":
+            return self.v, self.w
+        from envs.nav_env import DT
+
+        last, self._pose = self._pose, pose.copy()
+        if last is None:
+            return 0.0, 0.0
+        dx, dy = pose[:2] - last[:2]
+        v = (dx * math.cos(last[2]) + dy * math.sin(last[2])) / DT
+        w = math.remainder(float(pose[2] - last[2]), math.tau) / DT
+        return float(v), float(w)
 
     def _obstacles(self, depth: np.ndarray) -> np.ndarray:
         s = self.p.stride
@@ -68,9 +108,17 @@ class DWAMethod:
 
         p, lim = self.p, RobotLimits()
         obst = self._obstacles(obs["depth"])
-        vs = np.linspace(max(0.0, self.v - lim.a_max * 0.5), min(lim.v_max, self.v + lim.a_max * 0.5), p.n_v)
+        v0, w0 = self._centre(np.asarray(obs["pose"], np.float64))
+        # Clamped into the limits first, so a measured velocity just past one (odometry noise, a
+        # reverse push) still gives a window inside them.
+        v0, w0 = min(max(v0, 0.0), lim.v_max), min(max(w0, -lim.w_max), lim.w_max)
+        vs = np.linspace(
+            max(0.0, v0 - lim.a_max * p.window), min(lim.v_max, v0 + lim.a_max * p.window), p.n_v
+        )
         ws = np.linspace(
-            max(-lim.w_max, self.w - lim.alpha_max * 0.5), min(lim.w_max, self.w + lim.alpha_max * 0.5), p.n_w
+            max(-lim.w_max, w0 - lim.alpha_max * p.window),
+            min(lim.w_max, w0 + lim.alpha_max * p.window),
+            p.n_w,
         )
         V, W = (a.ravel() for a in np.meshgrid(vs, ws, indexing="ij"))
         t = np.arange(1, round(p.horizon / p.dt) + 1) * p.dt
