@@ -538,10 +538,11 @@ def build_cost_grid(
             body frame; carried with the pivot map, needs the pivot arguments).
         preference_pv: optional (B, nx, ny) the pivot's preference BEV(M^H) * BEV(M^P) in
             [0, gamma] (1 where the pivot has no opinion), pivot body frame. Carried by the
-            odometry and multiplied onto the grid's score everywhere, so the judge's heading and
-            gap preferences survive inside the current view, where the current map (M^T, M^C
-            only) replaces the pivot map. It shapes the cost only: `blocked` comes from
-            M^T and M^C alone, so a disliked heading is never a wall.
+            odometry and multiplied onto the grid's score where the current map (M^T, M^C only)
+            replaced the pivot map, so the judge's heading and gap preferences survive inside
+            the current view; the pivot-only cells hold them already in `score_pv`. It shapes
+            the cost only: `blocked` comes from M^T and M^C alone, so a disliked heading is
+            never a wall.
         margin_exclude: optional (B, nx, ny) bool cells whose blocking earns no margin
             (`MPCConfig.semantic_margin`; the runtime passes the ground round detected
             objects, so the margin rings forbidden terrain, not object holes).
@@ -601,8 +602,12 @@ def build_cost_grid(
     escapable = depth_hit & ~blocked
     blocked |= depth_hit
     score = torch.where(depth_hit, torch.zeros_like(score), score)
-    if carried is not None:  # the pivot's preference, carried with its map
-        score = (score * carried).clamp(0.0, acmap.gamma)
+    if carried is not None:
+        # The pivot's preference, carried with its map, where the current map (M^T, M^C only)
+        # replaced the pivot's: the pivot's own cells hold it already in M_score,pv (Eq. 5), and
+        # a second factor there would square it (before session 56 it did).
+        current = source == int(GridSource.CURRENT)
+        score = torch.where(current, (score * carried).clamp(0.0, acmap.gamma), score)
     if logger.isEnabledFor(logging.DEBUG):
         logger.debug(
             "cost grid: %.1f%% current, %.1f%% pivot-only, %.1f%% blocked",

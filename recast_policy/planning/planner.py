@@ -105,6 +105,9 @@ class PlanStatus(enum.IntEnum):
     LOOK = 11
     """A turn on the spot to look round (the navigator's survey and look-around) holds still
     until the judge is asked on a frame at this heading (`NavigatorConfig.turn_pace`)."""
+    STOP_BAD_INPUT = 12
+    """The frame is unusable (a non-finite pose or goal, or a step before the last frame's):
+    stop, and leave every memory as it was."""
 
     @property
     def moves(self) -> bool:

@@ -903,7 +903,8 @@ class NavigatorConfig:
     carry_preferences: bool = True
     """Multiply the pivot's heading and gap preferences (BEV(M^H) BEV(M^P)) onto the MPC grid
     inside the current view too (DESIGN.md's grid alone keeps them only where the current
-    camera does not look, so the instruction's heading and gap guidance would be lost)."""
+    camera does not look, so the instruction's heading and gap guidance would be lost). Only
+    the current map's cells get the factor: the carried pivot map's cells hold it already."""
 
     def __post_init__(self) -> None:
         if self.first_wait_turn_deg is not None and not 0.0 < self.first_wait_turn_deg < 180.0:
@@ -966,6 +967,8 @@ class NavigatorConfig:
                 f"named_merge must be in (0, named_max_gap), got {self.named_merge} "
                 f"(named_max_gap {self.named_max_gap})"
             )
+        if not (math.isfinite(self.person_slow_factor) and 0.0 <= self.person_slow_factor <= 1.0):
+            raise ValueError(f"person_slow_factor must be in [0, 1], got {self.person_slow_factor}")
         if self.person_point not in ("bottom", "surface"):
             raise ValueError(f"person_point must be 'bottom' or 'surface', got {self.person_point!r}")
         if not (math.isfinite(self.person_depth) and 0.0 <= self.person_depth <= 1.0):
@@ -1082,6 +1085,26 @@ class StepRecord:
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
+def _check_clocks(cfg: NavigatorConfig, scheduler: JudgeScheduler) -> None:
+    """The control period and the Δ grid, configured in the navigator, the planner and the
+    scheduler, must agree: lag, pivot age and the controller's rate limit all count them."""
+    spd = scheduler.config.steps_per_delta
+    if spd != cfg.steps_per_delta:
+        raise ValueError(
+            f"the scheduler counts {spd} env steps per Delta, "
+            f"NavigatorConfig.steps_per_delta {cfg.steps_per_delta}"
+        )
+    if not math.isclose(cfg.env_dt, cfg.mpc.control_dt, rel_tol=1e-9):
+        raise ValueError(
+            f"NavigatorConfig.env_dt {cfg.env_dt} s must equal MPCConfig.control_dt {cfg.mpc.control_dt} s"
+        )
+    if not math.isclose(cfg.steps_per_delta * cfg.env_dt, cfg.mpc.delta, rel_tol=1e-9):
+        raise ValueError(
+            f"steps_per_delta {cfg.steps_per_delta} x env_dt {cfg.env_dt} s must equal "
+            f"MPCConfig.delta {cfg.mpc.delta} s"
+        )
+
+
 class RecastMPCNavigator:
     """Judge -> AC map on pivot and current frames -> MPC -> controller, on any frame source."""
 
@@ -1093,6 +1116,7 @@ class RecastMPCNavigator:
         config: NavigatorConfig | None = None,
     ) -> None:
         self.cfg = config or NavigatorConfig()
+        _check_clocks(self.cfg, scheduler)
         self.scheduler = scheduler
         self.segmenter = segmenter
         self.detector = detector
@@ -1197,9 +1221,12 @@ class RecastMPCNavigator:
         self.guard_result: GuardResult | None = None
         self.record = StepRecord()
         self._last_step: int | None = None
+        self._same_step = 0
+        """Consecutive calls with the last frame's step (a step that never advances is logged)."""
+        self._last_fault: str | None = None
 
     # -- per env step -----------------------------------------------------------------
-    def act(self, frame: Frame, now: float | None = None) -> np.ndarray:
+    def act(self, frame: Frame, now: float | None = None, odom_time: float | None = None) -> np.ndarray:
         """The (v, w) command for this env step.
 
         Args:
@@ -1207,6 +1234,12 @@ class RecastMPCNavigator:
             now: the current time in seconds (default: the frame's own time, as in the
                 simulator, where frames are never stale); the watchdog stops the robot when
                 the frame or its odometry is older than its limits.
+            odom_time: when `frame.pose` was measured, in seconds on `now`'s clock (default:
+                the frame's own time, as in the simulator).
+
+        An unusable frame (a non-finite pose or goal, or a step before the last frame's) gets
+        a stop (`PlanStatus.STOP_BAD_INPUT`, logged), not an exception, and leaves the
+        navigator's state as it was.
 
         Runs under `torch.inference_mode()` (nothing of the loop is differentiated; it saves
         the autograd bookkeeping of every tensor op, about 2 ms per decision on one thread), so
@@ -1214,17 +1247,53 @@ class RecastMPCNavigator:
         tensors: read them freely, clone them before an in-place change outside this mode.
         """
         with torch.inference_mode():
-            return self._act(frame, now)
+            return self._act(frame, now, odom_time)
 
-    def _act(self, frame: Frame, now: float | None) -> np.ndarray:
+    def _frame_fault(self, frame: Frame) -> str | None:
+        """Why `frame` cannot be used, or None: a pose or goal that is not finite, or a step
+        before the last frame's (a late frame would move the Delta grid back)."""
+        pose, goal = np.asarray(frame.pose, float), np.asarray(frame.goal, float)
+        if pose.shape != (3,) or not np.isfinite(pose).all():
+            return f"pose must be 3 finite numbers (x, y, yaw), got {pose.tolist()}"
+        if goal.shape != (2,) or not np.isfinite(goal).all():
+            return f"goal must be 2 finite numbers (body frame), got {goal.tolist()}"
+        if self._last_step is not None and frame.step < self._last_step:
+            return f"frame step {frame.step} is before the last frame's {self._last_step} (a late frame)"
+        return None
+
+    def _stop_bad_input(self, fault: str) -> np.ndarray:
+        """STOP_BAD_INPUT for an unusable frame: nothing of it enters the odometry, the
+        scheduler, the maps or the memories; the next good frame carries on from the last."""
+        if fault != self._last_fault:
+            log.warning("unusable frame, stopping: %s", fault)
+        self._last_fault = fault
+        self.plan = Plan.stopped(PlanStatus.STOP_BAD_INPUT, self.cfg.mpc.horizon, fault)
+        self.speed_scale = 0.0
+        return np.zeros(2, dtype=np.float32)
+
+    def _act(self, frame: Frame, now: float | None, odom_time: float | None) -> np.ndarray:
         t_frame = frame.step * self.cfg.env_dt
         now = t_frame if now is None else float(now)
-        check = self.watchdog.check(now, t_frame, t_frame)
+        fault = self._frame_fault(frame)
+        if fault is not None:
+            return self._stop_bad_input(fault)
+        check = self.watchdog.check(now, t_frame, t_frame if odom_time is None else float(odom_time))
         if not check.ok:
             log.warning("watchdog: %s", check.message)
             self.plan = Plan.stopped(check.status, self.cfg.mpc.horizon, check.message)
             self.plan_pose, self.plan_time = np.asarray(frame.pose, float), now
             return self._command(frame, now, guard=False)
+        if frame.step == self._last_step:
+            self._same_step += 1
+            if self._same_step == 2 * self.cfg.steps_per_delta:
+                log.warning(
+                    "frame.step has stayed %d for %d calls: the navigator decides once per Delta of "
+                    "frame.step, so it will not plan again until the step advances",
+                    frame.step,
+                    self._same_step + 1,
+                )
+        else:
+            self._same_step = 0
         self._measure_velocity(frame)
         first = self._last_step is None
         if first or frame.step // self.cfg.steps_per_delta != self._last_step // self.cfg.steps_per_delta:

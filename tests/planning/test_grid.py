@@ -104,6 +104,29 @@ def test_merge_overwrites_inside_current_coverage(seed, dx, dth):
     assert float(score.max()) <= ACM.gamma
 
 
+def test_the_carried_preference_counts_once_on_every_cell():
+    """The pivot's preference multiplies the current map's cells (whose M^T M^C lack it); the
+    pivot-only cells hold it already in M_score,pv and keep their value."""
+    score_cur = torch.full((1, NX, NY), 0.9) * COV
+    score_pv = torch.full((1, NX, NY), 0.5)  # M_score,pv, the 0.5 preference already inside
+    pref = torch.full((1, NX, NY), 0.5)
+    grid = build_cost_grid(
+        score_cur,
+        COV,
+        ACM,
+        CFG,
+        score_pv=score_pv,
+        coverage_pv=torch.ones(NX, NY),
+        pose_pv_cur=torch.zeros(1, 3),
+        preference_pv=pref,
+    )
+    cur = grid.source[0] == GridSource.CURRENT
+    pv = grid.source[0] == GridSource.PIVOT
+    assert bool(cur.any()) and bool(pv.any())
+    assert torch.allclose(grid.score[0][cur], torch.tensor(0.45))
+    assert torch.allclose(grid.score[0][pv], torch.tensor(0.5))
+
+
 def test_carried_pivot_is_invalid_where_it_left_the_grid():
     score_pv = torch.full((1, NX, NY), 1.2)
     _, valid, _ = carry_pivot(

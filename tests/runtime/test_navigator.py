@@ -268,6 +268,76 @@ def test_bad_frames_never_crash_and_never_move_blindly(mutate):
     env.close()
 
 
+def _drive_to(nav: RecastMPCNavigator, steps: int, env, obs, info):
+    frames = []
+    for _ in range(steps):
+        o, i = only_whitelisted(obs, info)
+        f = frame_from_env(o, i)
+        frames.append(f)
+        obs, _, _, _, info = env.step(nav.act(f))
+    return frames, obs, info
+
+
+@pytest.mark.parametrize(
+    "spoil",
+    [
+        lambda f: dataclasses.replace(f, pose=np.array([np.nan, 0.0, 0.0])),
+        lambda f: dataclasses.replace(f, pose=np.array([0.0, 0.0, np.inf])),
+        lambda f: dataclasses.replace(f, goal=np.array([np.nan, 1.0])),
+        lambda f: dataclasses.replace(f, step=f.step - 7),  # a late frame from an earlier Delta
+    ],
+)
+def test_an_unusable_frame_stops_the_robot_and_the_next_good_one_carries_on(spoil, caplog):
+    """A non-finite pose or goal, or a late frame, mid-drive: a logged stop, no exception, and
+    none of it in the navigator's state (before session 56 a NaN pose raised for 2 s)."""
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    nav = navigator()
+    frames, obs, info = _drive_to(nav, 40, env, obs, info)
+    assert nav.plan is not None and nav.plan.status == PlanStatus.GO
+    odom, last_step = nav._odom, nav._last_step
+    o, i = only_whitelisted(obs, info)
+    with caplog.at_level("WARNING", logger="recast_policy.runtime.navigator"):
+        a = nav.act(spoil(frame_from_env(o, i)))
+    assert np.array_equal(a, np.zeros(2, np.float32)) and nav.plan.status == PlanStatus.STOP_BAD_INPUT
+    assert "unusable frame" in caplog.text
+    assert nav._odom[0] == odom[0] and np.array_equal(nav._odom[1], odom[1]) and nav._last_step == last_step
+    obs, _, _, _, info = env.step(a)
+    _, obs, info = _drive_to(nav, 15, env, obs, info)  # past the next Delta: planning again
+    assert nav.plan.status == PlanStatus.GO and env.state.x > frames[-1].pose[0]
+    env.close()
+
+
+def test_the_watchdog_reads_the_odometry_stamp_apart_from_the_frame_s():
+    env = gym.make("recast_nav/Office-v0").unwrapped
+    obs, info = env.reset(options={"layout": open_floor()})
+    nav = navigator()
+    _, obs, info = _drive_to(nav, 5, env, obs, info)
+    o, i = only_whitelisted(obs, info)
+    f = frame_from_env(o, i)
+    t = f.step * nav.cfg.env_dt
+    nav.act(f, now=t + 0.1, odom_time=t - 0.4)  # the frame is fresh, its pose 0.5 s old
+    assert nav.plan.status == PlanStatus.STOP_STALE_ODOMETRY
+    nav.act(f, now=t + 0.4, odom_time=t + 0.35)  # the odometry is fresh, the frame 0.4 s old
+    assert nav.plan.status not in (PlanStatus.STOP_STALE_ODOMETRY, PlanStatus.STOP_STALE_FRAME)
+    nav.act(f, now=t + 0.6, odom_time=t + 0.55)
+    assert nav.plan.status == PlanStatus.STOP_STALE_FRAME
+    env.close()
+
+
+def test_clock_settings_that_disagree_are_refused():
+    judge = OracleJudge(OracleConfig(noise=OracleNoise.off()), seed=0)
+    sched = JudgeScheduler.simulated(judge, 0)
+    seg, det = make_segmenter("sim"), make_detector("sim")
+    with pytest.raises(ValueError, match=r"5 env steps per Delta, NavigatorConfig\.steps_per_delta 10"):
+        RecastMPCNavigator(sched, seg, det, NavigatorConfig(steps_per_delta=10))
+    with pytest.raises(ValueError, match=r"env_dt 0\.05 s must equal MPCConfig\.control_dt 0\.1 s"):
+        RecastMPCNavigator(sched, seg, det, NavigatorConfig(env_dt=0.05))
+    for bad in (1.5, -0.1, math.nan):
+        with pytest.raises(ValueError, match="person_slow_factor must be in"):
+            NavigatorConfig(person_slow_factor=bad)
+
+
 def test_zero_and_hundreds_of_objects():
     boxes = tuple(
         Body(
