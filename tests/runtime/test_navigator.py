@@ -1475,7 +1475,9 @@ def test_the_people_guard_gets_out_of_the_way_of_someone_walking_at_the_robot():
     from envs.layout import Pedestrian
     from recast_policy.planning.guard import GuardConfig
 
-    walker = Pedestrian(((7.0, 0.1), (-4.0, 0.1)), 1.2, ignores_robot=True, delay=1.0, loop=False)
+    # Dead ahead on the robot's line (0.1 m off it until session 56, when the preference's
+    # double count on pivot-only cells was removed and the MPC alone got by that walker).
+    walker = Pedestrian(((7.0, 0.0), (-4.0, 0.0)), 1.2, ignores_robot=True, delay=1.0, loop=False)
     lay = open_floor(pedestrians=(walker,))
     results = {}
     for on in (False, True):
