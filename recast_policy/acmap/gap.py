@@ -11,6 +11,7 @@ from __future__ import annotations
 import torch
 
 from recast_policy.acmap.bev import bev_cell_centres
+from recast_policy.acmap.camera import body_to_camera
 from recast_policy.acmap.config import BEVConfig, CameraConfig
 from recast_policy.acmap.objects import GapPairs, ObjectSet
 
@@ -56,10 +57,17 @@ def gap_map_image(
 
 
 def object_half_widths(objects: ObjectSet, cam: CameraConfig) -> torch.Tensor:
-    """(B, O) metric half-width of each object from its box width at its ground point's range."""
-    rng = torch.linalg.norm(objects.ground_xy.to(torch.float32) - torch.tensor([cam.mount_x, 0.0]), dim=-1)
+    """(B, O) metric half-width of each object: half its box width in pixels at the depth along
+    the optical axis of its ground point (pinhole: width = w_px z / f_x).
+
+    Until session 56 it took the ground point's horizontal range from the camera instead of
+    its optical-axis depth: too wide by up to 1.4 times toward the image's edges (and a little
+    straight ahead, the camera's pitch ignored), which narrowed or closed side gaps' corridors.
+    """
+    g = objects.ground_xy.to(torch.float32)
+    z = body_to_camera(torch.cat([g, torch.zeros_like(g[..., :1])], dim=-1), cam)[..., 2]
     wpx = (objects.boxes[..., 2] - objects.boxes[..., 0]).clamp_min(0).to(torch.float32)
-    return 0.5 * wpx * rng.clamp_min(0.1) / cam.fx
+    return 0.5 * wpx * z.clamp_min(0.1) / cam.fx
 
 
 def gap_map_bev(

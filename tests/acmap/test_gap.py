@@ -77,3 +77,22 @@ def test_bad_pairs():
     # Padding pairs are ignored, even if they hold nonsense.
     ok = GapPairs(torch.tensor([[[1, 1]]]), torch.zeros(1, 1).bool())
     assert float(gap_map_image(objs, ok, 224, 224, gamma=GAMMA).max()) == 1.0
+
+
+@given(st.floats(1.5, 8.0), st.floats(-0.8, 0.8), st.floats(0.2, 2.0))
+def test_half_widths_invert_the_pinhole_at_the_optical_axis_depth(x, bearing, width):
+    """An object `width` m wide, its front edge across the camera's view at ground point (x, y):
+    its box, projected by the camera, gives back half that width wherever it stands (before
+    session 56 the range from the camera stood in for the depth: 1.4 times too wide at a
+    bearing of 45 degrees)."""
+    from recast_policy.acmap import object_half_widths
+    from recast_policy.acmap.camera import project_points
+
+    cam = CFG.camera
+    y = (x - cam.mount_x) * torch.tan(torch.tensor(bearing)).item()
+    edges = torch.tensor([[x, y + width / 2, 0.0], [x, y - width / 2, 0.0]])  # left, right
+    uv, z = project_points(edges, cam)
+    assert bool((z > 0).all())
+    box = [float(uv[0, 0]), float(uv[0, 1]) - 30.0, float(uv[1, 0]), float(uv[0, 1])]
+    objs = ObjectSet.single([[x, y]], [0.0], boxes=[box])
+    assert float(object_half_widths(objs, cam)[0, 0]) == pytest.approx(width / 2, rel=1e-4)
