@@ -49,13 +49,17 @@ class StopReason(enum.IntEnum):
     """Candidates passed the veto but scored 0 on the pivot map or the alignment."""
 
 
-def densify(candidates: torch.Tensor, spacing: float) -> tuple[torch.Tensor, torch.Tensor]:
+def densify(candidates: torch.Tensor, spacing: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Resample polylines (B, K, H, 2), starting at the robot (origin), to <= `spacing`.
 
-    Every segment (origin -> w_1, w_1 -> w_2, ...) is split into the same number n of equal
-    steps, n = ceil(longest segment / spacing) over the batch, so shapes stay fixed.
-    Returns `(points (B, K, H*n, 2), index (H*n,))` where `index` is the fractional waypoint
-    index h - 1 + t of each sample (sample at waypoint h has index h).
+    Every segment (origin -> w_1, w_1 -> w_2, ...) of candidate (b, k) is split into n_bk equal
+    steps, n_bk = ceil(its longest segment / spacing), so a candidate's samples, and the terms
+    of Eq. 8 pooled over them, do not depend on the other candidates or batch elements. Shapes
+    stay fixed at n = max n_bk samples per segment; the slots past a candidate's own n_bk are
+    padding (`valid` False, placed on the segment's end so they stay finite).
+
+    Returns `(points (B, K, H*n, 2), index (B, K, H*n), valid (B, K, H*n))` where `index` is the
+    fractional waypoint index h - 1 + t of each sample (the sample at waypoint h has index h).
     """
     check_shape(candidates, "candidates", 4, (None, 2))
     if spacing <= 0:
@@ -66,12 +70,16 @@ def densify(candidates: torch.Tensor, spacing: float) -> tuple[torch.Tensor, tor
     start = torch.zeros(b, k, 1, 2, dtype=candidates.dtype)
     prev = torch.cat([start, candidates[:, :, :-1]], dim=2)
     seg = candidates - prev
-    longest = float(torch.linalg.norm(seg, dim=-1).max()) if seg.numel() else 0.0
-    n = max(1, math.ceil(longest / spacing - 1e-9))
-    t = torch.arange(1, n + 1, dtype=candidates.dtype) / n  # (n,)
-    pts = prev[:, :, :, None, :] + seg[:, :, :, None, :] * t[:, None]  # (B, K, H, n, 2)
-    index = (torch.arange(h, dtype=candidates.dtype)[:, None] + t[None, :]).reshape(-1)
-    return pts.reshape(b, k, h * n, 2), index
+    longest = torch.linalg.norm(seg, dim=-1).amax(dim=-1) if seg.numel() else torch.zeros(b, k)
+    n_bk = torch.ceil(longest.to(torch.float64) / spacing - 1e-9).clamp_min(1).long()  # (B, K)
+    n = int(n_bk.max()) if n_bk.numel() else 1
+    j = torch.arange(1, n + 1)  # (n,)
+    valid = j <= n_bk[..., None]  # (B, K, n)
+    t = (j.to(candidates.dtype) / n_bk[..., None].to(candidates.dtype)).clamp_max(1.0)  # (B, K, n)
+    pts = prev[:, :, :, None, :] + seg[:, :, :, None, :] * t[:, :, None, :, None]  # (B, K, H, n, 2)
+    index = torch.arange(h, dtype=candidates.dtype)[:, None] + t[:, :, None, :]  # (B, K, H, n)
+    valid = valid[:, :, None, :].expand(b, k, h, n)
+    return pts.reshape(b, k, h * n, 2), index.reshape(b, k, h * n), valid.reshape(b, k, h * n)
 
 
 def masked_percentile(
@@ -104,14 +112,18 @@ def current_term(
     coverage_cur: torch.Tensor,
     bev: BEVConfig,
     sel: SelectionConfig,
+    valid: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """r_cur = P_q{ M_score,cur(x_h) : h in T_cur }  (Eq. 8).
 
-    `points` (B, K, S, 2) are densified current-frame samples; T_cur holds those trusted by
-    the current coverage and inside the forward window (Euclidean distance from the robot).
+    `points` (B, K, S, 2) are densified current-frame samples (`valid` (B, K, S): which are
+    samples, not `densify`'s padding; default all); T_cur holds those trusted by the current
+    coverage and inside the forward window (Euclidean distance from the robot).
     Returns `(r_cur (B, K), n_window (B, K), any_trusted (B, K))`.
     """
     vals, trusted = bev_lookup(score_cur, coverage_cur, points, bev)
+    if valid is not None:
+        trusted = trusted & valid
     dist = torch.linalg.norm(points, dim=-1)
     lo, hi = sel.window
     in_window = trusted & (dist >= lo) & (dist <= hi)
@@ -126,16 +138,20 @@ def pivot_term(
     score_pv: torch.Tensor,
     coverage_pv: torch.Tensor,
     bev: BEVConfig,
+    valid: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """r_pv = sum_h h M_score,pv(x~_h) / sum_h h over h in T_pv  (Eq. 8).
 
     Samples (B, K, S, 2) are carried into the pivot frame by `pose_pv_cur` (B, 3); `index`
-    (S,) holds each sample's (fractional) waypoint index h, the linear weight. A candidate
-    with no pivot-trusted sample gets r_pv = 0. Returns `(r_pv (B, K), any_trusted (B, K))`.
+    ((B, K, S) or (S,)) holds each sample's (fractional) waypoint index h, the linear weight;
+    `valid` (B, K, S) marks samples, not `densify`'s padding (default all). A candidate with
+    no pivot-trusted sample gets r_pv = 0. Returns `(r_pv (B, K), any_trusted (B, K))`.
     """
     b, k, s, _ = points.shape
     carried = se2_apply(pose_pv_cur[:, None, :], points.reshape(b, 1, k * s, 2)).reshape(b, k, s, 2)
     vals, trusted = bev_lookup(score_pv, coverage_pv, carried, bev)
+    if valid is not None:
+        trusted = trusted & valid
     w = index.to(vals.dtype).expand_as(vals) * trusted
     den = w.sum(dim=-1)
     r_pv = torch.where(den > 0, (w * vals).sum(dim=-1) / den.clamp_min(1e-12), torch.zeros_like(den))
@@ -232,9 +248,11 @@ def select_mode(
             torch.full((b,), int(StopReason.NO_CANDIDATES), dtype=torch.long),
         )
     cand = candidates.to(torch.float32)
-    points, index = densify(cand, sel.densify_spacing)
-    r_cur, n_window, cur_trusted = current_term(points, score_cur, coverage_cur, bev, sel)
-    r_pv, pv_trusted = pivot_term(points, index, pose_pv_cur.to(torch.float32), score_pv, coverage_pv, bev)
+    points, index, valid = densify(cand, sel.densify_spacing)
+    r_cur, n_window, cur_trusted = current_term(points, score_cur, coverage_cur, bev, sel, valid)
+    r_pv, pv_trusted = pivot_term(
+        points, index, pose_pv_cur.to(torch.float32), score_pv, coverage_pv, bev, valid
+    )
     r_align = align_term(cand, goal.to(torch.float32), sel)
     in_window = n_window > 0
     scores = gate(r_cur, r_pv, r_align, sel.tau, in_window)

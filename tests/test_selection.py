@@ -54,13 +54,14 @@ def test_masked_percentile_empty_is_zero():
 @given(st.floats(0.05, 0.5), st.integers(1, 12))
 def test_densify_spacing_and_weights(spacing, h):
     cand = fan(3, h, length=0.9 * h)
-    pts, idx = densify(cand, spacing)
+    pts, idx, valid = densify(cand, spacing)
+    assert bool(valid.all())  # a fan of equal speeds: no candidate needs padding
     full = torch.cat([torch.zeros(1, 3, 1, 2), pts], dim=2)
     steps = torch.linalg.norm(full[:, :, 1:] - full[:, :, :-1], dim=-1)
     assert float(steps.max()) <= spacing + 1e-5
     n = pts.shape[2] // h
     assert torch.allclose(pts[:, :, n - 1 :: n], cand)  # waypoints are kept
-    assert torch.allclose(idx[n - 1 :: n], torch.arange(1, h + 1, dtype=idx.dtype))
+    assert torch.allclose(idx[:, :, n - 1 :: n], torch.arange(1, h + 1, dtype=idx.dtype).expand(1, 3, h))
 
 
 def test_thin_obstacle_between_sparse_waypoints_is_caught():

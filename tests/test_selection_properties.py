@@ -68,10 +68,10 @@ def test_eq8_alignment_is_one_on_the_goal_bearing_symmetric_and_falls_off(theta,
 @settings(max_examples=40, deadline=None)
 def test_eq8_the_current_term_is_a_percentile_of_its_window_samples(seed, b, k):
     cand = _candidates(seed, b, k)
-    points, _ = densify(cand, SEL.densify_spacing)
+    points, _, valid = densify(cand, SEL.densify_spacing)
     score = _map(seed + 1, b)
-    r_cur, n, _ = current_term(points, score, COV, BEV, SEL)
-    const, _, _ = current_term(points, torch.full_like(score, 0.37), COV, BEV, SEL)
+    r_cur, n, _ = current_term(points, score, COV, BEV, SEL, valid)
+    const, _, _ = current_term(points, torch.full_like(score, 0.37), COV, BEV, SEL, valid)
     with_samples = n > 0
     assert torch.allclose(const[with_samples], torch.full_like(const[with_samples], 0.37), atol=1e-5)
     assert bool((r_cur[~with_samples] == 0).all())
@@ -82,13 +82,13 @@ def test_eq8_the_current_term_is_a_percentile_of_its_window_samples(seed, b, k):
 @settings(max_examples=40, deadline=None)
 def test_eq8_the_pivot_term_is_a_weighted_mean_of_what_it_reads(seed, b, k, c):
     cand = _candidates(seed, b, k)
-    points, index = densify(cand, SEL.densify_spacing)
+    points, index, valid = densify(cand, SEL.densify_spacing)
     pose = torch.zeros(b, 3)
     score = _map(seed + 2, b)
-    r_pv, trusted = pivot_term(points, index, pose, score, COV, BEV)
+    r_pv, trusted = pivot_term(points, index, pose, score, COV, BEV, valid)
     assert bool((r_pv[~trusted] == 0).all())
     assert bool(((r_pv >= 0) & (r_pv <= 1 + 1e-6)).all())  # a mean of values in [0, 1]
-    flat, _ = pivot_term(points, index, pose, torch.full_like(score, c), COV, BEV)
+    flat, _ = pivot_term(points, index, pose, torch.full_like(score, c), COV, BEV, valid)
     assert torch.allclose(flat[trusted], torch.full_like(flat[trusted], c), atol=1e-5)
 
 
@@ -120,3 +120,24 @@ def test_eq6_the_choice_is_the_best_safe_candidate_and_follows_a_reordering(seed
         else:  # ties aside, the chosen candidate is the same polyline
             best = res.scores[i].max()
             assert float(again.scores[i, again.index[i]]) == pytest.approx(float(best))
+
+
+@given(st.integers(0, 10_000), st.integers(1, 5), st.floats(0.7, 1.2))
+@settings(max_examples=30, deadline=None)
+def test_eq8_a_candidate_s_terms_do_not_depend_on_the_others(seed, k, fast_step):
+    """Scored alone or beside a faster candidate (whose longer segments need more samples), a
+    candidate gets the same r_cur, r_pv and veto (before session 56 the sample count was shared
+    across the batch, and an unrelated fast mode moved r_cur by up to 0.03)."""
+    cand = _candidates(seed, 1, k)
+    fast = 0.5 * fast_step * torch.arange(1, 7, dtype=torch.float32)
+    both = torch.cat([cand, torch.stack([fast, 0.1 * fast], -1)[None, None]], dim=1)
+    goal = torch.tensor([[6.0, 0.5]])
+    score_cur, score_pv = _map(seed + 5, 1), _map(seed + 6, 1)
+    odom = torch.tensor([[0.3, -0.1, 0.05]])
+    alone = select_mode(cand, goal, score_cur, COV, score_pv, COV, odom, BEV, SEL)
+    beside = select_mode(both, goal, score_cur, COV, score_pv, COV, odom, BEV, SEL)
+    assert torch.allclose(beside.r_cur[:, :k], alone.r_cur, atol=1e-6)
+    assert torch.allclose(beside.r_pv[:, :k], alone.r_pv, atol=1e-6)
+    assert torch.equal(beside.vetoed[:, :k], alone.vetoed) and torch.equal(
+        beside.n_window[:, :k], alone.n_window
+    )

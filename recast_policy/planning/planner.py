@@ -661,7 +661,7 @@ class TrainingFreePlanner:
             )
 
         sel = acm.selection
-        pts, _ = densify(sol.waypoints[None, None], sel.densify_spacing)
+        pts, _, _ = densify(sol.waypoints[None, None], sel.densify_spacing)  # K = 1: no padding
         r, n = self._veto_term(grid, pts, sel)
         reach = float(torch.linalg.norm(sol.path, dim=-1).max())
         if n == 0 and reach >= sel.window[0]:
