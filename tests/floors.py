@@ -22,3 +22,28 @@ def open_floor(**kw) -> SceneLayout:
         (8.0, 0.0),
     )
     return dataclasses.replace(base, **kw)
+
+
+def drive(method: str, layout: SceneLayout, steps: int) -> tuple[dict, dict]:
+    """Run a registered method (`envs.methods.make_method`) on `layout` in the office env for up
+    to `steps` steps. Returns `(episode_metrics or {} when it has not ended, extras)` with
+    extras `ever_in_contact`, `final_pose` and the last `info`."""
+    from envs.methods import make_method
+    from envs.nav_env import RecastNavEnv
+
+    env = RecastNavEnv("office")
+    m = make_method(method)
+    obs, info = env.reset(options={"layout": layout})
+    m.reset(obs, info, env)
+    touched = False
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(m.act(obs, info))
+        touched |= bool(info["in_contact"])
+        if term or trunc:
+            break
+    env.close()
+    return info.get("episode_metrics", {}), {
+        "ever_in_contact": touched,
+        "final_pose": obs["pose"],
+        "info": info,
+    }

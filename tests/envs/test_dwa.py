@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from floors import open_floor
+from floors import drive, open_floor
 
 from envs.layout import Body
 from envs.methods import make_method
@@ -63,18 +63,8 @@ def test_a_blocked_base_recentres_only_the_odometry_window():
 
 
 def _drive(method: str, layout, steps: int = 300) -> dict:
-    env = RecastNavEnv("office")
-    m = make_method(method)
-    obs, info = env.reset(options={"layout": layout})
-    m.reset(obs, info)
-    touched = False
-    for _ in range(steps):
-        obs, _, term, trunc, info = env.step(m.act(obs, info))
-        touched |= bool(info["in_contact"])
-        if term or trunc:
-            break
-    env.close()
-    return {**info.get("episode_metrics", {}), "ever_in_contact": touched, "final_pose": obs["pose"]}
+    metrics, extra = drive(method, layout, steps)
+    return {**metrics, "ever_in_contact": extra["ever_in_contact"], "final_pose": extra["final_pose"]}
 
 
 @pytest.mark.parametrize("method", ["dwa", "dwa_fox"])

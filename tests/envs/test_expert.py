@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from floors import open_floor
+from floors import drive, open_floor
 
 from envs.layout import Body, Instruction, Pedestrian, SceneLayout
 from envs.methods import make_method
@@ -15,18 +15,8 @@ def floor(**kw) -> SceneLayout:
 
 
 def rollout(layout: SceneLayout, method: str = "expert", steps: int = 400) -> dict:
-    env = RecastNavEnv("office")
-    m = make_method(method)
-    obs, info = env.reset(options={"layout": layout})
-    m.reset(obs, info, env)
-    touched = False
-    for _ in range(steps):
-        obs, _, term, trunc, info = env.step(m.act(obs, info))
-        touched |= bool(info["in_contact"])
-        if term or trunc:
-            break
-    env.close()
-    return {**info["episode_metrics"], "ever_in_contact": touched} if "episode_metrics" in info else info
+    metrics, extra = drive(method, layout, steps)
+    return {**metrics, "ever_in_contact": extra["ever_in_contact"]} if metrics else extra["info"]
 
 
 def test_the_expert_needs_the_environment():
