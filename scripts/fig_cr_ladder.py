@@ -4,9 +4,12 @@
 
 Draws the CR (episodes with any collision, with its 95 % Wilson interval) of stored records of
 `dynanav85` offset 0 made on one machine kind (`docs/results/dynanav85_avx512/`, the AMD EPYC
-with AVX-512), in four groups:
+with AVX-512), in five groups:
 
-* RECAST-MPC at its defaults, its person tracker replaced by the simulator's truth about the
+* RECAST-MPC at its defaults (since session 56);
+* RECAST-MPC at the defaults of the sessions before 56 (before the carried preference's double
+  count and the objects' half-widths were fixed; each record's row in `docs/results/README.md`
+  gives its commit), its person tracker replaced by the simulator's truth about the
   people a forward camera could show (`scripts/diag_true_people.py --method=
   mpc_true_people_camera`), then about everyone within 10 m (`mpc_true_people`), each also
   predicted by what people did next where they walked before in the episode
@@ -60,29 +63,38 @@ AVX = "dynanav85_avx512"
 RUNGS: tuple[Rung, ...] = (
     Rung("the person tracker (the defaults)", "RECAST-MPC, defaults", f"{AVX}/mpc.episodes.jsonl"),
     Rung(
+        "the person tracker (the record standing in session 55)",
+        "RECAST-MPC, defaults before session 56",
+        f"{AVX}/mpc_session55.episodes.jsonl",
+    ),
+    Rung(
         "true people within the camera's view, kept 2 s",
-        "RECAST-MPC, defaults",
+        "RECAST-MPC, defaults before session 56",
         f"{AVX}/mpc_true_people_camera.episodes.jsonl",
     ),
     Rung(
         "true camera people, predicted by where the camera saw people walk",
-        "RECAST-MPC, defaults",
+        "RECAST-MPC, defaults before session 56",
         f"{AVX}/mpc_true_people_camera_history.episodes.jsonl",
     ),
-    Rung("true people all round (10 m)", "RECAST-MPC, defaults", f"{AVX}/mpc_true_people.episodes.jsonl"),
+    Rung(
+        "true people all round (10 m)",
+        "RECAST-MPC, defaults before session 56",
+        f"{AVX}/mpc_true_people.episodes.jsonl",
+    ),
     Rung(
         "true people all round, predicted by where people walked before",
-        "RECAST-MPC, defaults",
+        "RECAST-MPC, defaults before session 56",
         f"{AVX}/mpc_true_people_history.episodes.jsonl",
     ),
     Rung(
         "true people all round, walkers along the true route follow it",
-        "RECAST-MPC, defaults",
+        "RECAST-MPC, defaults before session 56",
         f"{AVX}/mpc_true_people_route_follow.episodes.jsonl",
     ),
     Rung(
         "the tracker, people at their torso surface +0.2 m",
-        "RECAST-MPC, defaults",
+        "RECAST-MPC, defaults before session 56",
         f"{AVX}/mpc_person_surface02.episodes.jsonl",
     ),
     Rung("the person tracker", "RECAST-MPC, lattice regime", f"{AVX}/mpc_lattice_fast_judge.episodes.jsonl"),
